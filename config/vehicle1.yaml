@@ -1,0 +1,45 @@
+# Vehicle 1 of Table 2, following vehicle 0; Ts and r from Table 3.
+vehicle:
+  id: 1
+  tau: 0.067            # s, actuator lag tau_1
+  delay: 0.3            # s, input delay D_1 (multiple of ts)
+  wheel_radius: 0.3     # m, dynamic rolling radius of the rear wheels
+  length: 4.0           # m
+preceding:              # vehicle 0
+  tau: 0.067            # s, tau_0
+  delay: 0.15           # s, D_0
+  comm_delay: 0.02      # s, D_c,0: V2V latency
+controller:
+  ts: 0.01              # s, sampling period (Table 3)
+  alpha: 7.5
+  b: 12.5
+  c: 0.0
+  headway: 1.0          # s, h_1
+  standstill: 10.0      # m, r_1 (Table 3)
+fallback:               # ACC law when V2V is stale or implausible
+  headway: 2.0          # s
+  speed_tolerance: 1.5  # m/s, V2V speed vs radar-derived speed
+  return_delay: 2.0     # s of good V2V before returning to CACC
+limits:
+  accel_min: -6.0       # m/s^2
+  accel_max: 2.5        # m/s^2
+  jerk_max: 50.0        # m/s^3
+  safe_stop_decel: -3.0 # m/s^2
+  safe_stop_jerk: 5.0   # m/s^3
+timeouts:               # s
+  radar: 0.05
+  wheel_speed: 0.05
+  imu: 0.05
+  v2v: 0.1
+  hmi: 0.1
+  bad_frames: 3
+bus:
+  interface: socketcan
+  channel: vcan1
+realtime:
+  sched_fifo_priority: null   # e.g. 50; needs CAP_SYS_NICE
+  cpu_affinity: null          # e.g. [1]
+  gc_freeze: true
+logging:
+  level: INFO
+  summary_period: 10.0  # s

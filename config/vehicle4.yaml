@@ -1,0 +1,45 @@
+# Vehicle 4 of Table 2, following vehicle 3; Ts and r from Table 3.
+vehicle:
+  id: 4
+  tau: 0.15            # s, actuator lag tau_4
+  delay: 0.3            # s, input delay D_4 (multiple of ts)
+  wheel_radius: 0.3     # m, dynamic rolling radius of the rear wheels
+  length: 4.0           # m
+preceding:              # vehicle 3
+  tau: 0.2            # s, tau_3
+  delay: 0.4           # s, D_3
+  comm_delay: 0.03      # s, D_c,3: V2V latency
+controller:
+  ts: 0.01              # s, sampling period (Table 3)
+  alpha: 5.0
+  b: 10.0
+  c: 1.0
+  headway: 0.8          # s, h_4
+  standstill: 10.0      # m, r_4 (Table 3)
+fallback:               # ACC law when V2V is stale or implausible
+  headway: 2.0          # s
+  speed_tolerance: 1.5  # m/s, V2V speed vs radar-derived speed
+  return_delay: 2.0     # s of good V2V before returning to CACC
+limits:
+  accel_min: -6.0       # m/s^2
+  accel_max: 2.5        # m/s^2
+  jerk_max: 50.0        # m/s^3
+  safe_stop_decel: -3.0 # m/s^2
+  safe_stop_jerk: 5.0   # m/s^3
+timeouts:               # s
+  radar: 0.05
+  wheel_speed: 0.05
+  imu: 0.05
+  v2v: 0.1
+  hmi: 0.1
+  bad_frames: 3
+bus:
+  interface: socketcan
+  channel: vcan4
+realtime:
+  sched_fifo_priority: null   # e.g. 50; needs CAP_SYS_NICE
+  cpu_affinity: null          # e.g. [1]
+  gc_freeze: true
+logging:
+  level: INFO
+  summary_period: 10.0  # s

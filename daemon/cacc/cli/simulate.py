@@ -1,0 +1,82 @@
+"""``cacc simulate --scenario NAME [--controller nominal] --out DIR``: the offline platoon."""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+from pathlib import Path
+from typing import Any
+
+from ..metrics import accel_ratios, platoon_metrics
+from ..scenario import load_scenario
+from ..sim import LAWS, SimResult, simulate
+
+
+def add_subparser(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("simulate", help="offline simulation of a scenario")
+    p.add_argument("--scenario", required=True, help="scenario name or YAML path")
+    p.add_argument("--controller", choices=sorted(LAWS), default="predictor")
+    p.add_argument("--unlimited", action="store_true",
+                   help="no acceleration/jerk envelope: the paper's linear closed loop")
+    p.add_argument("--out", required=True, metavar="DIR")
+    p.add_argument("--no-plots", action="store_true")
+    p.set_defaults(func=_do_simulate)
+
+
+def result_metrics(r: SimResult) -> dict[str, Any]:
+    fs = r.scenario.followers
+    m = platoon_metrics(r.t, r.v, r.s, [f.config.gains.standstill for f in fs],
+                        [f.config.gains.headway for f in fs])
+    return {
+        "scenario": r.scenario.name,
+        "controller": r.controller,
+        "duration": r.scenario.duration,
+        **m,
+        "accel_ratios": accel_ratios(r.t, r.a),
+        "limited_ticks": {str(i + 1): n for i, n in enumerate(r.limited_ticks)},
+    }
+
+
+def write_trajectories(r: SimResult, path: Path) -> None:
+    n = r.v.shape[1]
+    with open(path, "w", newline="", encoding="utf-8") as fh:
+        w = csv.writer(fh)
+        head = ["t"]
+        for i in range(n):
+            head += [f"x{i}", f"v{i}", f"a{i}", f"u{i}"] + ([f"s{i}"] if i else [])
+        w.writerow(head)
+        for k in range(r.t.size):
+            row = [f"{r.t[k]:.3f}"]
+            for i in range(n):
+                row += [f"{r.x[k, i]:.6f}", f"{r.v[k, i]:.6f}", f"{r.a[k, i]:.6f}",
+                        f"{r.u[k, i]:.6f}"] + ([f"{r.s[k, i]:.6f}"] if i else [])
+            w.writerow(row)
+
+
+def _do_simulate(args: argparse.Namespace) -> int:
+    sc = load_scenario(args.scenario)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    r = simulate(sc, args.controller, limited=not args.unlimited)
+    write_trajectories(r, out / "trajectories.csv")
+    metrics = result_metrics(r)
+    (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
+    print(f"{sc.name}: {sc.description}")
+    print(f"controller {args.controller}, {sc.duration:g} s, {len(sc.followers)} followers")
+    print(f"{'vehicle':>8} {'|e|_2':>8} {'peak|e|':>8} {'final ds':>9} {'min s':>8}")
+    for v in metrics["vehicles"]:
+        fs = v.get("final_spacing_error")
+        ms = v.get("min_spacing")
+        print(f"{v['id']:>8} {v['speed_error_l2']:>8.3f} {v['speed_error_peak']:>8.3f} "
+              f"{'' if fs is None else f'{fs:9.3f}':>9} {'' if ms is None else f'{ms:8.2f}':>8}")
+    if metrics["accel_ratios"]:
+        print("||a_i||/||a_i-1||: " + ", ".join(
+            f"{d['id']}: {d['ratio']:.3f}" for d in metrics["accel_ratios"]))
+    print(f"wrote {out / 'trajectories.csv'} and {out / 'metrics.json'}")
+    if not args.no_plots:
+        from .. import plots
+
+        png = plots.platoon_figure(r, out / f"{sc.name}_{args.controller}.png")
+        print(f"wrote {png}")
+    return 0

@@ -1,0 +1,268 @@
+"""Typed encode/decode of the bus contract, ``dbc/cacc.dbc``.
+
+The DBC is the single source of truth: frame IDs, lengths, scalings, ranges, cycle times and the
+E2E data IDs are read from it. Python only names the signals it uses, as dataclass fields whose
+names are the snake_case form of the DBC signal names.
+
+Safety-relevant frames carry an AUTOSAR E2E profile 1 header (CRC8 in byte 0, alive counter in the
+low nibble of byte 1), computed by ``autosar-e2e``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import re
+from dataclasses import dataclass
+from functools import cache
+from importlib import resources
+from pathlib import Path
+from typing import Any, ClassVar
+
+import cantools
+from cantools.database.can import Database, Message
+from e2e.p01 import e2e_p01_check, e2e_p01_protect
+
+from .errors import ContractError, FrameError
+
+COUNTER_MODULO = 15  # AUTOSAR E2E profile 1: counter runs 0..14, 15 is invalid
+E2E_ATTRIBUTE = "E2EDataID"
+CRC_SIGNAL = "CRC"
+COUNTER_SIGNAL = "Counter"
+
+
+def default_dbc_path() -> Path:
+    return Path(str(resources.files("cacc") / "data" / "cacc.dbc"))
+
+
+@cache
+def load_database(path: str | None = None) -> Database:
+    where = Path(path) if path else default_dbc_path()
+    try:
+        db = cantools.database.load_file(str(where), strict=True)
+    except (OSError, cantools.database.UnsupportedDatabaseFormatError) as err:
+        raise ContractError(f"{where}: cannot load the bus contract: {err}") from err
+    assert isinstance(db, Database)
+    return db
+
+
+def _snake(name: str) -> str:
+    return re.sub(r"(?<=[a-z0-9])(?=[A-Z])", "_", name).lower()
+
+
+# --- frame types ------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, slots=True)
+class RadarTarget:
+    MESSAGES: ClassVar[tuple[str, ...]] = ("RADAR_TARGET",)
+    target_valid: bool
+    spacing: float  # m
+    rel_speed: float  # m/s, v_{i-1} - v_i
+
+
+@dataclass(frozen=True, slots=True)
+class WheelSpeed:
+    MESSAGES: ClassVar[tuple[str, ...]] = ("WHEEL_SPEED",)
+    rear_axle_speed: float  # rad/s
+
+
+@dataclass(frozen=True, slots=True)
+class ImuAccel:
+    MESSAGES: ClassVar[tuple[str, ...]] = ("IMU_ACCEL",)
+    long_accel: float  # m/s^2
+
+
+@dataclass(frozen=True, slots=True)
+class V2vState:
+    MESSAGES: ClassVar[tuple[str, ...]] = ("V2V_IN", "V2V_OUT")
+    seq_nr: int  # sender's tick modulo 256
+    speed: float  # m/s
+    accel: float  # m/s^2
+    input: float  # m/s^2, the sender's commanded u
+
+
+@dataclass(frozen=True, slots=True)
+class AccelSetpoint:
+    MESSAGES: ClassVar[tuple[str, ...]] = ("ACC_SETPOINT",)
+    mode: int
+    engaged: bool
+    takeover_request: bool
+    accel_cmd: float  # m/s^2
+
+
+@dataclass(frozen=True, slots=True)
+class DriverHmi:
+    MESSAGES: ClassVar[tuple[str, ...]] = ("DRIVER_HMI",)
+    engage_request: bool
+    disengage_request: bool
+    brake_pedal: bool
+    gas_pedal: float  # %
+
+
+@dataclass(frozen=True, slots=True)
+class CaccStatus:
+    MESSAGES: ClassVar[tuple[str, ...]] = ("CACC_STATUS",)
+    mode: int
+    takeover_request: bool
+    fault_radar: bool
+    fault_wheel_speed: bool
+    fault_imu: bool
+    fault_v2v_stale: bool
+    fault_v2v_implausible: bool
+    fault_hmi: bool
+    fault_deadline: bool
+    fault_send: bool
+    fault_internal: bool
+    wake_lateness_p99: float  # ms
+    compute_p99: float  # ms
+    overrun_count: int
+
+
+@dataclass(frozen=True, slots=True)
+class TickStats:
+    MESSAGES: ClassVar[tuple[str, ...]] = ("CACC_TICK_STATS",)
+    wake_lateness_p50: float  # ms
+    wake_lateness_p99: float  # ms
+    wake_lateness_max: float  # ms
+    compute_max: float  # ms
+
+
+FRAME_TYPES: tuple[type, ...] = (
+    RadarTarget, WheelSpeed, ImuAccel, V2vState, AccelSetpoint, DriverHmi, CaccStatus, TickStats,
+)
+
+
+@dataclass(frozen=True, slots=True)
+class Received:
+    """A decoded frame: its message name, typed value and alive counter (None without E2E)."""
+
+    name: str
+    value: Any
+    counter: int | None
+
+
+class _Spec:
+    """What the codec needs of one message, read once from the DBC."""
+
+    __slots__ = ("data_id", "fields", "frame_id", "kind", "length", "message", "name", "ranges",
+                 "signals")
+
+    def __init__(self, message: Message, kind: type) -> None:
+        self.message = message
+        self.name = message.name
+        self.kind = kind
+        self.frame_id = message.frame_id
+        self.length = message.length
+        attr = message.dbc.attributes.get(E2E_ATTRIBUTE) if message.dbc else None
+        self.data_id: int | None = int(attr.value) if attr is not None else None
+        by_snake = {_snake(s.name): s for s in message.signals}
+        self.fields: list[tuple[str, str, bool, bool]] = []  # field, signal, is_bool, is_int
+        for f in dataclasses.fields(kind):
+            sig = by_snake.get(f.name)
+            if sig is None:
+                raise ContractError(f"{message.name}: the DBC has no signal for field {f.name!r}")
+            is_bool = f.type in ("bool", bool)
+            is_int = f.type in ("int", int)
+            self.fields.append((f.name, sig.name, is_bool, is_int))
+        self.signals = [s.name for s in message.signals]
+        self.ranges = {
+            s.name: (float(s.minimum), float(s.maximum))
+            for s in message.signals
+            if s.minimum is not None and s.maximum is not None
+        }
+        if self.data_id is not None and not {CRC_SIGNAL, COUNTER_SIGNAL} <= set(self.signals):
+            raise ContractError(f"{message.name}: E2E-protected but lacks CRC/Counter signals")
+
+
+class Codec:
+    """Encode typed frames to CAN payloads and decode payloads back, checking E2E and ranges."""
+
+    def __init__(self, db: Database | None = None) -> None:
+        self.db = db if db is not None else load_database()
+        self._by_name: dict[str, _Spec] = {}
+        for kind in FRAME_TYPES:
+            for name in kind.MESSAGES:  # type: ignore[attr-defined]
+                try:
+                    message = self.db.get_message_by_name(name)
+                except KeyError as err:
+                    raise ContractError(f"the DBC defines no message {name}") from err
+                self._by_name[name] = _Spec(message, kind)
+        self._by_id = {s.frame_id: s for s in self._by_name.values()}
+
+    # -- facts from the DBC ---------------------------------------------------------------------
+
+    def frame_id(self, name: str) -> int:
+        return self._by_name[name].frame_id
+
+    def name_of(self, frame_id: int) -> str | None:
+        spec = self._by_id.get(frame_id)
+        return spec.name if spec else None
+
+    def cycle_time(self, name: str) -> float:
+        """Nominal period of a message in seconds (GenMsgCycleTime)."""
+        ms = self._by_name[name].message.cycle_time
+        if not ms:
+            raise ContractError(f"{name}: the DBC gives no GenMsgCycleTime")
+        return ms / 1000.0
+
+    def signal_range(self, name: str, signal: str) -> tuple[float, float]:
+        return self._by_name[name].ranges[signal]
+
+    def is_protected(self, name: str) -> bool:
+        return self._by_name[name].data_id is not None
+
+    # -- encode -----------------------------------------------------------------------------------
+
+    def encode(self, name: str, value: Any, counter: int = 0) -> bytes:
+        """Payload of ``value`` as message ``name``; values are clamped to their DBC range."""
+        spec = self._by_name[name]
+        if not isinstance(value, spec.kind):
+            raise TypeError(f"{name} encodes {spec.kind.__name__}, not {type(value).__name__}")
+        signals: dict[str, float] = {}
+        for field, sig, _is_bool, _is_int in spec.fields:
+            raw = float(getattr(value, field))
+            if not math.isfinite(raw):
+                raise FrameError(f"{name}.{sig}: value {raw} is not finite", "nonfinite")
+            lo, hi = spec.ranges.get(sig, (-math.inf, math.inf))
+            signals[sig] = min(max(raw, lo), hi)
+        if spec.data_id is not None:
+            signals[CRC_SIGNAL] = 0
+            signals[COUNTER_SIGNAL] = counter % COUNTER_MODULO
+        data = bytearray(spec.message.encode(signals, strict=True, padding=False))
+        if spec.data_id is not None:
+            e2e_p01_protect(data, spec.data_id, increment_counter=False)
+        return bytes(data)
+
+    # -- decode -----------------------------------------------------------------------------------
+
+    def decode(self, frame_id: int, data: bytes | bytearray) -> Received:
+        """Typed value of a received payload.
+
+        Raises FrameError (with ``reason`` one of unknown, length, crc, counter, range) for a
+        frame that must not be used.
+        """
+        spec = self._by_id.get(frame_id)
+        if spec is None:
+            raise FrameError(f"frame 0x{frame_id:X} is not in the bus contract", "unknown")
+        if len(data) != spec.length:
+            raise FrameError(
+                f"{spec.name}: {len(data)} bytes, the contract says {spec.length}", "length"
+            )
+        counter: int | None = None
+        if spec.data_id is not None:
+            counter = data[1] & 0x0F
+            if counter >= COUNTER_MODULO:
+                raise FrameError(f"{spec.name}: invalid alive counter {counter}", "counter")
+            if not e2e_p01_check(bytearray(data), spec.data_id):
+                raise FrameError(f"{spec.name}: CRC mismatch", "crc")
+        decoded: Any = spec.message.decode(bytes(data), decode_choices=False, scaling=True)
+        kwargs: dict[str, Any] = {}
+        for field, sig, is_bool, is_int in spec.fields:
+            raw = float(decoded[sig])
+            lo, hi = spec.ranges.get(sig, (-math.inf, math.inf))
+            # a raw value is an integer step; allow half a step of rounding at the range ends
+            if not lo - 1e-9 * max(1.0, abs(lo)) <= raw <= hi + 1e-9 * max(1.0, abs(hi)):
+                raise FrameError(f"{spec.name}.{sig}: {raw} outside [{lo}, {hi}]", "range")
+            kwargs[field] = bool(raw) if is_bool else int(raw) if is_int else raw
+        return Received(spec.name, spec.kind(**kwargs), counter)

@@ -1,0 +1,234 @@
+"""The controller tick step shared by the offline simulator and the daemon.
+
+``control_step(controller, state, inputs) -> (state, command)``: no I/O, no clock, no logging.
+The state's rings are updated in place and the same object is returned.
+
+History rules (the predictor is only as good as its memory of what the actuator received):
+
+* The ego ring holds, for every Ts slot, the command the drive-by-wire actually held during
+  that slot: the clamped, rate-limited value that was sent. When a slot's command could not be
+  computed or sent (a missed tick, a failed send) the actuator kept the previous setpoint, so
+  the previous value is recorded again (``hold_slot``).
+* The predecessor ring is indexed by the sender's tick number. A sample that never arrives is
+  filled with the latest earlier sample (zero-order hold in sequence) and counted; a late sample
+  that arrives after its slot was filled replaces the filler.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from enum import IntEnum
+
+import numpy as np
+
+from .config import VehicleConfig
+from .predictor import LawParams, PredictorGains, Vector, predictor_gains
+
+
+class Law(IntEnum):
+    PREDICTOR = 0  # CACC: eq. (8) with V2V
+    NOMINAL = 1  # (CLN), delay-free: the paper's comparison
+    ACC = 2  # fallback: own-delay predictor, radar-derived preceding speed, no V2V terms
+    HOLD = 3  # no law: the caller supplies the target (safe stop, off)
+
+
+@dataclass(frozen=True)
+class Envelope:
+    accel_min: float  # m/s^2
+    accel_max: float  # m/s^2
+    max_step: float  # m/s^2 per tick, jerk_max * Ts
+
+    def limit(self, raw: float, previous: float) -> float:
+        u = min(max(raw, self.accel_min), self.accel_max)
+        return min(max(u, previous - self.max_step), previous + self.max_step)
+
+
+UNLIMITED = Envelope(-math.inf, math.inf, math.inf)
+
+
+class CommandRing:
+    """The last ``n`` values, readable newest first as one contiguous array.
+
+    Each value is written twice, ``n`` apart, so the window never wraps.
+    """
+
+    __slots__ = ("_buf", "_n", "_pos")
+
+    def __init__(self, n: int, initial: float = 0.0) -> None:
+        self._n = n
+        self._buf = np.full(2 * n, initial)
+        self._pos = 0
+
+    def push(self, value: float) -> None:
+        if self._n == 0:
+            return
+        self._pos = (self._pos - 1) % self._n
+        self._buf[self._pos] = value
+        self._buf[self._pos + self._n] = value
+
+    def window(self) -> Vector:
+        return self._buf[self._pos : self._pos + self._n]
+
+    @property
+    def newest(self) -> float:
+        return float(self._buf[self._pos]) if self._n else 0.0
+
+
+class PredecessorHistory:
+    """u_{i-1} placed by the sender's (unwrapped) tick number.
+
+    ``window(n)`` gives u[n-1], u[n-2], .. u[n-l], newest first, the samples eq. (8) sums at the
+    receiver's tick whose current predecessor index is n.
+    """
+
+    __slots__ = ("_filled", "_latest", "_n", "_offsets", "_size", "_slots", "_values",
+                 "filled_count")
+
+    def __init__(self, n: int, initial: float = 0.0, span: int = 256) -> None:
+        self._n = n
+        self._size = max(span, 2 * n + 2)
+        self._values = np.full(self._size, initial)
+        self._slots = np.full(self._size, -1, dtype=np.int64)  # tick number held by each slot
+        self._filled = np.zeros(self._size, dtype=bool)
+        self._latest: int | None = None  # newest sender tick received
+        self._offsets = np.arange(1, n + 1, dtype=np.int64)
+        self.filled_count = 0
+
+    @property
+    def latest(self) -> int | None:
+        return self._latest
+
+    def reset(self, initial: float = 0.0) -> None:
+        self._values[:] = initial
+        self._slots[:] = -1
+        self._filled[:] = False
+        self._latest = None
+
+    def place(self, seq: int, value: float) -> None:
+        """Store the sender's u at its tick ``seq``; fill any gap since the newest sample."""
+        latest = self._latest
+        if latest is not None and seq > latest + 1:
+            hold = self._values[latest % self._size]
+            for gap in range(latest + 1, min(seq, latest + self._size)):
+                i = gap % self._size
+                self._values[i], self._slots[i], self._filled[i] = hold, gap, True
+                self.filled_count += 1
+        if latest is not None and seq <= latest - self._size:
+            return  # too old to matter
+        i = seq % self._size
+        self._values[i], self._slots[i], self._filled[i] = value, seq, False
+        if latest is None or seq > latest:
+            self._latest = seq
+
+    def window(self, current: int) -> Vector:
+        seqs = current - self._offsets
+        idx = seqs % self._size
+        vals = self._values[idx]
+        latest = self._latest
+        if latest is not None:
+            ahead = seqs > latest  # not received yet: hold the newest sample
+            if ahead.any():
+                vals[ahead] = self._values[latest % self._size]
+        return vals
+
+
+@dataclass(frozen=True)
+class Controller:
+    """Everything immutable a vehicle's step needs, computed once at start-up."""
+
+    cacc: PredictorGains
+    acc: PredictorGains
+    nominal_k: Vector
+    standstill: float  # m, r_i
+    envelope: Envelope
+
+    @property
+    def ego_len(self) -> int:
+        return self.cacc.ego_len
+
+    @property
+    def pred_len(self) -> int:
+        return self.cacc.pred_len
+
+
+def law_params(cfg: VehicleConfig, fallback: bool = False) -> LawParams:
+    g = cfg.fallback if fallback else cfg.gains
+    return LawParams(
+        tau=cfg.ego.tau, tau_prev=cfg.preceding.tau, ts=cfg.ts,
+        delay_ticks=cfg.ego.delay_ticks, prev_delay_ticks=cfg.preceding.delay_ticks,
+        alpha=g.alpha, b=g.b, c=g.c, headway=g.headway, use_predecessor=not fallback,
+    )
+
+
+def build_controller(cfg: VehicleConfig, limited: bool = True) -> Controller:
+    cacc = predictor_gains(law_params(cfg))
+    acc = predictor_gains(law_params(cfg, fallback=True))
+    lim = cfg.limits
+    env = Envelope(lim.accel_min, lim.accel_max, lim.jerk_max * cfg.ts) if limited else UNLIMITED
+    return Controller(cacc=cacc, acc=acc, nominal_k=cacc.k, standstill=cfg.gains.standstill,
+                      envelope=env)
+
+
+@dataclass
+class ControllerState:
+    ego: CommandRing
+    pred: PredecessorHistory
+    command: float = 0.0  # the last command the actuator holds
+    limited_ticks: int = 0  # ticks where the envelope changed the law's value
+
+    def hold_slot(self) -> None:
+        """Record a slot in which no new command reached the actuator."""
+        self.ego.push(self.command)
+
+
+def initial_state(ctrl: Controller) -> ControllerState:
+    return ControllerState(ego=CommandRing(ctrl.ego_len), pred=PredecessorHistory(ctrl.pred_len))
+
+
+@dataclass(frozen=True, slots=True)
+class StepInputs:
+    """Sampled measurements of one tick; the predecessor's values are as received by V2V."""
+
+    spacing: float  # m
+    speed: float  # m/s
+    pred_speed: float  # m/s, V2V (CACC) or radar-derived (ACC)
+    accel: float  # m/s^2
+    pred_accel: float  # m/s^2, V2V; ignored by the ACC law
+    pred_index: int  # predecessor tick number current at this tick
+    law: Law = Law.PREDICTOR
+    target: float = 0.0  # m/s^2, used by Law.HOLD
+    envelope: Envelope | None = field(default=None)  # overrides the controller's when given
+
+
+def law_value(ctrl: Controller, state: ControllerState, x: StepInputs) -> float:
+    """The raw law output, before the envelope."""
+    xbar = np.array([x.spacing - ctrl.standstill, x.speed, x.pred_speed, x.accel, x.pred_accel])
+    if x.law is Law.PREDICTOR:
+        g = ctrl.cacc
+        u = g.K @ xbar + g.g @ state.ego.window()
+        if g.pred_len:
+            u += g.h @ state.pred.window(x.pred_index)
+        return float(u)
+    if x.law is Law.ACC:
+        xbar[4] = 0.0
+        return float(ctrl.acc.K @ xbar + ctrl.acc.g @ state.ego.window())
+    if x.law is Law.NOMINAL:
+        return float(ctrl.nominal_k @ xbar)
+    return x.target
+
+
+def control_step(
+    ctrl: Controller, state: ControllerState, x: StepInputs
+) -> tuple[ControllerState, float]:
+    """One tick: law, envelope, history. A non-finite law output holds the previous command."""
+    raw = law_value(ctrl, state, x)
+    env = x.envelope or ctrl.envelope
+    if not math.isfinite(raw):
+        raw = state.command
+    u = env.limit(raw, state.command)
+    if u != raw:
+        state.limited_ticks += 1
+    state.command = u
+    state.ego.push(u)
+    return state, u

@@ -1,0 +1,240 @@
+"""Scenario files: a leader profile, the followers with their vehicle configs, noise, the driver.
+
+The offline simulator and the HIL bench run the same files, found by name under
+``config/scenarios/`` or by path.
+"""
+
+from __future__ import annotations
+
+import csv
+import itertools
+import math
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .config import VehicleConfig, load_config
+from .errors import ConfigError
+from .schema import Checker, Field, between, non_negative, positive, read_yaml
+from .units import ticks_of
+
+PROFILE_KINDS = ("constant", "segments", "sine", "csv")
+
+SCHEMA: dict[str, Any] = {
+    "name": Field("str"),
+    "description": Field("str", default="(no description)"),
+    "duration": Field("float", check=between(0.01, 3600.0)),  # s
+    "plant_step": Field("float", default=0.001, check=positive),  # s
+    "leader": {
+        "tau": Field("float", check=positive),  # s
+        "delay": Field("float", check=non_negative),  # s
+        "length": Field("float", default=4.0, check=positive),  # m
+        "speed": Field("float", check=non_negative),  # m/s, initial
+        "profile": {
+            "kind": Field("str", default="constant", choices=PROFILE_KINDS),
+            "segments": Field("list", default=[]),
+            "amplitude": Field("float", default=0.0),  # m/s^2, sine of the leader's command
+            "frequency": Field("float", default=0.0, check=non_negative),  # rad/s
+            "start": Field("float", default=0.0, check=non_negative),  # s
+            "file": Field("str", nullable=True, default=None),
+        },
+    },
+    "followers": Field("list"),
+    "noise": {
+        "seed": Field("int", default=0),
+        "spacing": Field("float", default=0.0, check=non_negative),  # m, 1 sigma
+        "speed": Field("float", default=0.0, check=non_negative),  # m/s
+        "accel": Field("float", default=0.0, check=non_negative),  # m/s^2
+        "v2v": Field("float", default=0.0, check=non_negative),  # on v, a and u received
+    },
+    "driver": {
+        "engage": Field("float", default=0.5, check=non_negative),  # s
+        "brake": Field("float", nullable=True, default=None, check=non_negative),  # s
+    },
+}
+
+FOLLOWER_SCHEMA: dict[str, Any] = {
+    "config": Field("str"),
+    "speed": Field("float", check=non_negative),  # m/s, initial
+    "spacing": Field("float", nullable=True, default=None, check=positive),  # m; None: h v + r
+}
+
+SEGMENT_SCHEMA: dict[str, Any] = {
+    "duration": Field("float", check=positive),  # s
+    "accel": Field("float"),  # m/s^2, the leader's command
+}
+
+
+@dataclass(frozen=True)
+class Noise:
+    seed: int
+    spacing: float
+    speed: float
+    accel: float
+    v2v: float
+
+    @property
+    def enabled(self) -> bool:
+        return any(x > 0 for x in (self.spacing, self.speed, self.accel, self.v2v))
+
+
+@dataclass(frozen=True)
+class Follower:
+    config: VehicleConfig
+    speed: float  # m/s
+    spacing: float  # m
+
+
+@dataclass(frozen=True)
+class Leader:
+    tau: float
+    delay_ticks: int
+    length: float
+    speed: float
+    commands: np.ndarray  # u_0 at each tick of the run, m/s^2
+
+
+@dataclass(frozen=True)
+class Scenario:
+    name: str
+    description: str
+    source: str
+    ts: float
+    plant_step: float
+    steps_per_tick: int
+    ticks: int
+    leader: Leader
+    followers: tuple[Follower, ...]
+    noise: Noise
+    engage_tick: int
+    brake_tick: int | None
+
+    @property
+    def duration(self) -> float:
+        return self.ticks * self.ts
+
+
+def scenario_dir() -> Path:
+    return Path(str(resources.files("cacc") / "data" / "config" / "scenarios"))
+
+
+def resolve(name_or_path: str) -> Path:
+    p = Path(name_or_path)
+    if p.suffix in (".yaml", ".yml") or p.exists():
+        return p
+    candidate = scenario_dir() / f"{name_or_path}.yaml"
+    if candidate.exists():
+        return candidate
+    known = ", ".join(sorted(q.stem for q in scenario_dir().glob("*.yaml")))
+    raise ConfigError(f"{name_or_path}: no such scenario (known: {known}; or give a file path)")
+
+
+def load_scenario(name_or_path: str) -> Scenario:
+    path = resolve(name_or_path)
+    return parse_scenario(read_yaml(path), path)
+
+
+def parse_scenario(doc: Any, path: Path) -> Scenario:
+    src = str(path)
+    chk = Checker(src)
+    v = chk.walk(doc, SCHEMA)
+    followers_doc = v["followers"] or []
+    if v["followers"] is not None and not followers_doc:
+        chk.problem("followers", followers_doc, "must list at least one follower")
+    configs: list[tuple[VehicleConfig, dict[str, Any]]] = []
+    for n, item in enumerate(followers_doc):
+        fv = chk.walk(item, FOLLOWER_SCHEMA, f"followers[{n}].")
+        if fv["config"] is None:
+            continue
+        try:
+            configs.append((load_config(path.parent / fv["config"]), fv))
+        except ConfigError as err:
+            chk.problems.extend(err.problems)
+    if chk.problems:
+        raise ConfigError(chk.problems)
+    ts = configs[0][0].ts
+    leader = v["leader"]
+    prev_tau, prev_delay = leader["tau"], leader["delay"]
+    for n, (cfg, _) in enumerate(configs):
+        where = f"followers[{n}] ({cfg.source})"
+        if abs(cfg.ts - ts) > 1e-12:
+            chk.problem(f"{where} controller.ts", cfg.ts, f"must equal the first follower's {ts}")
+        if abs(cfg.preceding.tau - prev_tau) > 1e-12:
+            chk.problem(f"{where} preceding.tau", cfg.preceding.tau,
+                        f"must equal the preceding vehicle's tau = {prev_tau}")
+        if abs(cfg.preceding.delay_ticks * cfg.ts - prev_delay) > 1e-9:
+            chk.problem(f"{where} preceding.delay", cfg.preceding.delay_ticks * cfg.ts,
+                        f"must equal the preceding vehicle's delay = {prev_delay}")
+        prev_tau, prev_delay = cfg.ego.tau, cfg.ego.delay_ticks * cfg.ts
+    dt = v["plant_step"]
+    steps = ticks_of(ts, dt)
+    if steps is None or steps < 1:
+        chk.problem("plant_step", dt, f"must divide controller.ts = {ts} s into whole steps")
+    leader_ticks = ticks_of(leader["delay"], ts)
+    if leader_ticks is None:
+        chk.problem("leader.delay", leader["delay"], f"must be a whole multiple of Ts = {ts} s")
+    ticks = max(1, round(v["duration"] / ts))
+    commands = _leader_commands(chk, leader["profile"], path, ts, ticks)
+    engage = round(v["driver"]["engage"] / ts)
+    brake = v["driver"]["brake"]
+    if chk.problems:
+        raise ConfigError(chk.problems)
+    followers = tuple(
+        Follower(cfg, fv["speed"], fv["spacing"] if fv["spacing"] is not None
+                 else cfg.gains.headway * fv["speed"] + cfg.gains.standstill)
+        for cfg, fv in configs
+    )
+    assert steps is not None and leader_ticks is not None and commands is not None
+    return Scenario(
+        name=v["name"], description=v["description"], source=src, ts=ts, plant_step=dt,
+        steps_per_tick=steps, ticks=ticks,
+        leader=Leader(leader["tau"], leader_ticks, leader["length"], leader["speed"], commands),
+        followers=followers, noise=Noise(**v["noise"]), engage_tick=engage,
+        brake_tick=round(brake / ts) if brake is not None else None,
+    )
+
+
+def _leader_commands(chk: Checker, prof: dict[str, Any], path: Path, ts: float,
+                     ticks: int) -> np.ndarray | None:
+    t = np.arange(ticks) * ts
+    kind = prof["kind"]
+    if kind == "constant":
+        return np.zeros(ticks)
+    if kind == "sine":
+        u = prof["amplitude"] * np.sin(prof["frequency"] * (t - prof["start"]))
+        return np.where(t >= prof["start"], u, 0.0)
+    if kind == "segments":
+        u = np.zeros(ticks)
+        start = 0.0
+        if not prof["segments"]:
+            chk.problem("leader.profile.segments", prof["segments"], "must list segments")
+        for n, seg in enumerate(prof["segments"]):
+            sv = chk.walk(seg, SEGMENT_SCHEMA, f"leader.profile.segments[{n}].")
+            if sv["duration"] is None or sv["accel"] is None:
+                continue
+            u[(t >= start - 1e-9) & (t < start + sv["duration"] - 1e-9)] = sv["accel"]
+            start += sv["duration"]
+        return u
+    # csv: columns t (s) and accel (m/s^2), linearly interpolated, held after the end
+    if not prof["file"]:
+        chk.problem("leader.profile.file", None, "is required for kind csv")
+        return None
+    file = path.parent / prof["file"]
+    try:
+        with open(file, newline="", encoding="utf-8") as fh:
+            rows = [(float(r["t"]), float(r["accel"])) for r in csv.DictReader(fh)]
+    except (OSError, KeyError, ValueError) as err:
+        chk.problem("leader.profile.file", str(file),
+                    f"must be a readable CSV with columns t, accel ({err})")
+        return None
+    if len(rows) < 2 or any(b[0] <= a[0] for a, b in itertools.pairwise(rows)):
+        chk.problem("leader.profile.file", str(file), "needs 2+ rows with increasing t")
+        return None
+    tt, uu = np.array(rows).T
+    if not np.all(np.isfinite(uu)) or not math.isfinite(float(tt[-1])):
+        chk.problem("leader.profile.file", str(file), "holds non-finite values")
+        return None
+    return np.interp(t, tt, uu)

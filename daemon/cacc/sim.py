@@ -1,0 +1,100 @@
+"""Offline platoon simulator: no bus, deterministic, the daemon's own control step.
+
+Vehicle 0 leads with the scenario's command profile; each follower runs ``control_step`` at Ts
+on sampled measurements (ZOH), its command passes through an exact delay of D_i, the plant is
+integrated exactly at the plant step, and the predecessor's v, a and u reach the follower after
+its communication delay D_c. Before t = 0 every command is zero (the paper's u_i(s) = 0).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .control import Law, StepInputs, build_controller, control_step, initial_state
+from .plant import DelayLine, Platoon
+from .scenario import Scenario
+
+
+@dataclass(frozen=True)
+class SimResult:
+    """Samples at every tick k (t = k Ts), vehicle 0 is the leader."""
+
+    scenario: Scenario
+    controller: str
+    t: np.ndarray  # (K,)
+    x: np.ndarray  # (K, N+1) m
+    v: np.ndarray  # (K, N+1) m/s
+    a: np.ndarray  # (K, N+1) m/s^2
+    u: np.ndarray  # (K, N+1) m/s^2, command issued at the tick
+    s: np.ndarray  # (K, N+1) m, spacing to the predecessor; column 0 is NaN
+    limited_ticks: tuple[int, ...]  # per follower, ticks where the envelope bound
+
+    @property
+    def ids(self) -> list[int]:
+        return list(range(self.v.shape[1]))
+
+
+LAWS = {"predictor": Law.PREDICTOR, "nominal": Law.NOMINAL}
+
+
+def initial_positions(sc: Scenario) -> np.ndarray:
+    x = [0.0]
+    lengths = [sc.leader.length] + [f.config.length for f in sc.followers]
+    for n, f in enumerate(sc.followers):
+        x.append(x[-1] - lengths[n] - f.spacing)
+    return np.array(x)
+
+
+def simulate(sc: Scenario, controller: str = "predictor", limited: bool = True) -> SimResult:
+    law = LAWS[controller]
+    n = len(sc.followers) + 1
+    ticks, m = sc.ticks, sc.steps_per_tick
+    cfgs = [f.config for f in sc.followers]
+    ctrls = [build_controller(c, limited=limited) for c in cfgs]
+    states = [initial_state(c) for c in ctrls]
+    lengths = np.array([sc.leader.length] + [c.length for c in cfgs])
+    comm = [c.comm_delay_ticks for c in cfgs]
+    delays = [DelayLine(sc.leader.delay_ticks)] + [DelayLine(c.ego.delay_ticks) for c in cfgs]
+    plant = Platoon([sc.leader.tau] + [c.ego.tau for c in cfgs], sc.plant_step, m)
+    v0 = np.array([sc.leader.speed] + [f.speed for f in sc.followers])
+    plant.set_state(initial_positions(sc), v0, np.zeros(n))
+    rng = np.random.default_rng(sc.noise.seed)
+    noise = sc.noise
+
+    x = np.empty((ticks, n))
+    v = np.empty((ticks, n))
+    a = np.empty((ticks, n))
+    u = np.zeros((ticks, n))
+    s = np.full((ticks, n), np.nan)
+    applied = np.empty(n)
+    for k in range(ticks):
+        st = plant.state
+        x[k], v[k], a[k] = st[:, 0], st[:, 1], st[:, 2]
+        s[k, 1:] = x[k, :-1] - x[k, 1:] - lengths[:-1]
+        u[k, 0] = sc.leader.commands[k]
+        for i in range(1, n):
+            j = k - comm[i - 1]
+            if j >= 0:
+                pv, pa, pu = v[j, i - 1], a[j, i - 1], u[j, i - 1]
+            else:
+                pv, pa, pu = v0[i - 1], 0.0, 0.0
+            if noise.enabled:
+                e = rng.standard_normal(6)
+                meas = (s[k, i] + noise.spacing * e[0], v[k, i] + noise.speed * e[1],
+                        pv + noise.v2v * e[2], a[k, i] + noise.accel * e[3],
+                        pa + noise.v2v * e[4])
+                pu = pu + noise.v2v * e[5]
+            else:
+                meas = (s[k, i], v[k, i], pv, a[k, i], pa)
+            st_i = states[i - 1]
+            if j >= 0:
+                st_i.pred.place(j, pu)
+            _, u[k, i] = control_step(ctrls[i - 1], st_i, StepInputs(*meas, j, law))
+        for i in range(n):
+            applied[i] = delays[i].push(u[k, i])
+        plant.advance(applied, m)
+    return SimResult(sc, controller, np.arange(ticks) * sc.ts, x, v, a, u, s,
+                     tuple(st.limited_ticks for st in states))
+

@@ -1,0 +1,217 @@
+"""Vehicle stability (matrix "Magnitude") and string stability (Appendix A's G_i(z)).
+
+Vehicle stability, Corollary 3.4 of the reference: the eigenvalues of
+    e^{A Ts} (I + int_0^Ts e^{-A w} dw B K)
+lie inside the unit circle. String stability: sup_w |G_i(e^{j w Ts})| <= 1 where G_i is the
+Tustin image of the continuous G^_i(s) (A.24). Every function here takes arrays where a sweep
+needs them, so grid sweeps are vectorised.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.linalg import expm
+from scipy.optimize import brentq, minimize_scalar
+
+from .config import VehicleConfig
+
+STRING_TOLERANCE = 1e-9  # sup|G| = 1 exactly at w = 0 (G(1) = 1); allow rounding above it
+OMEGA_POINTS = 2000
+TS_SCAN_MAX = 10.0  # s, upper end of the Ts-limit scan
+
+
+# --- vehicle stability --------------------------------------------------------------------------
+
+def magnitude_matrix(tau: float, alpha: float, b: float, c: float, headway: float,
+                     ts: NDArray[np.float64] | float) -> NDArray[np.float64]:
+    """The matrix (Magnitude) for one Ts or an array of them, shape (..., 3, 3)."""
+    a_bar = np.array([[0.0, -1.0, 0.0], [0.0, 0.0, 1.0], [0.0, 0.0, -1.0 / tau]])
+    b_bar = np.array([[0.0], [0.0], [1.0 / tau]])
+    k_bar = np.array([[tau * alpha / headway, -tau * (alpha + b), -tau * c]])
+    ts_arr = np.atleast_1d(np.asarray(ts, dtype=float))
+    # Van Loan: expm([[-A, I], [0, 0]] t) holds int_0^t e^{-A w} dw in its top-right block
+    block = np.zeros((6, 6))
+    block[:3, :3] = -a_bar
+    block[:3, 3:] = np.eye(3)
+    integ = expm(block[None] * ts_arr[:, None, None])[:, :3, 3:]
+    e_at = expm(a_bar[None] * ts_arr[:, None, None])
+    m = e_at @ (np.eye(3) + integ @ (b_bar @ k_bar))
+    return m if np.ndim(ts) else m[0]
+
+
+def spectral_radius(tau: float, alpha: float, b: float, c: float, headway: float,
+                    ts: NDArray[np.float64] | float) -> NDArray[np.float64] | float:
+    m = magnitude_matrix(tau, alpha, b, c, headway, ts)
+    rho = np.max(np.abs(np.linalg.eigvals(m)), axis=-1)
+    return rho if np.ndim(ts) else float(rho)
+
+
+def ts_limit(tau: float, alpha: float, b: float, c: float, headway: float,
+             scan_max: float = TS_SCAN_MAX) -> float:
+    """Largest Ts below which the spectral radius stays under 1 (the first crossing)."""
+    grid = np.linspace(1e-3, scan_max, 1000)
+    rho = spectral_radius(tau, alpha, b, c, headway, grid)
+    above = np.nonzero(np.asarray(rho) >= 1.0)[0]
+    if above.size == 0:
+        return float("inf")
+    n = int(above[0])
+    if n == 0:
+        return 0.0
+
+    def f(t: float) -> float:
+        return float(spectral_radius(tau, alpha, b, c, headway, t)) - 1.0
+
+    return float(brentq(f, grid[n - 1], grid[n], xtol=1e-10))
+
+
+# --- string stability ---------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class PairParams:
+    """Vehicle i and its predecessor, as G_i needs them."""
+
+    tau: float
+    tau_prev: float
+    delay: float  # D_i, s
+    prev_delay: float  # D_{i-1}, s
+    alpha: float
+    b: float
+    c: float
+    headway: float
+    ts: float
+
+    @classmethod
+    def of(cls, cfg: VehicleConfig) -> PairParams:
+        g = cfg.gains
+        return cls(cfg.ego.tau, cfg.preceding.tau, cfg.ego.delay_ticks * cfg.ts,
+                   cfg.preceding.delay_ticks * cfg.ts, g.alpha, g.b, g.c, g.headway, cfg.ts)
+
+
+def _numerator_terms(p: PairParams, alpha: Any, b: Any, delta: Any) -> tuple[Any, Any, Any]:
+    """delta_i(s) = e^{-(D_i - D_{i-1}) s} (A s^2 + B s + C), coefficients A, B, C."""
+    ah = alpha / p.headway
+    tp = p.tau_prev
+    a2 = (ah * tp * delta + b * tp - ah * tp**2
+          + np.exp(-delta / tp) * (ah * tp**2 - b * tp + p.c))
+    return a2, delta * ah + b, ah
+
+
+def g_continuous(p: PairParams, w: NDArray[np.float64]) -> NDArray[np.complex128]:
+    """G^_i(j w) of (A.24)."""
+    return g_hat(p, 1j * np.asarray(w, dtype=float))
+
+
+def g_hat(p: PairParams, s: NDArray[np.complex128]) -> NDArray[np.complex128]:
+    """G^_i(s) of (A.24) at complex s."""
+    delta = p.delay - p.prev_delay
+    a2, b1, c0 = _numerator_terms(p, p.alpha, p.b, delta)
+    num = np.exp(-delta * s) * (a2 * s**2 + b1 * s + c0)
+    den = s**3 + (1.0 / p.tau + p.c) * s**2 + (p.alpha + p.b) * s + p.alpha / p.headway
+    return num / den
+
+
+def tustin_coefficients(p: PairParams, alpha: Any = None, b: Any = None,
+                        delta: Any = None) -> tuple[list[Any], list[Any]]:
+    """f_{1..4,i} and g_{1..4,i} of (Gz), as printed in Appendix A (arrays broadcast)."""
+    alpha = p.alpha if alpha is None else alpha
+    b = p.b if b is None else b
+    delta = p.delay - p.prev_delay if delta is None else delta
+    h, tau, c, ts = p.headway, p.tau, p.c, p.ts
+    a2, b1, _ = _numerator_terms(p, alpha, b, delta)
+    x = 4 * a2 * h * tau * ts
+    y = 2 * b1 * h * tau * ts**2
+    z = alpha * tau * ts**3
+    f = [x + y + z, -x + y + 3 * z, -x - y + 3 * z, x - y + z]
+    q = 4 * h * ts + 4 * c * h * tau * ts
+    r = 2 * alpha * h * tau * ts**2 + 2 * b * h * tau * ts**2
+    g = [8 * h * tau + q + r + z, -24 * h * tau - q + r + 3 * z,
+         24 * h * tau - q - r + 3 * z, -8 * h * tau + q - r + z]
+    return f, g
+
+
+def g_discrete_magnitude(p: PairParams, w: NDArray[np.float64], alpha: Any = None,
+                         b: Any = None, delta: Any = None) -> NDArray[np.float64]:
+    """|G_i(e^{j w Ts})|; the pure delay z^{-(l_i - l_{i-1})} has unit modulus.
+
+    ``alpha``, ``b``, ``delta`` may be arrays; they broadcast against a trailing ``w`` axis.
+    """
+    f, g = tustin_coefficients(p, *(np.asarray(v)[..., None] if v is not None else None
+                                    for v in (alpha, b, delta)))
+    z = np.exp(1j * np.asarray(w) * p.ts)
+    num = ((f[0] * z + f[1]) * z + f[2]) * z + f[3]
+    den = ((g[0] * z + g[1]) * z + g[2]) * z + g[3]
+    return np.abs(num / den)
+
+
+def omega_grid(ts: float, points: int = OMEGA_POINTS) -> NDArray[np.float64]:
+    """0, then log-spaced up to the Nyquist frequency pi/Ts."""
+    return np.concatenate([[0.0], np.logspace(-3, np.log10(np.pi / ts), points - 1)])
+
+
+def sup_gain(p: PairParams) -> tuple[float, float]:
+    """sup_w |G_i(e^{j w Ts})| and the w where it is reached, refined around the grid peak."""
+    w = omega_grid(p.ts)
+    mag = g_discrete_magnitude(p, w)
+    n = int(np.argmax(mag))
+    best, w_best = float(mag[n]), float(w[n])
+    if n == 0:
+        return best, 0.0  # the supremum is G(1) = 1 at w = 0
+    lo, hi = w[n - 1], w[min(n + 1, w.size - 1)]
+    if hi > lo:
+        res = minimize_scalar(lambda x: -float(g_discrete_magnitude(p, np.array([x]))[0]),
+                              bounds=(lo, hi), method="bounded", options={"xatol": 1e-10})
+        if -res.fun > best:
+            best, w_best = float(-res.fun), float(res.x)
+    return best, w_best
+
+
+def sup_gain_grid(p: PairParams, alpha: NDArray[np.float64], b: NDArray[np.float64],
+                  points: int = OMEGA_POINTS) -> NDArray[np.float64]:
+    """sup_w |G| over a grid of (alpha, b), shape (len(alpha), len(b)); chunked by rows."""
+    w = omega_grid(p.ts, points)
+    out = np.empty((alpha.size, b.size))
+    for n, a in enumerate(alpha):
+        out[n] = g_discrete_magnitude(p, w, alpha=np.full(b.size, a), b=b).max(axis=-1)
+    return out
+
+
+# --- the start-up gate --------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class StabilityReport:
+    spectral_radius: float
+    ts: float
+    ts_limit: float
+    sup_gain: float
+    peak_omega: float
+    fallback_spectral_radius: float
+    vehicle_stable: bool
+    string_stable: bool
+
+    @property
+    def stable(self) -> bool:
+        return self.vehicle_stable and self.string_stable
+
+    def as_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+def assess(cfg: VehicleConfig) -> StabilityReport:
+    """Is this vehicle's configuration vehicle- and string-stable? The daemon's start-up gate.
+
+    The ACC fallback law must be vehicle-stable too, since the daemon may switch to it.
+    """
+    g, f = cfg.gains, cfg.fallback
+    rho = float(spectral_radius(cfg.ego.tau, g.alpha, g.b, g.c, g.headway, cfg.ts))
+    rho_f = float(spectral_radius(cfg.ego.tau, f.alpha, f.b, f.c, f.headway, cfg.ts))
+    limit = ts_limit(cfg.ego.tau, g.alpha, g.b, g.c, g.headway)
+    sup, w = sup_gain(PairParams.of(cfg))
+    return StabilityReport(
+        spectral_radius=rho, ts=cfg.ts, ts_limit=limit, sup_gain=sup, peak_omega=w,
+        fallback_spectral_radius=rho_f, vehicle_stable=bool(rho < 1.0 and rho_f < 1.0),
+        string_stable=bool(sup <= 1.0 + STRING_TOLERANCE),
+    )
