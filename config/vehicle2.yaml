@@ -26,6 +26,7 @@ limits:
   jerk_max: 50.0        # m/s^3
   safe_stop_decel: -3.0 # m/s^2
   safe_stop_jerk: 5.0   # m/s^3
+  transition_jerk: 2.5  # m/s^3, CACC <-> ACC changes
 timeouts:               # s
   radar: 0.05
   wheel_speed: 0.05

@@ -22,6 +22,7 @@ ACCEL_MIN = -6.0  # m/s^2, test-vehicle envelope (ISO 15622 ACC: -3.5 average ov
 JERK_MAX = 50.0  # m/s^3, slew guard on the setpoint; above any jerk the paper's runs command
 SAFE_STOP_DECEL = -3.0  # m/s^2, controlled stop when own sensors are lost
 SAFE_STOP_JERK = 5.0  # m/s^3, ISO 22179 FSRA: 5 m/s^3 at low speed
+TRANSITION_JERK = 2.5  # m/s^3, ISO 15622 ACC comfort bound, for CACC <-> ACC changes
 
 SCHEMA: dict[str, Any] = {
     "vehicle": {
@@ -57,6 +58,7 @@ SCHEMA: dict[str, Any] = {
         "jerk_max": Field("float", default=JERK_MAX, check=positive),
         "safe_stop_decel": Field("float", default=SAFE_STOP_DECEL, check=negative),
         "safe_stop_jerk": Field("float", default=SAFE_STOP_JERK, check=positive),
+        "transition_jerk": Field("float", default=TRANSITION_JERK, check=positive),
         "spacing_max": Field("float", default=250.0, check=positive),  # m
         "speed_max": Field("float", default=45.0, check=positive),  # m/s
     },
@@ -69,8 +71,9 @@ SCHEMA: dict[str, Any] = {
         "bad_frames": Field("int", default=3, check=positive),  # consecutive, make input invalid
     },
     "bus": {
-        "interface": Field("str", default="socketcan"),
-        "channel": Field("str", default="vcan0"),
+        # empty: python-can's own configuration (CAN_INTERFACE, ~/.canrc, ...)
+        "interface": Field("str", nullable=True, default=None),
+        "channel": Field("str", nullable=True, default=None),
     },
     "realtime": {
         "sched_fifo_priority": Field("int", nullable=True, default=None, check=between(1, 99)),
@@ -110,6 +113,7 @@ class Limits:
     jerk_max: float  # m/s^3
     safe_stop_decel: float  # m/s^2
     safe_stop_jerk: float  # m/s^3
+    transition_jerk: float  # m/s^3
     spacing_max: float  # m
     speed_max: float  # m/s
 
@@ -140,8 +144,8 @@ class VehicleConfig:
     timeouts: Timeouts
     wheel_radius: float  # m
     length: float  # m
-    interface: str
-    channel: str
+    interface: str | None
+    channel: str | None
     sched_fifo_priority: int | None
     cpu_affinity: tuple[int, ...] | None
     gc_freeze: bool

@@ -209,6 +209,11 @@ class Codec:
     def signal_range(self, name: str, signal: str) -> tuple[float, float]:
         return self._by_name[name].ranges[signal]
 
+    def received_by(self, node: str) -> list[str]:
+        """Names of the messages the DBC lists ``node`` as a receiver of."""
+        return [m.name for m in self.db.messages
+                if any(node in s.receivers for s in m.signals) and m.name in self._by_name]
+
     def is_protected(self, name: str) -> bool:
         return self._by_name[name].data_id is not None
 

@@ -11,7 +11,8 @@ History rules (the predictor is only as good as its memory of what the actuator 
   the previous value is recorded again (``hold_slot``).
 * The predecessor ring is indexed by the sender's tick number. A sample that never arrives is
   filled with the latest earlier sample (zero-order hold in sequence) and counted; a late sample
-  that arrives after its slot was filled replaces the filler.
+  that arrives after its slot was filled replaces the filler. Samples not yet received hold
+  the newest one, and the first sample after (re)gaining V2V stands for the unknown past.
 """
 
 from __future__ import annotations
@@ -70,6 +71,14 @@ class CommandRing:
     def window(self) -> Vector:
         return self._buf[self._pos : self._pos + self._n]
 
+    def replace_newest(self, value: float) -> None:
+        if self._n:
+            self._buf[self._pos] = self._buf[self._pos + self._n] = value
+
+    @property
+    def size(self) -> int:
+        return self._n
+
     @property
     def newest(self) -> float:
         return float(self._buf[self._pos]) if self._n else 0.0
@@ -106,8 +115,13 @@ class PredecessorHistory:
         self._latest = None
 
     def place(self, seq: int, value: float) -> None:
-        """Store the sender's u at its tick ``seq``; fill any gap since the newest sample."""
+        """Store the sender's u at its tick ``seq``; fill any gap since the newest sample.
+
+        The first sample after a reset also stands for the unknown past before it.
+        """
         latest = self._latest
+        if latest is None:
+            self._values[:] = value
         if latest is not None and seq > latest + 1:
             hold = self._values[latest % self._size]
             for gap in range(latest + 1, min(seq, latest + self._size)):

@@ -57,10 +57,27 @@ class Platoon:
         self.state = np.stack([x, v, a], axis=1).astype(float)
 
     def advance(self, u: Array, steps: int) -> Array:
-        """Apply inputs ``u`` (one per vehicle) for ``steps`` plant steps; states after each."""
+        """Apply inputs ``u`` (one per vehicle) for ``steps`` plant steps; states after each.
+
+        A vehicle does not roll backwards: at standstill a braking command holds it, with no
+        acceleration, as the drive-by-wire's brakes would.
+        """
         traj = (np.einsum("snij,nj->sni", self._phi_pow[:steps], self.state)
                 + self._gam_acc[:steps] * u[None, :, None])
+        if np.any(traj[:, :, 1] < 0.0):
+            traj = self._advance_stepwise(u, steps)
         self.state = traj[-1].copy()
+        return traj
+
+    def _advance_stepwise(self, u: Array, steps: int) -> Array:
+        traj = np.empty((steps, self.n, 3))
+        x = self.state
+        for j in range(steps):
+            nxt = self._phi_pow[0] @ x[:, :, None]
+            nxt = nxt[:, :, 0] + self._gam_acc[0] * u[:, None]
+            held = nxt[:, 1] < 0.0
+            nxt[held] = np.column_stack([x[held, 0], np.zeros(held.sum()), np.zeros(held.sum())])
+            traj[j] = x = nxt
         return traj
 
 

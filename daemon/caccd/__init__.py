@@ -1,0 +1,1 @@
+"""caccd: the CACC controller daemon (asyncio on python-can, a timerfd-driven tick)."""

@@ -1,0 +1,193 @@
+"""Received inputs: decoding, E2E sequence checks, physical plausibility and freshness.
+
+Every frame is decoded with the DBC. Per input:
+
+* a CRC mismatch, wrong length, invalid counter or out-of-range value drops the frame and
+  counts it; ``bad_frames`` of them in a row make the input invalid until a good frame;
+* a repeated alive counter is no new data (the input keeps ageing);
+* a counter jump counts the frames lost in between;
+* the input is fresh while its newest good frame is younger than its timeout.
+
+Times here are ``time.monotonic()`` seconds taken at receipt: CAN timestamps are wall-clock.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass, field
+from typing import Any
+
+import can
+
+from cacc.config import VehicleConfig
+from cacc.contract import COUNTER_MODULO, Codec, Received
+from cacc.control import PredecessorHistory
+from cacc.errors import FrameError
+
+SEQ_MODULO = 256  # V2V SeqNr is 8 bits
+ALIGN_WINDOW = 100  # V2V arrivals over which the smallest lag sets the alignment
+ACCEL_PLAUSIBLE = 15.0  # m/s^2, beyond any road vehicle's longitudinal capability
+
+
+@dataclass
+class InputChannel:
+    """Freshness and sequence bookkeeping of one input."""
+
+    name: str
+    timeout: float  # s
+    bad_limit: int
+    value: Any = None
+    rx_time: float = -math.inf
+    counter: int | None = None
+    consecutive_bad: int = 0
+    counts: dict[str, int] = field(default_factory=dict)
+
+    def _count(self, key: str, n: int = 1) -> None:
+        self.counts[key] = self.counts.get(key, 0) + n
+
+    @property
+    def valid(self) -> bool:
+        return self.value is not None and self.consecutive_bad < self.bad_limit
+
+    def fresh(self, now: float) -> bool:
+        return self.valid and now - self.rx_time <= self.timeout
+
+    def age(self, now: float) -> float:
+        return now - self.rx_time
+
+    def reject(self, reason: str) -> None:
+        self._count(reason)
+        self.consecutive_bad += 1
+
+    def accept(self, rec: Received, now: float) -> bool:
+        """Take a good frame; False when it carries no new data (repeated counter)."""
+        self._count("frames")
+        self.consecutive_bad = 0
+        if rec.counter is not None and self.counter is not None:
+            step = (rec.counter - self.counter) % COUNTER_MODULO
+            if step == 0:
+                self._count("repeated")
+                return False
+            if step > 1:
+                self._count("lost", step - 1)
+        self.counter = rec.counter
+        self.value = rec.value
+        self.rx_time = now
+        return True
+
+    def problem(self, now: float) -> str | None:
+        if self.value is None:
+            return f"{self.name} never received"
+        if self.consecutive_bad >= self.bad_limit:
+            return f"{self.name} invalid ({self.consecutive_bad} bad frames in a row)"
+        if now - self.rx_time > self.timeout:
+            return f"{self.name} timeout ({(now - self.rx_time) * 1000:.0f} ms)"
+        return None
+
+
+class V2vAlignment:
+    """Maps the sender's tick numbers onto this receiver's ticks.
+
+    The offset is the smallest (receiver tick - sender tick) over the last ALIGN_WINDOW
+    arrivals: jitter only ever delays a frame, so the minimum is the channel's own latency,
+    and the sliding window follows a slow drift between the two vehicles' clocks.
+    """
+
+    def __init__(self) -> None:
+        self.offset: int | None = None
+        self._lags: deque[int] = deque(maxlen=ALIGN_WINDOW)
+        self._last_seq: int | None = None
+
+    def reset(self) -> None:
+        self.offset = None
+        self._lags.clear()
+        self._last_seq = None
+
+    def unwrap(self, seq8: int) -> int:
+        if self._last_seq is None:
+            return seq8
+        step = (seq8 - self._last_seq) % SEQ_MODULO
+        if step >= SEQ_MODULO // 2:  # older than the newest: a late or reordered frame
+            step -= SEQ_MODULO
+        return self._last_seq + step
+
+    def arrived(self, seq: int, rx_tick: int) -> None:
+        if self._last_seq is None or seq > self._last_seq:
+            self._last_seq = seq
+        self._lags.append(rx_tick - seq)
+        self.offset = min(self._lags)
+
+    def current(self, tick: int) -> int | None:
+        return None if self.offset is None else tick - self.offset
+
+
+class Inputs:
+    """Everything received, ready to be sampled by the tick."""
+
+    def __init__(self, cfg: VehicleConfig, codec: Codec, pred: PredecessorHistory) -> None:
+        t, ts = cfg.timeouts, cfg.ts
+        self.cfg = cfg
+        self.codec = codec
+        self.pred = pred
+        self.radar = InputChannel("radar", t.radar * ts, t.bad_frames)
+        self.wheel = InputChannel("wheel speed", t.wheel_speed * ts, t.bad_frames)
+        self.imu = InputChannel("IMU", t.imu * ts, t.bad_frames)
+        self.v2v = InputChannel("V2V", t.v2v * ts, t.bad_frames)
+        self.hmi = InputChannel("HMI", t.hmi * ts, t.bad_frames)
+        self.by_message = {"RADAR_TARGET": self.radar, "WHEEL_SPEED": self.wheel,
+                           "IMU_ACCEL": self.imu, "V2V_IN": self.v2v, "DRIVER_HMI": self.hmi}
+        self.align = V2vAlignment()
+        self.foreign = 0  # frames on the bus that are not ours to read
+        self.internal_errors = 0
+        self.tick = 0  # the receiver tick the next sample belongs to
+
+    @property
+    def channels(self) -> list[InputChannel]:
+        return list(self.by_message.values())
+
+    def on_frame(self, arbitration_id: int, data: bytes | bytearray, now: float) -> None:
+        name = self.codec.name_of(arbitration_id)
+        channel = self.by_message.get(name) if name else None
+        if channel is None:
+            self.foreign += 1
+            return
+        try:
+            rec = self.codec.decode(arbitration_id, data)
+        except FrameError as err:
+            channel.reject(err.reason)
+            return
+        problem = self._implausible(rec.value)
+        if problem:
+            channel.reject("implausible")
+            return
+        if channel is self.v2v and not self.v2v.fresh(now):
+            self.align.reset()
+            self.pred.reset()
+        if channel.accept(rec, now) and channel is self.v2v:
+            seq = self.align.unwrap(rec.value.seq_nr)
+            self.align.arrived(seq, self.tick)
+            self.pred.place(seq, rec.value.input)
+
+    def on_message(self, msg: can.Message, now: float) -> None:
+        if msg.is_error_frame or msg.is_remote_frame:
+            self.foreign += 1
+            return
+        self.on_frame(msg.arbitration_id, msg.data, now)
+
+    def _implausible(self, value: Any) -> str | None:
+        lim = self.cfg.limits
+        name = type(value).__name__
+        if name == "RadarTarget":
+            if value.target_valid and not 0.0 <= value.spacing <= lim.spacing_max:
+                return "spacing"
+        elif name == "WheelSpeed":
+            if abs(value.rear_axle_speed * self.cfg.wheel_radius) > lim.speed_max:
+                return "speed"
+        elif name == "ImuAccel":
+            if abs(value.long_accel) > ACCEL_PLAUSIBLE:
+                return "accel"
+        elif name == "V2vState" and (value.speed > lim.speed_max
+                                     or abs(value.accel) > ACCEL_PLAUSIBLE):
+            return "v2v"
+        return None

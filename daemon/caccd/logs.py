@@ -1,0 +1,37 @@
+"""Structured log lines on stdout (journald keeps them): ``level=... event=... key=value``."""
+
+from __future__ import annotations
+
+import logging
+import sys
+from typing import Any
+
+LOGGER = logging.getLogger("caccd")
+
+
+def _fmt(value: Any) -> str:
+    if isinstance(value, float):
+        return f"{value:.4g}"
+    text = str(value)
+    return f'"{text}"' if (" " in text or "=" in text) else text
+
+
+class KeyValueFormatter(logging.Formatter):
+    def format(self, record: logging.LogRecord) -> str:
+        fields = getattr(record, "fields", {})
+        parts = [f"level={record.levelname}", f"event={record.getMessage()}"]
+        parts += [f"{k}={_fmt(v)}" for k, v in fields.items()]
+        return " ".join(parts)
+
+
+def setup(level: str) -> logging.Logger:
+    handler = logging.StreamHandler(sys.stdout)
+    handler.setFormatter(KeyValueFormatter())
+    LOGGER.handlers[:] = [handler]
+    LOGGER.setLevel(level)
+    LOGGER.propagate = False
+    return LOGGER
+
+
+def event(level: int, name: str, **fields: Any) -> None:
+    LOGGER.log(level, name, extra={"fields": fields})

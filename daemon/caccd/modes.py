@@ -1,0 +1,90 @@
+"""Controller modes and the pure transition function.
+
+    OFF -> STANDBY        inputs valid, waiting for the driver
+    STANDBY -> CACC       engage request (edge) with V2V good; ACC_FALLBACK without V2V
+    CACC -> ACC_FALLBACK  V2V stale or implausible
+    ACC_FALLBACK -> CACC  V2V good for ``return_ticks`` in a row (hysteresis)
+    CACC/ACC -> SAFE_STOP own sensors lost, HMI lost or an internal fault
+    any -> OFF            brake pedal, disengage request, gas pedal override
+
+SAFE_STOP never returns to CACC by itself: only the driver ends it (brake or disengage), and
+engaging again needs a new engage request.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import IntEnum
+
+
+class Mode(IntEnum):  # values are the DBC's Mode value table
+    OFF = 0
+    STANDBY = 1
+    CACC = 2
+    ACC_FALLBACK = 3
+    SAFE_STOP = 4
+
+    @property
+    def engaged(self) -> bool:
+        return self in (Mode.CACC, Mode.ACC_FALLBACK, Mode.SAFE_STOP)
+
+
+@dataclass(frozen=True, slots=True)
+class Conditions:
+    """What the mode logic looks at in one tick, derived from the sampled inputs."""
+
+    ego_problem: str | None  # None: radar, wheel speed and IMU all valid
+    v2v_problem: str | None  # None: V2V fresh and plausible
+    hmi_ok: bool
+    brake: bool
+    gas_override: bool
+    engage: bool  # rising edge of the engage request
+    disengage: bool
+    internal_fault: str | None
+    v2v_good_ticks: int
+    return_ticks: int
+
+
+def transition(mode: Mode, c: Conditions) -> tuple[Mode, str | None]:
+    """The next mode and, when it changes, why."""
+    if c.brake:
+        return _to(mode, Mode.OFF, "brake pedal")
+    if c.disengage:
+        return _to(mode, Mode.OFF, "driver disengage")
+    if c.gas_override and mode.engaged:
+        return Mode.OFF, "driver override (gas pedal)"
+    if mode is Mode.OFF:
+        if c.ego_problem is None and c.hmi_ok and c.internal_fault is None:
+            return Mode.STANDBY, "inputs valid"
+        return mode, None
+    if mode is Mode.STANDBY:
+        if c.internal_fault is not None:
+            return Mode.OFF, c.internal_fault
+        if c.ego_problem is not None:
+            return Mode.OFF, c.ego_problem
+        if not c.hmi_ok:
+            return Mode.OFF, "HMI lost"
+        if c.engage:
+            if c.v2v_problem is None:
+                return Mode.CACC, "driver engage"
+            return Mode.ACC_FALLBACK, f"driver engage without V2V ({c.v2v_problem})"
+        return mode, None
+    if mode is Mode.SAFE_STOP:
+        return mode, None
+    # CACC or ACC_FALLBACK
+    if c.internal_fault is not None:
+        return Mode.SAFE_STOP, c.internal_fault
+    if c.ego_problem is not None:
+        return Mode.SAFE_STOP, c.ego_problem
+    if not c.hmi_ok:
+        return Mode.SAFE_STOP, "HMI lost"
+    if mode is Mode.CACC and c.v2v_problem is not None:
+        return Mode.ACC_FALLBACK, c.v2v_problem
+    if mode is Mode.ACC_FALLBACK and c.v2v_problem is None \
+            and c.v2v_good_ticks >= c.return_ticks:
+        return Mode.CACC, f"V2V good for {c.v2v_good_ticks} ticks"
+    return mode, None
+
+
+def _to(mode: Mode, target: Mode, reason: str) -> tuple[Mode, str | None]:
+    return (target, reason) if mode is not target else (mode, None)

@@ -1,0 +1,40 @@
+"""Optional real-time settings, each logged as granted or refused."""
+
+from __future__ import annotations
+
+import gc
+import logging
+import os
+
+from cacc.config import VehicleConfig
+
+from .logs import event
+
+
+def apply(cfg: VehicleConfig) -> None:
+    if cfg.sched_fifo_priority is not None:
+        try:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(cfg.sched_fifo_priority))
+            event(logging.INFO, "realtime", setting="SCHED_FIFO",
+                  priority=cfg.sched_fifo_priority, result="granted")
+        except OSError as err:
+            event(logging.WARNING, "realtime", setting="SCHED_FIFO",
+                  priority=cfg.sched_fifo_priority, result="refused",
+                  reason=err.strerror or str(err), hint="needs CAP_SYS_NICE")
+    if cfg.cpu_affinity is not None:
+        try:
+            os.sched_setaffinity(0, cfg.cpu_affinity)
+            event(logging.INFO, "realtime", setting="cpu_affinity",
+                  cpus=",".join(map(str, cfg.cpu_affinity)), result="granted")
+        except OSError as err:
+            event(logging.WARNING, "realtime", setting="cpu_affinity", result="refused",
+                  reason=err.strerror or str(err))
+
+
+def freeze_gc(cfg: VehicleConfig) -> None:
+    """Move everything allocated at start-up out of the collector's reach."""
+    if cfg.gc_freeze:
+        gc.collect()
+        gc.freeze()
+        event(logging.INFO, "realtime", setting="gc_freeze", frozen=gc.get_freeze_count(),
+              result="granted")

@@ -1,0 +1,241 @@
+"""The asyncio shell around ``daemon_tick``: sample, step, publish, keep the rate.
+
+Frames arrive through ``can.Notifier`` on the running loop (``add_reader`` on the bus's file
+descriptor). The tick is a timerfd on the same loop.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import logging
+import signal
+import time
+from collections.abc import Callable
+
+import can
+
+from cacc.config import VehicleConfig
+from cacc.contract import AccelSetpoint, CaccStatus, Codec, TickStats, V2vState
+from cacc.control import Controller, initial_state
+
+from . import sdnotify
+from .inputs import Inputs
+from .logs import event
+from .modes import Mode
+from .stats import Summary
+from .stats import TickStats as Stats
+from .step import Context, DaemonState, Sample, TickOutput, daemon_tick, make_context, unsend
+from .ticker import TimerFd, next_boundary
+
+OVERRUN_SATURATION = 65535  # OverrunCount is 16 bits
+STATS_REFRESH = 100  # ticks between percentile refreshes for the status frame
+
+
+class Service:
+    def __init__(self, cfg: VehicleConfig, ctrl: Controller, bus: can.BusABC,
+                 codec: Codec | None = None, notifier: sdnotify.Notifier | None = None,
+                 clock: Callable[[], float] = time.monotonic) -> None:
+        self.cfg = cfg
+        self.bus = bus
+        self.codec = codec or Codec()
+        self.ctx: Context = make_context(cfg, ctrl)
+        self.state = DaemonState(ctrl=initial_state(ctrl))
+        self.inputs = Inputs(cfg, self.codec, self.state.ctrl.pred)
+        self.sd = notifier or sdnotify.Notifier()
+        self.clock = clock
+        self.stats = Stats()
+        self.summary: Summary = self.stats.summary()
+        self.k = -1  # index of the newest deadline passed
+        self.timer: TimerFd | None = None
+        self.ready = False
+        self.sent = 0
+        self.send_failures = 0
+        self._failing = 0  # failures in the current burst
+        self._counters = {name: 0 for name in
+                          ("ACC_SETPOINT", "V2V_OUT", "CACC_STATUS", "CACC_TICK_STATS")}
+        self._stop = asyncio.Event()
+        self._listener_errors = 0
+        self._stats_ticks = max(1, round(self.codec.cycle_time("CACC_TICK_STATS") / cfg.ts))
+        self._watchdog_ticks = (max(1, int(self.sd.watchdog_interval / 2 / cfg.ts))
+                                if self.sd.watchdog_interval else 0)
+        self.last_output: TickOutput | None = None
+
+    # -- receive -----------------------------------------------------------------------------
+
+    def on_message(self, msg: can.Message) -> None:
+        """Notifier listener. An exception here would vanish inside the loop: keep it."""
+        try:
+            self.inputs.on_message(msg, self.clock())
+        except Exception as err:
+            self._listener_errors += 1
+            if self._listener_errors == 1:
+                event(logging.ERROR, "listener_error", error=repr(err))
+
+    # -- the tick ----------------------------------------------------------------------------
+
+    def sample(self, missed: int) -> Sample:
+        now = self.clock()
+        inp = self.inputs
+        ego = inp.radar.problem(now) or inp.wheel.problem(now) or inp.imu.problem(now)
+        v2v_problem = inp.v2v.problem(now)
+        internal = f"listener errors: {self._listener_errors}" if self._listener_errors else None
+        return Sample(
+            tick=self.k, missed=missed,
+            radar=inp.radar.value if inp.radar.fresh(now) else None,
+            wheel=inp.wheel.value if inp.wheel.fresh(now) else None,
+            imu=inp.imu.value if inp.imu.fresh(now) else None,
+            v2v=inp.v2v.value if inp.v2v.fresh(now) else None,
+            v2v_index=inp.align.current(self.k) if inp.v2v.fresh(now) else None,
+            hmi=inp.hmi.value if inp.hmi.fresh(now) else None,
+            ego_problem=ego, v2v_problem=v2v_problem, internal_fault=internal,
+        )
+
+    def on_timer(self) -> None:
+        assert self.timer is not None
+        passed = self.timer.read()
+        if passed == 0:
+            return
+        woke = self.clock()
+        self.k += passed
+        lateness = woke - (self.timer.start + self.k * self.cfg.ts)
+        missed = passed - 1
+        self.inputs.tick = self.k + 1  # frames from now on are sampled at the next tick
+        self.tick(missed)
+        self.stats.record(lateness, self.clock() - woke, missed)
+        if missed:
+            event(logging.WARNING, "overrun", tick=self.k, missed=missed,
+                  lateness_ms=lateness * 1000)
+
+    def tick(self, missed: int) -> TickOutput:
+        before = self.state.mode
+        previous = self.state.ctrl.command
+        _, out = daemon_tick(self.ctx, self.state, self.sample(missed))
+        if out.reason:
+            event(logging.INFO if out.mode is not Mode.SAFE_STOP else logging.WARNING,
+                  "mode", tick=self.k, previous=before.name, mode=out.mode.name,
+                  reason=out.reason)
+            self.sd.notify(f"STATUS=mode={out.mode.name} ({out.reason})")
+        ok = self.publish(out)
+        if not ok and out.engaged:
+            unsend(self.state, previous)
+        if ok and not self.ready:
+            self.ready = True
+            self.sd.notify("READY=1", f"STATUS=mode={out.mode.name}")
+            event(logging.INFO, "ready", tick=self.k, mode=out.mode.name)
+        if self._watchdog_ticks and self.k % self._watchdog_ticks == 0:
+            self.sd.notify("WATCHDOG=1")
+        if self.k % STATS_REFRESH == 0:
+            self.summary = self.stats.summary()
+        if self.k > 0 and self.k % self.cfg.summary_period_ticks == 0:
+            self.log_summary()
+        self.last_output = out
+        return out
+
+    # -- send --------------------------------------------------------------------------------
+
+    def _send(self, name: str, value: object) -> bool:
+        counter = self._counters[name]
+        msg = can.Message(arbitration_id=self.codec.frame_id(name), is_extended_id=False,
+                          data=self.codec.encode(name, value, counter))
+        try:
+            self.bus.send(msg, timeout=0)
+        except (can.CanError, OSError) as err:
+            self.send_failures += 1
+            self._failing += 1
+            if self._failing == 1:
+                event(logging.ERROR, "send_failed", frame=name, error=str(err))
+            return False
+        self._counters[name] = counter + 1
+        self.sent += 1
+        if self._failing:
+            event(logging.INFO, "send_recovered", failures=self._failing)
+            self._failing = 0
+        return True
+
+    def publish(self, out: TickOutput) -> bool:
+        ok = self._send("ACC_SETPOINT", AccelSetpoint(int(out.mode), out.engaged, out.takeover,
+                                                      out.command))
+        # a human-driven vehicle's best known "input" is its own acceleration
+        u = out.command if out.engaged and ok else out.accel
+        self._send("V2V_OUT", V2vState(self.k % 256, max(out.speed, 0.0), out.accel, u))
+        s, f = self.summary, out.faults
+        self._send("CACC_STATUS", CaccStatus(
+            mode=int(out.mode), takeover_request=out.takeover, fault_radar=f.radar,
+            fault_wheel_speed=f.wheel_speed, fault_imu=f.imu, fault_v2v_stale=f.v2v_stale,
+            fault_v2v_implausible=f.v2v_implausible, fault_hmi=f.hmi,
+            fault_deadline=self.stats.overruns > 0, fault_send=self._failing > 0,
+            fault_internal=f.internal, wake_lateness_p99=s.lateness_p99 * 1000,
+            compute_p99=s.compute_p99 * 1000,
+            overrun_count=min(self.stats.overruns, OVERRUN_SATURATION)))
+        if self.k % self._stats_ticks == 0:
+            self._send("CACC_TICK_STATS", TickStats(
+                s.lateness_p50 * 1000, s.lateness_p99 * 1000, s.lateness_max * 1000,
+                s.compute_max * 1000))
+        return ok
+
+    def log_summary(self) -> None:
+        now = self.clock()
+        s = self.stats.summary()
+        fields: dict[str, object] = {"tick": self.k, "mode": self.state.mode.name}
+        for ch in self.inputs.channels:
+            key = ch.name.replace(" ", "_").lower()
+            fields[f"{key}_age_ms"] = round(ch.age(now) * 1000, 1) if ch.value else "never"
+            bad = sum(v for k, v in ch.counts.items() if k not in ("frames",))
+            if bad:
+                fields[f"{key}_bad"] = bad
+        fields.update(late_p50_ms=s.lateness_p50 * 1000, late_p99_ms=s.lateness_p99 * 1000,
+                      late_max_ms=s.lateness_max * 1000, compute_p99_ms=s.compute_p99 * 1000,
+                      overruns=s.overruns, sent=self.sent, send_failures=self.send_failures,
+                      v2v_filled=self.state.ctrl.pred.filled_count)
+        event(logging.INFO, "summary", **fields)
+
+    # -- lifecycle ---------------------------------------------------------------------------
+
+    def stop(self, why: str = "requested") -> None:
+        if not self._stop.is_set():
+            event(logging.INFO, "stopping", reason=why)
+            self._stop.set()
+
+    async def run(self, max_ticks: int | None = None) -> None:
+        loop = asyncio.get_running_loop()
+        for sig in (signal.SIGTERM, signal.SIGINT):
+            # outside the main thread (in-process tests) the caller drives stop()
+            with contextlib.suppress(ValueError, RuntimeError):
+                loop.add_signal_handler(sig, self.stop, signal.Signals(sig).name)
+        notifier = can.Notifier(self.bus, [self.on_message], loop=loop)
+        self.timer = TimerFd()
+        self.timer.arm(next_boundary(self.cfg.ts, self.clock()) + self.cfg.ts, self.cfg.ts)
+        if max_ticks is not None:
+            base = self.on_timer
+
+            def limited() -> None:
+                base()
+                if self.k + 1 >= max_ticks:
+                    self.stop("max ticks")
+
+            loop.add_reader(self.timer.fileno(), limited)
+        else:
+            loop.add_reader(self.timer.fileno(), self.on_timer)
+        event(logging.INFO, "running", vehicle=self.cfg.vehicle_id, ts=self.cfg.ts,
+              channel=getattr(self.bus, "channel_info", "?"))
+        try:
+            await self._stop.wait()
+        finally:
+            loop.remove_reader(self.timer.fileno())
+            self.timer.close()
+            self.sd.notify("STOPPING=1")
+            self.shutdown_frames()
+            notifier.stop(timeout=0.2)
+            self.log_summary()
+
+    def shutdown_frames(self) -> None:
+        """The last word on the bus: disengaged, zero command."""
+        self.state.mode = Mode.OFF
+        self._send("ACC_SETPOINT", AccelSetpoint(int(Mode.OFF), False, False, 0.0))
+        self._failing = 0
+        faults = dict.fromkeys((f for f in CaccStatus.__dataclass_fields__
+                                if f.startswith("fault_")), False)
+        self._send("CACC_STATUS", CaccStatus(
+            mode=int(Mode.OFF), takeover_request=False, **faults, wake_lateness_p99=0.0,
+            compute_p99=0.0, overrun_count=min(self.stats.overruns, OVERRUN_SATURATION)))

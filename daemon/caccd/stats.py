@@ -1,0 +1,60 @@
+"""Deadline statistics of the tick loop: wake lateness, compute time, missed ticks."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+WINDOW = 1000  # ticks kept for the percentiles (10 s at 100 Hz)
+
+
+@dataclass(frozen=True)
+class Summary:
+    lateness_p50: float  # s
+    lateness_p99: float
+    lateness_p999: float
+    lateness_max: float
+    compute_p50: float
+    compute_p99: float
+    compute_max: float
+    ticks: int
+    overruns: int  # ticks missed since start
+
+    def as_ms(self) -> dict[str, float]:
+        return {k: v * 1000.0 for k, v in self.__dict__.items() if isinstance(v, float)}
+
+
+class TickStats:
+    """A fixed ring of the last WINDOW ticks; no allocation per tick."""
+
+    def __init__(self, window: int = WINDOW) -> None:
+        self._late = np.zeros(window)
+        self._comp = np.zeros(window)
+        self._n = 0
+        self.overruns = 0
+        self.max_lateness = 0.0  # since start
+        self.max_compute = 0.0
+
+    def record(self, lateness: float, compute: float, missed: int) -> None:
+        i = self._n % self._late.size
+        self._late[i] = lateness
+        self._comp[i] = compute
+        self._n += 1
+        self.overruns += missed
+        self.max_lateness = max(self.max_lateness, lateness)
+        self.max_compute = max(self.max_compute, compute)
+
+    @property
+    def ticks(self) -> int:
+        return self._n
+
+    def summary(self) -> Summary:
+        n = min(self._n, self._late.size)
+        if n == 0:
+            return Summary(0, 0, 0, 0, 0, 0, 0, 0, self.overruns)
+        late, comp = self._late[:n], self._comp[:n]
+        p = np.percentile(late, [50, 99, 99.9])
+        c = np.percentile(comp, [50, 99])
+        return Summary(float(p[0]), float(p[1]), float(p[2]), float(late.max()), float(c[0]),
+                       float(c[1]), float(comp.max()), self._n, self.overruns)

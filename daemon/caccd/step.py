@@ -1,0 +1,195 @@
+"""The daemon's tick as a pure function: ``daemon_tick(ctx, state, sample) -> (state, out)``.
+
+No I/O, no clock: the asyncio shell samples the inputs into a ``Sample``, calls this, and
+publishes the result. Order inside a tick follows sample -> conditions -> transition ->
+control.
+
+Rules that keep the predictor's history true to what the actuator held:
+
+* a missed slot (the loop woke after the next deadline) is recorded as the previous command,
+  because the drive-by-wire kept applying it;
+* on engaging, the history is reset to the measured acceleration: while disengaged the driver,
+  not our setpoint, drove the actuator, and this makes the first command bumpless;
+* a setpoint that failed to send is taken back (``unsend``) and the previous command recorded.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from cacc.config import VehicleConfig
+from cacc.contract import DriverHmi, ImuAccel, RadarTarget, V2vState, WheelSpeed
+from cacc.control import (
+    CommandRing,
+    Controller,
+    ControllerState,
+    Envelope,
+    Law,
+    StepInputs,
+    control_step,
+)
+
+from .modes import Conditions, Mode, transition
+
+GAS_OVERRIDE = 5.0  # %, pedal travel that counts as the driver taking over
+STANDSTILL = 0.05  # m/s
+
+
+@dataclass(frozen=True)
+class Context:
+    cfg: VehicleConfig
+    ctrl: Controller
+    transition_env: Envelope  # jerk-limited CACC <-> ACC changes
+    safe_stop_env: Envelope
+
+
+def make_context(cfg: VehicleConfig, ctrl: Controller) -> Context:
+    lim = cfg.limits
+    return Context(
+        cfg=cfg, ctrl=ctrl,
+        transition_env=Envelope(lim.accel_min, lim.accel_max, lim.transition_jerk * cfg.ts),
+        safe_stop_env=Envelope(lim.accel_min, lim.accel_max, lim.safe_stop_jerk * cfg.ts),
+    )
+
+
+@dataclass(frozen=True, slots=True)
+class Sample:
+    """The freshest valid value of every input at this tick; None where there is none."""
+
+    tick: int
+    missed: int  # slots skipped since the previous tick
+    radar: RadarTarget | None
+    wheel: WheelSpeed | None
+    imu: ImuAccel | None
+    v2v: V2vState | None
+    v2v_index: int | None  # predecessor tick number current at this tick
+    hmi: DriverHmi | None
+    ego_problem: str | None = None  # why radar/wheel/IMU is unusable, if it is
+    v2v_problem: str | None = None
+    internal_fault: str | None = None
+
+
+@dataclass
+class Faults:
+    radar: bool = False
+    wheel_speed: bool = False
+    imu: bool = False
+    v2v_stale: bool = False
+    v2v_implausible: bool = False
+    hmi: bool = False
+    internal: bool = False
+
+
+@dataclass(frozen=True, slots=True)
+class TickOutput:
+    mode: Mode
+    command: float  # m/s^2, what the setpoint frame carries
+    engaged: bool
+    takeover: bool
+    reason: str | None  # why the mode changed at this tick, if it did
+    law: Law | None
+    faults: Faults
+    speed: float  # m/s, for the V2V frame
+    accel: float  # m/s^2
+
+
+@dataclass
+class DaemonState:
+    ctrl: ControllerState
+    mode: Mode = Mode.OFF
+    v2v_good_ticks: int = 0
+    engage_level: bool = False
+    blending: bool = False  # a jerk-limited CACC <-> ACC change is under way
+    last_good_tick: int = -1
+
+
+def conditions(ctx: Context, st: DaemonState, s: Sample) -> tuple[Conditions, Faults, str | None]:
+    faults = Faults(radar=s.radar is None, wheel_speed=s.wheel is None, imu=s.imu is None,
+                    hmi=s.hmi is None, internal=s.internal_fault is not None)
+    ego = s.ego_problem
+    if ego is None and s.radar is not None and not s.radar.target_valid:
+        ego, faults.radar = "radar has no target", True
+    if ego is None and (s.radar is None or s.wheel is None or s.imu is None):
+        ego = "own sensor lost"
+    v2v = s.v2v_problem
+    if v2v is None and (s.v2v is None or s.v2v_index is None):
+        v2v = "V2V lost"
+    faults.v2v_stale = v2v is not None
+    if v2v is None and s.radar is not None and s.wheel is not None and s.v2v is not None:
+        radar_speed = s.wheel.rear_axle_speed * ctx.cfg.wheel_radius + s.radar.rel_speed
+        if abs(s.v2v.speed - radar_speed) > ctx.cfg.speed_tolerance:
+            v2v = (f"V2V implausible (V2V {s.v2v.speed:.2f} m/s, "
+                   f"radar {radar_speed:.2f} m/s)")
+            faults.v2v_implausible = True
+    hmi = s.hmi
+    level = bool(hmi and hmi.engage_request)
+    cond = Conditions(
+        ego_problem=ego, v2v_problem=v2v, hmi_ok=hmi is not None,
+        brake=bool(hmi and hmi.brake_pedal), gas_override=bool(hmi and
+                                                                hmi.gas_pedal > GAS_OVERRIDE),
+        engage=level and not st.engage_level, disengage=bool(hmi and hmi.disengage_request),
+        internal_fault=s.internal_fault, v2v_good_ticks=st.v2v_good_ticks + (v2v is None),
+        return_ticks=ctx.cfg.return_delay_ticks,
+    )
+    return cond, faults, v2v
+
+
+def daemon_tick(ctx: Context, st: DaemonState, s: Sample) -> tuple[DaemonState, TickOutput]:
+    for _ in range(s.missed):
+        st.ctrl.hold_slot()
+    cond, faults, v2v_problem = conditions(ctx, st, s)
+    st.engage_level = bool(s.hmi and s.hmi.engage_request)
+    st.v2v_good_ticks = cond.v2v_good_ticks if v2v_problem is None else 0
+    before = st.mode
+    mode, reason = transition(before, cond)
+    speed = s.wheel.rear_axle_speed * ctx.cfg.wheel_radius if s.wheel else 0.0
+    accel = s.imu.long_accel if s.imu else 0.0
+    if mode.engaged and not before.engaged:
+        _bumpless(st.ctrl, accel)
+    if {before, mode} == {Mode.CACC, Mode.ACC_FALLBACK}:
+        st.blending = True
+    st.mode = mode
+
+    law: Law | None = None
+    if mode in (Mode.CACC, Mode.ACC_FALLBACK):
+        assert s.radar is not None
+        law = Law.PREDICTOR if mode is Mode.CACC else Law.ACC
+        use_v2v = law is Law.PREDICTOR and s.v2v is not None and s.v2v_index is not None
+        pred_speed = s.v2v.speed if use_v2v and s.v2v else speed + s.radar.rel_speed
+        x = StepInputs(
+            spacing=s.radar.spacing, speed=speed, pred_speed=pred_speed, accel=accel,
+            pred_accel=s.v2v.accel if use_v2v and s.v2v else 0.0,
+            pred_index=s.v2v_index if use_v2v and s.v2v_index is not None else 0, law=law,
+            envelope=ctx.transition_env if st.blending else None,
+        )
+        previous = st.ctrl.command
+        _, command = control_step(ctx.ctrl, st.ctrl, x)
+        if st.blending and abs(command - previous) < ctx.transition_env.max_step * 0.5:
+            st.blending = False
+    elif mode is Mode.SAFE_STOP:
+        law = Law.HOLD
+        target = ctx.cfg.limits.safe_stop_decel
+        _, command = control_step(ctx.ctrl, st.ctrl, StepInputs(
+            0.0, speed, 0.0, accel, 0.0, 0, Law.HOLD, target, ctx.safe_stop_env))
+    else:
+        command = 0.0
+        st.blending = False
+    if not math.isfinite(command):  # control_step guarantees this; a last line of defence
+        command = st.ctrl.command = 0.0
+    st.last_good_tick = s.tick
+    return st, TickOutput(mode=mode, command=command, engaged=mode.engaged,
+                          takeover=mode is Mode.SAFE_STOP, reason=reason, law=law,
+                          faults=faults, speed=speed, accel=accel)
+
+
+def unsend(st: DaemonState, previous: float) -> None:
+    """The setpoint did not reach the bus: the actuator still holds ``previous``."""
+    st.ctrl.ego.replace_newest(previous)
+    st.ctrl.command = previous
+
+
+def _bumpless(ctrl: ControllerState, accel: float) -> None:
+    n = ctrl.ego.size
+    ctrl.ego = CommandRing(n, initial=accel)
+    ctrl.command = accel

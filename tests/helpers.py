@@ -1,0 +1,52 @@
+"""Frames a test sends as the vehicle's sensors, HMI and V2V radio would."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import can
+
+from cacc.config import VehicleConfig
+from cacc.contract import Codec, DriverHmi, ImuAccel, RadarTarget, V2vState, WheelSpeed
+
+
+@dataclass
+class SensorScript:
+    """Encodes one cycle of every input with running alive counters."""
+
+    cfg: VehicleConfig
+    codec: Codec = field(default_factory=Codec)
+    spacing: float = 20.0
+    speed: float = 10.0
+    accel: float = 0.0
+    pred_speed: float = 10.0
+    pred_accel: float = 0.0
+    pred_input: float = 0.0
+    engage: bool = False
+    disengage: bool = False
+    brake: bool = False
+    gas: float = 0.0
+    seq: int = 0
+    counters: dict[str, int] = field(default_factory=dict)
+
+    def _frame(self, name: str, value: object) -> can.Message:
+        n = self.counters.get(name, 0)
+        self.counters[name] = n + 1
+        return can.Message(arbitration_id=self.codec.frame_id(name), is_extended_id=False,
+                           data=self.codec.encode(name, value, n))
+
+    def cycle(self, v2v: bool = True, hmi: bool = True) -> list[can.Message]:
+        out = [
+            self._frame("RADAR_TARGET", RadarTarget(True, self.spacing,
+                                                    self.pred_speed - self.speed)),
+            self._frame("WHEEL_SPEED", WheelSpeed(self.speed / self.cfg.wheel_radius)),
+            self._frame("IMU_ACCEL", ImuAccel(self.accel)),
+        ]
+        if v2v:
+            out.append(self._frame("V2V_IN", V2vState(self.seq % 256, self.pred_speed,
+                                                      self.pred_accel, self.pred_input)))
+        self.seq += 1
+        if hmi:
+            out.append(self._frame("DRIVER_HMI", DriverHmi(self.engage, self.disengage,
+                                                           self.brake, self.gas)))
+        return out
