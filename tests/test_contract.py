@@ -14,6 +14,7 @@ from hypothesis import strategies as st
 from cacc.contract import (
     FRAME_TYPES,
     AccelSetpoint,
+    CaccStatus,
     Codec,
     RadarTarget,
     V2vState,
@@ -164,3 +165,17 @@ def test_out_of_range_raw_value_is_rejected():
 def test_arbitrary_bytes_never_escape_as_other_exceptions(frame_id, data):
     with contextlib.suppress(FrameError):
         CODEC.decode(frame_id, data)
+
+
+@settings(max_examples=300)
+@given(kind=st.sampled_from(["ACC_SETPOINT", "V2V_OUT", "CACC_STATUS", "RADAR_TARGET"]),
+       x=st.floats(-1e5, 1e5), flag=st.booleans(), n=st.integers(0, 2**16),
+       counter=st.integers(0, 100))
+def test_clamped_payload_equals_strict_encoding(kind, x, flag, n, counter):
+    value = {
+        "ACC_SETPOINT": AccelSetpoint(n % 8, flag, not flag, x),
+        "V2V_OUT": V2vState(n % 256, x, x, -x),
+        "CACC_STATUS": CaccStatus(n % 8, flag, *([flag] * 9), x, -x, n),
+        "RADAR_TARGET": RadarTarget(flag, x, x),
+    }[kind]
+    assert CODEC.encode(kind, value, counter) == CODEC.encode_strict(kind, value, counter)

@@ -145,8 +145,8 @@ class Received:
 class _Spec:
     """What the codec needs of one message, read once from the DBC."""
 
-    __slots__ = ("data_id", "fields", "frame_id", "kind", "length", "message", "name", "ranges",
-                 "signals")
+    __slots__ = ("data_id", "decoding", "encoding", "fields", "frame_id", "kind", "length",
+                 "message", "name", "ranges", "signals")
 
     def __init__(self, message: Message, kind: type) -> None:
         self.message = message
@@ -171,6 +171,14 @@ class _Spec:
             for s in message.signals
             if s.minimum is not None and s.maximum is not None
         }
+        inf = math.inf
+        self.encoding = [(f, sig, *self.ranges.get(sig, (-inf, inf)))
+                         for f, sig, _b, _i in self.fields]
+        # a raw value is a whole number of steps: allow rounding at the range ends
+        self.decoding = [(f, sig, b, i, lo - 1e-9 * max(1.0, abs(lo)),
+                          hi + 1e-9 * max(1.0, abs(hi)))
+                         for (f, sig, b, i), (_f, _s, lo, hi) in zip(self.fields, self.encoding,
+                                                                     strict=True)]
         if self.data_id is not None and not {CRC_SIGNAL, COUNTER_SIGNAL} <= set(self.signals):
             raise ContractError(f"{message.name}: E2E-protected but lacks CRC/Counter signals")
 
@@ -220,20 +228,33 @@ class Codec:
     # -- encode -----------------------------------------------------------------------------------
 
     def encode(self, name: str, value: Any, counter: int = 0) -> bytes:
-        """Payload of ``value`` as message ``name``; values are clamped to their DBC range."""
+        """Payload of ``value`` as message ``name``; values are clamped to their DBC range.
+
+        Clamping to the range is exactly what cantools' strict mode checks, so the encode
+        itself runs non-strict (strict costs two thirds of an encode); a property test
+        shows the payloads equal strict encoding.
+        """
         spec = self._by_name[name]
-        if not isinstance(value, spec.kind):
+        if type(value) is not spec.kind:
             raise TypeError(f"{name} encodes {spec.kind.__name__}, not {type(value).__name__}")
         signals: dict[str, float] = {}
-        for field, sig, _is_bool, _is_int in spec.fields:
+        for field, sig, lo, hi in spec.encoding:
             raw = float(getattr(value, field))
             if not math.isfinite(raw):
                 raise FrameError(f"{name}.{sig}: value {raw} is not finite", "nonfinite")
-            lo, hi = spec.ranges.get(sig, (-math.inf, math.inf))
-            signals[sig] = min(max(raw, lo), hi)
+            signals[sig] = lo if raw < lo else hi if raw > hi else raw
         if spec.data_id is not None:
             signals[CRC_SIGNAL] = 0
             signals[COUNTER_SIGNAL] = counter % COUNTER_MODULO
+        data = bytearray(spec.message.encode(signals, strict=False, padding=False))
+        if spec.data_id is not None:
+            e2e_p01_protect(data, spec.data_id, increment_counter=False)
+        return bytes(data)
+
+    def encode_strict(self, name: str, value: Any, counter: int = 0) -> bytes:
+        """The same payload through cantools' strict encode (for tests and audits)."""
+        spec = self._by_name[name]
+        signals = spec.message.decode(self.encode(name, value, counter), decode_choices=False)
         data = bytearray(spec.message.encode(signals, strict=True, padding=False))
         if spec.data_id is not None:
             e2e_p01_protect(data, spec.data_id, increment_counter=False)
@@ -263,11 +284,9 @@ class Codec:
                 raise FrameError(f"{spec.name}: CRC mismatch", "crc")
         decoded: Any = spec.message.decode(bytes(data), decode_choices=False, scaling=True)
         kwargs: dict[str, Any] = {}
-        for field, sig, is_bool, is_int in spec.fields:
-            raw = float(decoded[sig])
-            lo, hi = spec.ranges.get(sig, (-math.inf, math.inf))
-            # a raw value is an integer step; allow half a step of rounding at the range ends
-            if not lo - 1e-9 * max(1.0, abs(lo)) <= raw <= hi + 1e-9 * max(1.0, abs(hi)):
-                raise FrameError(f"{spec.name}.{sig}: {raw} outside [{lo}, {hi}]", "range")
-            kwargs[field] = bool(raw) if is_bool else int(raw) if is_int else raw
+        for field, sig, is_bool, is_int, lo, hi in spec.decoding:
+            raw = decoded[sig]
+            if raw < lo or raw > hi:
+                raise FrameError(f"{spec.name}.{sig}: {raw} outside the DBC range", "range")
+            kwargs[field] = bool(raw) if is_bool else int(raw) if is_int else float(raw)
         return Received(spec.name, spec.kind(**kwargs), counter)

@@ -1,0 +1,200 @@
+"""Tick wake-up: the daemon's timerfd against a plain asyncio.sleep loop, in the same run.
+
+    python bench/tick.py [--seconds 20] [--json FILE]
+
+For each mechanism, idle and with two CPU-bound processes, with and without SCHED_FIFO
+(where permitted), a child process ticks at 100 Hz against absolute deadlines and records
+wake lateness, missed ticks and, for the timerfd, the compute time of the daemon's real tick
+(inputs decoded, mode logic, control, encode, send on a virtual bus).
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import json
+import multiprocessing as mp
+import os
+import platform
+import time
+import uuid
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+TS = 0.01  # s, 100 Hz
+FIFO_PRIORITY = 50
+CYCLES_AHEAD = 3000  # the counters wrap at 15 and 256, so the cycles repeat cleanly
+
+
+def _burn(stop_at: float) -> None:
+    x = 0
+    while time.monotonic() < stop_at:
+        x += 1
+
+
+def _daemon_tick() -> Callable[[int], None]:
+    """A Service on a virtual bus, fed one cycle of inputs per tick, engaged in CACC."""
+    import can
+
+    from cacc.config import load_config
+    from cacc.contract import Codec
+    from cacc.control import build_controller
+    from cacc.scenario import scenario_dir
+    from caccd.service import Service
+
+    cfg = load_config(scenario_dir().parent / "vehicle2.yaml")  # the longest delays
+    ch = f"bench-{uuid.uuid4().hex}"
+    bus = can.Bus(interface="virtual", channel=ch)
+    sink = can.Bus(interface="virtual", channel=ch)  # keeps the frames; drained each tick
+    codec = Codec()
+    svc = Service(cfg, build_controller(cfg), bus, codec)
+    import sys
+
+    sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
+    from tests.helpers import SensorScript
+
+    script = SensorScript(cfg, codec, spacing=21.0)
+    # the sensors' frames are built ahead: only the daemon's work is timed
+    cycles = []
+    for k in range(CYCLES_AHEAD):
+        script.engage = k > 5
+        cycles.append(script.cycle())
+
+    def step(k: int) -> None:
+        for m in cycles[k % CYCLES_AHEAD]:
+            svc.on_message(m)
+        svc.k = k
+        svc.inputs.tick = k + 1
+        svc.tick(0)
+        while sink.recv(0) is not None:
+            pass
+
+    return step
+
+
+def _measure(mechanism: str, fifo: bool, seconds: float, q: Any) -> None:
+    granted = False
+    if fifo:
+        try:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(FIFO_PRIORITY))
+            granted = True
+        except OSError:
+            q.put({"mechanism": mechanism, "fifo": "refused"})
+            return
+    step = _daemon_tick() if mechanism == "timerfd" else None
+    n = int(seconds / TS)
+    late = np.empty(n)
+    comp = np.empty(n)
+    missed = 0
+
+    async def run_timerfd() -> None:
+        nonlocal missed
+        from caccd.ticker import TimerFd, next_boundary
+
+        loop = asyncio.get_running_loop()
+        t = TimerFd()
+        t.arm(next_boundary(TS) + TS, TS)
+        done = asyncio.Event()
+        state = {"i": 0, "k": -1}
+
+        def on_tick() -> None:
+            nonlocal missed
+            passed = t.read()
+            if not passed:
+                return
+            woke = time.monotonic()
+            state["k"] += passed
+            missed += passed - 1
+            i = state["i"]
+            late[i] = woke - (t.start + state["k"] * TS)
+            assert step is not None
+            step(state["k"])
+            comp[i] = time.monotonic() - woke
+            state["i"] = i + 1
+            if state["i"] >= n:
+                done.set()
+
+        loop.add_reader(t.fileno(), on_tick)
+        await done.wait()
+        loop.remove_reader(t.fileno())
+        t.close()
+
+    async def run_sleep() -> None:
+        nonlocal missed
+        start = time.monotonic() + TS
+        k = 0
+        for i in range(n):
+            deadline = start + k * TS
+            await asyncio.sleep(max(0.0, deadline - time.monotonic()))
+            woke = time.monotonic()
+            late[i] = woke - deadline
+            comp[i] = 0.0
+            behind = int((woke - start) / TS) - k
+            missed += max(0, behind)
+            k += 1 + max(0, behind)
+
+    asyncio.run(run_timerfd() if mechanism == "timerfd" else run_sleep())
+    p = np.percentile(late, [50, 99, 99.9]) * 1000
+    res = {"mechanism": mechanism, "fifo": granted, "ticks": n, "missed": missed,
+           "late_p50_ms": p[0], "late_p99_ms": p[1], "late_p999_ms": p[2],
+           "late_max_ms": late.max() * 1000}
+    if mechanism == "timerfd":
+        c = np.percentile(comp, [50, 99]) * 1e6
+        res.update(compute_p50_us=c[0], compute_p99_us=c[1], compute_max_us=comp.max() * 1e6)
+    q.put(res)
+
+
+def run_case(mechanism: str, load: bool, fifo: bool, seconds: float) -> dict[str, Any]:
+    ctx = mp.get_context("spawn")
+    burners = []
+    if load:
+        stop_at = time.monotonic() + seconds + 5
+        burners = [ctx.Process(target=_burn, args=(stop_at,)) for _ in range(2)]
+        for b in burners:
+            b.start()
+    q = ctx.Queue()
+    p = ctx.Process(target=_measure, args=(mechanism, fifo, seconds, q))
+    p.start()
+    res = q.get()
+    p.join()
+    for b in burners:
+        b.terminate()
+        b.join()
+    res["load"] = "2 busy" if load else "idle"
+    return res
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--seconds", type=float, default=20.0, help="per case")
+    ap.add_argument("--json", help="also write the results here")
+    ap.add_argument("--no-fifo", action="store_true")
+    args = ap.parse_args()
+    rows = []
+    for fifo in ([False] if args.no_fifo else [False, True]):
+        for load in (False, True):
+            for mech in ("timerfd", "asyncio.sleep"):
+                rows.append(run_case(mech, load, fifo, args.seconds))
+    print(f"machine: {platform.machine()}, {os.cpu_count()} cores, "
+          f"python {platform.python_version()}, {args.seconds:g} s per case at 100 Hz")
+    head = (f"{'mechanism':<14} {'load':<7} {'fifo':<8} {'p50 ms':>7} {'p99 ms':>7} "
+            f"{'p99.9 ms':>8} {'max ms':>7} {'missed':>6} {'tick p50 us':>11} {'p99 us':>7}")
+    print(head)
+    for r in rows:
+        if r.get("fifo") == "refused":
+            print(f"{r['mechanism']:<14} {r['load']:<7} refused")
+            continue
+        tick = (f"{r['compute_p50_us']:>11.0f} {r['compute_p99_us']:>7.0f}"
+                if "compute_p50_us" in r else f"{'':>11} {'':>7}")
+        print(f"{r['mechanism']:<14} {r['load']:<7} {r['fifo']!s:<8} "
+              f"{r['late_p50_ms']:>7.3f} {r['late_p99_ms']:>7.3f} {r['late_p999_ms']:>8.3f} "
+              f"{r['late_max_ms']:>7.3f} {r['missed']:>6} {tick}")
+    if args.json:
+        with open(args.json, "w", encoding="utf-8") as fh:
+            json.dump({"machine": platform.platform(), "rows": rows}, fh, indent=2)
+
+
+if __name__ == "__main__":
+    main()
