@@ -54,6 +54,31 @@ SCHEMA: dict[str, Any] = {
         "engage": Field("float", default=0.5, check=non_negative),  # s
         "brake": Field("float", nullable=True, default=None, check=non_negative),  # s
     },
+    "hil": {  # the bench's emulation; noise and loss off by default, for comparisons
+        "setpoint_timeout": Field("float", default=0.05, check=positive),  # s, DBW freshness
+        "coast_time": Field("float", default=0.5, check=non_negative),  # s, then brake
+        "fallback_decel": Field("float", default=-3.0, check=lambda v: None if v < 0 else
+                                "must be < 0"),  # m/s^2
+        "start_timeout": Field("float", default=20.0, check=positive),  # s, daemons to STANDBY
+        "seed": Field("int", default=0),
+        "v2v_loss": Field("float", default=0.0, check=between(0.0, 1.0)),  # probability
+        "v2v_jitter": Field("float", default=0.0, check=between(0.0, 1.0)),  # s, uniform
+        "noise": {  # 1 sigma, on what the sensors report
+            "spacing": Field("float", default=0.0, check=non_negative),  # m
+            "speed": Field("float", default=0.0, check=non_negative),  # m/s
+            "accel": Field("float", default=0.0, check=non_negative),  # m/s^2
+        },
+        "bias": {
+            "spacing": Field("float", default=0.0),
+            "speed": Field("float", default=0.0),
+            "accel": Field("float", default=0.0),
+        },
+        "quantum": {  # extra quantisation on top of the DBC's resolution, 0: none
+            "spacing": Field("float", default=0.0, check=non_negative),
+            "speed": Field("float", default=0.0, check=non_negative),
+            "accel": Field("float", default=0.0, check=non_negative),
+        },
+    },
 }
 
 FOLLOWER_SCHEMA: dict[str, Any] = {
@@ -79,6 +104,25 @@ class Noise:
     @property
     def enabled(self) -> bool:
         return any(x > 0 for x in (self.spacing, self.speed, self.accel, self.v2v))
+
+
+@dataclass(frozen=True)
+class SensorModel:
+    noise: tuple[float, float, float]  # spacing m, speed m/s, accel m/s^2
+    bias: tuple[float, float, float]
+    quantum: tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class HilSettings:
+    setpoint_timeout: float  # s
+    coast_time: float  # s
+    fallback_decel: float  # m/s^2
+    start_timeout: float  # s
+    seed: int
+    v2v_loss: float
+    v2v_jitter: float  # s
+    sensors: SensorModel
 
 
 @dataclass(frozen=True)
@@ -111,6 +155,7 @@ class Scenario:
     noise: Noise
     engage_tick: int
     brake_tick: int | None
+    hil: HilSettings
 
     @property
     def duration(self) -> float:
@@ -194,6 +239,19 @@ def parse_scenario(doc: Any, path: Path) -> Scenario:
         leader=Leader(leader["tau"], leader_ticks, leader["length"], leader["speed"], commands),
         followers=followers, noise=Noise(**v["noise"]), engage_tick=engage,
         brake_tick=round(brake / ts) if brake is not None else None,
+        hil=_hil(v["hil"]),
+    )
+
+
+def _hil(h: dict[str, Any]) -> HilSettings:
+    def triple(d: dict[str, float]) -> tuple[float, float, float]:
+        return d["spacing"], d["speed"], d["accel"]
+
+    return HilSettings(
+        setpoint_timeout=h["setpoint_timeout"], coast_time=h["coast_time"],
+        fallback_decel=h["fallback_decel"], start_timeout=h["start_timeout"], seed=h["seed"],
+        v2v_loss=h["v2v_loss"], v2v_jitter=h["v2v_jitter"],
+        sensors=SensorModel(triple(h["noise"]), triple(h["bias"]), triple(h["quantum"])),
     )
 
 

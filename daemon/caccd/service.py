@@ -30,6 +30,7 @@ from .ticker import TimerFd, next_boundary
 
 OVERRUN_SATURATION = 65535  # OverrunCount is 16 bits
 STATS_REFRESH = 100  # ticks between percentile refreshes for the status frame
+DRAIN_LIMIT = 256  # frames read before a tick at most: a babbling bus must not starve it
 
 
 class Service:
@@ -44,7 +45,7 @@ class Service:
         self.inputs = Inputs(cfg, self.codec, self.state.ctrl.pred)
         self.sd = notifier or sdnotify.Notifier()
         self.clock = clock
-        self.stats = Stats()
+        self.stats = Stats(window=cfg.summary_period_ticks)  # one summary line per window
         self.summary: Summary = self.stats.summary()
         self.k = -1  # index of the newest deadline passed
         self.timer: TimerFd | None = None
@@ -71,6 +72,22 @@ class Service:
             self._listener_errors += 1
             if self._listener_errors == 1:
                 event(logging.ERROR, "listener_error", error=repr(err))
+
+    def drain(self) -> None:
+        """Read every frame already waiting before the tick samples.
+
+        The Notifier takes one frame per loop iteration, so after any delay the timer and a
+        backlog of frames are ready together; without this the tick would sample stale inputs
+        while fresh ones sit in the socket.
+        """
+        for _ in range(DRAIN_LIMIT):
+            try:
+                msg = self.bus.recv(0)
+            except (can.CanError, OSError):
+                return
+            if msg is None:
+                return
+            self.on_message(msg)
 
     # -- the tick ----------------------------------------------------------------------------
 
@@ -100,6 +117,7 @@ class Service:
         self.k += passed
         lateness = woke - (self.timer.start + self.k * self.cfg.ts)
         missed = passed - 1
+        self.drain()
         self.inputs.tick = self.k + 1  # frames from now on are sampled at the next tick
         self.tick(missed)
         self.stats.record(lateness, self.clock() - woke, missed)
@@ -186,7 +204,8 @@ class Service:
                 fields[f"{key}_bad"] = bad
         fields.update(late_p50_ms=s.lateness_p50 * 1000, late_p99_ms=s.lateness_p99 * 1000,
                       late_max_ms=s.lateness_max * 1000, compute_p99_ms=s.compute_p99 * 1000,
-                      overruns=s.overruns, sent=self.sent, send_failures=self.send_failures,
+                      overruns=s.overruns, longest_stall=s.longest_stall, sent=self.sent,
+                      send_failures=self.send_failures,
                       v2v_filled=self.state.ctrl.pred.filled_count)
         event(logging.INFO, "summary", **fields)
 

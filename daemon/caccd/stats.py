@@ -20,6 +20,7 @@ class Summary:
     compute_max: float
     ticks: int
     overruns: int  # ticks missed since start
+    longest_stall: int  # most ticks missed at one wake-up, since start
 
     def as_ms(self) -> dict[str, float]:
         return {k: v * 1000.0 for k, v in self.__dict__.items() if isinstance(v, float)}
@@ -33,6 +34,7 @@ class TickStats:
         self._comp = np.zeros(window)
         self._n = 0
         self.overruns = 0
+        self.longest_stall = 0
         self.max_lateness = 0.0  # since start
         self.max_compute = 0.0
 
@@ -42,6 +44,7 @@ class TickStats:
         self._comp[i] = compute
         self._n += 1
         self.overruns += missed
+        self.longest_stall = max(self.longest_stall, missed)
         self.max_lateness = max(self.max_lateness, lateness)
         self.max_compute = max(self.max_compute, compute)
 
@@ -52,9 +55,9 @@ class TickStats:
     def summary(self) -> Summary:
         n = min(self._n, self._late.size)
         if n == 0:
-            return Summary(0, 0, 0, 0, 0, 0, 0, 0, self.overruns)
+            return Summary(0, 0, 0, 0, 0, 0, 0, 0, self.overruns, self.longest_stall)
         late, comp = self._late[:n], self._comp[:n]
         p = np.percentile(late, [50, 99, 99.9])
         c = np.percentile(comp, [50, 99])
         return Summary(float(p[0]), float(p[1]), float(p[2]), float(late.max()), float(c[0]),
-                       float(c[1]), float(comp.max()), self._n, self.overruns)
+                       float(c[1]), float(comp.max()), self._n, self.overruns, self.longest_stall)

@@ -7,11 +7,13 @@ import sys
 import traceback
 from collections.abc import Sequence
 
+from cacc_hil import cli_bench, cli_hil
+
 from .. import __version__
 from ..errors import CaccError, ConfigError
 from . import analyze, check_config, simulate
 
-SUBCOMMANDS = [check_config, analyze, simulate]
+SUBCOMMANDS = [check_config, analyze, simulate, cli_hil, cli_bench]
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -1,0 +1,181 @@
+"""``cacc bench``: a whole platoon on the bench, as real processes.
+
+Brings up one channel per follower, records each to a candump log, starts the HIL and one
+``caccd`` per follower, runs the scenario in real time with a progress bar, stops everything
+with SIGTERM and checks that every process exited, then writes the report.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import IO
+
+from cacc.errors import CaccError
+from cacc.scenario import Scenario, load_scenario
+
+from .buses import bring_up
+from .recorder import Recorder
+
+STOP_GRACE = 3.0  # s a process may take to exit after SIGTERM
+MARGIN = 30.0  # s of wall time beyond start timeout + duration before giving up
+
+
+class BenchError(CaccError):
+    """The bench could not run the scenario to its end."""
+
+
+@dataclass
+class Proc:
+    name: str
+    popen: subprocess.Popen[str]
+    log: Path
+    exit_code: int | None = None
+    exit_seconds: float | None = None
+    killed: bool = False
+    output: IO[str] | None = None  # the log file the process writes, closed once it exited
+
+
+@dataclass
+class BenchRun:
+    """A bench run in progress or done; ``daemon(i)`` is follower i's caccd process."""
+
+    scenario: Scenario
+    out: Path
+    interface: str
+    names: list[str]
+    procs: list[Proc] = field(default_factory=list)
+    logs: list[Path] = field(default_factory=list)
+    hil_events: list[str] = field(default_factory=list)
+    wall_seconds: float = 0.0
+    server_exit_codes: list[int | None] = field(default_factory=list)
+
+    def daemon(self, vehicle: int) -> Proc:
+        return self.procs[vehicle - 1]
+
+    @property
+    def all_exited(self) -> bool:
+        return all(p.exit_code is not None and not p.killed for p in self.procs)
+
+
+def _progress(t: float, total: float, stream: IO[str]) -> None:
+    width = 40
+    done = min(1.0, t / total) if total else 1.0
+    bar = "#" * int(done * width)
+    stream.write(f"\r  [{bar:<{width}}] {t:5.1f} / {total:g} s")
+    stream.flush()
+
+
+def _stop(p: Proc) -> None:
+    if p.popen.poll() is None:
+        t0 = time.monotonic()
+        p.popen.send_signal(signal.SIGTERM)
+        try:
+            p.popen.wait(STOP_GRACE)
+        except subprocess.TimeoutExpired:
+            p.popen.kill()
+            p.popen.wait()
+            p.killed = True
+        p.exit_seconds = time.monotonic() - t0
+    p.exit_code = p.popen.returncode
+    if p.output is not None:
+        p.output.close()
+
+
+Action = Callable[["BenchRun"], None]
+
+
+def run_bench(name: str, out: Path, progress: IO[str] | None = sys.stderr,
+              bus: str = "auto", actions: dict[float, Action] | None = None) -> BenchRun:
+    """Run scenario ``name``; ``actions`` maps scenario times to callbacks (fault injection
+    by tests, e.g. killing a daemon), each called once when the HIL reports that time."""
+    sc = load_scenario(name)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "logs").mkdir(exist_ok=True)
+    t_wall = time.monotonic()
+    chans = bring_up(len(sc.followers), bus)
+    run = BenchRun(sc, out, chans.interface, chans.names)
+    env = dict(os.environ, PYTHONUNBUFFERED="1")
+    recorder = Recorder(chans.interface, chans.channels, chans.names, out / "logs")
+    hil: Proc | None = None
+    try:
+        for f, ch, n in zip(sc.followers, chans.channels, chans.names, strict=True):
+            log = out / "logs" / f"caccd-{n}.out"
+            fh = open(log, "w", encoding="utf-8")  # noqa: SIM115 - lives as long as the process
+            daemon = subprocess.Popen(
+                [sys.executable, "-m", "caccd.app", "--config", f.config.source,
+                 "--interface", chans.interface, "--channel", ch],
+                stdout=fh, stderr=subprocess.STDOUT, text=True, env=env)
+            run.procs.append(Proc(f"caccd {n}", daemon, log, output=fh))
+        hil_log = out / "logs" / "hil.out"
+        cmd = [sys.executable, "-m", "cacc.cli.main", "hil", "--scenario", sc.source,
+               "--interface", chans.interface, "--out", str(out)]
+        for ch in chans.channels:
+            cmd += ["--channel", ch]
+        hp = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                              env=env)
+        hil = Proc("hil", hp, hil_log)
+        run.procs.append(hil)
+        _follow_hil(run, hil, sc, progress, dict(actions or {}))
+    finally:
+        for p in run.procs:
+            if p is not hil:
+                _stop(p)
+        if hil is not None:
+            _stop(hil)
+        run.logs = recorder.stop()
+        run.server_exit_codes = chans.close()
+        run.wall_seconds = time.monotonic() - t_wall
+    return run
+
+
+def _follow_hil(run: BenchRun, hil: Proc, sc: Scenario, progress: IO[str] | None,
+                actions: dict[float, Action]) -> None:
+    """Read the HIL's event lines until the scenario is complete; raise if it fails."""
+    assert hil.popen.stdout is not None
+    lines: list[str] = []
+    done = threading.Event()
+
+    def reader() -> None:
+        assert hil.popen.stdout is not None
+        with open(hil.log, "w", encoding="utf-8") as fh:
+            for line in hil.popen.stdout:
+                fh.write(line)
+                lines.append(line.strip())
+                if line.startswith(("event=complete", "event=error")):
+                    done.set()
+        done.set()
+
+    threading.Thread(target=reader, daemon=True).start()
+    deadline = time.monotonic() + sc.hil.start_timeout + sc.duration + MARGIN
+    seen = 0
+    while not done.wait(0.2):
+        for line in lines[seen:]:
+            if line.startswith("event=progress"):
+                t = float(dict(tok.split("=", 1) for tok in line.split() if "=" in tok)["t"])
+                if progress is not None:
+                    _progress(t, sc.duration, progress)
+                for when in sorted(w for w in actions if w <= t):
+                    actions.pop(when)(run)
+            elif line.startswith("event=started") and progress is not None:
+                progress.write(f"  all {len(sc.followers)} daemons in STANDBY: running "
+                               f"{sc.name} for {sc.duration:g} s\n")
+        seen = len(lines)
+        if time.monotonic() > deadline:
+            raise BenchError(f"{sc.name}: the HIL did not finish in time (see {hil.log})")
+        if hil.popen.poll() is not None:
+            break
+    run.hil_events = list(lines)
+    if progress is not None:
+        _progress(sc.duration, sc.duration, progress)
+        progress.write("\n")
+    if not any(x.startswith("event=complete") for x in lines):
+        why = next((x for x in lines if x.startswith("event=error")), "the HIL exited early")
+        raise BenchError(f"{sc.name}: {why} (see {hil.log} and logs/caccd-*.out)")

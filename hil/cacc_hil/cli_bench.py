@@ -1,0 +1,27 @@
+"""``cacc bench --scenario NAME --out DIR``: the HIL bench with one caccd per follower."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+
+def add_subparser(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("bench", help="run a scenario on the HIL bench (real processes)")
+    p.add_argument("--scenario", required=True, help="scenario name or YAML path")
+    p.add_argument("--out", required=True, metavar="DIR")
+    p.add_argument("--bus", choices=("auto", "socketcan", "remote"), default="auto",
+                   help="auto: native vcan channels when present, else python-can-remote")
+    p.set_defaults(func=_do_bench)
+
+
+def _do_bench(args: argparse.Namespace) -> int:
+    from .bench import run_bench
+    from .report import build_report, summary_text
+
+    run = run_bench(args.scenario, Path(args.out), progress=sys.stderr, bus=args.bus)
+    report = build_report(run)
+    print(summary_text(report))
+    print(f"report: {Path(args.out) / 'report.md'}")
+    return 0 if report["all_processes_exited"] else 1

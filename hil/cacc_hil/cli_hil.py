@@ -1,0 +1,34 @@
+"""``cacc hil --scenario FILE --interface remote --channel URL [--channel URL ...]``."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from cacc.errors import BusError
+from cacc.scenario import load_scenario
+
+
+def add_subparser(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("hil", help="emulate a scenario's vehicles on their CAN buses")
+    p.add_argument("--scenario", required=True, help="scenario name or YAML path")
+    p.add_argument("--interface", default="socketcan", help="python-can interface")
+    p.add_argument("--channel", action="append", required=True,
+                   help="one per follower, in order (vehicle 1 first)")
+    p.add_argument("--out", help="write hil.json and hil_trajectories.npz here")
+    p.set_defaults(func=_do_hil)
+
+
+def _do_hil(args: argparse.Namespace) -> int:
+    import can
+
+    from .hil import run_hil
+
+    sc = load_scenario(args.scenario)
+    if len(args.channel) != len(sc.followers):
+        raise BusError(f"{sc.name} has {len(sc.followers)} followers: give as many "
+                       f"--channel (got {len(args.channel)})")
+    try:
+        return run_hil(sc, args.interface, args.channel, Path(args.out) if args.out else None)
+    except (OSError, can.CanError, ValueError) as err:
+        raise BusError(f"cannot open the HIL's buses: {err}") from err

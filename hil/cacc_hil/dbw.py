@@ -1,0 +1,104 @@
+"""The drive-by-wire actuator ECU, as the HIL emulates it for each follower.
+
+It checks every setpoint frame as a real actuator ECU would: CRC, alive counter, freshness.
+While engaged it applies the newest valid setpoint. When setpoints stop arriving, arrive
+corrupted ``bad_limit`` times in a row, or only repeat their counter, it falls back to its
+own safe behaviour: coast (zero command) for ``coast_time``, then brake at ``fallback_decel``
+until standstill. The fallback is latched until the controller sends a valid disengaged
+setpoint, acknowledging it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from enum import Enum
+
+from cacc.contract import COUNTER_MODULO, Codec
+from cacc.errors import FrameError
+
+BAD_LIMIT = 3  # consecutive invalid setpoints that count as a lost controller
+
+
+class DbwState(Enum):
+    DRIVER = "driver"  # not engaged: the driver's command
+    ENGAGED = "engaged"
+    COAST = "fallback coast"
+    BRAKE = "fallback brake"
+
+
+@dataclass
+class DriveByWire:
+    codec: Codec
+    timeout: float  # s
+    coast_time: float  # s
+    fallback_decel: float  # m/s^2
+    state: DbwState = DbwState.DRIVER
+    command: float = 0.0  # newest valid engaged setpoint, m/s^2
+    rx_time: float = float("-inf")
+    counter: int | None = None
+    consecutive_bad: int = 0
+    fallback_since: float = 0.0
+    counts: dict[str, int] = field(default_factory=dict)
+    events: list[tuple[float, str]] = field(default_factory=list)
+
+    def _count(self, key: str) -> None:
+        self.counts[key] = self.counts.get(key, 0) + 1
+
+    def on_setpoint(self, frame_id: int, data: bytes, now: float) -> None:
+        try:
+            rec = self.codec.decode(frame_id, data)
+        except FrameError as err:
+            self._count(err.reason)
+            self.consecutive_bad += 1
+            return
+        self.consecutive_bad = 0
+        self._count("valid")
+        if self.counter is not None and rec.counter == self.counter:
+            self._count("repeated")
+            return  # no new data: not fresh
+        if self.counter is not None and rec.counter is not None:
+            lost = (rec.counter - self.counter) % COUNTER_MODULO - 1
+            if lost > 0:
+                self.counts["lost"] = self.counts.get("lost", 0) + lost
+        self.counter = rec.counter
+        self.rx_time = now
+        sp = rec.value
+        if self.state in (DbwState.COAST, DbwState.BRAKE):
+            if not sp.engaged:
+                self._event(now, "controller acknowledged fallback (disengaged setpoint)")
+                self.state = DbwState.DRIVER
+            return
+        if sp.engaged:
+            if self.state is DbwState.DRIVER:
+                self._event(now, "engaged")
+            self.state = DbwState.ENGAGED
+            self.command = sp.accel_cmd
+        elif self.state is DbwState.ENGAGED:
+            self._event(now, "disengaged by controller")
+            self.state = DbwState.DRIVER
+
+    def output(self, now: float, driver: float, speed: float) -> float:
+        """The command the actuator applies now (before its delay line)."""
+        if self.state is DbwState.ENGAGED:
+            if now - self.rx_time > self.timeout:
+                self._fallback(now, f"setpoint stale ({(now - self.rx_time) * 1000:.0f} ms)")
+            elif self.consecutive_bad >= BAD_LIMIT:
+                self._fallback(now, f"{self.consecutive_bad} invalid setpoints in a row")
+            else:
+                return self.command
+        if self.state is DbwState.COAST:
+            if now - self.fallback_since < self.coast_time:
+                return 0.0
+            self.state = DbwState.BRAKE
+            self._event(now, "fallback: braking")
+        if self.state is DbwState.BRAKE:
+            return self.fallback_decel if speed > 0.0 else 0.0
+        return driver
+
+    def _fallback(self, now: float, why: str) -> None:
+        self.state = DbwState.COAST
+        self.fallback_since = now
+        self._event(now, f"fallback: {why}")
+
+    def _event(self, now: float, text: str) -> None:
+        self.events.append((now, text))

@@ -1,0 +1,207 @@
+"""The bench report: trajectories against the offline simulation, metrics, tick statistics,
+frames per channel and mode changes, as report.json, report.md and PNGs."""
+
+from __future__ import annotations
+
+import json
+import shlex
+from collections import Counter
+from pathlib import Path
+from typing import Any
+
+import can
+import numpy as np
+
+from cacc.cli.simulate import result_metrics
+from cacc.contract import Codec
+from cacc.sim import SimResult, simulate
+
+from .bench import BenchRun
+
+
+def load_bench(run: BenchRun) -> SimResult:
+    d = np.load(run.out / "hil_trajectories.npz")
+    return SimResult(run.scenario, "bench", d["t"], d["x"], d["v"], d["a"], d["u"], d["s"], ())
+
+
+def parse_kv(line: str) -> dict[str, str]:
+    out = {}
+    for tok in shlex.split(line):
+        if "=" in tok:
+            k, v = tok.split("=", 1)
+            out[k] = v
+    return out
+
+
+def daemon_log(path: Path) -> dict[str, Any]:
+    summaries, modes, errors = [], [], []
+    for line in path.read_text(encoding="utf-8", errors="replace").splitlines():
+        kv = parse_kv(line)
+        ev = kv.get("event")
+        if ev == "summary":
+            summaries.append(kv)
+        elif ev == "mode":
+            modes.append({"tick": int(kv["tick"]), "from": kv["previous"], "to": kv["mode"],
+                          "reason": kv.get("reason", "")})
+        elif kv.get("level") in ("ERROR", "CRITICAL"):
+            errors.append(line)
+
+    def col(key: str) -> list[float]:
+        return [float(s[key]) for s in summaries if key in s]
+
+    last = summaries[-1] if summaries else {}
+    return {
+        # each summary line covers its own window of ticks
+        "late_p50_ms": float(np.median(col("late_p50_ms"))) if col("late_p50_ms") else None,
+        "late_p99_ms": max(col("late_p99_ms"), default=None),
+        "late_max_ms": max(col("late_max_ms"), default=None),
+        "compute_p99_ms": max(col("compute_p99_ms"), default=None),
+        "overruns": int(last.get("overruns", 0)) if last else None,
+        "longest_stall": int(last.get("longest_stall", 0)) if last else None,
+        "sent": int(last.get("sent", 0)) if last else None,
+        "send_failures": int(last.get("send_failures", 0)) if last else None,
+        "v2v_filled": int(last.get("v2v_filled", 0)) if last else None,
+        "mode_changes": modes,
+        "errors": errors,
+    }
+
+
+def channel_frames(path: Path, codec: Codec) -> dict[str, int]:
+    counts: Counter[str] = Counter()
+    for msg in can.LogReader(str(path)):
+        counts[codec.name_of(msg.arbitration_id) or hex(msg.arbitration_id)] += 1
+    return dict(sorted(counts.items()))
+
+
+def agreement(bench: SimResult, sim: SimResult) -> list[dict[str, Any]]:
+    rows = []
+    for i in range(1, bench.v.shape[1]):
+        ok = np.isfinite(bench.s[:, i]) & np.isfinite(sim.s[:, i])
+        rows.append({
+            "id": i,
+            "spacing_max_abs_m": float(np.max(np.abs(bench.s[ok, i] - sim.s[ok, i]))),
+            "speed_max_abs_mps": float(np.max(np.abs(bench.v[ok, i] - sim.v[ok, i]))),
+            "accel_max_abs_mps2": float(np.max(np.abs(bench.a[ok, i] - sim.a[ok, i]))),
+        })
+    return rows
+
+
+def build_report(run: BenchRun) -> dict[str, Any]:
+    from cacc import plots
+
+    sc = run.scenario
+    bench = load_bench(run)
+    sim = simulate(sc)
+    hil = json.loads((run.out / "hil.json").read_text())
+    codec = Codec()
+    daemons = {n: daemon_log(run.out / "logs" / f"caccd-{n}.out") for n in run.names}
+    frames = {p.stem: channel_frames(p, codec) for p in run.logs}
+    for i, n in enumerate(run.names):
+        recorded = sum(frames.get(n, {}).values())
+        sent = hil["frames"][i]["sent"] + (daemons[n]["sent"] or 0)  # incl. shutdown frames
+        frames[n]["_recorded"] = recorded
+        frames[n]["_sent_by_hil_and_daemon"] = sent
+        frames[n]["_missing"] = max(0, sent - recorded)
+    png = plots.platoon_figure(bench, run.out / f"{sc.name}_bench.png",
+                               title=f"{sc.name} on the HIL bench (solid) and offline (dashed)",
+                               overlay=sim, overlay_name="offline simulation")
+    report = {
+        "scenario": sc.name,
+        "interface": run.interface,
+        "wall_seconds": round(run.wall_seconds, 2),
+        "metrics": result_metrics(bench),
+        "simulation_metrics": result_metrics(sim),
+        "agreement": agreement(bench, sim),
+        "hil": {"deadline": hil["deadline"], "dbw_events": hil["dbw_events"],
+                "mode_changes": hil["mode_changes"]},
+        "daemons": daemons,
+        "frames": frames,
+        "processes": [{"name": p.name, "exit_code": p.exit_code,
+                       "exit_seconds": None if p.exit_seconds is None
+                       else round(p.exit_seconds, 3), "killed": p.killed} for p in run.procs],
+        "all_processes_exited": run.all_exited,
+        "plots": [png.name],
+    }
+    (run.out / "report.json").write_text(json.dumps(report, indent=2) + "\n")
+    (run.out / "report.md").write_text(markdown(report) + "\n")
+    return report
+
+
+def summary_text(r: dict[str, Any]) -> str:
+    lines = [f"{r['scenario']} on the HIL bench ({r['interface']} buses), "
+             f"wall time {r['wall_seconds']:.1f} s"]
+    lines.append(f"{'veh':>3} {'|e|_2':>7} {'peak|e|':>7} {'final ds':>8} {'min s':>6} "
+                 f"{'ds vs sim':>9} {'dv vs sim':>9} {'late p99':>8} {'overruns':>8}")
+    agree = {a["id"]: a for a in r["agreement"]}
+    for v in r["metrics"]["vehicles"]:
+        i = v["id"]
+        if i == 0:
+            continue
+        d = r["daemons"][f"vcan{i}"]
+        a = agree[i]
+        lines.append(
+            f"{i:>3} {v['speed_error_l2']:>7.3f} {v['speed_error_peak']:>7.3f} "
+            f"{v['final_spacing_error']:>8.3f} {v['min_spacing']:>6.2f} "
+            f"{a['spacing_max_abs_m']:>8.3f}m {a['speed_max_abs_mps']:>7.3f}m/s "
+            f"{_ms(d['late_p99_ms']):>8} {d['overruns'] if d['overruns'] is not None else '?':>8}")
+    ratios = r["metrics"]["accel_ratios"]
+    if ratios:
+        lines.append("||a_i||/||a_i-1||: " + ", ".join(f"{x['id']}: {x['ratio']:.3f}"
+                                                       for x in ratios))
+    hd = r["hil"]["deadline"]
+    lines.append(f"HIL plant steps: lateness p50 {hd['lateness_p50']:.3f} ms, "
+                 f"p99 {hd['lateness_p99']:.3f} ms, max {hd['lateness_max']:.2f} ms, "
+                 f"overruns {hd['overruns']}, longest stall {hd['longest_stall_steps']} steps")
+    missing = sum(f["_missing"] for f in r["frames"].values())
+    lines.append(f"frames missing from the recordings: {missing}; DBW events: "
+                 f"{len(r['hil']['dbw_events'])}; processes all exited: "
+                 f"{'yes' if r['all_processes_exited'] else 'NO'}")
+    return "\n".join(lines)
+
+
+def _ms(x: float | None) -> str:
+    return "?" if x is None else f"{x:.3f}ms"
+
+
+def markdown(r: dict[str, Any]) -> str:
+    out = [f"# Bench report: {r['scenario']}", "",
+           f"Buses: {r['interface']}. Wall time {r['wall_seconds']:.1f} s. "
+           f"All processes exited: {'yes' if r['all_processes_exited'] else 'NO'}.", "",
+           f"![platoon]({r['plots'][0]})", "", "## Metrics (bench)", "",
+           "| vehicle | ‖e‖₂ | peak \\|e\\| | final spacing error | min spacing |",
+           "| --- | --- | --- | --- | --- |"]
+    for v in r["metrics"]["vehicles"][1:]:
+        out.append(f"| {v['id']} | {v['speed_error_l2']:.3f} | {v['speed_error_peak']:.3f} | "
+                   f"{v['final_spacing_error']:.3f} m | {v['min_spacing']:.2f} m |")
+    out += ["", "String-stability ratios: ‖e_i‖/‖e_{i-1}‖ "
+            + (", ".join(f"{x['id']}: {x['ratio']:.3f}" for x in r["metrics"]["string_ratios"])
+               or "–")
+            + "; ‖a_i‖/‖a_{i-1}‖ "
+            + (", ".join(f"{x['id']}: {x['ratio']:.3f}" for x in r["metrics"]["accel_ratios"])
+               or "–"), "",
+            "## Agreement with the offline simulation", "",
+            "| vehicle | max \\|Δs\\| | max \\|Δv\\| | max \\|Δa\\| |", "| --- | --- | --- | --- |"]
+    for a in r["agreement"]:
+        out.append(f"| {a['id']} | {a['spacing_max_abs_m']:.4f} m | "
+                   f"{a['speed_max_abs_mps']:.4f} m/s | {a['accel_max_abs_mps2']:.4f} m/s² |")
+    out += ["", "## Tick statistics", "",
+            "| node | wake p50 | wake p99 | wake max | compute p99 | overruns |",
+            "| --- | --- | --- | --- | --- | --- |"]
+    for n, d in r["daemons"].items():
+        out.append(f"| caccd {n} | {_ms(d['late_p50_ms'])} | {_ms(d['late_p99_ms'])} | "
+                   f"{_ms(d['late_max_ms'])} | {_ms(d['compute_p99_ms'])} | {d['overruns']} |")
+    hd = r["hil"]["deadline"]
+    out.append(f"| HIL (1 ms step) | {hd['lateness_p50']:.3f}ms | {hd['lateness_p99']:.3f}ms | "
+               f"{hd['lateness_max']:.3f}ms | {hd['compute_p99']:.3f}ms | {hd['overruns']} |")
+    out += ["", "## Frames per channel", "", "| channel | frames recorded | missing |",
+            "| --- | --- | --- |"]
+    for n, f in r["frames"].items():
+        detail = ", ".join(f"{k} {v}" for k, v in f.items() if not k.startswith("_"))
+        out.append(f"| {n} | {f['_recorded']} ({detail}) | {f['_missing']} |")
+    out += ["", "## Mode changes", ""]
+    for n, d in r["daemons"].items():
+        for m in d["mode_changes"]:
+            out.append(f"- {n} tick {m['tick']}: {m['from']} → {m['to']} ({m['reason']})")
+    for e in r["hil"]["dbw_events"]:
+        out.append(f"- drive-by-wire of vehicle {e['vehicle']} at t = {e['t']} s: {e['event']}")
+    return "\n".join(out)
