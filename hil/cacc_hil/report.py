@@ -73,6 +73,47 @@ def channel_frames(path: Path, codec: Codec) -> dict[str, int]:
     return dict(sorted(counts.items()))
 
 
+PLATFORM_STALL = 0.035  # s: a gap this long pushes a 10 ms input past a 50 ms timeout
+
+
+def started_wall(run: BenchRun) -> float | None:
+    for line in run.hil_events:
+        if line.startswith("event=started"):
+            return float(parse_kv(line)["wall"])
+    return None
+
+
+def platform_stalls(run: BenchRun, daemons: dict[str, dict[str, Any]]) -> list[dict[str, Any]]:
+    """Moments the machine itself froze a process or a bus: the bench's sensor frames stop
+    on a channel (HIL or bus server not running), or a daemon misses a burst of ticks.
+
+    The daemons react correctly to such a gap (their inputs really were missing), but the run
+    then no longer compares with the simulation.
+    """
+    t0 = started_wall(run)
+    stalls: list[dict[str, Any]] = []
+    if t0 is None:
+        return stalls
+    t1 = t0 + run.scenario.duration
+    radar = Codec().frame_id("RADAR_TARGET")
+    for path in run.logs:
+        stamps = np.array([m.timestamp for m in can.LogReader(str(path))
+                           if m.arbitration_id == radar and t0 <= m.timestamp <= t1])
+        if stamps.size < 2:
+            continue
+        gaps = np.diff(stamps)
+        for k in np.nonzero(gaps >= PLATFORM_STALL)[0]:
+            stalls.append({"source": f"sensor frames on {path.stem}",
+                           "t": round(float(stamps[k] - t0), 3),
+                           "ms": round(float(gaps[k]) * 1000, 1)})
+    ts = run.scenario.ts
+    for name, d in daemons.items():
+        if d["longest_stall"] is not None and d["longest_stall"] * ts >= PLATFORM_STALL:
+            stalls.append({"source": f"caccd {name}", "t": None,
+                           "ms": round(d["longest_stall"] * ts * 1000, 1)})
+    return stalls
+
+
 def agreement(bench: SimResult, sim: SimResult) -> list[dict[str, Any]]:
     rows = []
     for i in range(1, bench.v.shape[1]):
@@ -122,6 +163,8 @@ def build_report(run: BenchRun) -> dict[str, Any]:
         "all_processes_exited": run.all_exited,
         "plots": [png.name],
     }
+    report["platform_stalls"] = platform_stalls(run, daemons)
+    report["valid"] = not report["platform_stalls"]
     (run.out / "report.json").write_text(json.dumps(report, indent=2) + "\n")
     (run.out / "report.md").write_text(markdown(report) + "\n")
     return report
@@ -152,6 +195,11 @@ def summary_text(r: dict[str, Any]) -> str:
     lines.append(f"HIL plant steps: lateness p50 {hd['lateness_p50']:.3f} ms, "
                  f"p99 {hd['lateness_p99']:.3f} ms, max {hd['lateness_max']:.2f} ms, "
                  f"overruns {hd['overruns']}, longest stall {hd['longest_stall_steps']} steps")
+    for st in r["platform_stalls"]:
+        when = f" at t = {st['t']:.2f} s" if st["t"] is not None else ""
+        lines.append(f"PLATFORM STALL: {st['source']} stopped for {st['ms']:.0f} ms{when}; "
+                     "the daemons saw a real input loss, the run does not compare with the "
+                     "simulation")
     missing = sum(f["_missing"] for f in r["frames"].values())
     lines.append(f"frames missing from the recordings: {missing}; DBW events: "
                  f"{len(r['hil']['dbw_events'])}; processes all exited: "
@@ -198,6 +246,9 @@ def markdown(r: dict[str, Any]) -> str:
     for n, f in r["frames"].items():
         detail = ", ".join(f"{k} {v}" for k, v in f.items() if not k.startswith("_"))
         out.append(f"| {n} | {f['_recorded']} ({detail}) | {f['_missing']} |")
+    out += ["", "## Platform stalls", ""]
+    out += [f"- {st['source']}: {st['ms']:.0f} ms" + (f" at t = {st['t']:.2f} s"
+            if st["t"] is not None else "") for st in r["platform_stalls"]] or ["None."]
     out += ["", "## Mode changes", ""]
     for n, d in r["daemons"].items():
         for m in d["mode_changes"]:

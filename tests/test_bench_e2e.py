@@ -1,0 +1,160 @@
+"""The HIL bench end to end: real processes on the cross-process bus, bounded in time.
+
+Measured here on 2 cores: paper-5 agrees with the offline simulation within 2.4 cm of
+spacing and 0.033 m/s of speed, experiment-2 within 2 mm and 3 mm/s. The bounds below allow
+twice that for a loaded machine; a larger difference is a bug, not noise.
+
+This machine's virtual CPUs sometimes freeze for 50-100 ms (about once in two minutes of
+bench time, below anything the guest's scheduler controls). The report detects such a
+platform stall; a run that had one is discarded and run again, and the test says so.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+
+import can
+import numpy as np
+import pytest
+import yaml
+
+from cacc.contract import default_dbc_path
+from cacc.scenario import scenario_dir
+from cacc_hil.bench import run_bench
+from cacc_hil.report import build_report, load_bench
+
+pytestmark = [pytest.mark.processes, pytest.mark.slow]
+
+SPACING_BOUND = 0.05  # m, bench against the offline simulation
+SPEED_BOUND = 0.07  # m/s
+
+
+def gone(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return True
+    return False
+
+
+ATTEMPTS = 4
+
+
+def clean_run(name: str, make_dir, actions=None):  # type: ignore[no-untyped-def]
+    """The first run of ``name`` without a platform stall; fails after ATTEMPTS."""
+    stalls = []
+    for attempt in range(ATTEMPTS):
+        run = run_bench(name, make_dir(f"{attempt}"), progress=None,
+                        actions=dict(actions or {}))
+        report = build_report(run)
+        if report["valid"]:
+            if stalls:
+                print(f"{name}: discarded {len(stalls)} run(s) with platform stalls: {stalls}")
+            return run, report
+        stalls.append(report["platform_stalls"])
+    pytest.fail(f"{name}: every one of {ATTEMPTS} runs had a platform stall: {stalls}")
+
+
+@pytest.fixture(scope="module")
+def paper5(tmp_path_factory):
+    return clean_run("paper-5", lambda a: tmp_path_factory.mktemp(f"bench-paper-5-{a}"))
+
+
+@pytest.fixture(scope="module")
+def experiment2(tmp_path_factory):
+    return clean_run("experiment-2",
+                     lambda a: tmp_path_factory.mktemp(f"bench-experiment-2-{a}"))
+
+
+def test_paper5_converges_to_leader_speed_and_spacing(paper5):
+    run, report = paper5
+    bench = load_bench(run)
+    assert np.all(np.abs(bench.v[-1] - 9.0) < 0.02)
+    for v in report["metrics"]["vehicles"][1:]:
+        assert abs(v["final_spacing_error"]) < 0.05
+    assert all(r["ratio"] < 1.0 for r in report["metrics"]["accel_ratios"])
+
+
+def test_paper5_agrees_with_the_simulator(paper5):
+    _run, report = paper5
+    for a in report["agreement"]:
+        assert a["spacing_max_abs_m"] < SPACING_BOUND, a
+        assert a["speed_max_abs_mps"] < SPEED_BOUND, a
+
+
+def test_paper5_every_daemon_engaged_in_cacc_and_stayed(paper5):
+    _run, report = paper5
+    for name, d in report["daemons"].items():
+        modes = [m["to"] for m in d["mode_changes"]]
+        assert modes[:2] == ["STANDBY", "CACC"], (name, d["mode_changes"])
+        assert "SAFE_STOP" not in modes and "ACC_FALLBACK" not in modes, name
+
+
+def test_paper5_every_process_exited_cleanly(paper5):
+    run, report = paper5
+    assert report["all_processes_exited"]
+    for p in run.procs:
+        assert p.exit_code == 0 and not p.killed, p.name
+        assert gone(p.popen.pid), p.name
+    assert all(c == 0 for c in run.server_exit_codes)
+
+
+def test_recorded_logs_read_with_python_can_and_cantools(paper5):
+    run, _report = paper5
+    log = run.logs[0]
+    frames = list(can.LogReader(str(log)))
+    assert len(frames) > 10_000
+    exe = [sys.executable, "-m", "cantools"]
+    out = subprocess.run([*exe, "decode", "--single-line", str(default_dbc_path())],
+                         input=log.read_text(), capture_output=True, text=True,
+                         check=True).stdout
+    assert "ACC_SETPOINT(" in out and "RADAR_TARGET(" in out and "V2V_IN(" in out
+
+
+def test_frames_are_accounted_for(paper5):
+    _run, report = paper5
+    for name, f in report["frames"].items():
+        assert f["_missing"] == 0, (name, f)
+        assert f["ACC_SETPOINT"] > 2500  # 100 Hz over 30 s, plus pre-roll
+
+
+def test_experiment2_follows_the_steps_without_overshoot(experiment2):
+    run, report = experiment2
+    bench = load_bench(run)
+    v0, v1 = bench.v[:, 0], bench.v[:, 1]
+    assert v1.max() - v0.max() <= 0.03 * 1.5  # as the simulator: 1.5 % of the 1.5 m/s step
+    assert abs(v1[-1] - 3.0) < 0.02
+    for a in report["agreement"]:
+        assert a["spacing_max_abs_m"] < SPACING_BOUND and a["speed_max_abs_mps"] < SPEED_BOUND
+    assert report["all_processes_exited"]
+
+
+def test_killed_daemon_makes_the_drive_by_wire_coast_then_brake(tmp_path):
+    doc = yaml.safe_load((scenario_dir() / "experiment-2.yaml").read_text())
+    doc["name"] = "kill"
+    doc["duration"] = 11.0
+    doc["followers"][0]["config"] = str(scenario_dir().parent / "vehicle1.yaml")
+    path = tmp_path / "kill.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    killed_at: list[float] = []
+
+    def kill(run) -> None:
+        run.daemon(1).popen.send_signal(signal.SIGKILL)
+        killed_at.append(6.0)
+
+    run, report = clean_run(str(path), lambda a: tmp_path / f"out-{a}", {6.0: kill})
+    events = [(e["t"], e["event"]) for e in report["hil"]["dbw_events"] if e["vehicle"] == 1]
+    stale = [t for t, e in events if e.startswith("fallback: setpoint stale")]
+    braking = [t for t, e in events if e == "fallback: braking"]
+    assert killed_at and stale and braking, events
+    sc_hil = 0.05  # s, setpoint_timeout
+    assert 6.0 <= stale[0] <= 6.0 + 0.5 + sc_hil  # the kill lands within 0.5 s of t = 6
+    assert braking[0] - stale[0] == pytest.approx(0.5, abs=0.02)  # coast_time
+    bench = load_bench(run)
+    assert bench.v[-1, 1] == 0.0  # stopped, and held by the brakes
+    assert np.nanmin(bench.s[:, 1]) > 9.9
+    assert run.daemon(1).exit_code == -signal.SIGKILL
+    assert all(gone(p.popen.pid) for p in run.procs)
