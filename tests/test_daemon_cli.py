@@ -52,3 +52,23 @@ def test_bus_that_cannot_open_is_one_clear_line(capsys, interface, channel, need
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("caccd: error: cannot open")
     assert any(n in err[0] for n in needle), err
+
+
+def test_python_can_configuration_conventions_still_work(tmp_path, monkeypatch):
+    """With bus.interface/channel left empty, python-can's own config (here the environment)
+    names the bus."""
+    import caccd.app as app
+    from cacc.config import load_config
+
+    text = (CONFIG / "vehicle1.yaml").read_text()
+    text = text.replace("interface: socketcan", "interface: null").replace(
+        "channel: vcan1", "channel: null")
+    p = tmp_path / "v.yaml"
+    p.write_text(text)
+    monkeypatch.setenv("CAN_INTERFACE", "virtual")
+    monkeypatch.setenv("CAN_CHANNEL", "from-env")
+    bus = app.open_bus(load_config(p), [0x110])
+    try:
+        assert "from-env" in str(bus.channel_info)
+    finally:
+        bus.shutdown()
