@@ -53,17 +53,12 @@ def transition(mode: Mode, c: Conditions) -> tuple[Mode, str | None]:
         return _to(mode, Mode.OFF, "driver disengage")
     if c.gas_override and mode.engaged:
         return Mode.OFF, "driver override (gas pedal)"
+    problem = _not_ready(c)
     if mode is Mode.OFF:
-        if c.ego_problem is None and c.hmi_ok and c.internal_fault is None:
-            return Mode.STANDBY, "inputs valid"
-        return mode, None
+        return (Mode.STANDBY, "inputs valid") if problem is None else (mode, None)
     if mode is Mode.STANDBY:
-        if c.internal_fault is not None:
-            return Mode.OFF, c.internal_fault
-        if c.ego_problem is not None:
-            return Mode.OFF, c.ego_problem
-        if not c.hmi_ok:
-            return Mode.OFF, "HMI lost"
+        if problem is not None:
+            return Mode.OFF, problem
         if c.engage:
             if c.v2v_problem is None:
                 return Mode.CACC, "driver engage"
@@ -72,18 +67,23 @@ def transition(mode: Mode, c: Conditions) -> tuple[Mode, str | None]:
     if mode is Mode.SAFE_STOP:
         return mode, None
     # CACC or ACC_FALLBACK
-    if c.internal_fault is not None:
-        return Mode.SAFE_STOP, c.internal_fault
-    if c.ego_problem is not None:
-        return Mode.SAFE_STOP, c.ego_problem
-    if not c.hmi_ok:
-        return Mode.SAFE_STOP, "HMI lost"
+    if problem is not None:
+        return Mode.SAFE_STOP, problem
     if mode is Mode.CACC and c.v2v_problem is not None:
         return Mode.ACC_FALLBACK, c.v2v_problem
     if mode is Mode.ACC_FALLBACK and c.v2v_problem is None \
             and c.v2v_good_ticks >= c.return_ticks:
         return Mode.CACC, f"V2V good for {c.v2v_good_ticks} ticks"
     return mode, None
+
+
+def _not_ready(c: Conditions) -> str | None:
+    """Why the controller cannot act (internal fault, own sensors, HMI), or None."""
+    if c.internal_fault is not None:
+        return c.internal_fault
+    if c.ego_problem is not None:
+        return c.ego_problem
+    return None if c.hmi_ok else "HMI lost"
 
 
 def _to(mode: Mode, target: Mode, reason: str) -> tuple[Mode, str | None]:
