@@ -22,9 +22,6 @@ from numpy.typing import NDArray
 Vector = NDArray[np.float64]
 Matrix = NDArray[np.float64]
 
-STATE = ("spacing error s_i - r_i", "v_i", "v_i-1", "a_i", "a_i-1")
-
-
 @dataclass(frozen=True)
 class LawParams:
     """What one vehicle's law needs: its model, its predecessor's, the gains and the timing."""

@@ -139,7 +139,6 @@ class Inputs:
                            "IMU_ACCEL": self.imu, "V2V_IN": self.v2v, "DRIVER_HMI": self.hmi}
         self.align = V2vAlignment()
         self.foreign = 0  # frames on the bus that are not ours to read
-        self.internal_errors = 0
         self.tick = 0  # the receiver tick the next sample belongs to
 
     @property

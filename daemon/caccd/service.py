@@ -60,7 +60,6 @@ class Service:
         self._stats_ticks = max(1, round(self.codec.cycle_time("CACC_TICK_STATS") / cfg.ts))
         self._watchdog_ticks = (max(1, int(self.sd.watchdog_interval / 2 / cfg.ts))
                                 if self.sd.watchdog_interval else 0)
-        self.last_output: TickOutput | None = None
 
     # -- receive -----------------------------------------------------------------------------
 
@@ -147,7 +146,6 @@ class Service:
             self.summary = self.stats.summary()
         if self.k > 0 and self.k % self.cfg.summary_period_ticks == 0:
             self.log_summary()
-        self.last_output = out
         return out
 
     # -- send --------------------------------------------------------------------------------

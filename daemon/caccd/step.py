@@ -101,7 +101,6 @@ class DaemonState:
     v2v_good_ticks: int = 0
     engage_level: bool = False
     blending: bool = False  # a jerk-limited CACC <-> ACC change is under way
-    last_good_tick: int = -1
 
 
 def conditions(ctx: Context, st: DaemonState, s: Sample) -> tuple[Conditions, Faults, str | None]:
@@ -177,7 +176,6 @@ def daemon_tick(ctx: Context, st: DaemonState, s: Sample) -> tuple[DaemonState, 
         st.blending = False
     if not math.isfinite(command):  # control_step guarantees this; a last line of defence
         command = st.ctrl.command = 0.0
-    st.last_good_tick = s.tick
     return st, TickOutput(mode=mode, command=command, engaged=mode.engaged,
                           takeover=mode is Mode.SAFE_STOP, reason=reason, law=law,
                           faults=faults, speed=speed, accel=accel)

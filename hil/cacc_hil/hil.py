@@ -103,7 +103,6 @@ class Hil:
         self._last_progress = -1
         ticks = sc.ticks
         self.rec = {k: np.full((ticks, self.n), np.nan) for k in ("x", "v", "a", "u")}
-        self.rec_dbw: list[list[str]] = []
 
     # -- bus -----------------------------------------------------------------------------------
 
@@ -233,7 +232,6 @@ class Hil:
         if sub == 0 and k < self.sc.ticks:
             self.rec["x"][k], self.rec["v"][k], self.rec["a"][k] = st[:, 0], st[:, 1], st[:, 2]
             self.rec["u"][k] = u
-            self.rec_dbw.append([d.state.value for d in self.dbw])
         applied = np.array([line.push(float(x)) for line, x in zip(self.delay_lines, u,
                                                                      strict=True)])
         self.plant.advance(applied, 1)
