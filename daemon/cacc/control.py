@@ -91,13 +91,14 @@ class PredecessorHistory:
     receiver's tick whose current predecessor index is n.
     """
 
-    __slots__ = ("_filled", "_latest", "_n", "_offsets", "_size", "_slots", "_values",
+    __slots__ = ("_filled", "_flat", "_latest", "_n", "_offsets", "_size", "_slots", "_values",
                  "filled_count")
 
     def __init__(self, n: int, initial: float = 0.0, span: int = 256) -> None:
         self._n = n
         self._size = max(span, 2 * n + 2)
         self._values = np.full(self._size, initial)
+        self._flat = np.full(2 * self._size, initial)  # values written twice: slices never wrap
         self._slots = np.full(self._size, -1, dtype=np.int64)  # tick number held by each slot
         self._filled = np.zeros(self._size, dtype=bool)
         self._latest: int | None = None  # newest sender tick received
@@ -110,6 +111,7 @@ class PredecessorHistory:
 
     def reset(self, initial: float = 0.0) -> None:
         self._values[:] = initial
+        self._flat[:] = initial
         self._slots[:] = -1
         self._filled[:] = False
         self._latest = None
@@ -122,20 +124,27 @@ class PredecessorHistory:
         latest = self._latest
         if latest is None:
             self._values[:] = value
+            self._flat[:] = value
         if latest is not None and seq > latest + 1:
             hold = self._values[latest % self._size]
             for gap in range(latest + 1, min(seq, latest + self._size)):
                 i = gap % self._size
                 self._values[i], self._slots[i], self._filled[i] = hold, gap, True
+                self._flat[i] = self._flat[i + self._size] = hold
                 self.filled_count += 1
         if latest is not None and seq <= latest - self._size:
             return  # too old to matter
         i = seq % self._size
         self._values[i], self._slots[i], self._filled[i] = value, seq, False
+        self._flat[i] = self._flat[i + self._size] = value
         if latest is None or seq > latest:
             self._latest = seq
 
     def window(self, current: int) -> Vector:
+        latest = self._latest
+        if latest is None or latest >= current - 1:  # all received: a reversed slice
+            start = (current - self._n) % self._size
+            return self._flat[start + self._n - 1 : (start - 1 if start else None) : -1]
         seqs = current - self._offsets
         idx = seqs % self._size
         vals = self._values[idx]
@@ -156,6 +165,10 @@ class Controller:
     nominal_k: Vector
     standstill: float  # m, r_i
     envelope: Envelope
+    # the K rows as plain floats, for the five-term products of every tick
+    k_cacc: tuple[float, ...] = ()
+    k_acc: tuple[float, ...] = ()
+    k_nominal: tuple[float, ...] = ()
 
     @property
     def ego_len(self) -> int:
@@ -181,7 +194,12 @@ def build_controller(cfg: VehicleConfig, limited: bool = True) -> Controller:
     lim = cfg.limits
     env = Envelope(lim.accel_min, lim.accel_max, lim.jerk_max * cfg.ts) if limited else UNLIMITED
     return Controller(cacc=cacc, acc=acc, nominal_k=cacc.k, standstill=cfg.gains.standstill,
-                      envelope=env)
+                      envelope=env, k_cacc=_floats(cacc.K), k_acc=_floats(acc.K),
+                      k_nominal=_floats(cacc.k))
+
+
+def _floats(v: Vector) -> tuple[float, ...]:
+    return tuple(float(x) for x in v)
 
 
 @dataclass
@@ -215,20 +233,27 @@ class StepInputs:
     envelope: Envelope | None = field(default=None)  # overrides the controller's when given
 
 
+def _dot5(k: tuple[float, ...], x: StepInputs, standstill: float, pred_accel: float) -> float:
+    # five terms: plain floats beat a numpy dot at this size
+    return (k[0] * (x.spacing - standstill) + k[1] * x.speed + k[2] * x.pred_speed
+            + k[3] * x.accel + k[4] * pred_accel)
+
+
 def law_value(ctrl: Controller, state: ControllerState, x: StepInputs) -> float:
     """The raw law output, before the envelope."""
-    xbar = np.array([x.spacing - ctrl.standstill, x.speed, x.pred_speed, x.accel, x.pred_accel])
     if x.law is Law.PREDICTOR:
         g = ctrl.cacc
-        u = g.K @ xbar + g.g @ state.ego.window()
+        u = _dot5(ctrl.k_cacc, x, ctrl.standstill, x.pred_accel)
+        if g.ego_len:
+            u += float(g.g @ state.ego.window())
         if g.pred_len:
-            u += g.h @ state.pred.window(x.pred_index)
-        return float(u)
+            u += float(g.h @ state.pred.window(x.pred_index))
+        return u
     if x.law is Law.ACC:
-        xbar[4] = 0.0
-        return float(ctrl.acc.K @ xbar + ctrl.acc.g @ state.ego.window())
+        u = _dot5(ctrl.k_acc, x, ctrl.standstill, 0.0)
+        return u + float(ctrl.acc.g @ state.ego.window()) if ctrl.acc.ego_len else u
     if x.law is Law.NOMINAL:
-        return float(ctrl.nominal_k @ xbar)
+        return _dot5(ctrl.k_nominal, x, ctrl.standstill, x.pred_accel)
     return x.target
 
 

@@ -62,6 +62,7 @@ def simulate(sc: Scenario, controller: str = "predictor", limited: bool = True) 
     plant.set_state(initial_positions(sc), v0, np.zeros(n))
     rng = np.random.default_rng(sc.noise.seed)
     noise = sc.noise
+    noisy = noise.enabled
 
     x = np.empty((ticks, n))
     v = np.empty((ticks, n))
@@ -80,7 +81,7 @@ def simulate(sc: Scenario, controller: str = "predictor", limited: bool = True) 
                 pv, pa, pu = v[j, i - 1], a[j, i - 1], u[j, i - 1]
             else:
                 pv, pa, pu = v0[i - 1], 0.0, 0.0
-            if noise.enabled:
+            if noisy:
                 e = rng.standard_normal(6)
                 meas = (s[k, i] + noise.spacing * e[0], v[k, i] + noise.speed * e[1],
                         pv + noise.v2v * e[2], a[k, i] + noise.accel * e[3],
