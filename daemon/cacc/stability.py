@@ -133,18 +133,40 @@ def tustin_coefficients(p: PairParams, alpha: Any = None, b: Any = None,
     return f, g
 
 
+def _gain_squared_coefficients(p: PairParams, alpha: Any, b: Any,
+                               delta: Any) -> tuple[list[Any], list[Any]]:
+    """|G_i(e^{jwTs})|^2 = P(x) / Q(x) with x = nu^2, nu = (2/Ts) tan(w Ts / 2).
+
+    Tustin maps the unit circle onto the imaginary axis, s = j nu, so the magnitude is that of
+    G^_i's rational part (A s^2 + B s + C) / (s^3 + d2 s^2 + d1 s + d0) at j nu (the delay
+    has unit modulus): real polynomials in x, exact at DC (P(0) / Q(0) = C^2 / d0^2 = 1).
+    """
+    a2, b1, c0 = _numerator_terms(p, alpha, b, delta)
+    d0, d1, d2 = alpha / p.headway, alpha + b, 1.0 / p.tau + p.c
+    pc = [c0 * c0, b1 * b1 - 2.0 * a2 * c0, a2 * a2]
+    qc = [d0 * d0, d1 * d1 - 2.0 * d0 * d2, d2 * d2 - 2.0 * d1 + 0.0 * d0, 1.0 + 0.0 * d0]
+    return pc, qc
+
+
+def _x_of(p: PairParams, w: Any) -> Any:
+    nu = 2.0 / p.ts * np.tan(np.asarray(w, dtype=float) * p.ts / 2.0)
+    return nu * nu
+
+
 def g_discrete_magnitude(p: PairParams, w: NDArray[np.float64], alpha: Any = None,
                          b: Any = None, delta: Any = None) -> NDArray[np.float64]:
     """|G_i(e^{j w Ts})|; the pure delay z^{-(l_i - l_{i-1})} has unit modulus.
 
     ``alpha``, ``b``, ``delta`` may be arrays; they broadcast against a trailing ``w`` axis.
     """
-    f, g = tustin_coefficients(p, *(np.asarray(v)[..., None] if v is not None else None
-                                    for v in (alpha, b, delta)))
-    z = np.exp(1j * np.asarray(w) * p.ts)
-    num = ((f[0] * z + f[1]) * z + f[2]) * z + f[3]
-    den = ((g[0] * z + g[1]) * z + g[2]) * z + g[3]
-    return np.abs(num / den)
+    alpha = p.alpha if alpha is None else np.asarray(alpha)[..., None]
+    b = p.b if b is None else np.asarray(b)[..., None]
+    delta = p.delay - p.prev_delay if delta is None else np.asarray(delta)[..., None]
+    pc, qc = _gain_squared_coefficients(p, alpha, b, delta)
+    x = _x_of(p, w)
+    num = (pc[2] * x + pc[1]) * x + pc[0]
+    den = ((qc[3] * x + qc[2]) * x + qc[1]) * x + qc[0]
+    return np.sqrt(num / den)
 
 
 def omega_grid(ts: float, points: int = OMEGA_POINTS) -> NDArray[np.float64]:
@@ -170,13 +192,28 @@ def sup_gain(p: PairParams) -> tuple[float, float]:
 
 
 def sup_gain_grid(p: PairParams, alpha: NDArray[np.float64], b: NDArray[np.float64],
-                  points: int = OMEGA_POINTS) -> NDArray[np.float64]:
-    """sup_w |G| over a grid of (alpha, b), shape (len(alpha), len(b)); chunked by rows."""
-    w = omega_grid(p.ts, points)
-    out = np.empty((alpha.size, b.size))
-    for n, a in enumerate(alpha):
-        out[n] = g_discrete_magnitude(p, w, alpha=np.full(b.size, a), b=b).max(axis=-1)
-    return out
+                  points: int = OMEGA_POINTS, chunk: int = 512) -> NDArray[np.float64]:
+    """sup_w |G| over a grid of (alpha, b), shape (len(alpha), len(b)).
+
+    P and Q over all frequencies are two small real matrix products per chunk of gain pairs
+    (coefficients times powers of x), so the sweep runs at BLAS speed; chunks of 512 pairs
+    keep the (512, W) blocks in cache.
+    """
+    x = _x_of(p, omega_grid(p.ts, points))
+    xp = np.vstack([np.ones_like(x), x, x * x, x * x * x])  # (4, W)
+    aa, bb = np.meshgrid(np.asarray(alpha, float), np.asarray(b, float), indexing="ij")
+    aa, bb = aa.ravel(), bb.ravel()
+    pc, qc = _gain_squared_coefficients(p, aa, bb, p.delay - p.prev_delay)
+    pcm = np.ascontiguousarray(np.column_stack([np.broadcast_to(c, aa.size) for c in pc]))
+    qcm = np.ascontiguousarray(np.column_stack([np.broadcast_to(c, aa.size) for c in qc]))
+    xp3 = np.ascontiguousarray(xp[:3])
+    out = np.empty(aa.size)
+    for lo in range(0, aa.size, chunk):
+        pm = pcm[lo:lo + chunk] @ xp3
+        np.divide(pm, qcm[lo:lo + chunk] @ xp, out=pm)
+        out[lo:lo + chunk] = pm.max(axis=1)
+    np.sqrt(out, out=out)
+    return out.reshape(len(alpha), len(b))
 
 
 # --- the start-up gate --------------------------------------------------------------------------
