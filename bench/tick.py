@@ -16,9 +16,9 @@ import json
 import multiprocessing as mp
 import os
 import platform
+import sys
 import time
 import uuid
-from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -34,8 +34,12 @@ def _burn(stop_at: float) -> None:
         x += 1
 
 
-def _daemon_tick() -> Callable[[int], None]:
-    """A Service on a virtual bus, fed one cycle of inputs per tick, engaged in CACC."""
+def _daemon_tick(with_service: bool = False):
+    """A Service on a virtual bus, fed one cycle of inputs per tick, engaged in CACC.
+
+    Returns ``step(k)`` (inputs of tick k, then the tick); with ``with_service`` also an
+    object whose ``drain_inputs(k)`` and ``tick_only(k)`` split the two.
+    """
     import can
 
     from cacc.config import load_config
@@ -44,17 +48,15 @@ def _daemon_tick() -> Callable[[int], None]:
     from cacc.scenario import scenario_dir
     from caccd.service import Service
 
+    sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
+    from tests.helpers import SensorScript
+
     cfg = load_config(scenario_dir().parent / "vehicle2.yaml")  # the longest delays
     ch = f"bench-{uuid.uuid4().hex}"
     bus = can.Bus(interface="virtual", channel=ch)
     sink = can.Bus(interface="virtual", channel=ch)  # keeps the frames; drained each tick
     codec = Codec()
     svc = Service(cfg, build_controller(cfg), bus, codec)
-    import sys
-
-    sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
-    from tests.helpers import SensorScript
-
     script = SensorScript(cfg, codec, spacing=21.0)
     # the sensors' frames are built ahead: only the daemon's work is timed
     cycles = []
@@ -62,16 +64,25 @@ def _daemon_tick() -> Callable[[int], None]:
         script.engage = k > 5
         cycles.append(script.cycle())
 
-    def step(k: int) -> None:
-        for m in cycles[k % CYCLES_AHEAD]:
-            svc.on_message(m)
-        svc.k = k
-        svc.inputs.tick = k + 1
-        svc.tick(0)
-        while sink.recv(0) is not None:
-            pass
+    class Split:
+        @staticmethod
+        def drain_inputs(k: int) -> None:
+            for m in cycles[k % CYCLES_AHEAD]:
+                svc.on_message(m)
+            while sink.recv(0) is not None:
+                pass
 
-    return step
+        @staticmethod
+        def tick_only(k: int) -> None:
+            svc.k = k
+            svc.inputs.tick = k + 1
+            svc.tick(0)
+
+    def step(k: int) -> None:
+        Split.drain_inputs(k)
+        Split.tick_only(k)
+
+    return (step, Split) if with_service else step
 
 
 def _measure(mechanism: str, fifo: bool, seconds: float, q: Any) -> None:

@@ -41,6 +41,7 @@ realtime:
   sched_fifo_priority: null   # e.g. 50; needs CAP_SYS_NICE
   cpu_affinity: null          # e.g. [1]
   gc_freeze: true
+  cpu_dma_latency: null       # e.g. 0: keep idle CPUs out of deep sleep (root or udev rule)
 logging:
   level: INFO
   summary_period: 10.0  # s

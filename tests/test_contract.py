@@ -179,3 +179,14 @@ def test_clamped_payload_equals_strict_encoding(kind, x, flag, n, counter):
         "RADAR_TARGET": RadarTarget(flag, x, x),
     }[kind]
     assert CODEC.encode(kind, value, counter) == CODEC.encode_strict(kind, value, counter)
+
+
+@settings(max_examples=200)
+@given(values=st.lists(st.tuples(st.sampled_from([-1.0, 0.0, 0.5]), st.booleans()),
+                       min_size=1, max_size=12), counters=st.integers(0, 40))
+def test_payload_cache_never_changes_a_byte(values, counters):
+    shared = Codec()
+    for n, (u, engaged) in enumerate(values):
+        value = AccelSetpoint(2, engaged, False, u)
+        fresh = Codec().encode("ACC_SETPOINT", value, counters + n)
+        assert shared.encode("ACC_SETPOINT", value, counters + n) == fresh

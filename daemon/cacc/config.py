@@ -79,6 +79,8 @@ SCHEMA: dict[str, Any] = {
         "sched_fifo_priority": Field("int", nullable=True, default=None, check=between(1, 99)),
         "cpu_affinity": Field("list", nullable=True, default=None),
         "gc_freeze": Field("bool", default=True),
+        # us; holds /dev/cpu_dma_latency so idle CPUs wake fast (0: no deep idle states)
+        "cpu_dma_latency": Field("int", nullable=True, default=None, check=non_negative),
     },
     "logging": {
         "level": Field("str", default="INFO", choices=("DEBUG", "INFO", "WARNING", "ERROR")),
@@ -149,6 +151,7 @@ class VehicleConfig:
     sched_fifo_priority: int | None
     cpu_affinity: tuple[int, ...] | None
     gc_freeze: bool
+    cpu_dma_latency: int | None
     log_level: str
     summary_period_ticks: int
 
@@ -217,6 +220,7 @@ def parse_config(doc: Any, source: str = "<config>") -> VehicleConfig:
         sched_fifo_priority=v["realtime"]["sched_fifo_priority"],
         cpu_affinity=tuple(aff) if aff is not None else None,
         gc_freeze=v["realtime"]["gc_freeze"],
+        cpu_dma_latency=v["realtime"]["cpu_dma_latency"],
         log_level=v["logging"]["level"],
         summary_period_ticks=summary_ticks,
     )

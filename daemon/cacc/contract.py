@@ -145,8 +145,8 @@ class Received:
 class _Spec:
     """What the codec needs of one message, read once from the DBC."""
 
-    __slots__ = ("data_id", "decoding", "encoding", "fields", "frame_id", "kind", "length",
-                 "message", "name", "ranges", "signals")
+    __slots__ = ("data_id", "decoding", "encoding", "fields", "frame_id", "kind", "last",
+                 "length", "message", "name", "ranges", "signals")
 
     def __init__(self, message: Message, kind: type) -> None:
         self.message = message
@@ -179,8 +179,15 @@ class _Spec:
                           hi + 1e-9 * max(1.0, abs(hi)))
                          for (f, sig, b, i), (_f, _s, lo, hi) in zip(self.fields, self.encoding,
                                                                      strict=True)]
-        if self.data_id is not None and not {CRC_SIGNAL, COUNTER_SIGNAL} <= set(self.signals):
-            raise ContractError(f"{message.name}: E2E-protected but lacks CRC/Counter signals")
+        if self.data_id is not None:
+            by_name = {s.name: s for s in message.signals}
+            crc, ctr = by_name.get(CRC_SIGNAL), by_name.get(COUNTER_SIGNAL)
+            # AUTOSAR E2E profile 1 fixes the header: CRC in byte 0, counter in byte 1 bits 0-3
+            if crc is None or ctr is None or (crc.start, crc.length, ctr.start, ctr.length) \
+                    != (0, 8, 8, 4):
+                raise ContractError(f"{message.name}: E2E profile 1 needs CRC at 0|8 and "
+                                    "Counter at 8|4")
+        self.last: tuple[Any, bytes] | None = None  # (value, payload with counter 0)
 
 
 class Codec:
@@ -232,11 +239,24 @@ class Codec:
 
         Clamping to the range is exactly what cantools' strict mode checks, so the encode
         itself runs non-strict (strict costs two thirds of an encode); a property test
-        shows the payloads equal strict encoding.
+        shows the payloads equal strict encoding. A value equal to the message's previous one
+        reuses its payload: only the alive counter and the CRC are written again.
         """
         spec = self._by_name[name]
         if type(value) is not spec.kind:
             raise TypeError(f"{name} encodes {spec.kind.__name__}, not {type(value).__name__}")
+        if spec.last is not None and spec.last[0] == value:
+            data = bytearray(spec.last[1])  # same content: only counter and CRC change
+        else:
+            data = self._pack(spec, name, value)
+            spec.last = (value, bytes(data))
+        if spec.data_id is not None:
+            data[1] = (data[1] & 0xF0) | (counter % COUNTER_MODULO)
+            e2e_p01_protect(data, spec.data_id, increment_counter=False)
+        return bytes(data)
+
+    @staticmethod
+    def _pack(spec: _Spec, name: str, value: Any) -> bytearray:
         signals: dict[str, float] = {}
         for field, sig, lo, hi in spec.encoding:
             raw = float(getattr(value, field))
@@ -245,11 +265,8 @@ class Codec:
             signals[sig] = lo if raw < lo else hi if raw > hi else raw
         if spec.data_id is not None:
             signals[CRC_SIGNAL] = 0
-            signals[COUNTER_SIGNAL] = counter % COUNTER_MODULO
-        data = bytearray(spec.message.encode(signals, strict=False, padding=False))
-        if spec.data_id is not None:
-            e2e_p01_protect(data, spec.data_id, increment_counter=False)
-        return bytes(data)
+            signals[COUNTER_SIGNAL] = 0
+        return bytearray(spec.message.encode(signals, strict=False, padding=False))
 
     def encode_strict(self, name: str, value: Any, counter: int = 0) -> bytes:
         """The same payload through cantools' strict encode (for tests and audits)."""

@@ -5,10 +5,14 @@ from __future__ import annotations
 import gc
 import logging
 import os
+import struct
 
 from cacc.config import VehicleConfig
 
 from .logs import event
+
+DMA_LATENCY = "/dev/cpu_dma_latency"
+_held: list[int] = []  # the PM QoS request lasts as long as the file stays open
 
 
 def apply(cfg: VehicleConfig) -> None:
@@ -28,6 +32,18 @@ def apply(cfg: VehicleConfig) -> None:
                   cpus=",".join(map(str, cfg.cpu_affinity)), result="granted")
         except OSError as err:
             event(logging.WARNING, "realtime", setting="cpu_affinity", result="refused",
+                  reason=err.strerror or str(err))
+
+
+    if cfg.cpu_dma_latency is not None:
+        try:
+            fd = os.open(DMA_LATENCY, os.O_WRONLY | os.O_CLOEXEC)
+            os.write(fd, struct.pack("i", cfg.cpu_dma_latency))
+            _held.append(fd)
+            event(logging.INFO, "realtime", setting="cpu_dma_latency",
+                  us=cfg.cpu_dma_latency, result="granted")
+        except OSError as err:
+            event(logging.WARNING, "realtime", setting="cpu_dma_latency", result="refused",
                   reason=err.strerror or str(err))
 
 

@@ -1,0 +1,107 @@
+"""The controller step and the daemon's whole tick, in-process.
+
+    python bench/step.py [--json FILE]
+
+1. predictor law with the precomputed gains vs the naive form of eq. (8) (matrix exponentials
+   and sums recomputed each tick), same inputs;
+2. the gain dot products alone;
+3. the daemon's whole tick (latest inputs -> mode logic -> control -> clamp -> encode ->
+   send on python-can's virtual bus), engaged in CACC: p50 / p99 / max, both back to back
+   and paced at 100 Hz (where the CPU idles between ticks, as on the vehicle).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from cacc.config import load_config
+from cacc.control import build_controller, law_params
+from cacc.predictor import naive_command, predictor_gains
+from cacc.scenario import scenario_dir
+
+VEHICLE = "vehicle2.yaml"  # the longest delays of Table 2: 60 ego and 30 predecessor terms
+
+
+def per_call(fn: Callable[[], object], n: int) -> float:
+    best = float("inf")
+    for _ in range(3):
+        t0 = time.perf_counter()
+        for _ in range(n):
+            fn()
+        best = min(best, (time.perf_counter() - t0) / n)
+    return best
+
+
+def tick_times(paced: bool, n: int) -> np.ndarray:
+    from tick import _daemon_tick  # the same daemon set-up as the wake-up benchmark
+
+    step, svc = _daemon_tick(with_service=True)
+    for k in range(50):
+        step(k)
+    out = np.empty(n)
+    next_t = time.monotonic()
+    for i in range(n):
+        if paced:
+            next_t += 0.01
+            time.sleep(max(0.0, next_t - time.monotonic()))
+        svc.drain_inputs(50 + i)
+        t0 = time.perf_counter()
+        svc.tick_only(50 + i)
+        out[i] = time.perf_counter() - t0
+    return out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--json")
+    ap.add_argument("--ticks", type=int, default=3000)
+    args = ap.parse_args()
+    cfg = load_config(scenario_dir().parent / VEHICLE)
+    p = law_params(cfg)
+    g = predictor_gains(p)
+    rng = np.random.default_rng(0)
+    xbar = rng.normal(size=5)
+    ego = rng.normal(size=p.delay_ticks)
+    pred = rng.normal(size=p.prev_delay_ticks)
+    naive = per_call(lambda: naive_command(p, xbar, ego, pred), 20)
+    fast = per_call(lambda: float(g.K @ xbar + g.g @ ego + g.h @ pred), 20000)
+    ctrl = build_controller(cfg)
+    from cacc.control import StepInputs, control_step, initial_state
+
+    st = initial_state(ctrl)
+    x = StepInputs(21.0, 10.0, 10.0, 0.0, 0.0, 100)
+    step = per_call(lambda: control_step(ctrl, st, x), 20000)
+    rows: dict[str, float] = {
+        "naive_eq8_us": naive * 1e6,
+        "precomputed_dot_us": fast * 1e6,
+        "control_step_us": step * 1e6,
+        "speedup_naive_over_precomputed": naive / fast,
+    }
+    for paced in (False, True):
+        t = tick_times(paced, args.ticks) * 1e6
+        key = "tick_100hz" if paced else "tick_back_to_back"
+        rows.update({f"{key}_p50_us": float(np.percentile(t, 50)),
+                     f"{key}_p99_us": float(np.percentile(t, 99)),
+                     f"{key}_max_us": float(t.max())})
+    print(f"machine: {platform.machine()}, python {platform.python_version()}, "
+          f"numpy {np.__version__}; {VEHICLE}: {p.delay_ticks} ego + {p.prev_delay_ticks} "
+          "predecessor terms")
+    for k, v in rows.items():
+        print(f"{k:<36} {v:>12.2f}")
+    if args.json:
+        Path(args.json).write_text(json.dumps({"machine": platform.platform(), **rows},
+                                              indent=2))
+
+
+if __name__ == "__main__":
+    main()
