@@ -14,7 +14,9 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import platform
+import struct
 import sys
 import time
 from collections.abc import Callable
@@ -61,6 +63,16 @@ def tick_times(paced: bool, n: int) -> np.ndarray:
     return out
 
 
+def hold_dma_latency() -> int | None:
+    """/dev/cpu_dma_latency = 0, as caccd's realtime.cpu_dma_latency does; None if refused."""
+    try:
+        fd = os.open("/dev/cpu_dma_latency", os.O_WRONLY)
+        os.write(fd, struct.pack("i", 0))
+        return fd
+    except OSError:
+        return None
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--json")
@@ -87,9 +99,14 @@ def main() -> None:
         "control_step_us": step * 1e6,
         "speedup_naive_over_precomputed": naive / fast,
     }
-    for paced in (False, True):
+    for key, paced, dma in (("tick_back_to_back", False, False), ("tick_100hz", True, False),
+                            ("tick_100hz_dma0", True, True)):
+        held = hold_dma_latency() if dma else None
+        if dma and held is None:
+            continue  # not permitted here: the 100 Hz row stands alone
         t = tick_times(paced, args.ticks) * 1e6
-        key = "tick_100hz" if paced else "tick_back_to_back"
+        if held is not None:
+            os.close(held)
         rows.update({f"{key}_p50_us": float(np.percentile(t, 50)),
                      f"{key}_p99_us": float(np.percentile(t, 99)),
                      f"{key}_max_us": float(t.max())})

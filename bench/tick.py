@@ -180,6 +180,8 @@ def run_case(mechanism: str, load: bool, fifo: bool, seconds: float) -> dict[str
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--seconds", type=float, default=20.0, help="per case")
+    ap.add_argument("--long-seconds", type=float, default=60.0,
+                    help="for the target case, SCHED_FIFO with two busy processes")
     ap.add_argument("--json", help="also write the results here")
     ap.add_argument("--no-fifo", action="store_true")
     args = ap.parse_args()
@@ -187,9 +189,11 @@ def main() -> None:
     for fifo in ([False] if args.no_fifo else [False, True]):
         for load in (False, True):
             for mech in ("timerfd", "asyncio.sleep"):
-                rows.append(run_case(mech, load, fifo, args.seconds))
+                secs = args.long_seconds if (fifo and load) else args.seconds
+                rows.append(run_case(mech, load, fifo, secs) | {"seconds": secs})
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores, "
-          f"python {platform.python_version()}, {args.seconds:g} s per case at 100 Hz")
+          f"python {platform.python_version()}, {args.seconds:g} s per case at 100 Hz "
+          f"({args.long_seconds:g} s for SCHED_FIFO + 2 busy)")
     head = (f"{'mechanism':<14} {'load':<7} {'fifo':<8} {'p50 ms':>7} {'p99 ms':>7} "
             f"{'p99.9 ms':>8} {'max ms':>7} {'missed':>6} {'tick p50 us':>11} {'p99 us':>7}")
     print(head)

@@ -23,7 +23,7 @@ from . import sdnotify
 from .inputs import Inputs
 from .logs import event
 from .modes import Mode
-from .stats import Summary
+from .stats import Ring, Summary
 from .stats import TickStats as Stats
 from .step import Context, DaemonState, Sample, TickOutput, daemon_tick, make_context, unsend
 from .ticker import TimerFd, next_boundary
@@ -46,6 +46,10 @@ class Service:
         self.sd = notifier or sdnotify.Notifier()
         self.clock = clock
         self.stats = Stats(window=cfg.summary_period_ticks)  # one summary line per window
+        # radar frame arrival -> the tick that uses it; wake-up -> setpoint handed to the bus
+        self.input_age = Ring(cfg.summary_period_ticks)
+        self.setpoint_latency = Ring(cfg.summary_period_ticks)
+        self._woke = 0.0
         self.summary: Summary = self.stats.summary()
         self.k = -1  # index of the newest deadline passed
         self.timer: TimerFd | None = None
@@ -112,7 +116,7 @@ class Service:
         passed = self.timer.read()
         if passed == 0:
             return
-        woke = self.clock()
+        woke = self._woke = self.clock()
         self.k += passed
         lateness = woke - (self.timer.start + self.k * self.cfg.ts)
         missed = passed - 1
@@ -127,7 +131,10 @@ class Service:
     def tick(self, missed: int) -> TickOutput:
         before = self.state.mode
         previous = self.state.ctrl.command
-        _, out = daemon_tick(self.ctx, self.state, self.sample(missed))
+        sample = self.sample(missed)
+        if sample.radar is not None:
+            self.input_age.add(self.clock() - self.inputs.radar.rx_time)
+        _, out = daemon_tick(self.ctx, self.state, sample)
         if out.reason:
             event(logging.INFO if out.mode is not Mode.SAFE_STOP else logging.WARNING,
                   "mode", tick=self.k, previous=before.name, mode=out.mode.name,
@@ -172,6 +179,8 @@ class Service:
     def publish(self, out: TickOutput) -> bool:
         ok = self._send("ACC_SETPOINT", AccelSetpoint(int(out.mode), out.engaged, out.takeover,
                                                       out.command))
+        if ok and self._woke:
+            self.setpoint_latency.add(self.clock() - self._woke)
         # a human-driven vehicle's best known "input" is its own acceleration
         u = out.command if out.engaged and ok else out.accel
         self._send("V2V_OUT", V2vState(self.k % 256, max(out.speed, 0.0), out.accel, u))
@@ -205,6 +214,10 @@ class Service:
                       overruns=s.overruns, longest_stall=s.longest_stall, sent=self.sent,
                       send_failures=self.send_failures,
                       v2v_filled=self.state.ctrl.pred.filled_count)
+        a50, a99 = self.input_age.percentiles(50, 99)
+        l50, l99 = self.setpoint_latency.percentiles(50, 99)
+        fields.update(input_age_p50_ms=a50 * 1000, input_age_p99_ms=a99 * 1000,
+                      setpoint_latency_p50_ms=l50 * 1000, setpoint_latency_p99_ms=l99 * 1000)
         event(logging.INFO, "summary", **fields)
 
     # -- lifecycle ---------------------------------------------------------------------------

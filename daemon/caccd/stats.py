@@ -61,3 +61,19 @@ class TickStats:
         c = np.percentile(comp, [50, 99])
         return Summary(float(p[0]), float(p[1]), float(p[2]), float(late.max()), float(c[0]),
                        float(c[1]), float(comp.max()), self._n, self.overruns, self.longest_stall)
+
+
+class Ring:
+    """The last ``n`` values of one quantity, for percentiles in the summary line."""
+
+    def __init__(self, n: int) -> None:
+        self._v = np.zeros(n)
+        self._n = 0
+
+    def add(self, value: float) -> None:
+        self._v[self._n % self._v.size] = value
+        self._n += 1
+
+    def percentiles(self, *q: float) -> list[float]:
+        n = min(self._n, self._v.size)
+        return [float(x) for x in np.percentile(self._v[:n], q)] if n else [0.0] * len(q)

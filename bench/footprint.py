@@ -1,0 +1,124 @@
+"""The daemon at 100 Hz as a real process: CPU share, resident memory, input latency.
+
+    python bench/footprint.py [--seconds 60] [--json FILE]
+
+A bus server (python-can-remote on 127.0.0.1), one ``caccd`` with vehicle 2's config (the
+longest delays), and this process sending its radar, wheel-speed, IMU, V2V and HMI frames
+every 10 ms; the daemon engages after 1 s. CPU share and VmRSS are read from /proc once a
+second; input latency (radar frame arrival -> the tick that uses it) and setpoint latency
+(wake-up -> setpoint handed to the bus) come from the daemon's own summary line.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import shlex
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import can
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from cacc.config import load_config  # noqa: E402
+from cacc.contract import Codec  # noqa: E402
+from tests.helpers import SensorScript  # noqa: E402
+
+CONFIG = ROOT / "config" / "vehicle2.yaml"
+
+
+def proc_cpu_seconds(pid: int) -> float:
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def proc_rss_kib(pid: int) -> int:
+    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+        if line.startswith("VmRSS:"):
+            return int(line.split()[1])
+    return 0
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--seconds", type=float, default=60.0)
+    ap.add_argument("--json")
+    args = ap.parse_args()
+    cfg = load_config(CONFIG)
+    server = subprocess.Popen([sys.executable, "-m", "cacc_hil.busserver", "--channel", "fp"],
+                              stdout=subprocess.PIPE, text=True)
+    assert server.stdout is not None
+    url = server.stdout.readline().strip()
+    logf = open(Path("/tmp") / f"footprint-{os.getpid()}.log", "w+")  # noqa: SIM115
+    daemon = subprocess.Popen([sys.executable, "-m", "caccd.app", "--config", str(CONFIG),
+                               "--interface", "remote", "--channel", url],
+                              stdout=logf, stderr=subprocess.STDOUT, text=True)
+    sender = can.Bus(interface="remote", channel=url,
+                     can_filters=[{"can_id": 0x7FF, "can_mask": 0x7FF}])
+    script = SensorScript(cfg, Codec(), spacing=21.0)
+    cpu, rss = [], []
+    try:
+        t0 = time.monotonic()
+        next_t, next_s = t0, t0 + 2.0  # measure from 2 s: start-up is not the footprint
+        base = None
+        while time.monotonic() - t0 < args.seconds + 2.0:
+            script.engage = time.monotonic() - t0 > 1.0
+            for m in script.cycle():
+                sender.send(m)
+            now = time.monotonic()
+            if now >= next_s:
+                c = proc_cpu_seconds(daemon.pid)
+                if base is None:
+                    base = (now, c)
+                cpu.append((now, c))
+                rss.append(proc_rss_kib(daemon.pid))
+                next_s += 1.0
+            next_t += cfg.ts
+            time.sleep(max(0.0, next_t - time.monotonic()))
+        daemon.send_signal(signal.SIGTERM)
+        daemon.wait(5)
+    finally:
+        if daemon.poll() is None:
+            daemon.kill()
+        sender.shutdown()
+        server.terminate()
+        server.wait(5)
+    logf.seek(0)
+    summary = [ln for ln in logf.read().splitlines() if "event=summary" in ln][-1]
+    kv = dict(tok.split("=", 1) for tok in shlex.split(summary) if "=" in tok)
+    (t_a, c_a), (t_b, c_b) = cpu[0], cpu[-1]
+    rss_arr = np.array(rss)
+    half = len(rss_arr) // 2
+    rows = {
+        "seconds": t_b - t_a,
+        "cpu_share_percent": 100.0 * (c_b - c_a) / (t_b - t_a),
+        "rss_first_mib": rss_arr[0] / 1024,
+        "rss_last_mib": rss_arr[-1] / 1024,
+        "rss_growth_second_half_kib": float(rss_arr[-1] - rss_arr[half]),
+        "input_age_p50_ms": float(kv["input_age_p50_ms"]),
+        "input_age_p99_ms": float(kv["input_age_p99_ms"]),
+        "setpoint_latency_p50_ms": float(kv["setpoint_latency_p50_ms"]),
+        "setpoint_latency_p99_ms": float(kv["setpoint_latency_p99_ms"]),
+        "late_p99_ms": float(kv["late_p99_ms"]),
+        "overruns": int(kv["overruns"]),
+        "mode": kv["mode"],
+    }
+    print(f"machine: {platform.machine()}, {os.cpu_count()} cores; caccd at 100 Hz, "
+          f"{CONFIG.name}, remote bus")
+    for k, v in rows.items():
+        print(f"{k:<32} {v:>12.3f}" if isinstance(v, float) else f"{k:<32} {v!s:>12}")
+    if args.json:
+        Path(args.json).write_text(json.dumps({"machine": platform.platform(), **rows},
+                                              indent=2))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,117 @@
+"""How long a platoon this machine runs on the bench in real time, stepping N up.
+
+    python bench/scale.py [--sizes 1,2,3,4,6,8] [--seconds 15] [--json FILE]
+
+Each size is a homogeneous platoon of vehicle-1 clones (Table 2: tau 0.067 s, D 0.3 s)
+behind the paper-5 leader, each follower on its own channel with its own caccd, all on this
+machine with the HIL and one bus server per channel. Reported per size: missed ticks of all
+daemons, the HIL's overruns of its 1 ms step and its longest stall, machine CPU use, bus
+load per channel (at 500 kbit/s, ~130 bits per 8-byte frame), and platform stalls.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import yaml
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from cacc_hil.bench import BenchError, run_bench  # noqa: E402
+from cacc_hil.report import build_report  # noqa: E402
+
+BITRATE = 500_000  # bit/s
+FRAME_BITS = 130  # standard 11-bit frame, 8 bytes, with worst-case stuffing
+
+
+def platoon(n: int, seconds: float, where: Path) -> Path:
+    base = yaml.safe_load((ROOT / "config" / "vehicle1.yaml").read_text())
+    followers = []
+    for i in range(1, n + 1):
+        cfg = json.loads(json.dumps(base))
+        cfg["vehicle"]["id"] = i
+        if i > 1:  # behind another clone
+            cfg["preceding"]["tau"], cfg["preceding"]["delay"] = 0.067, 0.3
+        cfg["bus"]["channel"] = f"vcan{i}"
+        path = where / f"clone{i}.yaml"
+        path.write_text(yaml.safe_dump(cfg))
+        followers.append({"config": str(path), "speed": 10.0,
+                          **({"spacing": 19.5} if i == 1 else {})})
+    sc = yaml.safe_load((ROOT / "config" / "scenarios" / "paper-5.yaml").read_text())
+    sc.update(name=f"scale-{n}", duration=seconds, followers=followers)
+    path = where / f"scale-{n}.yaml"
+    path.write_text(yaml.safe_dump(sc))
+    return path
+
+
+def cpu_times() -> tuple[float, float]:
+    vals = [float(x) for x in Path("/proc/stat").read_text().split("\n")[0].split()[1:]]
+    idle = vals[3] + vals[4]
+    return sum(vals) - idle, sum(vals)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--sizes", default="1,2,3,4,6,8")
+    ap.add_argument("--seconds", type=float, default=15.0)
+    ap.add_argument("--json")
+    args = ap.parse_args()
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for n in (int(x) for x in args.sizes.split(",")):
+            path = platoon(n, args.seconds, Path(tmp))
+            busy0, tot0 = cpu_times()
+            t0 = time.monotonic()
+            try:
+                run = run_bench(str(path), Path(tmp) / f"out-{n}", progress=None)
+            except BenchError as err:
+                rows.append({"followers": n, "failed": str(err).split(" (see")[0]})
+                print(json.dumps(rows[-1]), flush=True)
+                break
+            wall = time.monotonic() - t0
+            busy1, tot1 = cpu_times()
+            r = build_report(run)
+            daemons = r["daemons"].values()
+            frames = max(f["_recorded"] for f in r["frames"].values())
+            hd = r["hil"]["deadline"]
+            modes = [m["to"] for d in daemons for m in d["mode_changes"]]
+            rows.append({
+                "followers": n,
+                "missed_ticks": sum(d["overruns"] or 0 for d in daemons),
+                "worst_daemon_late_p99_ms": max(d["late_p99_ms"] or 0 for d in daemons),
+                "hil_overruns": hd["overruns"],
+                "hil_steps": hd["steps"],
+                "hil_longest_stall_steps": hd["longest_stall_steps"],
+                "cpu_percent_of_machine": 100 * (busy1 - busy0) / (tot1 - tot0),
+                "bus_load_percent": 100 * frames * FRAME_BITS / (wall * BITRATE),
+                "left_cacc": any(m in ("SAFE_STOP", "ACC_FALLBACK") for m in modes),
+                "platform_stalls": len(r["platform_stalls"]),
+                "wall_s": wall,
+            })
+            print(json.dumps(rows[-1]), flush=True)
+    print(f"machine: {platform.machine()}, {os.cpu_count()} cores, {args.seconds:g} s runs")
+    print(f"{'N':>3} {'missed':>7} {'late p99':>9} {'HIL overruns':>13} {'stall':>6} "
+          f"{'CPU %':>6} {'bus %':>6} {'left CACC':>9} {'plat.stalls':>11}")
+    for r in rows:
+        if "failed" in r:
+            print(f"{r['followers']:>3} did not run: {r['failed']}")
+            continue
+        print(f"{r['followers']:>3} {r['missed_ticks']:>7} {r['worst_daemon_late_p99_ms']:>7.2f}ms "
+              f"{r['hil_overruns']:>7}/{r['hil_steps']:<6} {r['hil_longest_stall_steps']:>5} "
+              f"{r['cpu_percent_of_machine']:>6.1f} {r['bus_load_percent']:>6.1f} "
+              f"{'yes' if r['left_cacc'] else 'no':>9} {r['platform_stalls']:>11}")
+    if args.json:
+        Path(args.json).write_text(json.dumps({"machine": platform.platform(), "rows": rows},
+                                              indent=2))
+
+
+if __name__ == "__main__":
+    main()
