@@ -15,7 +15,6 @@ import argparse
 import json
 import os
 import platform
-import shlex
 import signal
 import subprocess
 import sys
@@ -30,6 +29,7 @@ sys.path.insert(0, str(ROOT))
 
 from cacc.config import load_config  # noqa: E402
 from cacc.contract import Codec  # noqa: E402
+from caccd.logs import parse  # noqa: E402
 from tests.helpers import SensorScript  # noqa: E402
 
 CONFIG = ROOT / "config" / "vehicle2.yaml"
@@ -93,7 +93,7 @@ def main() -> None:
         server.wait(5)
     logf.seek(0)
     summary = [ln for ln in logf.read().splitlines() if "event=summary" in ln][-1]
-    kv = dict(tok.split("=", 1) for tok in shlex.split(summary) if "=" in tok)
+    kv = parse(summary)
     (t_a, c_a), (t_b, c_b) = cpu[0], cpu[-1]
     rss_arr = np.array(rss)
     half = len(rss_arr) // 2

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import logging
+import shlex
 import sys
 from typing import Any
 
@@ -35,3 +36,12 @@ def setup(level: str) -> logging.Logger:
 
 def event(level: int, name: str, **fields: Any) -> None:
     LOGGER.log(level, name, extra={"fields": fields})
+
+
+def parse(line: str) -> dict[str, str]:
+    """The fields of one ``key=value`` line, as written here (quoted values may hold spaces)."""
+    try:
+        tokens = shlex.split(line)
+    except ValueError:  # an unbalanced quote: take what splits plainly
+        tokens = line.split()
+    return dict(tok.split("=", 1) for tok in tokens if "=" in tok)

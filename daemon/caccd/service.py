@@ -30,7 +30,25 @@ from .ticker import TimerFd, next_boundary
 
 OVERRUN_SATURATION = 65535  # OverrunCount is 16 bits
 STATS_REFRESH = 100  # ticks between percentile refreshes for the status frame
-DRAIN_LIMIT = 256  # frames read before a tick at most: a babbling bus must not starve it
+DRAIN_LIMIT = 256  # frames read before a tick at most
+
+
+def drain(bus: can.BusABC, handle: Callable[[can.Message], None],
+          limit: int = DRAIN_LIMIT) -> None:
+    """Read every frame already waiting on ``bus`` before a tick samples.
+
+    The Notifier takes one frame per loop iteration, so after any delay the timer and a
+    backlog of frames are ready together; without this the tick would sample stale inputs
+    while fresh ones sit in the socket. ``limit`` keeps a babbling bus from starving it.
+    """
+    for _ in range(limit):
+        try:
+            msg = bus.recv(0)
+        except (can.CanError, OSError):
+            return
+        if msg is None:
+            return
+        handle(msg)
 
 
 class Service:
@@ -77,20 +95,7 @@ class Service:
                 event(logging.ERROR, "listener_error", error=repr(err))
 
     def drain(self) -> None:
-        """Read every frame already waiting before the tick samples.
-
-        The Notifier takes one frame per loop iteration, so after any delay the timer and a
-        backlog of frames are ready together; without this the tick would sample stale inputs
-        while fresh ones sit in the socket.
-        """
-        for _ in range(DRAIN_LIMIT):
-            try:
-                msg = self.bus.recv(0)
-            except (can.CanError, OSError):
-                return
-            if msg is None:
-                return
-            self.on_message(msg)
+        drain(self.bus, self.on_message)
 
     # -- the tick ----------------------------------------------------------------------------
 

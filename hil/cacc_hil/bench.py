@@ -20,6 +20,7 @@ from typing import IO
 
 from cacc.errors import CaccError
 from cacc.scenario import Scenario, load_scenario
+from caccd.logs import parse
 
 from .buses import bring_up
 from .recorder import Recorder
@@ -159,7 +160,7 @@ def _follow_hil(run: BenchRun, hil: Proc, sc: Scenario, progress: IO[str] | None
     while not done.wait(0.2):
         for line in lines[seen:]:
             if line.startswith("event=progress"):
-                t = float(dict(tok.split("=", 1) for tok in line.split() if "=" in tok)["t"])
+                t = float(parse(line)["t"])
                 if progress is not None:
                     _progress(t, sc.duration, progress)
                 for when in sorted(w for w in actions if w <= t):

@@ -33,6 +33,7 @@ from cacc.plant import DelayLine, Platoon
 from cacc.scenario import Scenario
 from cacc.sim import initial_positions
 from caccd.modes import Mode
+from caccd.service import drain
 from caccd.stats import TickStats
 from caccd.ticker import TimerFd, next_boundary
 
@@ -41,7 +42,6 @@ from .radio import V2vRadio
 
 ENGAGE_PRESS = 0.3  # s the driver holds the engage button
 DRIVER_BRAKE = -3.0  # m/s^2 when the scripted driver brakes
-DRAIN_LIMIT = 256  # frames read per bus before a step at most
 STALL_REPORT = 20  # steps missed at once that are worth a line on stdout
 
 
@@ -146,16 +146,9 @@ class Hil:
             self._gc_ms += (time.perf_counter() - self._gc_t0) * 1000
 
     def drain(self) -> None:
-        """Read what is waiting on every bus before stepping (see caccd's Service.drain)."""
+        """Read what is waiting on every bus before stepping (as the daemon's tick does)."""
         for i, bus in enumerate(self.buses):
-            for _ in range(DRAIN_LIMIT):
-                try:
-                    msg = bus.recv(0)
-                except (can.CanError, OSError):
-                    break
-                if msg is None:
-                    break
-                self.on_message(i, msg)
+            drain(bus, self._listener(i))
 
     def _listener(self, i: int) -> Callable[[can.Message], None]:
         def listen(msg: can.Message) -> None:

@@ -4,7 +4,6 @@ frames per channel and mode changes, as report.json, report.md and PNGs."""
 from __future__ import annotations
 
 import json
-import shlex
 from collections import Counter
 from pathlib import Path
 from typing import Any
@@ -15,6 +14,7 @@ import numpy as np
 from cacc.cli.simulate import result_metrics
 from cacc.contract import Codec
 from cacc.sim import SimResult, simulate
+from caccd.logs import parse
 
 from .bench import BenchRun
 
@@ -24,19 +24,10 @@ def load_bench(run: BenchRun) -> SimResult:
     return SimResult(run.scenario, "bench", d["t"], d["x"], d["v"], d["a"], d["u"], d["s"], ())
 
 
-def parse_kv(line: str) -> dict[str, str]:
-    out = {}
-    for tok in shlex.split(line):
-        if "=" in tok:
-            k, v = tok.split("=", 1)
-            out[k] = v
-    return out
-
-
 def daemon_log(path: Path) -> dict[str, Any]:
     summaries, modes, errors = [], [], []
     for line in path.read_text(encoding="utf-8", errors="replace").splitlines():
-        kv = parse_kv(line)
+        kv = parse(line)
         ev = kv.get("event")
         if ev == "summary":
             summaries.append(kv)
@@ -79,7 +70,7 @@ PLATFORM_STALL = 0.035  # s: a gap this long pushes a 10 ms input past a 50 ms t
 def started_wall(run: BenchRun) -> float | None:
     for line in run.hil_events:
         if line.startswith("event=started"):
-            return float(parse_kv(line)["wall"])
+            return float(parse(line)["wall"])
     return None
 
 
