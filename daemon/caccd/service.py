@@ -141,9 +141,10 @@ class Service:
             self.input_age.add(self.clock() - self.inputs.radar.rx_time)
         _, out = daemon_tick(self.ctx, self.state, sample)
         if out.reason:
+            # wall time too, to line the event up with a candump log's timestamps
             event(logging.INFO if out.mode is not Mode.SAFE_STOP else logging.WARNING,
                   "mode", tick=self.k, previous=before.name, mode=out.mode.name,
-                  reason=out.reason)
+                  reason=out.reason, wall=f"{time.time():.3f}")
             self.sd.notify(f"STATUS=mode={out.mode.name} ({out.reason})")
         ok = self.publish(out)
         if not ok and out.engaged:

@@ -42,7 +42,7 @@ from .radio import V2vRadio
 
 ENGAGE_PRESS = 0.3  # s the driver holds the engage button
 DRIVER_BRAKE = -3.0  # m/s^2 when the scripted driver brakes
-STALL_REPORT = 20  # steps missed at once that are worth a line on stdout
+STALL_REPORT = 15  # steps missed at once that are worth a line on stdout
 
 
 def say(event: str, **fields: Any) -> None:

@@ -33,7 +33,8 @@ def daemon_log(path: Path) -> dict[str, Any]:
             summaries.append(kv)
         elif ev == "mode":
             modes.append({"tick": int(kv["tick"]), "from": kv["previous"], "to": kv["mode"],
-                          "reason": kv.get("reason", "")})
+                          "reason": kv.get("reason", ""),
+                          "wall": float(kv["wall"]) if "wall" in kv else None})
         elif kv.get("level") in ("ERROR", "CRITICAL"):
             errors.append(line)
 
@@ -65,6 +66,9 @@ def channel_frames(path: Path, codec: Codec) -> dict[str, int]:
 
 
 PLATFORM_STALL = 0.035  # s: a gap this long pushes a 10 ms input past a 50 ms timeout
+HICCUP_GAP = 0.025  # s: sensor gap that, with delivery delays, can add up to a timeout
+HICCUP_STEPS = 15  # HIL steps missed at once, ditto
+COINCIDENT = 0.3  # s: a timeout this close to a hiccup is the hiccup's doing
 
 
 def started_wall(run: BenchRun) -> float | None:
@@ -87,21 +91,37 @@ def platform_stalls(run: BenchRun, daemons: dict[str, dict[str, Any]]) -> list[d
         return stalls
     t1 = t0 + run.scenario.duration
     radar = Codec().frame_id("RADAR_TARGET")
+    hiccups: list[float] = []  # scenario times of smaller freezes
     for path in run.logs:
         stamps = np.array([m.timestamp for m in can.LogReader(str(path))
                            if m.arbitration_id == radar and t0 <= m.timestamp <= t1])
         if stamps.size < 2:
             continue
         gaps = np.diff(stamps)
-        for k in np.nonzero(gaps >= PLATFORM_STALL)[0]:
-            stalls.append({"source": f"sensor frames on {path.stem}",
-                           "t": round(float(stamps[k] - t0), 3),
-                           "ms": round(float(gaps[k]) * 1000, 1)})
+        for k in np.nonzero(gaps >= HICCUP_GAP)[0]:
+            hiccups.append(float(stamps[k] - t0))
+            if gaps[k] >= PLATFORM_STALL:
+                stalls.append({"source": f"sensor frames on {path.stem}",
+                               "t": round(float(stamps[k] - t0), 3),
+                               "ms": round(float(gaps[k]) * 1000, 1)})
+    for line in run.hil_events:
+        if line.startswith("event=stall"):
+            kv = parse(line)
+            if int(kv["steps"]) >= HICCUP_STEPS:
+                hiccups.append(float(kv["t"]))
     ts = run.scenario.ts
     for name, d in daemons.items():
         if d["longest_stall"] is not None and d["longest_stall"] * ts >= PLATFORM_STALL:
             stalls.append({"source": f"caccd {name}", "t": None,
                            "ms": round(d["longest_stall"] * ts * 1000, 1)})
+        # an input timeout in a fault-free run, right where the machine froze
+        for m in d["mode_changes"]:
+            if "timeout" not in m["reason"] or m["wall"] is None:
+                continue
+            t = m["wall"] - t0
+            if any(abs(t - h) <= COINCIDENT for h in hiccups):
+                stalls.append({"source": f"caccd {name}: {m['reason']} during a hiccup",
+                               "t": round(t, 3), "ms": None})
     return stalls
 
 
@@ -188,9 +208,9 @@ def summary_text(r: dict[str, Any]) -> str:
                  f"overruns {hd['overruns']}, longest stall {hd['longest_stall_steps']} steps")
     for st in r["platform_stalls"]:
         when = f" at t = {st['t']:.2f} s" if st["t"] is not None else ""
-        lines.append(f"PLATFORM STALL: {st['source']} stopped for {st['ms']:.0f} ms{when}; "
-                     "the daemons saw a real input loss, the run does not compare with the "
-                     "simulation")
+        length = f" for {st['ms']:.0f} ms" if st["ms"] is not None else ""
+        lines.append(f"PLATFORM STALL: {st['source']}{length}{when}; the daemons saw a real "
+                     "input loss, the run does not compare with the simulation")
     missing = sum(f["_missing"] for f in r["frames"].values())
     lines.append(f"frames missing from the recordings: {missing}; DBW events: "
                  f"{len(r['hil']['dbw_events'])}; processes all exited: "
@@ -238,8 +258,9 @@ def markdown(r: dict[str, Any]) -> str:
         detail = ", ".join(f"{k} {v}" for k, v in f.items() if not k.startswith("_"))
         out.append(f"| {n} | {f['_recorded']} ({detail}) | {f['_missing']} |")
     out += ["", "## Platform stalls", ""]
-    out += [f"- {st['source']}: {st['ms']:.0f} ms" + (f" at t = {st['t']:.2f} s"
-            if st["t"] is not None else "") for st in r["platform_stalls"]] or ["None."]
+    out += [f"- {st['source']}" + (f": {st['ms']:.0f} ms" if st["ms"] is not None else "")
+            + (f" at t = {st['t']:.2f} s" if st["t"] is not None else "")
+            for st in r["platform_stalls"]] or ["None."]
     out += ["", "## Mode changes", ""]
     for n, d in r["daemons"].items():
         for m in d["mode_changes"]:
