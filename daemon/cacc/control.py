@@ -91,16 +91,13 @@ class PredecessorHistory:
     receiver's tick whose current predecessor index is n.
     """
 
-    __slots__ = ("_filled", "_flat", "_latest", "_n", "_offsets", "_size", "_slots", "_values",
-                 "filled_count")
+    __slots__ = ("_buf", "_latest", "_n", "_offsets", "_size", "filled_count")
 
     def __init__(self, n: int, initial: float = 0.0, span: int = 256) -> None:
         self._n = n
         self._size = max(span, 2 * n + 2)
-        self._values = np.full(self._size, initial)
-        self._flat = np.full(2 * self._size, initial)  # values written twice: slices never wrap
-        self._slots = np.full(self._size, -1, dtype=np.int64)  # tick number held by each slot
-        self._filled = np.zeros(self._size, dtype=bool)
+        # slot seq % size, written twice (size apart) so a window is a slice that never wraps
+        self._buf = np.full(2 * self._size, initial)
         self._latest: int | None = None  # newest sender tick received
         self._offsets = np.arange(1, n + 1, dtype=np.int64)
         self.filled_count = 0
@@ -110,11 +107,12 @@ class PredecessorHistory:
         return self._latest
 
     def reset(self, initial: float = 0.0) -> None:
-        self._values[:] = initial
-        self._flat[:] = initial
-        self._slots[:] = -1
-        self._filled[:] = False
+        self._buf[:] = initial
         self._latest = None
+
+    def _put(self, seq: int, value: float) -> None:
+        i = seq % self._size
+        self._buf[i] = self._buf[i + self._size] = value
 
     def place(self, seq: int, value: float) -> None:
         """Store the sender's u at its tick ``seq``; fill any gap since the newest sample.
@@ -123,20 +121,15 @@ class PredecessorHistory:
         """
         latest = self._latest
         if latest is None:
-            self._values[:] = value
-            self._flat[:] = value
-        if latest is not None and seq > latest + 1:
-            hold = self._values[latest % self._size]
+            self._buf[:] = value
+        else:
+            if seq <= latest - self._size:
+                return  # too old to matter
+            hold = float(self._buf[latest % self._size])
             for gap in range(latest + 1, min(seq, latest + self._size)):
-                i = gap % self._size
-                self._values[i], self._slots[i], self._filled[i] = hold, gap, True
-                self._flat[i] = self._flat[i + self._size] = hold
+                self._put(gap, hold)
                 self.filled_count += 1
-        if latest is not None and seq <= latest - self._size:
-            return  # too old to matter
-        i = seq % self._size
-        self._values[i], self._slots[i], self._filled[i] = value, seq, False
-        self._flat[i] = self._flat[i + self._size] = value
+        self._put(seq, value)
         if latest is None or seq > latest:
             self._latest = seq
 
@@ -144,15 +137,10 @@ class PredecessorHistory:
         latest = self._latest
         if latest is None or latest >= current - 1:  # all received: a reversed slice
             start = (current - self._n) % self._size
-            return self._flat[start + self._n - 1 : (start - 1 if start else None) : -1]
+            return self._buf[start + self._n - 1 : (start - 1 if start else None) : -1]
         seqs = current - self._offsets
-        idx = seqs % self._size
-        vals = self._values[idx]
-        latest = self._latest
-        if latest is not None:
-            ahead = seqs > latest  # not received yet: hold the newest sample
-            if ahead.any():
-                vals[ahead] = self._values[latest % self._size]
+        vals = self._buf[seqs % self._size]
+        vals[seqs > latest] = self._buf[latest % self._size]  # not received yet: hold the newest
         return vals
 
 
@@ -162,7 +150,6 @@ class Controller:
 
     cacc: PredictorGains
     acc: PredictorGains
-    nominal_k: Vector
     standstill: float  # m, r_i
     envelope: Envelope
     # the K rows as plain floats, for the five-term products of every tick
@@ -193,7 +180,7 @@ def build_controller(cfg: VehicleConfig, limited: bool = True) -> Controller:
     acc = predictor_gains(law_params(cfg, fallback=True))
     lim = cfg.limits
     env = Envelope(lim.accel_min, lim.accel_max, lim.jerk_max * cfg.ts) if limited else UNLIMITED
-    return Controller(cacc=cacc, acc=acc, nominal_k=cacc.k, standstill=cfg.gains.standstill,
+    return Controller(cacc=cacc, acc=acc, standstill=cfg.gains.standstill,
                       envelope=env, k_cacc=_floats(cacc.K), k_acc=_floats(acc.K),
                       k_nominal=_floats(cacc.k))
 
