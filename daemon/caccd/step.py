@@ -103,7 +103,7 @@ class DaemonState:
     blending: bool = False  # a jerk-limited CACC <-> ACC change is under way
 
 
-def conditions(ctx: Context, st: DaemonState, s: Sample) -> tuple[Conditions, Faults, str | None]:
+def conditions(ctx: Context, st: DaemonState, s: Sample) -> tuple[Conditions, Faults]:
     faults = Faults(radar=s.radar is None, wheel_speed=s.wheel is None, imu=s.imu is None,
                     hmi=s.hmi is None, internal=s.internal_fault is not None)
     ego = s.ego_problem
@@ -131,15 +131,15 @@ def conditions(ctx: Context, st: DaemonState, s: Sample) -> tuple[Conditions, Fa
         internal_fault=s.internal_fault, v2v_good_ticks=st.v2v_good_ticks + (v2v is None),
         return_ticks=ctx.cfg.return_delay_ticks,
     )
-    return cond, faults, v2v
+    return cond, faults
 
 
 def daemon_tick(ctx: Context, st: DaemonState, s: Sample) -> tuple[DaemonState, TickOutput]:
     for _ in range(s.missed):
         st.ctrl.hold_slot()
-    cond, faults, v2v_problem = conditions(ctx, st, s)
+    cond, faults = conditions(ctx, st, s)
     st.engage_level = bool(s.hmi and s.hmi.engage_request)
-    st.v2v_good_ticks = cond.v2v_good_ticks if v2v_problem is None else 0
+    st.v2v_good_ticks = cond.v2v_good_ticks if cond.v2v_problem is None else 0
     before = st.mode
     mode, reason = transition(before, cond)
     speed = s.wheel.rear_axle_speed * ctx.cfg.wheel_radius if s.wheel else 0.0
