@@ -25,7 +25,8 @@ import yaml
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from cacc_hil.bench import BenchError, run_bench  # noqa: E402
+from cacc.errors import BenchError  # noqa: E402
+from cacc_hil.bench import run_bench  # noqa: E402
 from cacc_hil.report import build_report  # noqa: E402
 
 BITRATE = 500_000  # bit/s

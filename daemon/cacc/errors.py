@@ -43,3 +43,7 @@ class BusError(CaccError):
 
 class ScenarioError(CaccError):
     """A scenario cannot be run (for example a missing leader profile file)."""
+
+
+class BenchError(CaccError):
+    """The HIL bench could not run a scenario to its end."""

@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO
 
-from cacc.errors import CaccError
+from cacc.errors import BenchError
 from cacc.scenario import Scenario, load_scenario
 from caccd.logs import parse
 
@@ -27,10 +27,6 @@ from .recorder import Recorder
 
 STOP_GRACE = 3.0  # s a process may take to exit after SIGTERM
 MARGIN = 30.0  # s of wall time beyond start timeout + duration before giving up
-
-
-class BenchError(CaccError):
-    """The bench could not run the scenario to its end."""
 
 
 @dataclass
