@@ -17,12 +17,15 @@ def _fmt(value: Any) -> str:
     return f'"{text}"' if (" " in text or "=" in text) else text
 
 
+def line(**fields: Any) -> str:
+    """One ``key=value`` line; values with spaces are quoted, as ``parse`` expects."""
+    return " ".join(f"{k}={_fmt(v)}" for k, v in fields.items())
+
+
 class KeyValueFormatter(logging.Formatter):
     def format(self, record: logging.LogRecord) -> str:
-        fields = getattr(record, "fields", {})
-        parts = [f"level={record.levelname}", f"event={record.getMessage()}"]
-        parts += [f"{k}={_fmt(v)}" for k, v in fields.items()]
-        return " ".join(parts)
+        return line(level=record.levelname, event=record.getMessage(),
+                    **getattr(record, "fields", {}))
 
 
 def setup(level: str) -> logging.Logger:

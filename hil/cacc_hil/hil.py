@@ -32,6 +32,7 @@ from cacc.errors import FrameError
 from cacc.plant import DelayLine, Platoon
 from cacc.scenario import Scenario
 from cacc.sim import initial_positions
+from caccd import logs
 from caccd.modes import Mode
 from caccd.service import drain
 from caccd.stats import TickStats
@@ -46,8 +47,7 @@ STALL_REPORT = 15  # steps missed at once that are worth a line on stdout
 
 
 def say(event: str, **fields: Any) -> None:
-    text = " ".join(f"{k}={v}" for k, v in fields.items())
-    print(f"event={event} {text}".rstrip(), flush=True)
+    print(logs.line(event=event, **fields), flush=True)
 
 
 class Hil:
@@ -98,7 +98,6 @@ class Hil:
         self.failed = False
         self._gc_ms = 0.0
         self._gc_t0 = 0.0
-        gc.callbacks.append(self._gc_watch)
         self._stop = asyncio.Event()
         self._last_progress = -1
         ticks = sc.ticks
@@ -267,8 +266,8 @@ class Hil:
             waiting = [i + 1 for i, (m, v) in enumerate(zip(self.modes, self.v2v_ok,
                                                              strict=True))
                        if m != Mode.STANDBY or not v]
-            say("error", reason=f"\"vehicles {waiting} not in STANDBY with V2V after "
-                f"{self.sc.hil.start_timeout:g} s\"")
+            say("error", reason=f"vehicles {waiting} not in STANDBY with V2V after "
+                f"{self.sc.hil.start_timeout:g} s")
             self.failed = True
             self._stop.set()
 
@@ -284,6 +283,7 @@ class Hil:
         # do it once now and keep those objects out of every later collection
         gc.collect()
         gc.freeze()
+        gc.callbacks.append(self._gc_watch)
         self.timer = TimerFd()
         self.timer.arm(next_boundary(self.dt) + 10 * self.dt, self.dt)
         self.timer_start = self.clock()
@@ -292,6 +292,7 @@ class Hil:
         try:
             await self._stop.wait()
         finally:
+            gc.callbacks.remove(self._gc_watch)
             loop.remove_reader(self.timer.fileno())
             self.timer.close()
             for n in notifiers:
