@@ -24,13 +24,12 @@ from pathlib import Path
 import can
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+from cacc.config import load_config
+from cacc.contract import Codec
+from cacc_hil.script import SensorScript
+from caccd.logs import parse
 
-from cacc.config import load_config  # noqa: E402
-from cacc.contract import Codec  # noqa: E402
-from caccd.logs import parse  # noqa: E402
-from tests.helpers import SensorScript  # noqa: E402
+ROOT = Path(__file__).resolve().parents[1]
 
 CONFIG = ROOT / "config" / "vehicle2.yaml"
 

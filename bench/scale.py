@@ -15,19 +15,17 @@ import argparse
 import json
 import os
 import platform
-import sys
 import tempfile
 import time
 from pathlib import Path
 
 import yaml
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+from cacc.errors import BenchError
+from cacc_hil.bench import run_bench
+from cacc_hil.report import build_report
 
-from cacc.errors import BenchError  # noqa: E402
-from cacc_hil.bench import run_bench  # noqa: E402
-from cacc_hil.report import build_report  # noqa: E402
+ROOT = Path(__file__).resolve().parents[1]
 
 BITRATE = 500_000  # bit/s
 FRAME_BITS = 130  # standard 11-bit frame, 8 bytes, with worst-case stuffing

@@ -17,14 +17,11 @@ import json
 import os
 import platform
 import struct
-import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from cacc.config import load_config
 from cacc.control import build_controller, law_params

@@ -16,7 +16,6 @@ import json
 import multiprocessing as mp
 import os
 import platform
-import sys
 import time
 import uuid
 from typing import Any
@@ -46,10 +45,8 @@ def _daemon_tick(with_service: bool = False):
     from cacc.contract import Codec
     from cacc.control import build_controller
     from cacc.scenario import scenario_dir
+    from cacc_hil.script import SensorScript
     from caccd.service import Service
-
-    sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
-    from tests.helpers import SensorScript
 
     cfg = load_config(scenario_dir().parent / "vehicle2.yaml")  # the longest delays
     ch = f"bench-{uuid.uuid4().hex}"

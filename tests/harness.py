@@ -10,11 +10,11 @@ import can
 from cacc.config import VehicleConfig, load_config
 from cacc.contract import Codec
 from cacc.control import build_controller
+from cacc_hil.script import SensorScript
 from caccd.service import Service
 from caccd.step import TickOutput
 
 from .conftest import CONFIG
-from .helpers import SensorScript
 
 
 @dataclass

@@ -12,11 +12,11 @@ import pytest
 from cacc.config import load_config
 from cacc.contract import Codec
 from cacc.control import build_controller
+from cacc_hil.script import SensorScript
 from caccd.modes import Mode
 from caccd.service import Service
 
 from .conftest import CONFIG
-from .helpers import SensorScript
 
 CYCLES = 120  # 1.2 s of inputs
 

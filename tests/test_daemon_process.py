@@ -16,10 +16,10 @@ import pytest
 
 from cacc.config import load_config
 from cacc.contract import Codec
+from cacc_hil.script import SensorScript
 from caccd.modes import Mode
 
 from .conftest import CONFIG
-from .helpers import SensorScript
 
 pytestmark = pytest.mark.processes
 

@@ -1,4 +1,5 @@
-"""Frames a test sends as the vehicle's sensors, HMI and V2V radio would."""
+"""Scripted inputs: the frames a vehicle's sensors, HMI and V2V radio send, for the tests and
+benchmarks that drive one caccd without the HIL."""
 
 from __future__ import annotations
 
