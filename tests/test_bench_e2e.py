@@ -1,8 +1,6 @@
 """The HIL bench end to end: real processes on the cross-process bus, bounded in time.
 
-Measured here on 2 cores: paper-5 agrees with the offline simulation within 2.4 cm of
-spacing and 0.033 m/s of speed, experiment-2 within 2 mm and 3 mm/s. The bounds below allow
-twice that for a loaded machine; a larger difference is a bug, not noise.
+The thresholds are cacc_hil.acceptance's, which the real-SocketCAN stage applies too.
 
 This machine's virtual CPUs sometimes freeze for 50-100 ms (about once in two minutes of
 bench time, below anything the guest's scheduler controls). The report detects such a
@@ -23,13 +21,12 @@ import yaml
 
 from cacc.contract import default_dbc_path
 from cacc.scenario import scenario_dir
+from cacc_hil import acceptance
 from cacc_hil.bench import run_bench
 from cacc_hil.report import build_report, load_bench
 
 pytestmark = [pytest.mark.processes, pytest.mark.slow]
 
-SPACING_BOUND = 0.05  # m, bench against the offline simulation
-SPEED_BOUND = 0.07  # m/s
 
 
 def gone(pid: int) -> bool:
@@ -69,28 +66,16 @@ def experiment2(tmp_path_factory):
                      lambda a: tmp_path_factory.mktemp(f"bench-experiment-2-{a}"))
 
 
-def test_paper5_converges_to_leader_speed_and_spacing(paper5):
+def test_paper5_passes_the_acceptance_checks(paper5):
     run, report = paper5
-    bench = load_bench(run)
-    assert np.all(np.abs(bench.v[-1] - 9.0) < 0.02)
-    for v in report["metrics"]["vehicles"][1:]:
-        assert abs(v["final_spacing_error"]) < 0.05
-    assert all(r["ratio"] < 1.0 for r in report["metrics"]["accel_ratios"])
+    assert acceptance.paper5(run, report) == []
 
 
-def test_paper5_agrees_with_the_simulator(paper5):
-    _run, report = paper5
-    for a in report["agreement"]:
-        assert a["spacing_max_abs_m"] < SPACING_BOUND, a
-        assert a["speed_max_abs_mps"] < SPEED_BOUND, a
-
-
-def test_paper5_every_daemon_engaged_in_cacc_and_stayed(paper5):
-    _run, report = paper5
-    for name, d in report["daemons"].items():
-        modes = [m["to"] for m in d["mode_changes"]]
-        assert modes[:2] == ["STANDBY", "CACC"], (name, d["mode_changes"])
-        assert "SAFE_STOP" not in modes and "ACC_FALLBACK" not in modes, name
+def test_paper5_daemons_spoke_sd_notify_as_systemd_expects(paper5):
+    run, report = paper5
+    assert acceptance.processes(run, report) == []
+    for w in report["sd_notify"].values():
+        assert w["watchdog_pings"] >= 2 * report["metrics"]["duration"]  # every 0.5 s
 
 
 def test_paper5_every_process_exited_cleanly(paper5):
@@ -116,20 +101,12 @@ def test_recorded_logs_read_with_python_can_and_cantools(paper5):
 
 def test_frames_are_accounted_for(paper5):
     _run, report = paper5
-    for name, f in report["frames"].items():
-        assert f["_missing"] == 0, (name, f)
-        assert f["ACC_SETPOINT"] > 2500  # 100 Hz over 30 s, plus pre-roll
+    assert acceptance.frames(report) == []
 
 
 def test_experiment2_follows_the_steps_without_overshoot(experiment2):
     run, report = experiment2
-    bench = load_bench(run)
-    v0, v1 = bench.v[:, 0], bench.v[:, 1]
-    assert v1.max() - v0.max() <= 0.03 * 1.5  # as the simulator: 1.5 % of the 1.5 m/s step
-    assert abs(v1[-1] - 3.0) < 0.02
-    for a in report["agreement"]:
-        assert a["spacing_max_abs_m"] < SPACING_BOUND and a["speed_max_abs_mps"] < SPEED_BOUND
-    assert report["all_processes_exited"]
+    assert acceptance.check(run, report) == []
 
 
 def test_killed_daemon_makes_the_drive_by_wire_coast_then_brake(tmp_path):

@@ -222,7 +222,7 @@ def sup_gain_grid(p: PairParams, alpha: NDArray[np.float64], b: NDArray[np.float
 class StabilityReport:
     spectral_radius: float
     ts: float
-    ts_limit: float
+    ts_limit: float | None  # None: not computed (the daemon's gate skips it)
     sup_gain: float
     peak_omega: float
     fallback_spectral_radius: float
@@ -237,15 +237,17 @@ class StabilityReport:
         return asdict(self)
 
 
-def assess(cfg: VehicleConfig) -> StabilityReport:
+def assess(cfg: VehicleConfig, with_ts_limit: bool = True) -> StabilityReport:
     """Is this vehicle's configuration vehicle- and string-stable? The daemon's start-up gate.
 
     The ACC fallback law must be vehicle-stable too, since the daemon may switch to it.
+    The Ts limit is informative only and costs nearly all the time (a thousand batched
+    matrix exponentials, ~2 s): the daemon leaves it out and starts in ~0.1 s.
     """
     g, f = cfg.gains, cfg.fallback
     rho = float(spectral_radius(cfg.ego.tau, g.alpha, g.b, g.c, g.headway, cfg.ts))
     rho_f = float(spectral_radius(cfg.ego.tau, f.alpha, f.b, f.c, f.headway, cfg.ts))
-    limit = ts_limit(cfg.ego.tau, g.alpha, g.b, g.c, g.headway)
+    limit = ts_limit(cfg.ego.tau, g.alpha, g.b, g.c, g.headway) if with_ts_limit else None
     sup, w = sup_gain(PairParams.of(cfg))
     return StabilityReport(
         spectral_radius=rho, ts=cfg.ts, ts_limit=limit, sup_gain=sup, peak_omega=w,

@@ -41,6 +41,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--channel", help="CAN channel, overrides bus.channel")
     p.add_argument("--allow-unstable", action="store_true",
                    help="start even if the config is not vehicle- or string-stable")
+    p.add_argument("--time-scale", type=float, default=1.0, metavar="K",
+                   help="run K times slower than real time (K >= 1), clock included: only for "
+                        "emulated test machines too slow for real time, never on a vehicle")
     p.add_argument("--log-level", choices=("DEBUG", "INFO", "WARNING", "ERROR"))
     p.add_argument("--debug", action="store_true", help="tracebacks on errors")
     return p
@@ -71,6 +74,8 @@ def open_bus(cfg: VehicleConfig, receive_ids: list[int]) -> can.BusABC:
 
 
 def start(args: argparse.Namespace) -> Service:
+    if not 1.0 <= args.time_scale <= 100.0:
+        raise ConfigError(f"--time-scale: {args.time_scale}: must be between 1 and 100")
     cfg = load_config(args.config)
     if args.interface:
         cfg = replace(cfg, interface=args.interface)
@@ -78,9 +83,9 @@ def start(args: argparse.Namespace) -> Service:
         cfg = replace(cfg, channel=args.channel)
     logs.setup(args.log_level or cfg.log_level)
     ctrl = build_controller(cfg)
-    report = assess(cfg)
+    report = assess(cfg, with_ts_limit=False)
     event(logging.INFO, "stability", spectral_radius=report.spectral_radius,
-          ts_limit=report.ts_limit, sup_gain=report.sup_gain,
+          sup_gain=report.sup_gain,
           vehicle_stable=report.vehicle_stable, string_stable=report.string_stable)
     if not report.stable:
         what = ", ".join(w for w, ok in (("vehicle", report.vehicle_stable),
@@ -95,7 +100,7 @@ def start(args: argparse.Namespace) -> Service:
     event(logging.INFO, "gains", ego_terms=ctrl.ego_len, predecessor_terms=ctrl.pred_len,
           K=" ".join(f"{x:.5g}" for x in ctrl.cacc.K))
     rt.apply(cfg)
-    service = Service(cfg, ctrl, bus, codec)
+    service = Service(cfg, ctrl, bus, codec, time_scale=args.time_scale)
     rt.freeze_gc(cfg)
     return service
 

@@ -7,8 +7,10 @@ with SIGTERM and checks that every process exited, then writes the report.
 
 from __future__ import annotations
 
+import itertools
 import os
 import signal
+import socket
 import subprocess
 import sys
 import threading
@@ -27,6 +29,48 @@ from .recorder import Recorder
 
 STOP_GRACE = 3.0  # s a process may take to exit after SIGTERM
 MARGIN = 30.0  # s of wall time beyond start timeout + duration before giving up
+WATCHDOG_USEC = 1_000_000  # as systemd/caccd@.service's WatchdogSec=1s
+
+
+class NotifyListener:
+    """systemd's side of sd_notify for one daemon: a datagram socket and what arrived when."""
+
+    def __init__(self, name: str) -> None:
+        # abstract namespace ("@name" for sd_notify): no file, so any output folder works,
+        # a 9p-shared one included
+        self.address = f"@cacc-bench-{os.getpid()}-{name}"
+        self.sock = socket.socket(socket.AF_UNIX, socket.SOCK_DGRAM)
+        self.sock.bind("\0" + self.address[1:])
+        self.sock.settimeout(0.1)
+        self.messages: list[tuple[float, str]] = []  # (monotonic s, datagram)
+        self._done = threading.Event()
+        self._thread = threading.Thread(target=self._listen, daemon=True)
+        self._thread.start()
+
+    def _listen(self) -> None:
+        while not self._done.is_set():
+            try:
+                data = self.sock.recv(4096)
+            except (TimeoutError, OSError):
+                continue
+            self.messages.append((time.monotonic(), data.decode(errors="replace")))
+
+    def close(self) -> None:
+        self._done.set()
+        self._thread.join(1.0)
+        self.sock.close()
+
+    def summary(self, time_scale: float = 1.0) -> dict[str, object]:
+        """READY, the largest gap between watchdog pings (wall s) and STOPPING."""
+        def times(field_: str) -> list[float]:
+            return [t for t, m in self.messages if field_ in m.split("\n")]
+
+        pings = times("WATCHDOG=1")
+        gaps = [b - a for a, b in itertools.pairwise(pings)]
+        return {"ready": bool(times("READY=1")), "watchdog_pings": len(pings),
+                "max_ping_gap_s": round(max(gaps), 3) if gaps else None,
+                "watchdog_sec": WATCHDOG_USEC / 1e6 * time_scale,
+                "stopping": bool(times("STOPPING=1"))}
 
 
 @dataclass
@@ -38,6 +82,7 @@ class Proc:
     exit_seconds: float | None = None
     killed: bool = False
     output: IO[str] | None = None  # the log file the process writes, closed once it exited
+    notify: NotifyListener | None = None
 
 
 @dataclass
@@ -53,6 +98,7 @@ class BenchRun:
     hil_events: list[str] = field(default_factory=list)
     wall_seconds: float = 0.0
     server_exit_codes: list[int | None] = field(default_factory=list)
+    time_scale: float = 1.0  # wall seconds per scenario second
 
     def daemon(self, vehicle: int) -> Proc:
         return self.procs[vehicle - 1]
@@ -84,13 +130,17 @@ def _stop(p: Proc) -> None:
     p.exit_code = p.popen.returncode
     if p.output is not None:
         p.output.close()
+    if p.notify is not None:
+        time.sleep(0.05)  # a STOPPING=1 sent just before exit is still in the socket
+        p.notify.close()
 
 
 Action = Callable[["BenchRun"], None]
 
 
 def run_bench(name: str, out: Path, progress: IO[str] | None = sys.stderr,
-              bus: str = "auto", actions: dict[float, Action] | None = None) -> BenchRun:
+              bus: str = "auto", actions: dict[float, Action] | None = None,
+              time_scale: float = 1.0) -> BenchRun:
     """Run scenario ``name``; ``actions`` maps scenario times to callbacks (fault injection
     by tests, e.g. killing a daemon), each called once when the HIL reports that time."""
     sc = load_scenario(name)
@@ -98,22 +148,28 @@ def run_bench(name: str, out: Path, progress: IO[str] | None = sys.stderr,
     (out / "logs").mkdir(exist_ok=True)
     t_wall = time.monotonic()
     chans = bring_up(len(sc.followers), bus)
-    run = BenchRun(sc, out, chans.interface, chans.names)
+    run = BenchRun(sc, out, chans.interface, chans.names, time_scale=time_scale)
+    scale = ["--time-scale", f"{time_scale:g}"] if time_scale != 1.0 else []
     env = dict(os.environ, PYTHONUNBUFFERED="1")
+    env.pop("WATCHDOG_PID", None)
     recorder = Recorder(chans.interface, chans.channels, chans.names, out / "logs")
     hil: Proc | None = None
     try:
         for f, ch, n in zip(sc.followers, chans.channels, chans.names, strict=True):
             log = out / "logs" / f"caccd-{n}.out"
             fh = open(log, "w", encoding="utf-8")  # noqa: SIM115 - lives as long as the process
+            # each daemon talks sd_notify to the bench as it would to systemd
+            notify = NotifyListener(n)
+            denv = dict(env, NOTIFY_SOCKET=notify.address,
+                        WATCHDOG_USEC=str(round(WATCHDOG_USEC * time_scale)))
             daemon = subprocess.Popen(
                 [sys.executable, "-m", "caccd.app", "--config", f.config.source,
-                 "--interface", chans.interface, "--channel", ch],
-                stdout=fh, stderr=subprocess.STDOUT, text=True, env=env)
-            run.procs.append(Proc(f"caccd {n}", daemon, log, output=fh))
+                 "--interface", chans.interface, "--channel", ch, *scale],
+                stdout=fh, stderr=subprocess.STDOUT, text=True, env=denv)
+            run.procs.append(Proc(f"caccd {n}", daemon, log, output=fh, notify=notify))
         hil_log = out / "logs" / "hil.out"
         cmd = [sys.executable, "-m", "cacc.cli.main", "hil", "--scenario", sc.source,
-               "--interface", chans.interface, "--out", str(out)]
+               "--interface", chans.interface, "--out", str(out), *scale]
         for ch in chans.channels:
             cmd += ["--channel", ch]
         hp = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
@@ -151,7 +207,8 @@ def _follow_hil(run: BenchRun, hil: Proc, sc: Scenario, progress: IO[str] | None
         done.set()
 
     threading.Thread(target=reader, daemon=True).start()
-    deadline = time.monotonic() + sc.hil.start_timeout + sc.duration + MARGIN
+    # a slow machine is slow at starting processes too: the margin scales with the run
+    deadline = time.monotonic() + (sc.hil.start_timeout + sc.duration + MARGIN) * run.time_scale
     seen = 0
     while not done.wait(0.2):
         for line in lines[seen:]:

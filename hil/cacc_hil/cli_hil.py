@@ -16,6 +16,8 @@ def add_subparser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--channel", action="append", required=True,
                    help="one per follower, in order (vehicle 1 first)")
     p.add_argument("--out", help="write hil.json and hil_trajectories.npz here")
+    p.add_argument("--time-scale", type=float, default=1.0, metavar="K",
+                   help="K wall seconds per scenario second (slow emulated machines)")
     p.set_defaults(func=_do_hil)
 
 
@@ -29,6 +31,7 @@ def _do_hil(args: argparse.Namespace) -> int:
         raise BusError(f"{sc.name} has {len(sc.followers)} followers: give as many "
                        f"--channel (got {len(args.channel)})")
     try:
-        return run_hil(sc, args.interface, args.channel, Path(args.out) if args.out else None)
+        return run_hil(sc, args.interface, args.channel, Path(args.out) if args.out else None,
+                       args.time_scale)
     except (OSError, can.CanError, ValueError) as err:
         raise BusError(f"cannot open the HIL's buses: {err}") from err

@@ -52,11 +52,14 @@ def say(event: str, **fields: Any) -> None:
 
 class Hil:
     def __init__(self, sc: Scenario, buses: list[can.BusABC], out: Path | None = None,
-                 clock: Callable[[], float] = time.monotonic) -> None:
+                 clock: Callable[[], float] | None = None, time_scale: float = 1.0) -> None:
         if len(buses) != len(sc.followers):
             raise ValueError(f"{len(sc.followers)} followers need as many buses, "
                              f"got {len(buses)}")
-        self.sc, self.buses, self.out, self.clock = sc, buses, out, clock
+        self.sc, self.buses, self.out = sc, buses, out
+        self.time_scale = time_scale  # wall seconds per scenario second (see caccd --time-scale)
+        self.clock = clock or (time.monotonic if time_scale == 1.0
+                               else lambda: time.monotonic() / time_scale)
         self.codec = Codec()
         cfgs = [f.config for f in sc.followers]
         self.n = len(cfgs) + 1
@@ -244,7 +247,7 @@ class Hil:
             return
         woke = self.clock()
         self.deadline_k += passed
-        lateness = woke - (self.timer.start + self.deadline_k * self.dt)
+        lateness = woke - (self.timer.start / self.time_scale + self.deadline_k * self.dt)
         self.drain()
         for _ in range(passed):  # catch up: the plant keeps wall-clock time
             self.step()
@@ -285,7 +288,8 @@ class Hil:
         gc.freeze()
         gc.callbacks.append(self._gc_watch)
         self.timer = TimerFd()
-        self.timer.arm(next_boundary(self.dt) + 10 * self.dt, self.dt)
+        period = self.dt * self.time_scale  # wall seconds
+        self.timer.arm(next_boundary(period) + 10 * period, period)
         self.timer_start = self.clock()
         loop.add_reader(self.timer.fileno(), self.on_timer)
         say("waiting", vehicles=self.n - 1, plant_step=self.dt)
@@ -338,11 +342,12 @@ def open_buses(interface: str, channels: list[str], codec: Codec) -> list[can.Bu
     return [can.Bus(interface=interface, channel=ch, can_filters=filters) for ch in channels]
 
 
-def run_hil(sc: Scenario, interface: str, channels: list[str], out: Path | None) -> int:
+def run_hil(sc: Scenario, interface: str, channels: list[str], out: Path | None,
+            time_scale: float = 1.0) -> int:
     logging.getLogger("can").setLevel(logging.ERROR)
     buses = open_buses(interface, channels, Codec())
     try:
-        hil = Hil(sc, buses, out)
+        hil = Hil(sc, buses, out, time_scale=time_scale)
         return asyncio.run(hil.run())
     finally:
         for b in buses:

@@ -89,7 +89,8 @@ def platform_stalls(run: BenchRun, daemons: dict[str, dict[str, Any]]) -> list[d
     stalls: list[dict[str, Any]] = []
     if t0 is None:
         return stalls
-    t1 = t0 + run.scenario.duration
+    k = run.time_scale  # wall stamps -> scenario seconds
+    t1 = t0 + run.scenario.duration * k
     radar = Codec().frame_id("RADAR_TARGET")
     hiccups: list[float] = []  # scenario times of smaller freezes
     for path in run.logs:
@@ -97,13 +98,13 @@ def platform_stalls(run: BenchRun, daemons: dict[str, dict[str, Any]]) -> list[d
                            if m.arbitration_id == radar and t0 <= m.timestamp <= t1])
         if stamps.size < 2:
             continue
-        gaps = np.diff(stamps)
-        for k in np.nonzero(gaps >= HICCUP_GAP)[0]:
-            hiccups.append(float(stamps[k] - t0))
-            if gaps[k] >= PLATFORM_STALL:
+        gaps = np.diff(stamps) / k
+        for j in np.nonzero(gaps >= HICCUP_GAP)[0]:
+            hiccups.append(float(stamps[j] - t0) / k)
+            if gaps[j] >= PLATFORM_STALL:
                 stalls.append({"source": f"sensor frames on {path.stem}",
-                               "t": round(float(stamps[k] - t0), 3),
-                               "ms": round(float(gaps[k]) * 1000, 1)})
+                               "t": round(float(stamps[j] - t0) / k, 3),
+                               "ms": round(float(gaps[j]) * 1000, 1)})
     for line in run.hil_events:
         if line.startswith("event=stall"):
             kv = parse(line)
@@ -118,7 +119,7 @@ def platform_stalls(run: BenchRun, daemons: dict[str, dict[str, Any]]) -> list[d
         for m in d["mode_changes"]:
             if "timeout" not in m["reason"] or m["wall"] is None:
                 continue
-            t = m["wall"] - t0
+            t = (m["wall"] - t0) / k
             if any(abs(t - h) <= COINCIDENT for h in hiccups):
                 stalls.append({"source": f"caccd {name}: {m['reason']} during a hiccup",
                                "t": round(t, 3), "ms": None})
@@ -160,6 +161,7 @@ def build_report(run: BenchRun) -> dict[str, Any]:
     report = {
         "scenario": sc.name,
         "interface": run.interface,
+        "time_scale": run.time_scale,
         "wall_seconds": round(run.wall_seconds, 2),
         "metrics": result_metrics(bench),
         "simulation_metrics": result_metrics(sim),
@@ -172,6 +174,8 @@ def build_report(run: BenchRun) -> dict[str, Any]:
                        "exit_seconds": None if p.exit_seconds is None
                        else round(p.exit_seconds, 3), "killed": p.killed} for p in run.procs],
         "all_processes_exited": run.all_exited,
+        "sd_notify": {p.name.removeprefix("caccd "): p.notify.summary(run.time_scale)
+                      for p in run.procs if p.notify is not None},
         "plots": [png.name],
     }
     report["platform_stalls"] = platform_stalls(run, daemons)
@@ -184,6 +188,9 @@ def build_report(run: BenchRun) -> dict[str, Any]:
 def summary_text(r: dict[str, Any]) -> str:
     lines = [f"{r['scenario']} on the HIL bench ({r['interface']} buses), "
              f"wall time {r['wall_seconds']:.1f} s"]
+    if r.get("time_scale", 1.0) != 1.0:
+        lines[0] += (f", {r['time_scale']:g}x slow motion (times below are scenario "
+                     "seconds)")
     lines.append(f"{'veh':>3} {'|e|_2':>7} {'peak|e|':>7} {'final ds':>8} {'min s':>6} "
                  f"{'ds vs sim':>9} {'dv vs sim':>9} {'late p99':>8} {'overruns':>8}")
     agree = {a["id"]: a for a in r["agreement"]}
@@ -225,7 +232,9 @@ def _ms(x: float | None) -> str:
 def markdown(r: dict[str, Any]) -> str:
     out = [f"# Bench report: {r['scenario']}", "",
            f"Buses: {r['interface']}. Wall time {r['wall_seconds']:.1f} s. "
-           f"All processes exited: {'yes' if r['all_processes_exited'] else 'NO'}.", "",
+           f"All processes exited: {'yes' if r['all_processes_exited'] else 'NO'}."
+           + (f" Run {r['time_scale']:g}x slower than real time (timings below are "
+              "scenario seconds)." if r.get("time_scale", 1.0) != 1.0 else ""), "",
            f"![platoon]({r['plots'][0]})", "", "## Metrics (bench)", "",
            "| vehicle | ‖e‖₂ | peak \\|e\\| | final spacing error | min spacing |",
            "| --- | --- | --- | --- | --- |"]
@@ -252,6 +261,13 @@ def markdown(r: dict[str, Any]) -> str:
     hd = r["hil"]["deadline"]
     out.append(f"| HIL (1 ms step) | {hd['lateness_p50']:.3f}ms | {hd['lateness_p99']:.3f}ms | "
                f"{hd['lateness_max']:.3f}ms | {hd['compute_p99']:.3f}ms | {hd['overruns']} |")
+    out += ["", "## sd_notify (as systemd would see it)", "",
+            "| daemon | READY | watchdog pings | largest gap | WatchdogSec | STOPPING |",
+            "| --- | --- | --- | --- | --- | --- |"]
+    for n, w in r.get("sd_notify", {}).items():
+        gap = "–" if w["max_ping_gap_s"] is None else f"{w['max_ping_gap_s']:.3f} s"
+        out.append(f"| {n} | {'yes' if w['ready'] else 'NO'} | {w['watchdog_pings']} | {gap} | "
+                   f"{w['watchdog_sec']:g} s | {'yes' if w['stopping'] else 'NO'} |")
     out += ["", "## Frames per channel", "", "| channel | frames recorded | missing |",
             "| --- | --- | --- |"]
     for n, f in r["frames"].items():

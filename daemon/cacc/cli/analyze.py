@@ -34,7 +34,7 @@ def _do_analyze(args: argparse.Namespace) -> int:
         print(f"{path}: vehicle {cfg.vehicle_id}")
         print(f"  spectral radius at Ts = {cfg.ts:g} s: {report.spectral_radius:.6f}"
               f"  (ACC fallback law: {report.fallback_spectral_radius:.6f})")
-        print(f"  largest Ts keeping it below 1:   {report.ts_limit:.4f} s")
+        print(f"  largest Ts keeping it below 1:   {report.ts_limit or float('nan'):.4f} s")
         print(f"  sup |G_i(e^jwTs)|:               {report.sup_gain:.9f}"
               f" at w = {report.peak_omega:.4g} rad/s")
         print(f"  vehicle stable: {verdict[report.vehicle_stable]}"

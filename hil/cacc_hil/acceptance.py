@@ -1,0 +1,108 @@
+"""What a bench run of the reference scenarios must show, wherever it runs.
+
+The native bench tests and the real-SocketCAN stage (in a VM, or on a machine with vcan)
+apply the same checks, so "passes on vcan" means the same as "passes on the bench".
+Each check returns the problems found; an empty list is a pass.
+
+Measured on 2 cores: paper-5 agrees with the offline simulation within 2.4 cm of spacing and
+0.033 m/s of speed, experiment-2 within 2 mm and 3 mm/s. The bounds allow twice that.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from .bench import BenchRun
+from .report import load_bench
+
+SPACING_BOUND = 0.05  # m, bench against the offline simulation
+SPEED_BOUND = 0.07  # m/s
+PAPER5_SPEED = 9.0  # m/s, the leader's speed in paper-5
+FINAL_SPEED_TOL = 0.02  # m/s
+FINAL_SPACING_TOL = 0.05  # m
+EXPERIMENT2_FINAL_SPEED = 3.0  # m/s
+EXPERIMENT2_OVERSHOOT = 0.03 * 1.5  # m/s: 3 % of the 1.5 m/s step, as the simulator allows
+MIN_SETPOINTS_PER_S = 80  # of 100 Hz, pre-roll aside
+
+
+def processes(run: BenchRun, report: dict[str, Any]) -> list[str]:
+    problems = []
+    for p in run.procs:
+        if p.exit_code != 0 or p.killed:
+            problems.append(f"{p.name}: exit code {p.exit_code}"
+                            + (" (killed after SIGTERM grace)" if p.killed else ""))
+    for n, w in report.get("sd_notify", {}).items():
+        if not w["ready"] or not w["stopping"]:
+            problems.append(f"caccd {n}: sd_notify READY={w['ready']} STOPPING={w['stopping']}")
+        gap = w["max_ping_gap_s"]
+        if gap is None or gap >= w["watchdog_sec"]:
+            problems.append(f"caccd {n}: largest watchdog ping gap {gap} s, "
+                            f"WatchdogSec {w['watchdog_sec']} s")
+    return problems
+
+
+def frames(report: dict[str, Any]) -> list[str]:
+    need = MIN_SETPOINTS_PER_S * report["metrics"]["duration"]
+    out = []
+    for name, f in report["frames"].items():
+        if f["_missing"]:
+            out.append(f"{name}: {f['_missing']} frames sent but not recorded")
+        if f.get("ACC_SETPOINT", 0) < need:
+            out.append(f"{name}: {f.get('ACC_SETPOINT', 0)} setpoints, expected > {need:g}")
+    return out
+
+
+def agreement(report: dict[str, Any]) -> list[str]:
+    return [f"vehicle {a['id']}: bench differs from the simulation by "
+            f"{a['spacing_max_abs_m']:.3f} m / {a['speed_max_abs_mps']:.3f} m/s "
+            f"(bounds {SPACING_BOUND} m / {SPEED_BOUND} m/s)"
+            for a in report["agreement"]
+            if not (a["spacing_max_abs_m"] < SPACING_BOUND
+                    and a["speed_max_abs_mps"] < SPEED_BOUND)]
+
+
+def engaged_in_cacc(report: dict[str, Any]) -> list[str]:
+    out = []
+    for name, d in report["daemons"].items():
+        modes = [m["to"] for m in d["mode_changes"]]
+        if modes[:2] != ["STANDBY", "CACC"] or {"SAFE_STOP", "ACC_FALLBACK"} & set(modes):
+            out.append(f"{name}: mode sequence {modes}")
+    return out
+
+
+def paper5(run: BenchRun, report: dict[str, Any]) -> list[str]:
+    bench = load_bench(run)
+    out = []
+    dv = np.abs(bench.v[-1] - PAPER5_SPEED)
+    if not np.all(dv < FINAL_SPEED_TOL):
+        out.append(f"final speeds {np.round(bench.v[-1], 3).tolist()}, expected "
+                   f"{PAPER5_SPEED} +- {FINAL_SPEED_TOL}")
+    for v in report["metrics"]["vehicles"][1:]:
+        if abs(v["final_spacing_error"]) >= FINAL_SPACING_TOL:
+            out.append(f"vehicle {v['id']}: final spacing error {v['final_spacing_error']:.3f} m")
+    for r in report["metrics"]["accel_ratios"]:
+        if r["ratio"] >= 1.0:
+            out.append(f"vehicle {r['id']}: |a_i|/|a_i-1| = {r['ratio']:.3f} (string-unstable)")
+    return out + agreement(report) + engaged_in_cacc(report)
+
+
+def experiment2(run: BenchRun, report: dict[str, Any]) -> list[str]:
+    bench = load_bench(run)
+    v0, v1 = bench.v[:, 0], bench.v[:, 1]
+    out = []
+    if v1.max() - v0.max() > EXPERIMENT2_OVERSHOOT:
+        out.append(f"overshoot {v1.max() - v0.max():.3f} m/s > {EXPERIMENT2_OVERSHOOT} m/s")
+    if abs(v1[-1] - EXPERIMENT2_FINAL_SPEED) >= FINAL_SPEED_TOL:
+        out.append(f"final speed {v1[-1]:.3f} m/s, expected {EXPERIMENT2_FINAL_SPEED}")
+    return out + agreement(report) + engaged_in_cacc(report)
+
+
+SCENARIO_CHECKS = {"paper-5": paper5, "experiment-2": experiment2}
+
+
+def check(run: BenchRun, report: dict[str, Any]) -> list[str]:
+    """Every problem of a reference-scenario run: its own checks, processes and frames."""
+    own = SCENARIO_CHECKS[run.scenario.name](run, report)
+    return own + processes(run, report) + frames(report)
