@@ -175,7 +175,7 @@ def test_clamped_payload_equals_strict_encoding(kind, x, flag, n, counter):
     value = {
         "ACC_SETPOINT": AccelSetpoint(n % 8, flag, not flag, x),
         "V2V_OUT": V2vState(n % 256, x, x, -x),
-        "CACC_STATUS": CaccStatus(n % 8, flag, *([flag] * 9), x, -x, n),
+        "CACC_STATUS": CaccStatus(n % 8, flag, *([flag] * 9), x, -x, n, n % 64),
         "RADAR_TARGET": RadarTarget(flag, x, x),
     }[kind]
     assert CODEC.encode(kind, value, counter) == CODEC.encode_strict(kind, value, counter)

@@ -117,6 +117,7 @@ class CaccStatus:
     wake_lateness_p99: float  # ms
     compute_p99: float  # ms
     overrun_count: int
+    rx_count: int  # frames read before the tick sampled, modulo 64
 
 
 @dataclass(frozen=True, slots=True)

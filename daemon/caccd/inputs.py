@@ -25,6 +25,8 @@ from cacc.contract import COUNTER_MODULO, Codec, Received
 from cacc.control import PredecessorHistory
 from cacc.errors import FrameError
 
+from .step import Sample
+
 SEQ_MODULO = 256  # V2V SeqNr is 8 bits
 ALIGN_WINDOW = 100  # V2V arrivals over which the smallest lag sets the alignment
 ACCEL_PLAUSIBLE = 15.0  # m/s^2, beyond any road vehicle's longitudinal capability
@@ -190,3 +192,20 @@ class Inputs:
                                      or abs(value.accel) > ACCEL_PLAUSIBLE):
             return "v2v"
         return None
+
+
+def sample_inputs(inputs: Inputs, tick: int, missed: int, now: float,
+                  internal_fault: str | None) -> Sample:
+    """The freshest valid value of every input at ``now``, for tick ``tick``."""
+    ego = inputs.radar.problem(now) or inputs.wheel.problem(now) or inputs.imu.problem(now)
+    v2v_fresh = inputs.v2v.fresh(now)
+    return Sample(
+        tick=tick, missed=missed,
+        radar=inputs.radar.value if inputs.radar.fresh(now) else None,
+        wheel=inputs.wheel.value if inputs.wheel.fresh(now) else None,
+        imu=inputs.imu.value if inputs.imu.fresh(now) else None,
+        v2v=inputs.v2v.value if v2v_fresh else None,
+        v2v_index=inputs.align.current(tick) if v2v_fresh else None,
+        hmi=inputs.hmi.value if inputs.hmi.fresh(now) else None,
+        ego_problem=ego, v2v_problem=inputs.v2v.problem(now), internal_fault=internal_fault,
+    )

@@ -20,7 +20,7 @@ from cacc.contract import AccelSetpoint, CaccStatus, Codec, TickStats, V2vState
 from cacc.control import Controller, initial_state
 
 from . import sdnotify
-from .inputs import Inputs
+from .inputs import Inputs, sample_inputs
 from .logs import event
 from .modes import Mode
 from .stats import Ring, Summary
@@ -29,6 +29,7 @@ from .step import Context, DaemonState, Sample, TickOutput, daemon_tick, make_co
 from .ticker import TimerFd, next_boundary
 
 OVERRUN_SATURATION = 65535  # OverrunCount is 16 bits
+RX_MODULO = 64  # RxCount is 6 bits
 STATS_REFRESH = 100  # ticks between percentile refreshes for the status frame
 DRAIN_LIMIT = 256  # frames read before a tick at most
 
@@ -54,15 +55,20 @@ def drain(bus: can.BusABC, handle: Callable[[can.Message], None],
 class Service:
     def __init__(self, cfg: VehicleConfig, ctrl: Controller, bus: can.BusABC,
                  codec: Codec | None = None, notifier: sdnotify.Notifier | None = None,
-                 clock: Callable[[], float] = time.monotonic) -> None:
+                 clock: Callable[[], float] | None = None, time_scale: float = 1.0) -> None:
+        # time_scale K > 1 runs the tick K times slower than Ts, on a clock that runs K times
+        # slower too, so the controller's discrete-time behaviour is unchanged: for emulated
+        # machines too slow for real time (the VM test stage), never on a vehicle
         self.cfg = cfg
+        self.time_scale = time_scale
         self.bus = bus
         self.codec = codec or Codec()
         self.ctx: Context = make_context(cfg, ctrl)
         self.state = DaemonState(ctrl=initial_state(ctrl))
         self.inputs = Inputs(cfg, self.codec, self.state.ctrl.pred)
         self.sd = notifier or sdnotify.Notifier()
-        self.clock = clock
+        self.clock = clock or (time.monotonic if time_scale == 1.0
+                               else lambda: time.monotonic() / time_scale)
         self.stats = Stats(window=cfg.summary_period_ticks)  # one summary line per window
         # radar frame arrival -> the tick that uses it; wake-up -> setpoint handed to the bus
         self.input_age = Ring(cfg.summary_period_ticks)
@@ -73,6 +79,7 @@ class Service:
         self.timer: TimerFd | None = None
         self.ready = False
         self.sent = 0
+        self.received = 0  # frames read from the bus, for CACC_STATUS.RxCount
         self.send_failures = 0
         self._failing = 0  # failures in the current burst
         self._counters = {name: 0 for name in
@@ -80,13 +87,14 @@ class Service:
         self._stop = asyncio.Event()
         self._listener_errors = 0
         self._stats_ticks = max(1, round(self.codec.cycle_time("CACC_TICK_STATS") / cfg.ts))
-        self._watchdog_ticks = (max(1, int(self.sd.watchdog_interval / 2 / cfg.ts))
+        self._watchdog_ticks = (max(1, int(self.sd.watchdog_interval / 2 / cfg.ts / time_scale))
                                 if self.sd.watchdog_interval else 0)
 
     # -- receive -----------------------------------------------------------------------------
 
     def on_message(self, msg: can.Message) -> None:
         """Notifier listener. An exception here would vanish inside the loop: keep it."""
+        self.received += 1
         try:
             self.inputs.on_message(msg, self.clock())
         except Exception as err:
@@ -100,21 +108,8 @@ class Service:
     # -- the tick ----------------------------------------------------------------------------
 
     def sample(self, missed: int) -> Sample:
-        now = self.clock()
-        inp = self.inputs
-        ego = inp.radar.problem(now) or inp.wheel.problem(now) or inp.imu.problem(now)
-        v2v_problem = inp.v2v.problem(now)
         internal = f"listener errors: {self._listener_errors}" if self._listener_errors else None
-        return Sample(
-            tick=self.k, missed=missed,
-            radar=inp.radar.value if inp.radar.fresh(now) else None,
-            wheel=inp.wheel.value if inp.wheel.fresh(now) else None,
-            imu=inp.imu.value if inp.imu.fresh(now) else None,
-            v2v=inp.v2v.value if inp.v2v.fresh(now) else None,
-            v2v_index=inp.align.current(self.k) if inp.v2v.fresh(now) else None,
-            hmi=inp.hmi.value if inp.hmi.fresh(now) else None,
-            ego_problem=ego, v2v_problem=v2v_problem, internal_fault=internal,
-        )
+        return sample_inputs(self.inputs, self.k, missed, self.clock(), internal)
 
     def on_timer(self) -> None:
         assert self.timer is not None
@@ -123,7 +118,7 @@ class Service:
             return
         woke = self._woke = self.clock()
         self.k += passed
-        lateness = woke - (self.timer.start + self.k * self.cfg.ts)
+        lateness = woke - (self.timer.start / self.time_scale + self.k * self.cfg.ts)
         missed = passed - 1
         self.drain()
         self.inputs.tick = self.k + 1  # frames from now on are sampled at the next tick
@@ -198,7 +193,8 @@ class Service:
             fault_deadline=self.stats.overruns > 0, fault_send=self._failing > 0,
             fault_internal=f.internal, wake_lateness_p99=s.lateness_p99 * 1000,
             compute_p99=s.compute_p99 * 1000,
-            overrun_count=min(self.stats.overruns, OVERRUN_SATURATION)))
+            overrun_count=min(self.stats.overruns, OVERRUN_SATURATION),
+            rx_count=self.received % RX_MODULO))
         if self.k % self._stats_ticks == 0:
             self._send("CACC_TICK_STATS", TickStats(
                 s.lateness_p50 * 1000, s.lateness_p99 * 1000, s.lateness_max * 1000,
@@ -241,7 +237,8 @@ class Service:
                 loop.add_signal_handler(sig, self.stop, signal.Signals(sig).name)
         notifier = can.Notifier(self.bus, [self.on_message], loop=loop)
         self.timer = TimerFd()
-        self.timer.arm(next_boundary(self.cfg.ts, self.clock()) + self.cfg.ts, self.cfg.ts)
+        period = self.cfg.ts * self.time_scale  # wall seconds
+        self.timer.arm(next_boundary(period) + period, period)
         if max_ticks is not None:
             base = self.on_timer
 
@@ -274,4 +271,5 @@ class Service:
                                 if f.startswith("fault_")), False)
         self._send("CACC_STATUS", CaccStatus(
             mode=int(Mode.OFF), takeover_request=False, **faults, wake_lateness_p99=0.0,
-            compute_p99=0.0, overrun_count=min(self.stats.overruns, OVERRUN_SATURATION)))
+            compute_p99=0.0, overrun_count=min(self.stats.overruns, OVERRUN_SATURATION),
+            rx_count=self.received % RX_MODULO))

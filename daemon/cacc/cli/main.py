@@ -1,4 +1,4 @@
-"""``cacc``: check configs, analyse stability, simulate, run the HIL bench."""
+"""``cacc``: check configs, analyse stability, simulate, replay logs, run the HIL bench."""
 
 from __future__ import annotations
 
@@ -11,9 +11,9 @@ from cacc_hil import cli_bench, cli_hil
 
 from .. import __version__
 from ..errors import CaccError, ConfigError
-from . import analyze, check_config, simulate
+from . import analyze, check_config, replay, simulate
 
-SUBCOMMANDS = [check_config, analyze, simulate, cli_hil, cli_bench]
+SUBCOMMANDS = [check_config, analyze, simulate, replay, cli_hil, cli_bench]
 
 
 def build_parser() -> argparse.ArgumentParser:

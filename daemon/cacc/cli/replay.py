@@ -1,0 +1,72 @@
+"""``cacc replay LOG --config FILE``: recompute a recorded run's setpoints offline.
+
+LOG is one vehicle's channel as candump -L or the bench recorded it (``.log``, or ``.log.gz``).
+Exit status 0 when every recomputed setpoint equals the recorded one, 1 when they differ.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+from typing import Any
+
+from ..errors import ConfigError
+
+
+def add_subparser(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("replay", help="feed a recorded log through the controller offline")
+    p.add_argument("log", help="candump -L / bench log of one vehicle's channel")
+    p.add_argument("--config", required=True, help="vehicle configuration (YAML)")
+    p.add_argument("--json", action="store_true", help="print the result as JSON")
+    p.set_defaults(func=_do_replay)
+
+
+def _fmt(sp: Any) -> str:
+    from caccd.modes import Mode
+
+    return (f"mode {Mode(sp.mode).name}, engaged {int(sp.engaged)}, "
+            f"takeover {int(sp.takeover_request)}, accel {sp.accel_cmd:+.3f} m/s^2")
+
+
+def _do_replay(args: argparse.Namespace) -> int:
+    import can
+
+    from caccd.replay import replay
+
+    from ..config import load_config
+
+    cfg = load_config(args.config)
+    path = Path(args.log)
+    if not path.exists():
+        raise ConfigError(f"{path}: no such log file")
+    try:
+        with can.LogReader(str(path)) as reader:
+            messages = list(reader)
+    except (OSError, ValueError) as err:
+        raise ConfigError(f"{path}: not a readable CAN log ({err})") from err
+    res = replay(messages, cfg)
+    if args.json:
+        doc = {"log": str(path), "config": cfg.source, "ticks": res.ticks,
+               "identical": res.identical, "differing": res.differing,
+               "max_accel_error": res.max_accel_error, "warnings": res.warnings,
+               "first_divergence": None if res.first is None else {
+                   "tick": res.first.tick, "t": round(res.first.time, 3),
+                   "recorded": _fmt(res.first.recorded), "replayed": _fmt(res.first.replayed)}}
+        print(json.dumps(doc, indent=2))
+        return 0 if res.identical else 1
+    for w in res.warnings:
+        print(f"warning: {w}")
+    if res.ticks == 0:
+        return 1
+    if res.identical:
+        print(f"{path}: {res.ticks} ticks replayed with {cfg.source}: identical")
+        return 0
+    print(f"{path}: {res.ticks} ticks replayed with {cfg.source}: "
+          f"{res.differing} setpoints differ, max |d accel| {res.max_accel_error:.3f} m/s^2")
+    if res.first is not None:
+        f = res.first
+        print(f"first divergence at tick {f.tick} (t = {f.time:.2f} s after the first tick)")
+        print(f"  recorded: {_fmt(f.recorded)}")
+        print(f"  replayed: {_fmt(f.replayed)}")
+    return 1

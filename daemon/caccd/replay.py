@@ -1,0 +1,188 @@
+"""Replay a recorded channel through the daemon's tick, offline, with the recorded timing.
+
+A candump (or bench) log of one vehicle's channel holds everything the daemon read and
+everything it wrote. Per tick the daemon sends ACC_SETPOINT, then V2V_OUT (whose SeqNr is
+the tick number modulo 256) and CACC_STATUS (whose RxCount is how many frames it had read
+before sampling, modulo 64). Those two fix which input frames each tick saw and how many
+deadlines it missed, so the replay feeds the same frames to the same code (``Inputs``,
+``sample_inputs``, ``daemon_tick``) in the same order, and recomputes every setpoint:
+
+* identical config and code: every recomputed setpoint equals the recorded one, bit for bit
+  at the DBC's resolution;
+* a changed controller or config: the first divergence and the largest difference.
+
+Frame receipt times are the log's timestamps, tick times the setpoint's. The log must start
+before the daemon's first tick (the bench's logs do), or the replayed state starts fresh.
+"""
+
+from __future__ import annotations
+
+from bisect import bisect_left
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+
+import can
+
+from cacc.config import VehicleConfig
+from cacc.contract import AccelSetpoint, Codec
+from cacc.control import build_controller, initial_state
+from cacc.errors import FrameError
+
+from .inputs import Inputs, sample_inputs
+from .step import DaemonState, daemon_tick, make_context
+
+NODE = "CACC"
+RX_MODULO = 64  # CACC_STATUS.RxCount is 6 bits
+SEQ_MODULO = 256  # V2V_OUT.SeqNr is 8 bits
+FIRST_TICK_MAX = 16  # a first SeqNr below this: the log saw the daemon start
+
+
+@dataclass(frozen=True)
+class TickRecord:
+    """One recorded tick: its setpoint and where its frames sit in the log."""
+
+    index: int  # position of the setpoint in the log
+    time: float  # s, the setpoint's timestamp
+    seq: int  # V2V_OUT.SeqNr
+    rx_count: int  # CACC_STATUS.RxCount
+    setpoint: AccelSetpoint
+
+
+@dataclass
+class Divergence:
+    tick: int
+    time: float  # s since the first tick
+    recorded: AccelSetpoint
+    replayed: AccelSetpoint
+
+
+@dataclass
+class ReplayResult:
+    ticks: int = 0
+    differing: int = 0
+    max_accel_error: float = 0.0  # m/s^2
+    first: Divergence | None = None
+    mode_changes: list[tuple[int, str, str]] = field(default_factory=list)  # tick, mode, why
+    warnings: list[str] = field(default_factory=list)
+
+    @property
+    def identical(self) -> bool:
+        return self.ticks > 0 and self.differing == 0
+
+
+def _ticks(msgs: list[can.Message], codec: Codec) -> tuple[list[TickRecord], list[str]]:
+    sp_id, v2v_id, st_id = (codec.frame_id(n) for n in ("ACC_SETPOINT", "V2V_OUT",
+                                                        "CACC_STATUS"))
+    out, warnings = [], []
+    j, n = 0, len(msgs)
+    while j < n:
+        if msgs[j].arbitration_id != sp_id:
+            j += 1
+            continue
+        seq = rx = None
+        k = j + 1
+        while k < n and msgs[k].arbitration_id != sp_id and (seq is None or rx is None):
+            m = msgs[k]
+            try:
+                if m.arbitration_id == v2v_id and seq is None:
+                    seq = codec.decode(m.arbitration_id, m.data).value.seq_nr
+                elif m.arbitration_id == st_id and rx is None:
+                    rx = codec.decode(m.arbitration_id, m.data).value.rx_count
+            except FrameError:
+                pass
+            k += 1
+        try:
+            sp = codec.decode(sp_id, msgs[j].data).value
+        except FrameError as err:
+            warnings.append(f"log line {j + 1}: setpoint does not decode ({err}); skipped")
+            j += 1
+            continue
+        if seq is None or rx is None:
+            # the shutdown frame has no V2V_OUT after it; anything else is a cut-off log
+            j += 1
+            continue
+        out.append(TickRecord(j, float(msgs[j].timestamp), seq, rx, sp))
+        j += 1
+    return out, warnings
+
+
+def replay(messages: Iterable[can.Message], cfg: VehicleConfig,
+           codec: Codec | None = None) -> ReplayResult:
+    codec = codec or Codec()
+    msgs = [m for m in messages if not (m.is_error_frame or m.is_remote_frame)]
+    ours = {codec.frame_id(n) for n in codec.received_by(NODE)}
+    records, warnings = _ticks(msgs, codec)
+    result = ReplayResult(warnings=warnings)
+    if not records:
+        result.warnings.append("no daemon ticks in the log (no ACC_SETPOINT with V2V_OUT "
+                               "and CACC_STATUS after it)")
+        return result
+    ctrl = build_controller(cfg)
+    ctx = make_context(cfg, ctrl)
+    state = DaemonState(ctrl=initial_state(ctrl))
+    inputs = Inputs(cfg, codec, state.ctrl.pred)
+    rx_positions = [i for i, m in enumerate(msgs) if m.arbitration_id in ours]
+    # the daemon's first tick is 0, or a few more if its first wake-up was late
+    started_in_log = records[0].seq < FIRST_TICK_MAX
+    if not started_in_log:
+        result.warnings.append(f"the log starts at tick {records[0].seq} (mod 256): the "
+                               "daemon ran before it, so early ticks may differ")
+    counts = _consumed(records, [bisect_left(rx_positions, r.index) for r in records],
+                       result.warnings)
+    fed = 0  # input frames fed so far
+    k_prev = -1 if started_in_log else records[0].seq - 1
+    inputs.tick = k_prev + 1  # what frames read before the first tick are labelled with
+    t0 = records[0].time
+    for rec, consumed in zip(records, counts, strict=True):
+        k = k_prev + 1 + (rec.seq - (k_prev + 1)) % SEQ_MODULO
+        for pos in rx_positions[fed:consumed]:
+            m = msgs[pos]
+            inputs.on_message(m, float(m.timestamp))
+        fed = max(fed, consumed)
+        sample = sample_inputs(inputs, k, k - k_prev - 1, rec.time, None)
+        state, out = daemon_tick(ctx, state, sample)
+        if out.reason:
+            result.mode_changes.append((k, out.mode.name, out.reason))
+        mine = AccelSetpoint(int(out.mode), out.engaged, out.takeover, out.command)
+        _compare(result, codec, k, rec, mine, rec.time - t0)
+        inputs.tick = k + 1
+        k_prev = k
+    return result
+
+
+def _consumed(records: list[TickRecord], available: list[int],
+              warnings: list[str]) -> list[int]:
+    """How many of the log's input frames each tick had read, as positions in the log.
+
+    RxCount gives the increments exactly (fewer than 64 frames between two ticks); what is
+    unknown is where in the log the daemon's socket opened. Frames consumed by tick k were
+    on the bus before its setpoint, so start + total_k <= available_k at every tick, with
+    equality at any tick where no frame slipped in between sampling and sending: the
+    smallest slack over the run is the start.
+    """
+    totals, total = [], records[0].rx_count
+    for prev, rec in zip([records[0], *records], records, strict=False):
+        if rec is not records[0]:
+            total += (rec.rx_count - prev.rx_count) % RX_MODULO
+        totals.append(total)
+    start = min(a - t for a, t in zip(available, totals, strict=True))
+    if start < 0:
+        warnings.append(f"the daemon read {-start} more frames than the log holds before "
+                        "its setpoints: frames are missing from the capture")
+        start = 0
+    return [start + t for t in totals]
+
+
+def _compare(result: ReplayResult, codec: Codec, k: int, rec: TickRecord,
+             mine: AccelSetpoint, t: float) -> None:
+    result.ticks += 1
+    # compare what would be on the bus: both through the DBC's scaling and clamping
+    replayed = codec.decode(codec.frame_id("ACC_SETPOINT"),
+                            codec.encode("ACC_SETPOINT", mine, 0)).value
+    recorded = rec.setpoint
+    err = abs(replayed.accel_cmd - recorded.accel_cmd)
+    result.max_accel_error = max(result.max_accel_error, err)
+    if replayed != recorded:
+        result.differing += 1
+        if result.first is None:
+            result.first = Divergence(k, t, recorded, replayed)
