@@ -278,6 +278,26 @@ class Codec:
             e2e_p01_protect(data, spec.data_id, increment_counter=False)
         return bytes(data)
 
+    def with_raw_maximum(self, name: str, data: bytes, signal: str) -> bytes:
+        """``data`` with ``signal`` at its largest raw value and a valid CRC: a well-formed
+        frame carrying a value outside the DBC range (fault injection, tests)."""
+        spec = self._by_name[name]
+        sig = spec.message.get_signal_by_name(signal)
+        decoded: Any = spec.message.decode(bytes(data), decode_choices=False, scaling=False)
+        raw: dict[str, Any] = dict(decoded)
+        raw[signal] = (1 << (sig.length - 1)) - 1 if sig.is_signed else (1 << sig.length) - 1
+        out = bytearray(spec.message.encode(raw, scaling=False, strict=False, padding=False))
+        return self.protect(name, bytes(out))
+
+    def protect(self, name: str, data: bytes) -> bytes:
+        """``data`` with the CRC recomputed as message ``name`` (counter kept): a frame whose
+        payload passes E2E whatever else is wrong with it (fault injection, fuzzing)."""
+        spec = self._by_name[name]
+        out = bytearray(data)
+        if spec.data_id is not None and len(out) >= 2:
+            e2e_p01_protect(out, spec.data_id, increment_counter=False)
+        return bytes(out)
+
     # -- decode -----------------------------------------------------------------------------------
 
     def decode(self, frame_id: int, data: bytes | bytearray) -> Received:

@@ -41,8 +41,10 @@ class Envelope:
     max_step: float  # m/s^2 per tick, jerk_max * Ts
 
     def limit(self, raw: float, previous: float) -> float:
-        u = min(max(raw, self.accel_min), self.accel_max)
-        return min(max(u, previous - self.max_step), previous + self.max_step)
+        # the jerk limit first, the range last: a previous command outside the range (the
+        # measured acceleration a bumpless engage starts from) must not drag the output out
+        u = min(max(raw, previous - self.max_step), previous + self.max_step)
+        return min(max(u, self.accel_min), self.accel_max)
 
 
 UNLIMITED = Envelope(-math.inf, math.inf, math.inf)

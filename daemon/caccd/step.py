@@ -145,7 +145,8 @@ def daemon_tick(ctx: Context, st: DaemonState, s: Sample) -> tuple[DaemonState, 
     speed = s.wheel.rear_axle_speed * ctx.cfg.wheel_radius if s.wheel else 0.0
     accel = s.imu.long_accel if s.imu else 0.0
     if mode.engaged and not before.engaged:
-        _bumpless(st.ctrl, accel)
+        lim = ctx.cfg.limits
+        _bumpless(st.ctrl, min(max(accel, lim.accel_min), lim.accel_max))
     if {before, mode} == {Mode.CACC, Mode.ACC_FALLBACK}:
         st.blending = True
     st.mode = mode
