@@ -186,3 +186,24 @@ def test_status_frame_reports_faults(h):
     h.step(20, v2v=False)
     st = h.sent("CACC_STATUS")[-1].value
     assert st.mode == int(Mode.ACC_FALLBACK) and st.fault_v2v_stale and not st.fault_radar
+
+
+def test_a_stall_longer_than_the_actuator_timeout_safe_stops(h):
+    h.engage()
+    h.step(10)
+    out = h.step(missed=h.cfg.timeouts.actuator - 1)  # 40 ms: the actuator still holds
+    assert out.mode is Mode.CACC
+    out = h.step(missed=h.cfg.timeouts.actuator)  # 50 ms: it has fallen back by now
+    assert out.mode is Mode.SAFE_STOP and out.takeover
+    assert "tick loop stalled 5 ticks" in (out.reason or "")
+
+
+@pytest.mark.parametrize("measured", [3.7, -9.0])  # plausible IMU values beyond the limits
+def test_engaging_at_a_measured_accel_beyond_the_limits_stays_in_them(h, measured):
+    # found by bench/fuzz.py: the bumpless start used to carry the measurement through
+    h.script.accel = measured
+    out = h.engage()
+    lim = h.cfg.limits
+    assert lim.accel_min <= out.command <= lim.accel_max
+    for _ in range(20):
+        assert lim.accel_min <= h.step().command <= lim.accel_max

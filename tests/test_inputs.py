@@ -34,10 +34,39 @@ def radar(counter: int, spacing: float = 20.0) -> bytes:
 def test_repeated_counter_is_no_new_data():
     inp = make()
     inp.on_frame(RADAR, radar(1), now=0.0)
-    inp.on_frame(RADAR, radar(1, spacing=30.0), now=0.04)
+    inp.on_frame(RADAR, radar(1, spacing=20.5), now=0.04)
     assert inp.radar.value.spacing == 20.0 and inp.radar.rx_time == 0.0
     assert inp.radar.counts["repeated"] == 1
     assert not inp.radar.fresh(0.06)  # kept ageing: 60 ms > 50 ms timeout
+
+
+def test_a_counter_behind_the_newest_is_an_old_frame():
+    inp = make()
+    for c, t in ((3, 0.0), (5, 0.01), (4, 0.012)):  # 4 arrives after 5: reordered
+        inp.on_frame(RADAR, radar(c, spacing=20.0 + c * 0.01), t)
+    assert inp.radar.counter == 5 and inp.radar.value.spacing == 20.05
+    assert inp.radar.counts["reordered"] == 1 and inp.radar.counts["lost"] == 1
+
+
+def test_after_a_timeout_any_counter_resynchronises():
+    inp = make()
+    inp.on_frame(RADAR, radar(3), 0.0)
+    inp.on_frame(RADAR, radar(12), 0.2)  # 9 steps "behind", but the radar had timed out
+    assert inp.radar.counter == 12 and inp.radar.rx_time == 0.2
+
+
+def test_a_spacing_jump_is_implausible_until_the_radar_times_out():
+    inp = make()
+    inp.on_frame(RADAR, CODEC.encode("RADAR_TARGET", RadarTarget(True, 20.0, -2.0), 0), 0.0)
+    # 10 ms at -2 m/s: 19.98 m expected; 19.5 is within the 1 m jump limit, 28 is not
+    inp.on_frame(RADAR, CODEC.encode("RADAR_TARGET", RadarTarget(True, 19.5, -2.0), 1), 0.01)
+    assert inp.radar.value.spacing == 19.5
+    for c, t in ((2, 0.02), (3, 0.03), (4, 0.04)):
+        inp.on_frame(RADAR, CODEC.encode("RADAR_TARGET", RadarTarget(True, 28.0, -2.0), c), t)
+    assert inp.radar.counts["implausible"] == 3 and not inp.radar.fresh(0.04)
+    assert "bad frames" in inp.radar.problem(0.04)
+    inp.on_frame(RADAR, CODEC.encode("RADAR_TARGET", RadarTarget(True, 28.0, -2.0), 5), 0.07)
+    assert inp.radar.value.spacing == 28.0  # timed out (60 ms): the new target is taken
 
 
 def test_counter_jump_counts_lost_frames_and_wraps_at_15():

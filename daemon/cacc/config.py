@@ -61,6 +61,9 @@ SCHEMA: dict[str, Any] = {
         "transition_jerk": Field("float", default=TRANSITION_JERK, check=positive),
         "spacing_max": Field("float", default=250.0, check=positive),  # m
         "speed_max": Field("float", default=45.0, check=positive),  # m/s
+        # m a radar spacing may differ from the previous one carried forward at its relative
+        # speed: more is a glitch or a target switch, and the frame is implausible
+        "spacing_jump": Field("float", default=1.0, check=positive),
     },
     "timeouts": {  # s, a few periods of each input
         "radar": Field("float", default=0.05, check=positive),
@@ -68,6 +71,9 @@ SCHEMA: dict[str, Any] = {
         "imu": Field("float", default=0.05, check=positive),
         "v2v": Field("float", default=0.1, check=positive),
         "hmi": Field("float", default=0.1, check=positive),
+        # the drive-by-wire's setpoint freshness: a tick loop stalled longer has lost the
+        # actuator, which is in its own fallback by then
+        "actuator": Field("float", default=0.05, check=positive),
         "bad_frames": Field("int", default=3, check=positive),  # consecutive, make input invalid
     },
     "bus": {
@@ -90,7 +96,7 @@ SCHEMA: dict[str, Any] = {
 
 DELAY_KEYS = ("vehicle.delay", "preceding.delay", "preceding.comm_delay",
               "fallback.return_delay", "timeouts.radar", "timeouts.wheel_speed",
-              "timeouts.imu", "timeouts.v2v", "timeouts.hmi")
+              "timeouts.imu", "timeouts.v2v", "timeouts.hmi", "timeouts.actuator")
 
 
 @dataclass(frozen=True)
@@ -118,6 +124,7 @@ class Limits:
     transition_jerk: float  # m/s^3
     spacing_max: float  # m
     speed_max: float  # m/s
+    spacing_jump: float  # m
 
 
 @dataclass(frozen=True)
@@ -128,6 +135,7 @@ class Timeouts:  # whole ticks
     v2v: int
     hmi: int
     bad_frames: int
+    actuator: int
 
 
 @dataclass(frozen=True)
@@ -212,7 +220,7 @@ def parse_config(doc: Any, source: str = "<config>") -> VehicleConfig:
         limits=Limits(**lim),
         timeouts=Timeouts(ticks["timeouts.radar"], ticks["timeouts.wheel_speed"],
                           ticks["timeouts.imu"], ticks["timeouts.v2v"], ticks["timeouts.hmi"],
-                          t["bad_frames"]),
+                          t["bad_frames"], ticks["timeouts.actuator"]),
         wheel_radius=v["vehicle"]["wheel_radius"],
         length=v["vehicle"]["length"],
         interface=v["bus"]["interface"],

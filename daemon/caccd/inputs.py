@@ -5,7 +5,12 @@ Every frame is decoded with the DBC. Per input:
 * a CRC mismatch, wrong length, invalid counter or out-of-range value drops the frame and
   counts it; ``bad_frames`` of them in a row make the input invalid until a good frame;
 * a repeated alive counter is no new data (the input keeps ageing);
-* a counter jump counts the frames lost in between;
+* a counter jump counts the frames lost in between; a counter behind the newest (a
+  reordered or late frame) is no new data either, and is counted; after a timeout any
+  counter is taken (the sender may have restarted);
+* a radar spacing that jumps by more than ``limits.spacing_jump`` from the previous one
+  carried forward at its relative speed is implausible (a glitch or a target switch), until
+  the radar has timed out and the new target is taken;
 * the input is fresh while its newest good frame is younger than its timeout.
 
 Times here are ``time.monotonic()`` seconds taken at receipt: CAN timestamps are wall-clock.
@@ -21,13 +26,14 @@ from typing import Any
 import can
 
 from cacc.config import VehicleConfig
-from cacc.contract import COUNTER_MODULO, Codec, Received
+from cacc.contract import COUNTER_MODULO, Codec, RadarTarget, Received
 from cacc.control import PredecessorHistory
 from cacc.errors import FrameError
 
 from .step import Sample
 
 SEQ_MODULO = 256  # V2V SeqNr is 8 bits
+MAX_DELTA = COUNTER_MODULO // 2  # counter steps ahead of the newest; more is behind it
 ALIGN_WINDOW = 100  # V2V arrivals over which the smallest lag sets the alignment
 ACCEL_PLAUSIBLE = 15.0  # m/s^2, beyond any road vehicle's longitudinal capability
 
@@ -63,13 +69,17 @@ class InputChannel:
         self.consecutive_bad += 1
 
     def accept(self, rec: Received, now: float) -> bool:
-        """Take a good frame; False when it carries no new data (repeated counter)."""
+        """Take a good frame; False when it carries no new data (repeated or old counter)."""
         self._count("frames")
         self.consecutive_bad = 0
-        if rec.counter is not None and self.counter is not None:
+        if rec.counter is not None and self.counter is not None \
+                and now - self.rx_time <= self.timeout:
             step = (rec.counter - self.counter) % COUNTER_MODULO
             if step == 0:
                 self._count("repeated")
+                return False
+            if step > MAX_DELTA:
+                self._count("reordered")
                 return False
             if step > 1:
                 self._count("lost", step - 1)
@@ -158,7 +168,8 @@ class Inputs:
         except FrameError as err:
             channel.reject(err.reason)
             return
-        problem = self._implausible(rec.value)
+        problem = self._implausible(rec.value) or (
+            self._spacing_jump(rec.value, now) if channel is self.radar else None)
         if problem:
             channel.reject("implausible")
             return
@@ -175,6 +186,16 @@ class Inputs:
             self.foreign += 1
             return
         self.on_frame(msg.arbitration_id, msg.data, now)
+
+    def _spacing_jump(self, value: RadarTarget, now: float) -> str | None:
+        prev = self.radar.value
+        if prev is None or not (prev.target_valid and value.target_valid) \
+                or now - self.radar.rx_time > self.radar.timeout:
+            return None  # nothing to compare with, or a new target after a timeout
+        expected = prev.spacing + prev.rel_speed * (now - self.radar.rx_time)
+        if abs(value.spacing - expected) > self.cfg.limits.spacing_jump:
+            return "spacing jump"
+        return None
 
     def _implausible(self, value: Any) -> str | None:
         lim = self.cfg.limits
@@ -209,3 +230,12 @@ def sample_inputs(inputs: Inputs, tick: int, missed: int, now: float,
         hmi=inputs.hmi.value if inputs.hmi.fresh(now) else None,
         ego_problem=ego, v2v_problem=inputs.v2v.problem(now), internal_fault=internal_fault,
     )
+
+
+def stall_fault(cfg: VehicleConfig, missed: int) -> str | None:
+    """A tick loop that missed the actuator's timeout has lost it: the drive-by-wire stopped
+    taking our setpoints meanwhile and is in its own fallback."""
+    if missed < cfg.timeouts.actuator:
+        return None
+    return (f"tick loop stalled {missed} ticks ({missed * cfg.ts * 1000:.0f} ms, actuator "
+            f"timeout {cfg.timeouts.actuator * cfg.ts * 1000:.0f} ms)")

@@ -28,7 +28,7 @@ from cacc.contract import AccelSetpoint, Codec
 from cacc.control import build_controller, initial_state
 from cacc.errors import FrameError
 
-from .inputs import Inputs, sample_inputs
+from .inputs import Inputs, sample_inputs, stall_fault
 from .step import DaemonState, daemon_tick, make_context
 
 NODE = "CACC"
@@ -139,7 +139,8 @@ def replay(messages: Iterable[can.Message], cfg: VehicleConfig,
             m = msgs[pos]
             inputs.on_message(m, float(m.timestamp))
         fed = max(fed, consumed)
-        sample = sample_inputs(inputs, k, k - k_prev - 1, rec.time, None)
+        missed = k - k_prev - 1
+        sample = sample_inputs(inputs, k, missed, rec.time, stall_fault(cfg, missed))
         state, out = daemon_tick(ctx, state, sample)
         if out.reason:
             result.mode_changes.append((k, out.mode.name, out.reason))

@@ -20,7 +20,7 @@ from cacc.contract import AccelSetpoint, CaccStatus, Codec, TickStats, V2vState
 from cacc.control import Controller, initial_state
 
 from . import sdnotify
-from .inputs import Inputs, sample_inputs
+from .inputs import Inputs, sample_inputs, stall_fault
 from .logs import event
 from .modes import Mode
 from .stats import Ring, Summary
@@ -109,6 +109,7 @@ class Service:
 
     def sample(self, missed: int) -> Sample:
         internal = f"listener errors: {self._listener_errors}" if self._listener_errors else None
+        internal = stall_fault(self.cfg, missed) or internal
         return sample_inputs(self.inputs, self.k, missed, self.clock(), internal)
 
     def on_timer(self) -> None:
