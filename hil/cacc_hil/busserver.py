@@ -27,6 +27,22 @@ def serve(channel: str, port: int = 0) -> tuple[object, str]:
     return server, f"ws://{HOST}:{server.server_port}/"
 
 
+def _quiet_disconnects(server: object, channel: str) -> None:
+    """A client that dies (a killed daemon, on purpose in the fault catalogue) is one line on
+    stderr, not the library's tracebacks from two threads."""
+    def line(what: object) -> None:
+        print(f"busserver {channel}: a client went away ({what!r})", file=sys.stderr)
+
+    def thread_hook(args: threading.ExceptHookArgs) -> None:
+        if args.exc_type is not None and issubclass(args.exc_type, OSError):
+            line(args.exc_value)
+        else:
+            threading.__excepthook__(args)
+
+    threading.excepthook = thread_hook
+    server.handle_error = lambda _request, _address: line(sys.exc_info()[1])  # type: ignore[attr-defined]
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m cacc_hil.busserver", description=__doc__)
     ap.add_argument("--channel", required=True, help="name of the virtual channel")
@@ -34,6 +50,7 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     logging.getLogger("can_remote").setLevel(logging.WARNING)
     server, url = serve(args.channel, args.port)
+    _quiet_disconnects(server, args.channel)
     print(url, flush=True)
     done = threading.Event()
 

@@ -1,0 +1,233 @@
+"""The real-SocketCAN stage: the reference scenarios on kernel vcan channels, checked with
+can-utils.
+
+    python -m cacc_hil.vcan_stage --out DIR [--time-scale K] [--scenario NAME ...]
+
+Runs where the kernel has SocketCAN and vcan: a Linux machine after ``modprobe vcan``, or
+the test VM (``cacc_hil.vm``). Missing channels vcan1..vcanN are created when running as
+root. For each scenario it
+
+* captures every channel with ``candump -L`` while ``cacc bench --bus socketcan`` runs;
+* sends one setpoint with a corrupted CRC with ``cansend`` on vcan1 while vehicle 1 is in
+  CACC, and checks that the drive-by-wire emulation rejected it and kept its state;
+* applies the bench acceptance checks (``cacc_hil.acceptance``: metrics, agreement with the
+  simulation, sd_notify READY / watchdog / STOPPING, exit codes, frames);
+* decodes each capture with ``cantools decode`` (every line must decode) and checks that
+  the last setpoint each daemon left on the bus is its disengaged shutdown frame.
+
+Writes ``DIR/stage.json`` and exits 0 when every check passed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from cacc.contract import AccelSetpoint, Codec, default_dbc_path
+from cacc.scenario import load_scenario
+
+from . import acceptance
+from .bench import BenchRun, run_bench
+from .buses import native_vcan
+from .report import build_report
+
+SCENARIOS = ("paper-5", "experiment-2")
+INJECT_AT = 5.0  # s of scenario time: vehicle 1 is in CACC by then in both scenarios
+CORRUPT_SETPOINT = AccelSetpoint(mode=2, engaged=True, takeover_request=False,
+                                 accel_cmd=1.5)  # would be a visible jump if applied
+ATTEMPTS = 2  # runs of a scenario before a platform stall counts as a failure
+# the HIL is the plant: when the daemons load every CPU (an emulated machine), it must not
+# be the one that waits; the daemons keep the priority their configs give them
+HIL_FIFO = 10
+
+
+def ensure_channels(names: list[str]) -> None:
+    if native_vcan(names):
+        return
+    if os.geteuid() != 0:
+        raise SystemExit(f"vcan channels {names} missing; as root: modprobe vcan, then "
+                         "ip link add dev vcanN type vcan && ip link set up vcanN")
+    subprocess.run(["modprobe", "vcan"], check=True)
+    for n in names:
+        if not Path(f"/sys/class/net/{n}").exists():
+            subprocess.run(["ip", "link", "add", "dev", n, "type", "vcan"], check=True)
+        subprocess.run(["ip", "link", "set", "up", n], check=True)
+    if not native_vcan(names):
+        raise SystemExit(f"vcan channels {names} are still not usable")
+
+
+def corrupted_setpoint(codec: Codec) -> tuple[int, bytes]:
+    data = bytearray(codec.encode("ACC_SETPOINT", CORRUPT_SETPOINT, 3))
+    data[0] ^= 0x5A  # the E2E CRC byte
+    return codec.frame_id("ACC_SETPOINT"), bytes(data)
+
+
+def decode_capture(path: Path, codec: Codec) -> dict[str, Any]:
+    """Run ``cantools decode`` over a candump -L capture; count what it could not decode."""
+    out = subprocess.run(
+        [sys.executable, "-m", "cantools", "decode", "--single-line", str(default_dbc_path())],
+        input=path.read_text(), capture_output=True, text=True, check=True).stdout
+    lines = [x for x in out.splitlines() if x.strip()]
+    undecoded = [x for x in lines if " :: " not in x]
+    last_setpoint = None
+    sid = f" {codec.frame_id('ACC_SETPOINT'):03X}#"
+    for x in reversed(lines):
+        if sid in x and " :: " in x:
+            last_setpoint = x.split(" :: ", 1)[1]
+            break
+    return {"lines": len(lines), "undecoded": len(undecoded),
+            "undecoded_examples": undecoded[:3], "last_setpoint": last_setpoint}
+
+
+def run_scenario(name: str, out: Path, time_scale: float, plant_step: float | None = None,
+                 attempts: int = ATTEMPTS) -> dict[str, Any]:
+    codec = Codec()
+    sc = load_scenario(name)
+    source = sc.source
+    if plant_step is not None and plant_step != sc.plant_step:
+        # the same scenario on a coarser plant step: the offline simulation it is compared
+        # with runs that step too
+        (out / name).mkdir(parents=True, exist_ok=True)
+        derived = out / name / f"{name}.yaml"
+        derived.write_text(f"base: {Path(sc.source).resolve()}\nplant_step: {plant_step}\n")
+        source = str(derived)
+    names = [f"vcan{i}" for i in range(1, len(sc.followers) + 1)]
+    ensure_channels(names)
+    fid, bad = corrupted_setpoint(codec)
+    frame = f"{fid:03X}#{bad.hex().upper()}"
+    injected: list[str] = []
+
+    def inject(run: BenchRun) -> None:
+        subprocess.run(["cansend", "vcan1", frame], check=True)
+        injected.append(frame)
+
+    runs: list[dict[str, Any]] = []
+    for attempt in range(attempts):
+        where = out / name / f"run{attempt}"
+        (where / "logs").mkdir(parents=True, exist_ok=True)
+        # candump records the channels (in place of the bench's Python recorder, which
+        # would cost the emulated CPUs as much as the HIL)
+        dumps = {n: where / "logs" / f"{n}.log" for n in names}
+        cds = [subprocess.Popen(["candump", "-L", n], stdout=open(p, "w"),  # noqa: SIM115
+                                stderr=subprocess.DEVNULL) for n, p in dumps.items()]
+        time.sleep(0.5)  # candump has its socket open before the first frame
+        injected.clear()
+        try:
+            run = run_bench(source, where, progress=None, bus="socketcan",
+                            actions={INJECT_AT: inject}, time_scale=time_scale, record=False,
+                            hil_fifo=HIL_FIFO if os.geteuid() == 0 else None)
+        finally:
+            for cd in cds:
+                cd.send_signal(signal.SIGINT)
+                cd.wait(5)
+        run.logs = list(dumps.values())
+        report = build_report(run)
+        result = _checks(run, report, dumps, codec, injected, frame)
+        result["attempt"] = attempt
+        runs.append(result)
+        if report["valid"]:
+            break
+    final = runs[-1]
+    final["discarded_runs"] = [a["platform_stalls"] for a in runs[:-1]]
+    if not final["valid"]:
+        final["problems"].append(f"every one of {attempts} run(s) had a platform stall")
+    return final
+
+
+def _checks(run: BenchRun, report: dict[str, Any], dumps: dict[str, Path], codec: Codec,
+            injected: list[str], frame: str) -> dict[str, Any]:
+    problems = acceptance.check(run, report)
+    captures = {n: decode_capture(p, codec) for n, p in dumps.items()}
+    for n, c in captures.items():
+        if c["undecoded"] or c["lines"] < 1000:
+            problems.append(f"{n}: cantools decoded {c['lines'] - c['undecoded']} of "
+                            f"{c['lines']} candump lines ({c['undecoded_examples']})")
+        last = c["last_setpoint"] or ""
+        if "Engaged: 0" not in last or "Mode: 0" not in last:
+            problems.append(f"{n}: last setpoint on the bus is not the shutdown frame: {last}")
+    sp = json.loads((run.out / "hil.json").read_text())["frames"][0]["setpoints"]
+    seen = f" vcan1 {frame}" in dumps["vcan1"].read_text()
+    if not injected or not seen:
+        problems.append(f"the corrupted setpoint {frame} was not sent or not captured")
+    if sp.get("crc", 0) != 1:
+        problems.append(f"drive-by-wire counted {sp.get('crc', 0)} CRC errors, expected 1")
+    fallbacks = [e for e in report["hil"]["dbw_events"] if "fallback" in e["event"]]
+    if fallbacks:
+        problems.append(f"drive-by-wire fell back: {fallbacks}")
+    return {
+        "scenario": run.scenario.name, "valid": report["valid"], "problems": problems,
+        "platform_stalls": report["platform_stalls"], "wall_seconds": report["wall_seconds"],
+        "time_scale": run.time_scale, "plant_step": run.scenario.plant_step,
+        "metrics": report["metrics"],
+        "agreement": report["agreement"], "sd_notify": report["sd_notify"],
+        "tick": {n: {k: d[k] for k in ("late_p50_ms", "late_p99_ms", "late_max_ms",
+                                       "compute_p99_ms", "overruns")}
+                 for n, d in report["daemons"].items()},
+        "hil_deadline": report["hil"]["deadline"], "captures": captures,
+        "dbw_setpoints_vehicle1": sp, "corrupted_frame": frame,
+        "processes": report["processes"],
+    }
+
+
+RAW_SOCKET_PROBE = ("import socket, struct; s = socket.socket(socket.AF_CAN, socket.SOCK_RAW, "
+                    "socket.CAN_RAW); s.bind(('vcan1',)); "
+                    "s.send(struct.pack('<IB3x8s', 0x7F1, 8, bytes(8))); print('ok')")
+
+
+def raw_socket_without_capabilities() -> dict[str, Any]:
+    """Open, bind and send on a raw CAN socket as nobody with every capability dropped: what
+    the systemd unit relies on when it grants none but CAP_SYS_NICE."""
+    if os.geteuid() != 0 or shutil.which("setpriv") is None:
+        return {"ok": None, "why": "needs root and setpriv to drop to nobody"}
+    cmd = ["setpriv", "--reuid=65534", "--regid=65534", "--clear-groups", "--inh-caps=-all",
+           "--bounding-set=-all", "--no-new-privs", "/usr/bin/python3", "-c", RAW_SOCKET_PROBE]
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=60)
+    return {"ok": done.returncode == 0 and done.stdout.strip() == "ok",
+            "output": (done.stdout + done.stderr).strip()[-500:]}
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m cacc_hil.vcan_stage", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--out", required=True, type=Path)
+    ap.add_argument("--time-scale", type=float, default=1.0, metavar="K")
+    ap.add_argument("--plant-step", type=float, metavar="S",
+                    help="the HIL's plant step instead of the scenario's (slow machines)")
+    ap.add_argument("--scenario", action="append", help=f"default: {', '.join(SCENARIOS)}")
+    ap.add_argument("--attempts", type=int, default=ATTEMPTS,
+                    help="runs of a scenario before a platform stall fails it")
+    args = ap.parse_args(argv)
+    for tool in ("candump", "cansend"):
+        if shutil.which(tool) is None:
+            raise SystemExit(f"{tool} not found: install can-utils")
+    t0 = time.monotonic()
+    results = {n: run_scenario(n, args.out, args.time_scale, args.plant_step, args.attempts)
+               for n in args.scenario or SCENARIOS}
+    ensure_channels(["vcan1"])
+    raw = raw_socket_without_capabilities()
+    doc = {"wall_seconds": round(time.monotonic() - t0, 1), "kernel": os.uname().release,
+           "time_scale": args.time_scale, "plant_step": args.plant_step,
+           "raw_can_socket_without_capabilities": raw, "scenarios": results}
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / "stage.json").write_text(json.dumps(doc, indent=2) + "\n")
+    failed = False
+    for n, r in results.items():
+        status = "ok" if not r["problems"] else "FAILED"
+        print(f"{n}: {status} ({r['wall_seconds']:.0f} s wall)")
+        for p in r["problems"]:
+            print(f"  - {p}")
+        failed |= bool(r["problems"])
+    print(f"raw CAN socket as nobody without capabilities: {raw}")
+    return 1 if failed or raw["ok"] is False else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

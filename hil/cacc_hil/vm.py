@@ -1,0 +1,110 @@
+"""The real-SocketCAN stage where the host kernel has no AF_CAN: a small VM.
+
+virtme-ng boots Debian's ``linux-image-amd64`` (which ships vcan.ko) with qemu over the
+host's own filesystem, read-only except the output folder, so the project and its venv run
+inside unchanged. KVM hangs on the machines this was built on; qemu's TCG emulation works
+but runs Python about ten times slower than the host, so the stage runs the bench in slow
+motion (``TIME_SCALE``), which keeps the loop's discrete-time behaviour and every
+functional check, and loosens only real-time margins.
+
+    python -m cacc_hil.vm --out DIR        # boots, runs cacc_hil.vcan_stage, returns its code
+"""
+
+from __future__ import annotations
+
+import argparse
+import glob
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+# Inside the TCG guest: wall seconds per scenario second, and the HIL's plant step. At 8x
+# and 1 ms the guest's two CPUs were 95 % busy and the HIL fell 0.4 s behind now and then;
+# at 12x and 2 ms the HIL and four daemons still needed 170 % of the 200 %.
+TIME_SCALE = 20.0
+PLANT_STEP = 0.002  # s
+MEMORY = "2G"
+CPUS = 2
+QEMU_OPTS = "-accel tcg,thread=multi,tb-size=512"  # one host thread per vCPU, bigger JIT cache
+BOOT_TIMEOUT = 3600.0  # s for the whole VM run: boot, imports under TCG, both scenarios
+REPO = Path(__file__).resolve().parents[2]
+
+
+def _bin(name: str) -> str | None:
+    here = Path(sys.executable).parent / name  # the venv's console scripts
+    return str(here) if here.exists() else shutil.which(name)
+
+
+def kernel() -> tuple[str | None, str]:
+    """A bootable kernel image whose modules include vcan, or why there is none."""
+    for image in sorted(glob.glob("/boot/vmlinuz-*"), reverse=True):
+        release = Path(image).name.removeprefix("vmlinuz-")
+        if glob.glob(f"/lib/modules/{release}/kernel/drivers/net/can/vcan.ko*") \
+                and os.access(image, os.R_OK):
+            return image, ""
+    return None, "no /boot/vmlinuz-* with vcan.ko (apt-get install linux-image-amd64)"
+
+
+def unavailable() -> str | None:
+    """Why the VM stage cannot run on this machine, or None when it can."""
+    missing = []
+    for tool, pkg in (("vng", "pip install virtme-ng"), ("qemu-system-x86_64",
+                                                         "apt-get install qemu-system-x86"),
+                      ("busybox", "apt-get install busybox-static"),
+                      ("candump", "apt-get install can-utils")):
+        if _bin(tool) is None:
+            missing.append(f"{tool} ({pkg})")
+    image, why = kernel()
+    if image is None:
+        missing.append(why)
+    return ("missing: " + "; ".join(missing)) if missing else None
+
+
+def command(out: Path, time_scale: float = TIME_SCALE) -> list[str]:
+    image, why = kernel()
+    if image is None:
+        raise RuntimeError(why)
+    vng = _bin("vng")
+    assert vng is not None
+    inner = (f"cd {REPO} && {sys.executable} -m cacc_hil.vcan_stage --out {out} "
+             f"--time-scale {time_scale:g} --plant-step {PLANT_STEP:g} --attempts 1")
+    # the guest sees the host's files read-only: matplotlib's cache goes to the guest's /tmp
+    inner = f"export MPLCONFIGDIR=/tmp/mpl; {inner}"
+    if os.environ.get("PYTHONPATH"):  # e.g. a source tree other than the editable install
+        inner = f"export PYTHONPATH={os.environ['PYTHONPATH']}; {inner}"
+    if os.environ.get("CACC_VM_TOP"):  # what the guest's CPUs were busy with, every 10 s
+        inner = f"(top -b -d 10 > {out}/top.txt &); {inner}"
+    return [vng, "--run", image, "--disable-kvm", "--force-9p", "--user", "root",
+            "-m", MEMORY, "--cpus", str(CPUS), f"--qemu-opts={QEMU_OPTS}",
+            "--rwdir", str(out), "--exec", inner]
+
+
+def run(out: Path, time_scale: float = TIME_SCALE,
+        timeout: float = BOOT_TIMEOUT) -> subprocess.CompletedProcess[str]:
+    out.mkdir(parents=True, exist_ok=True)
+    # vng runs virtme-run and friends by name: the venv's bin must be on PATH
+    env = dict(os.environ, PATH=f"{Path(sys.executable).parent}:{os.environ.get('PATH', '')}")
+    return subprocess.run(command(out.resolve(), time_scale), env=env, capture_output=True,
+                          text=True, timeout=timeout, stdin=subprocess.DEVNULL)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m cacc_hil.vm", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--out", required=True, type=Path)
+    ap.add_argument("--time-scale", type=float, default=TIME_SCALE)
+    args = ap.parse_args(argv)
+    why = unavailable()
+    if why:
+        print(f"cacc_hil.vm: cannot run the VM stage: {why}", file=sys.stderr)
+        return 2
+    done = run(args.out, args.time_scale)
+    sys.stdout.write(done.stdout[-4000:])
+    sys.stderr.write(done.stderr[-4000:])
+    return done.returncode
+
+
+if __name__ == "__main__":
+    sys.exit(main())

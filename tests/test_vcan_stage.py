@@ -1,0 +1,112 @@
+"""The real-SocketCAN stage: paper-5 and experiment-2 on kernel vcan channels.
+
+Where it runs, first that applies:
+
+* natively, when this kernel speaks SocketCAN and vcan1..4 exist (or can be created: root);
+* in a VM (``cacc_hil.vm``: virtme-ng, qemu, Debian's kernel), when its tooling is installed,
+  as ``.ci/run`` does; the bench then runs in slow motion (``vm.TIME_SCALE``), since TCG
+  emulation runs Python about ten times slower than the host;
+* nowhere: the test is skipped, and the skip line says what is missing.
+
+The checks are ``cacc_hil.vcan_stage``'s: the bench acceptance checks (same thresholds as
+the native bench tests), the candump -L captures decoded by cantools, a cansend of a
+corrupted setpoint rejected by the drive-by-wire, sd_notify and clean SIGTERM exits.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import socket
+import subprocess
+import sys
+import time
+
+import pytest
+
+from cacc_hil import vm
+from cacc_hil.buses import native_vcan
+
+pytestmark = [pytest.mark.processes, pytest.mark.slow, pytest.mark.vcan]
+
+CHANNELS = [f"vcan{i}" for i in range(1, 5)]
+NATIVE_TIMEOUT = 900.0  # s: both scenarios in real time, with retries
+
+
+def where() -> tuple[str | None, str]:
+    if native_vcan(CHANNELS):
+        return "native", ""
+    try:
+        socket.socket(socket.AF_CAN, socket.SOCK_RAW, socket.CAN_RAW).close()
+        if os.geteuid() == 0:
+            return "native", ""  # the stage creates the channels
+        kernel_can = "SocketCAN but no vcan1..4 and not root to create them"
+    except (OSError, AttributeError):
+        kernel_can = "no SocketCAN in this kernel"
+    why = vm.unavailable()
+    if why is None:
+        return "vm", ""
+    return None, f"real-SocketCAN stage skipped: {kernel_can}, and no VM tooling ({why})"
+
+
+@pytest.fixture(scope="module")
+def stage(tmp_path_factory):  # type: ignore[no-untyped-def]
+    mode, why = where()
+    if mode is None:
+        pytest.skip(why)
+    out = tmp_path_factory.mktemp("vcan-stage")
+    t0 = time.monotonic()
+    if mode == "native":
+        done = subprocess.run([sys.executable, "-m", "cacc_hil.vcan_stage", "--out", str(out)],
+                              capture_output=True, text=True, timeout=NATIVE_TIMEOUT)
+    else:
+        done = vm.run(out)
+    wall = time.monotonic() - t0
+    path = out / "stage.json"
+    assert path.exists(), f"{mode} stage wrote no result:\n{done.stdout[-3000:]}\n" \
+                          f"{done.stderr[-3000:]}"
+    doc = json.loads(path.read_text())
+    print(f"vcan stage ({mode}, kernel {doc['kernel']}, time scale {doc['time_scale']:g}): "
+          f"{wall:.0f} s wall\n{done.stdout}")
+    return mode, doc, done
+
+
+def test_both_reference_scenarios_pass_on_kernel_socketcan(stage):
+    _mode, doc, done = stage
+    assert set(doc["scenarios"]) == {"paper-5", "experiment-2"}
+    for name, r in doc["scenarios"].items():
+        assert r["problems"] == [], (name, r["problems"])
+    assert done.returncode == 0, done.stdout[-2000:]
+
+
+def test_the_corrupted_setpoint_was_sent_and_rejected(stage):
+    _mode, doc, _done = stage
+    for r in doc["scenarios"].values():
+        assert r["dbw_setpoints_vehicle1"]["crc"] == 1
+        assert r["dbw_setpoints_vehicle1"]["valid"] > 1000
+
+
+def test_captures_decode_and_end_with_the_shutdown_setpoint(stage):
+    _mode, doc, _done = stage
+    for r in doc["scenarios"].values():
+        for c in r["captures"].values():
+            assert c["undecoded"] == 0 and c["lines"] > 1000
+            assert "Engaged: 0" in c["last_setpoint"]
+
+
+def test_every_daemon_was_watched_and_stopped_cleanly(stage):
+    _mode, doc, _done = stage
+    for r in doc["scenarios"].values():
+        for n, w in r["sd_notify"].items():
+            assert w["ready"] and w["stopping"], n
+            assert w["max_ping_gap_s"] < w["watchdog_sec"], n
+        for p in r["processes"]:
+            assert p["exit_code"] == 0 and not p["killed"], p
+
+
+def test_a_raw_can_socket_needs_no_capability(stage):
+    _mode, doc, _done = stage
+    raw = doc["raw_can_socket_without_capabilities"]
+    if raw["ok"] is None:
+        pytest.skip(raw["why"])
+    assert raw["ok"], raw["output"]
