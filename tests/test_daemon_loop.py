@@ -69,8 +69,11 @@ def test_modes_go_off_standby_cacc(run):
 def test_one_setpoint_v2v_and_status_per_tick(run):
     _cfg, svc, frames = run
     sp, v2v, st = of(frames, "ACC_SETPOINT"), of(frames, "V2V_OUT"), of(frames, "CACC_STATUS")
-    # plus the two shutdown frames (setpoint, status)
-    assert len(sp) == len(st) == svc.stats.ticks + 1 and len(v2v) == svc.stats.ticks
+    # plus the two shutdown frames (setpoint, status); V2V_OUT from the first tick that had
+    # the vehicle's own speed and acceleration, then every tick
+    assert len(sp) == len(st) == svc.stats.ticks + 1
+    # (a tick whose own sensors had timed out sends none: its SeqNr is skipped)
+    assert svc.stats.ticks - 10 <= len(v2v) <= svc.stats.ticks
     assert svc.stats.ticks >= CYCLES
 
 
@@ -78,8 +81,11 @@ def test_counters_crc_and_sequence(run):
     _cfg, _svc, frames = run
     sp = of(frames, "ACC_SETPOINT")  # decode already checked every CRC
     assert [f.counter for f in sp] == [i % 15 for i in range(len(sp))]
+    # the tick number: it skips only where ticks were missed (or had no own speed)
     seqs = [f.value.seq_nr for f in of(frames, "V2V_OUT")]
-    assert all((b - a) % 256 == 1 for a, b in itertools.pairwise(seqs))
+    skipped = sum((b - a) % 256 - 1 for a, b in itertools.pairwise(seqs))
+    assert all(1 <= (b - a) % 256 <= 5 for a, b in itertools.pairwise(seqs))
+    assert skipped <= _svc.stats.overruns + 5
 
 
 def test_setpoints_follow_the_law_within_the_envelope(run):

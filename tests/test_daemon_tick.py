@@ -34,6 +34,10 @@ def test_no_inputs_stays_off_and_still_sends_disengaged_setpoints(h):
     assert out.mode is Mode.OFF and out.command == 0.0
     sp = h.sent("ACC_SETPOINT")
     assert len(sp) == 5 and not any(r.value.engaged for r in sp)
+    # without its own speed the daemon tells the follower nothing rather than 0 m/s
+    assert h.sent("V2V_OUT") == [] and len(h.sent("CACC_STATUS")) == 5
+    h.step(2)
+    assert [r.value.speed for r in h.sent("V2V_OUT")] == [h.script.speed] * 2
 
 
 def test_engage_request_held_from_before_does_not_engage(h):

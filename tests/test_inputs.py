@@ -48,11 +48,13 @@ def test_a_counter_behind_the_newest_is_an_old_frame():
     assert inp.radar.counts["reordered"] == 1 and inp.radar.counts["lost"] == 1
 
 
-def test_after_a_timeout_any_counter_resynchronises():
+def test_after_a_timeout_any_new_counter_resynchronises_a_repeated_one_never():
     inp = make()
     inp.on_frame(RADAR, radar(3), 0.0)
-    inp.on_frame(RADAR, radar(12), 0.2)  # 9 steps "behind", but the radar had timed out
-    assert inp.radar.counter == 12 and inp.radar.rx_time == 0.2
+    inp.on_frame(RADAR, radar(3), 0.2)  # a frozen counter stays no new data
+    assert inp.radar.rx_time == 0.0 and not inp.radar.fresh(0.2)
+    inp.on_frame(RADAR, radar(12), 0.21)  # 9 steps "behind", but the radar had timed out
+    assert inp.radar.counter == 12 and inp.radar.rx_time == 0.21
 
 
 def test_a_spacing_jump_is_implausible_until_the_radar_times_out():

@@ -18,12 +18,14 @@ import numpy as np
 
 from .config import VehicleConfig, load_config
 from .errors import ConfigError
+from .faults import Expectation, Fault, parse_expect, parse_faults
 from .schema import Checker, Field, between, non_negative, positive, read_yaml
 from .units import ticks_of
 
 PROFILE_KINDS = ("constant", "segments", "sine", "csv")
 
 SCHEMA: dict[str, Any] = {
+    "base": Field("str", nullable=True, default=None),  # merged in below this file's keys
     "name": Field("str"),
     "description": Field("str", default="(no description)"),
     "duration": Field("float", check=between(0.01, 3600.0)),  # s
@@ -43,6 +45,8 @@ SCHEMA: dict[str, Any] = {
         },
     },
     "followers": Field("list"),
+    "faults": Field("list", default=[]),  # cacc.faults.FAULT_SCHEMA
+    "expect": Field("map", nullable=True, default=None),  # cacc.faults.EXPECT_SCHEMA
     "noise": {
         "seed": Field("int", default=0),
         "spacing": Field("float", default=0.0, check=non_negative),  # m, 1 sigma
@@ -156,6 +160,8 @@ class Scenario:
     engage_tick: int
     brake_tick: int | None
     hil: HilSettings
+    faults: tuple[Fault, ...] = ()
+    expect: Expectation | None = None
 
     @property
     def duration(self) -> float:
@@ -179,7 +185,42 @@ def resolve(name_or_path: str) -> Path:
 
 def load_scenario(name_or_path: str) -> Scenario:
     path = resolve(name_or_path)
-    return parse_scenario(read_yaml(path), path)
+    return parse_scenario(read_with_base(path), path)
+
+
+def read_with_base(path: Path, seen: tuple[Path, ...] = ()) -> Any:
+    """The file's document over its ``base:`` scenario's (maps merged, the rest replaced).
+
+    The base's relative file names (follower configs, a CSV profile) are made absolute, so
+    they keep pointing where the base meant them to.
+    """
+    doc = read_yaml(path)
+    if not isinstance(doc, dict) or not doc.get("base"):
+        return doc
+    base_ref = str(doc["base"])
+    base = (path.parent / base_ref) if base_ref.endswith((".yaml", ".yml")) else resolve(base_ref)
+    if base.resolve() in seen or base.resolve() == path.resolve():
+        raise ConfigError(f"{path}: base: {base_ref}: scenarios extend each other in a loop")
+    if not base.exists():
+        raise ConfigError(f"{path}: base: {base_ref}: no such scenario")
+    under = read_with_base(base, (*seen, path.resolve()))
+    if not isinstance(under, dict):
+        raise ConfigError(f"{base}: (top level): must be a mapping")
+    for f in under.get("followers") or []:
+        if isinstance(f, dict) and isinstance(f.get("config"), str):
+            f["config"] = str((base.parent / f["config"]).resolve())
+    prof = (under.get("leader") or {}).get("profile") or {}
+    if isinstance(prof, dict) and isinstance(prof.get("file"), str):
+        prof["file"] = str((base.parent / prof["file"]).resolve())
+    return _merge(under, {k: v for k, v in doc.items() if k != "base"})
+
+
+def _merge(under: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
+    out = dict(under)
+    for k, v in over.items():
+        out[k] = _merge(out[k], v) if isinstance(v, dict) and isinstance(out.get(k),
+                                                                           dict) else v
+    return out
 
 
 def parse_scenario(doc: Any, path: Path) -> Scenario:
@@ -225,6 +266,8 @@ def parse_scenario(doc: Any, path: Path) -> Scenario:
     commands = _leader_commands(chk, leader["profile"], path, ts, ticks)
     engage = round(v["driver"]["engage"] / ts)
     brake = v["driver"]["brake"]
+    faults = parse_faults(chk, v["faults"], len(configs))
+    expect = parse_expect(chk, v["expect"])
     if chk.problems:
         raise ConfigError(chk.problems)
     followers = tuple(
@@ -239,7 +282,7 @@ def parse_scenario(doc: Any, path: Path) -> Scenario:
         leader=Leader(leader["tau"], leader_ticks, leader["length"], leader["speed"], commands),
         followers=followers, noise=Noise(**v["noise"]), engage_tick=engage,
         brake_tick=round(brake / ts) if brake is not None else None,
-        hil=_hil(v["hil"]),
+        hil=_hil(v["hil"]), faults=faults, expect=expect,
     )
 
 

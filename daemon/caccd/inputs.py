@@ -6,8 +6,8 @@ Every frame is decoded with the DBC. Per input:
   counts it; ``bad_frames`` of them in a row make the input invalid until a good frame;
 * a repeated alive counter is no new data (the input keeps ageing);
 * a counter jump counts the frames lost in between; a counter behind the newest (a
-  reordered or late frame) is no new data either, and is counted; after a timeout any
-  counter is taken (the sender may have restarted);
+  reordered or late frame) is no new data either, and is counted; after a timeout any new
+  counter is taken (the sender may have restarted), a repeated one never;
 * a radar spacing that jumps by more than ``limits.spacing_jump`` from the previous one
   carried forward at its relative speed is implausible (a glitch or a target switch), until
   the radar has timed out and the new target is taken;
@@ -72,17 +72,17 @@ class InputChannel:
         """Take a good frame; False when it carries no new data (repeated or old counter)."""
         self._count("frames")
         self.consecutive_bad = 0
-        if rec.counter is not None and self.counter is not None \
-                and now - self.rx_time <= self.timeout:
+        if rec.counter is not None and self.counter is not None:
             step = (rec.counter - self.counter) % COUNTER_MODULO
-            if step == 0:
+            if step == 0:  # never new data, however long ago the last frame was
                 self._count("repeated")
                 return False
-            if step > MAX_DELTA:
-                self._count("reordered")
-                return False
-            if step > 1:
-                self._count("lost", step - 1)
+            if now - self.rx_time <= self.timeout:  # in sequence; after a timeout, any step
+                if step > MAX_DELTA:
+                    self._count("reordered")
+                    return False
+                if step > 1:
+                    self._count("lost", step - 1)
         self.counter = rec.counter
         self.value = rec.value
         self.rx_time = now

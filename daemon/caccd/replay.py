@@ -43,7 +43,7 @@ class TickRecord:
 
     index: int  # position of the setpoint in the log
     time: float  # s, the setpoint's timestamp
-    seq: int  # V2V_OUT.SeqNr
+    seq: int | None  # V2V_OUT.SeqNr; None when the daemon sent none (no own speed)
     rx_count: int  # CACC_STATUS.RxCount
     setpoint: AccelSetpoint
 
@@ -97,12 +97,14 @@ def _ticks(msgs: list[can.Message], codec: Codec) -> tuple[list[TickRecord], lis
             warnings.append(f"log line {j + 1}: setpoint does not decode ({err}); skipped")
             j += 1
             continue
-        if seq is None or rx is None:
-            # the shutdown frame has no V2V_OUT after it; anything else is a cut-off log
+        if rx is None:  # a log cut off inside a tick
             j += 1
             continue
         out.append(TickRecord(j, float(msgs[j].timestamp), seq, rx, sp))
         j += 1
+    # the daemon's last word on SIGTERM (disengaged, no V2V_OUT) is no tick
+    if out and out[-1].seq is None and not out[-1].setpoint.engaged:
+        out.pop()
     return out, warnings
 
 
@@ -123,18 +125,22 @@ def replay(messages: Iterable[can.Message], cfg: VehicleConfig,
     inputs = Inputs(cfg, codec, state.ctrl.pred)
     rx_positions = [i for i, m in enumerate(msgs) if m.arbitration_id in ours]
     # the daemon's first tick is 0, or a few more if its first wake-up was late
-    started_in_log = records[0].seq < FIRST_TICK_MAX
+    first = next((r.seq for r in records if r.seq is not None), 0)
+    started_in_log = records[0].seq is None or first < FIRST_TICK_MAX
     if not started_in_log:
-        result.warnings.append(f"the log starts at tick {records[0].seq} (mod 256): the "
+        result.warnings.append(f"the log starts at tick {first} (mod 256): the "
                                "daemon ran before it, so early ticks may differ")
     counts = _consumed(records, [bisect_left(rx_positions, r.index) for r in records],
                        result.warnings)
     fed = 0  # input frames fed so far
-    k_prev = -1 if started_in_log else records[0].seq - 1
+    k_prev = -1 if started_in_log else first - 1
     inputs.tick = k_prev + 1  # what frames read before the first tick are labelled with
-    t0 = records[0].time
+    t0 = t_prev = records[0].time
     for rec, consumed in zip(records, counts, strict=True):
-        k = k_prev + 1 + (rec.seq - (k_prev + 1)) % SEQ_MODULO
+        if rec.seq is not None:
+            k = k_prev + 1 + (rec.seq - (k_prev + 1)) % SEQ_MODULO
+        else:  # no V2V_OUT this tick: its number from the recorded timing
+            k = k_prev + max(1, round((rec.time - t_prev) / cfg.ts))
         for pos in rx_positions[fed:consumed]:
             m = msgs[pos]
             inputs.on_message(m, float(m.timestamp))
@@ -147,7 +153,7 @@ def replay(messages: Iterable[can.Message], cfg: VehicleConfig,
         mine = AccelSetpoint(int(out.mode), out.engaged, out.takeover, out.command)
         _compare(result, codec, k, rec, mine, rec.time - t0)
         inputs.tick = k + 1
-        k_prev = k
+        k_prev, t_prev = k, rec.time
     return result
 
 

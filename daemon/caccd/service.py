@@ -127,7 +127,7 @@ class Service:
         self.stats.record(lateness, self.clock() - woke, missed)
         if missed:
             event(logging.WARNING, "overrun", tick=self.k, missed=missed,
-                  lateness_ms=lateness * 1000)
+                  lateness_ms=lateness * 1000, wall=f"{time.time():.3f}")
 
     def tick(self, missed: int) -> TickOutput:
         before = self.state.mode
@@ -185,7 +185,8 @@ class Service:
             self.setpoint_latency.add(self.clock() - self._woke)
         # a human-driven vehicle's best known "input" is its own acceleration
         u = out.command if out.engaged and ok else out.accel
-        self._send("V2V_OUT", V2vState(self.k % 256, max(out.speed, 0.0), out.accel, u))
+        if out.own_state_valid:  # else the follower's V2V ages out instead of reading 0 m/s
+            self._send("V2V_OUT", V2vState(self.k % 256, max(out.speed, 0.0), out.accel, u))
         s, f = self.summary, out.faults
         self._send("CACC_STATUS", CaccStatus(
             mode=int(out.mode), takeover_request=out.takeover, fault_radar=f.radar,

@@ -92,6 +92,8 @@ class TickOutput:
     faults: Faults
     speed: float  # m/s, for the V2V frame
     accel: float  # m/s^2
+    # speed and accel measured: without them the V2V frame would tell the follower a lie
+    own_state_valid: bool = True
 
 
 @dataclass
@@ -179,7 +181,8 @@ def daemon_tick(ctx: Context, st: DaemonState, s: Sample) -> tuple[DaemonState, 
         command = st.ctrl.command = 0.0
     return st, TickOutput(mode=mode, command=command, engaged=mode.engaged,
                           takeover=mode is Mode.SAFE_STOP, reason=reason, law=law,
-                          faults=faults, speed=speed, accel=accel)
+                          faults=faults, speed=speed, accel=accel,
+                          own_state_valid=s.wheel is not None and s.imu is not None)
 
 
 def unsend(st: DaemonState, previous: float) -> None:

@@ -99,6 +99,7 @@ class BenchRun:
     wall_seconds: float = 0.0
     server_exit_codes: list[int | None] = field(default_factory=list)
     time_scale: float = 1.0  # wall seconds per scenario second
+    process_faults: list[dict[str, object]] = field(default_factory=list)  # as applied
 
     def daemon(self, vehicle: int) -> Proc:
         return self.procs[vehicle - 1]
@@ -116,12 +117,12 @@ def _progress(t: float, total: float, stream: IO[str]) -> None:
     stream.flush()
 
 
-def _stop(p: Proc) -> None:
+def _stop(p: Proc, grace: float = STOP_GRACE) -> None:
     if p.popen.poll() is None:
         t0 = time.monotonic()
         p.popen.send_signal(signal.SIGTERM)
         try:
-            p.popen.wait(STOP_GRACE)
+            p.popen.wait(grace)
         except subprocess.TimeoutExpired:
             p.popen.kill()
             p.popen.wait()
@@ -140,9 +141,14 @@ Action = Callable[["BenchRun"], None]
 
 def run_bench(name: str, out: Path, progress: IO[str] | None = sys.stderr,
               bus: str = "auto", actions: dict[float, Action] | None = None,
-              time_scale: float = 1.0) -> BenchRun:
+              time_scale: float = 1.0, record: bool = True,
+              hil_fifo: int | None = None) -> BenchRun:
     """Run scenario ``name``; ``actions`` maps scenario times to callbacks (fault injection
-    by tests, e.g. killing a daemon), each called once when the HIL reports that time."""
+    by tests, e.g. killing a daemon), each called once when the HIL reports that time.
+
+    Each channel is recorded to ``logs/vcanN.log``; with ``record=False`` the caller does
+    that (candump -L on real SocketCAN) and fills ``run.logs`` before the report.
+    ``hil_fifo`` runs the HIL under SCHED_FIFO at that priority."""
     sc = load_scenario(name)
     out.mkdir(parents=True, exist_ok=True)
     (out / "logs").mkdir(exist_ok=True)
@@ -152,7 +158,8 @@ def run_bench(name: str, out: Path, progress: IO[str] | None = sys.stderr,
     scale = ["--time-scale", f"{time_scale:g}"] if time_scale != 1.0 else []
     env = dict(os.environ, PYTHONUNBUFFERED="1")
     env.pop("WATCHDOG_PID", None)
-    recorder = Recorder(chans.interface, chans.channels, chans.names, out / "logs")
+    recorder = (Recorder(chans.interface, chans.channels, chans.names, out / "logs")
+                if record else None)
     hil: Proc | None = None
     try:
         for f, ch, n in zip(sc.followers, chans.channels, chans.names, strict=True):
@@ -172,18 +179,21 @@ def run_bench(name: str, out: Path, progress: IO[str] | None = sys.stderr,
                "--interface", chans.interface, "--out", str(out), *scale]
         for ch in chans.channels:
             cmd += ["--channel", ch]
+        if hil_fifo is not None:
+            cmd += ["--sched-fifo", str(hil_fifo)]
         hp = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                               env=env)
         hil = Proc("hil", hp, hil_log)
         run.procs.append(hil)
         _follow_hil(run, hil, sc, progress, dict(actions or {}))
     finally:
+        grace = STOP_GRACE * time_scale  # writing the HIL's results is slow there too
         for p in run.procs:
             if p is not hil:
-                _stop(p)
+                _stop(p, grace)
         if hil is not None:
-            _stop(hil)
-        run.logs = recorder.stop()
+            _stop(hil, grace)
+        run.logs = recorder.stop() if recorder is not None else []
         run.server_exit_codes = chans.close()
         run.wall_seconds = time.monotonic() - t_wall
     return run
@@ -218,9 +228,11 @@ def _follow_hil(run: BenchRun, hil: Proc, sc: Scenario, progress: IO[str] | None
                     _progress(t, sc.duration, progress)
                 for when in sorted(w for w in actions if w <= t):
                     actions.pop(when)(run)
-            elif line.startswith("event=started") and progress is not None:
-                progress.write(f"  all {len(sc.followers)} daemons in STANDBY: running "
-                               f"{sc.name} for {sc.duration:g} s\n")
+            elif line.startswith("event=started"):
+                _start_process_faults(run, float(parse(line)["wall"]))
+                if progress is not None:
+                    progress.write(f"  all {len(sc.followers)} daemons in STANDBY: running "
+                                   f"{sc.name} for {sc.duration:g} s\n")
         seen = len(lines)
         if time.monotonic() > deadline:
             raise BenchError(f"{sc.name}: the HIL did not finish in time (see {hil.log})")
@@ -233,3 +245,37 @@ def _follow_hil(run: BenchRun, hil: Proc, sc: Scenario, progress: IO[str] | None
     if not any(x.startswith("event=complete") for x in lines):
         why = next((x for x in lines if x.startswith("event=error")), "the HIL exited early")
         raise BenchError(f"{sc.name}: {why} (see {hil.log} and logs/caccd-*.out)")
+
+
+SIGNALS = {"sigstop": signal.SIGSTOP, "sigkill": signal.SIGKILL, "sigterm": signal.SIGTERM}
+
+
+def _start_process_faults(run: BenchRun, t0_wall: float) -> None:
+    """Signal the daemons as the scenario's process faults say, on the scenario clock (the
+    HIL's start stamp), from a thread: the event loop above only polls every 0.2 s."""
+    faults = sorted((f for f in run.scenario.faults if f.kind in SIGNALS),
+                    key=lambda f: f.start)
+    if not faults:
+        return
+    k = run.time_scale
+
+    def at(t: float) -> None:
+        time.sleep(max(0.0, t0_wall + t * k - time.time()))
+
+    def apply() -> None:
+        for f in faults:
+            at(f.start)
+            p = run.daemon(f.vehicle).popen
+            if p.poll() is not None:
+                continue
+            sent = time.time()
+            p.send_signal(SIGNALS[f.kind])
+            run.process_faults.append({"kind": f.kind, "vehicle": f.vehicle,
+                                       "t": round((sent - t0_wall) / k, 4)})
+            if f.kind == "sigstop":
+                at(f.end)
+                p.send_signal(signal.SIGCONT)
+                run.process_faults.append({"kind": "sigcont", "vehicle": f.vehicle,
+                                           "t": round((time.time() - t0_wall) / k, 4)})
+
+    threading.Thread(target=apply, daemon=True, name="process-faults").start()

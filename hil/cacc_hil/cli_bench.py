@@ -9,7 +9,13 @@ from pathlib import Path
 
 def add_subparser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("bench", help="run a scenario on the HIL bench (real processes)")
-    p.add_argument("--scenario", required=True, help="scenario name or YAML path")
+    what = p.add_mutually_exclusive_group(required=True)
+    what.add_argument("--scenario", help="scenario name or YAML path")
+    what.add_argument("--faults", nargs="*", metavar="FAULT",
+                      help="run the fault catalogue (config/scenarios/faults/), or only the "
+                           "named faults, and print the table")
+    p.add_argument("--table", metavar="FILE",
+                   help="with --faults: also write the table here (e.g. FAULTS.md)")
     p.add_argument("--out", required=True, metavar="DIR")
     p.add_argument("--bus", choices=("auto", "socketcan", "remote"), default="auto",
                    help="auto: native vcan channels when present, else python-can-remote")
@@ -20,6 +26,8 @@ def add_subparser(sub: argparse._SubParsersAction) -> None:
 
 
 def _do_bench(args: argparse.Namespace) -> int:
+    if args.faults is not None:
+        return _do_faults(args)
     from .bench import run_bench
     from .report import build_report, summary_text
 
@@ -29,3 +37,17 @@ def _do_bench(args: argparse.Namespace) -> int:
     print(summary_text(report))
     print(f"report: {Path(args.out) / 'report.md'}")
     return 0 if report["all_processes_exited"] else 1
+
+
+def _do_faults(args: argparse.Namespace) -> int:
+    from .catalogue import run_catalogue, write
+
+    out = Path(args.out)
+    rows = run_catalogue(out, only=args.faults or None, bus=args.bus,
+                         time_scale=args.time_scale, progress=sys.stderr)
+    text = write(rows, out)
+    print(text)
+    if args.table:
+        Path(args.table).write_text(text)
+    print(f"table: {out / 'faults.md'}")
+    return 0 if all(r.passed for r in rows if r.supported) else 1

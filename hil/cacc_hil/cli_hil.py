@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 from pathlib import Path
 
 from cacc.errors import BusError
@@ -18,6 +19,9 @@ def add_subparser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", help="write hil.json and hil_trajectories.npz here")
     p.add_argument("--time-scale", type=float, default=1.0, metavar="K",
                    help="K wall seconds per scenario second (slow emulated machines)")
+    p.add_argument("--sched-fifo", type=int, metavar="PRIORITY",
+                   help="run the HIL under SCHED_FIFO (needs CAP_SYS_NICE): the plant keeps "
+                        "its step when the daemons load every CPU")
     p.set_defaults(func=_do_hil)
 
 
@@ -30,6 +34,12 @@ def _do_hil(args: argparse.Namespace) -> int:
     if len(args.channel) != len(sc.followers):
         raise BusError(f"{sc.name} has {len(sc.followers)} followers: give as many "
                        f"--channel (got {len(args.channel)})")
+    if args.sched_fifo is not None:
+        try:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(args.sched_fifo))
+        except OSError as err:
+            raise BusError(f"--sched-fifo {args.sched_fifo}: refused ({err.strerror}); "
+                           "run as root or with CAP_SYS_NICE") from err
     try:
         return run_hil(sc, args.interface, args.channel, Path(args.out) if args.out else None,
                        args.time_scale)

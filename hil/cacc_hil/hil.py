@@ -39,6 +39,7 @@ from caccd.stats import TickStats
 from caccd.ticker import TimerFd, next_boundary
 
 from .dbw import DriveByWire
+from .injector import Injector
 from .radio import V2vRadio
 
 ENGAGE_PRESS = 0.3  # s the driver holds the engage button
@@ -78,6 +79,8 @@ class Hil:
         self.rng = np.random.default_rng(h.seed)
         self.radios = [V2vRadio(c.comm_delay_ticks * c.ts, h.v2v_loss, h.v2v_jitter, self.rng)
                        for c in cfgs]
+        # its own generator: faults never shift the noise and loss draws of a run
+        self.injector = Injector(sc.faults, self.codec, np.random.default_rng(h.seed + 1))
         self.period = {name: max(1, round(self.codec.cycle_time(name) / self.dt))
                        for name in ("RADAR_TARGET", "WHEEL_SPEED", "IMU_ACCEL", "DRIVER_HMI")}
         self.modes: list[int | None] = [None] * len(cfgs)
@@ -112,8 +115,19 @@ class Hil:
         key = (i, name)
         c = self.counters.get(key, 0)
         self.counters[key] = c + 1
+        inj, t = self.injector, self.scenario_time()
+        if inj.faults:
+            value = inj.value(i, name, value, t)
+            c = inj.counter(i, name, c, t)
+        data = self.codec.encode(name, value, c)
+        if inj.faults:
+            data = inj.payload(i, name, data, t)
         msg = can.Message(arbitration_id=self.codec.frame_id(name), is_extended_id=False,
-                          data=self.codec.encode(name, value, c))
+                          data=data)
+        for m in inj.route(i, name, msg, t) if inj.faults else (msg,):
+            self._put(i, m)
+
+    def _put(self, i: int, msg: can.Message) -> None:
         try:
             self.buses[i].send(msg, timeout=0)
             self.sent[i] += 1
@@ -125,7 +139,11 @@ class Hil:
         self.received[i] += 1
         name = self.codec.name_of(msg.arbitration_id)
         if name == "ACC_SETPOINT":
-            self.dbw[i].on_setpoint(msg.arbitration_id, bytes(msg.data), now)
+            data: bytes | None = bytes(msg.data)
+            if self.injector.faults:
+                data = self.injector.setpoint(i, bytes(msg.data), self.scenario_time())
+            if data is not None:
+                self.dbw[i].on_setpoint(msg.arbitration_id, data, now)
             return
         try:
             rec = self.codec.decode(msg.arbitration_id, msg.data)
@@ -133,9 +151,10 @@ class Hil:
             self.bad[i] += 1
             return
         if name == "V2V_OUT" and i + 1 < len(self.radios):
-            self.radios[i + 1].submit(rec.value, now)
+            self.radios[i + 1].submit(rec.value, now, *self.injector.radio(
+                i + 1, self.scenario_time()))
         elif name == "CACC_STATUS":
-            self.v2v_ok[i] = not rec.value.fault_v2v_stale
+            self.v2v_ok[i] = not (rec.value.fault_v2v_stale or rec.value.fault_v2v_implausible)
             mode = rec.value.mode
             if mode != self.modes[i]:
                 self.mode_changes.append((self.scenario_time(), i + 1, Mode(mode).name))
@@ -208,12 +227,18 @@ class Hil:
             u0 = float(self.sc.leader.commands[min(k, self.sc.ticks - 1)]) if self.running \
                 else 0.0
             self.radios[0].submit(V2vState(self.leader_seq % 256, max(float(st[0, 1]), 0.0),
-                                           float(st[0, 2]), u0), now)
+                                           float(st[0, 2]), u0), now,
+                                  *self.injector.radio(0, self.scenario_time()))
             self.leader_seq += 1
         self.publish_sensors()
         for i, radio in enumerate(self.radios):
             for v in radio.due(now):
                 self._send(i, "V2V_IN", v)
+        if self.injector.faults:
+            t = self.scenario_time()
+            for i in range(self.n - 1):
+                for m in self.injector.due(i, t):
+                    self._put(i, m)
         if not self.running:
             self.w += 1
             return
@@ -321,6 +346,7 @@ class Hil:
                            for i, d in enumerate(self.dbw) for t, e in d.events],
             "mode_changes": [{"t": round(t, 3), "vehicle": v, "mode": m}
                              for t, v, m in self.mode_changes],
+            "faults": self.injector.summary(),
         }
 
     def write(self, out: Path) -> None:

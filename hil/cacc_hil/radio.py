@@ -24,12 +24,14 @@ class V2vRadio:
     _queue: list[tuple[float, int, V2vState]] = field(default_factory=list)
     _order: itertools.count = field(default_factory=itertools.count)
 
-    def submit(self, value: V2vState, now: float) -> None:
+    def submit(self, value: V2vState, now: float, lost: bool = False,
+               extra_delay: float = 0.0) -> None:
+        """Send ``value``; ``lost`` and ``extra_delay`` (s) come from fault injection."""
         self.submitted += 1
-        if self.loss and self.rng.random() < self.loss:
+        if lost or (self.loss and self.rng.random() < self.loss):
             self.lost += 1
             return
-        extra = self.rng.uniform(0.0, self.jitter) if self.jitter else 0.0
+        extra = extra_delay + (self.rng.uniform(0.0, self.jitter) if self.jitter else 0.0)
         heapq.heappush(self._queue, (now + self.delay + extra, next(self._order), value))
 
     def due(self, now: float) -> list[V2vState]:

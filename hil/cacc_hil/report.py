@@ -89,6 +89,7 @@ def platform_stalls(run: BenchRun, daemons: dict[str, dict[str, Any]]) -> list[d
     stalls: list[dict[str, Any]] = []
     if t0 is None:
         return stalls
+    injected = _injected_windows(run)
     k = run.time_scale  # wall stamps -> scenario seconds
     t1 = t0 + run.scenario.duration * k
     radar = Codec().frame_id("RADAR_TARGET")
@@ -99,7 +100,10 @@ def platform_stalls(run: BenchRun, daemons: dict[str, dict[str, Any]]) -> list[d
         if stamps.size < 2:
             continue
         gaps = np.diff(stamps) / k
+        channel = path.stem
         for j in np.nonzero(gaps >= HICCUP_GAP)[0]:
+            if _within(injected.get(channel, []), float(stamps[j] - t0) / k):
+                continue  # the gap a fault made on purpose
             hiccups.append(float(stamps[j] - t0) / k)
             if gaps[j] >= PLATFORM_STALL:
                 stalls.append({"source": f"sensor frames on {path.stem}",
@@ -111,8 +115,10 @@ def platform_stalls(run: BenchRun, daemons: dict[str, dict[str, Any]]) -> list[d
             if int(kv["steps"]) >= HICCUP_STEPS:
                 hiccups.append(float(kv["t"]))
     ts = run.scenario.ts
+    stopped = {run.names[f.vehicle - 1] for f in run.scenario.faults if f.kind == "sigstop"}
     for name, d in daemons.items():
-        if d["longest_stall"] is not None and d["longest_stall"] * ts >= PLATFORM_STALL:
+        if name not in stopped and d["longest_stall"] is not None \
+                and d["longest_stall"] * ts >= PLATFORM_STALL:
             stalls.append({"source": f"caccd {name}", "t": None,
                            "ms": round(d["longest_stall"] * ts * 1000, 1)})
         # an input timeout in a fault-free run, right where the machine froze
@@ -120,10 +126,28 @@ def platform_stalls(run: BenchRun, daemons: dict[str, dict[str, Any]]) -> list[d
             if "timeout" not in m["reason"] or m["wall"] is None:
                 continue
             t = (m["wall"] - t0) / k
+            if _within(injected.get(name, []), t):
+                continue
             if any(abs(t - h) <= COINCIDENT for h in hiccups):
                 stalls.append({"source": f"caccd {name}: {m['reason']} during a hiccup",
                                "t": round(t, 3), "ms": None})
     return stalls
+
+
+FAULT_AFTERMATH = 0.3  # s after a fault's end (plus its delay) that its gaps may last
+
+
+def _injected_windows(run: BenchRun) -> dict[str, list[tuple[float, float]]]:
+    """Scenario-time windows in which each channel's faults make gaps and timeouts."""
+    out: dict[str, list[tuple[float, float]]] = {}
+    for f in run.scenario.faults:
+        out.setdefault(run.names[f.vehicle - 1], []).append(
+            (f.start - 0.02, f.end + f.delay + FAULT_AFTERMATH))
+    return out
+
+
+def _within(windows: list[tuple[float, float]], t: float) -> bool:
+    return any(a <= t <= b for a, b in windows)
 
 
 def agreement(bench: SimResult, sim: SimResult) -> list[dict[str, Any]]:

@@ -1,0 +1,263 @@
+"""The fault catalogue: every scenario in ``config/scenarios/faults/`` on the bench, judged
+against what it expects, and the table of what was measured.
+
+For each fault the run is checked for: the vehicle's mode sequence from its first CACC on
+(as the HIL read it from CACC_STATUS), the detection time (fault start to the first mode
+change, or to the drive-by-wire's reaction) against the stated bound, the envelope (every
+engaged setpoint within the acceleration limits and the jerk limit, the spacing never below
+``min_spacing``, so no collision), standstill where the scenario demands it, and evidence
+that the fault happened (frames touched, or the signal sent). Nothing in the table is
+typed: ``cacc bench --faults`` writes it from the runs.
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import IO, Any
+
+import can
+import numpy as np
+
+from cacc.config import VehicleConfig
+from cacc.contract import Codec
+from cacc.errors import FrameError
+from cacc.faults import PROCESS_KINDS, UNSUPPORTED_KINDS, Fault
+from cacc.scenario import Scenario, load_scenario, scenario_dir
+
+from .bench import BenchRun, run_bench
+from .report import build_report, load_bench
+
+ATTEMPTS = 3  # runs of a fault before a platform stall counts against it
+JERK_SLACK = 0.0015  # m/s^2 per step: two DBC resolution steps of rounding
+# s: the bench's wall clock (process faults) against the HIL's plant-step clock (reactions)
+CLOCK_SKEW = 0.005
+
+
+def catalogue_files() -> list[Path]:
+    return sorted((scenario_dir() / "faults").glob("*.yaml"))
+
+
+@dataclass
+class Row:
+    name: str
+    fault: str
+    expected: str
+    reaction: str
+    modes_expected: list[str]
+    modes: list[str] = field(default_factory=list)
+    bound_s: float | None = None
+    detection_s: float | None = None
+    min_spacing_m: float | None = None
+    min_spacing_bound_m: float = 0.0
+    accel_range: tuple[float, float] | None = None  # engaged setpoints, m/s^2
+    max_jerk: float | None = None  # m/s^3, engaged setpoints
+    envelope_held: bool = False
+    stopped: bool | None = None
+    evidence: str = ""
+    problems: list[str] = field(default_factory=list)
+    supported: bool = True
+    wall_seconds: float = 0.0
+    discarded_runs: int = 0
+
+    @property
+    def passed(self) -> bool:
+        return self.supported and not self.problems
+
+
+def _mode_sequence(changes: list[dict[str, Any]], vehicle: int,
+                   duration: float) -> list[tuple[float, str]]:
+    """The vehicle's modes from its first CACC to the end of the scenario (not the bench's
+    SIGTERM after it), repeats folded."""
+    seq: list[tuple[float, str]] = []
+    for m in changes:
+        if m["vehicle"] != vehicle or m["t"] >= duration:
+            continue
+        if not seq and m["mode"] != "CACC":
+            continue
+        if not seq or seq[-1][1] != m["mode"]:
+            seq.append((m["t"], m["mode"]))
+    return seq
+
+
+def _setpoints(log: Path, codec: Codec, ts: float, k: float) -> list[tuple[float, bool, float]]:
+    sid = codec.frame_id("ACC_SETPOINT")
+    out = []
+    for msg in can.LogReader(str(log)):
+        if msg.arbitration_id != sid:
+            continue
+        try:
+            sp = codec.decode(sid, msg.data).value
+        except FrameError:  # a corrupted frame on the bus is no setpoint
+            continue
+        out.append((msg.timestamp / k, sp.engaged, sp.accel_cmd))
+    return out
+
+
+def envelope(sps: list[tuple[float, bool, float]], cfg: VehicleConfig
+             ) -> tuple[tuple[float, float] | None, float | None, list[str]]:
+    lim, ts = cfg.limits, cfg.ts
+    engaged = [(t, a) for t, e, a in sps if e]
+    if not engaged:
+        return None, None, []
+    accel = [a for _, a in engaged]
+    problems = []
+    lo, hi = min(accel), max(accel)
+    if lo < lim.accel_min - 1e-9 or hi > lim.accel_max + 1e-9:
+        problems.append(f"setpoint {lo:.3f}..{hi:.3f} m/s^2 outside "
+                        f"[{lim.accel_min}, {lim.accel_max}]")
+    jerk = 0.0
+    for (t0, e0, a0), (t1, e1, a1) in itertools.pairwise(sps):
+        if not (e0 and e1):
+            continue
+        ticks = max(1, round((t1 - t0) / ts))
+        step = abs(a1 - a0)
+        jerk = max(jerk, step / (ticks * ts))
+        if step > lim.jerk_max * ts * ticks + JERK_SLACK:
+            problems.append(f"setpoint step {step:.3f} m/s^2 in {ticks} tick(s) at t = "
+                            f"{t1:.2f}: beyond {lim.jerk_max} m/s^3")
+            break
+    return (lo, hi), jerk, problems
+
+
+def evaluate(run: BenchRun, report: dict[str, Any], sc: Scenario) -> Row:
+    assert sc.expect is not None
+    ex = sc.expect
+    fault = sc.faults[0]
+    v = fault.vehicle
+    hil = json.loads((run.out / "hil.json").read_text())
+    row = Row(name=sc.name.removeprefix("fault-"), fault=fault.describe(), expected=ex.text,
+              reaction=ex.reaction, modes_expected=list(ex.modes), bound_s=ex.within,
+              min_spacing_bound_m=ex.min_spacing)
+    start = _actual_start(run, fault, hil, row)
+    seq = _mode_sequence(hil["mode_changes"], v, sc.duration)
+    row.modes = [m for _, m in seq]
+    if row.modes != list(ex.modes):
+        row.problems.append(f"modes {row.modes}, expected {list(ex.modes)}")
+    if ex.reaction == "mode":
+        after = [t for t, _ in seq[1:] if t >= start - CLOCK_SKEW]
+        row.detection_s = round(max(0.0, after[0] - start), 4) if after else None
+    elif ex.reaction == "dbw":
+        ev = [e["t"] for e in hil["dbw_events"] if e["vehicle"] == v
+              and e["t"] >= start - CLOCK_SKEW
+              and ("fallback:" in e["event"] or "disengaged" in e["event"])]
+        row.detection_s = round(max(0.0, ev[0] - start), 4) if ev else None
+    if ex.reaction != "none":
+        if row.detection_s is None:
+            row.problems.append(f"no {ex.reaction} reaction after the fault")
+        elif ex.within is not None and row.detection_s > ex.within:
+            row.problems.append(f"detected after {row.detection_s * 1000:.0f} ms, bound "
+                                f"{ex.within * 1000:.0f} ms")
+    else:
+        fallbacks = [e for e in hil["dbw_events"] if "fallback" in e["event"]]
+        if fallbacks:
+            row.problems.append(f"unexpected drive-by-wire fallback: {fallbacks[0]}")
+    bench = load_bench(run)
+    row.min_spacing_m = round(float(np.nanmin(bench.s[:, v])), 3)
+    if not row.min_spacing_m >= ex.min_spacing:
+        row.problems.append(f"spacing down to {row.min_spacing_m} m, bound {ex.min_spacing} m")
+    cfg = sc.followers[v - 1].config
+    sps = _setpoints(run.logs[v - 1], Codec(), cfg.ts, run.time_scale)
+    row.accel_range, row.max_jerk, env = envelope(sps, cfg)
+    row.problems += env
+    row.envelope_held = not env and row.min_spacing_m >= ex.min_spacing
+    final_v = float(bench.v[-1, v])
+    row.stopped = final_v == 0.0
+    if ex.stopped and not row.stopped:
+        row.problems.append(f"not at standstill at the end ({final_v:.2f} m/s)")
+    if not report["valid"]:
+        row.problems.append(f"platform stall: {report['platform_stalls']}")
+    return row
+
+
+def _actual_start(run: BenchRun, fault: Fault, hil: dict[str, Any], row: Row) -> float:
+    """When the fault really began, and the evidence that it did."""
+    if fault.kind in PROCESS_KINDS:
+        sent = [p for p in run.process_faults if p["kind"] == fault.kind]
+        if not sent:
+            row.problems.append(f"{fault.kind} was never sent")
+            return fault.start
+        row.evidence = f"{fault.kind} sent at t = {sent[0]['t']:.3f} s"
+        return float(sent[0]["t"])  # type: ignore[arg-type]
+    touched = sum(f["frames_touched"] for f in hil["faults"])
+    row.evidence = f"{touched} frames touched"
+    if touched == 0:
+        row.problems.append("the fault touched no frame")
+    return fault.start
+
+
+def run_catalogue(out: Path, only: list[str] | None = None, bus: str = "auto",
+                  time_scale: float = 1.0, progress: IO[str] | None = None,
+                  runner: Callable[..., BenchRun] = run_bench) -> list[Row]:
+    rows = []
+    for path in catalogue_files():
+        sc = load_scenario(str(path))
+        short = sc.name.removeprefix("fault-")
+        if only and short not in only and sc.name not in only:
+            continue
+        if sc.expect is None or not sc.faults:
+            raise ValueError(f"{path}: a catalogue scenario needs faults: and expect:")
+        fault = sc.faults[0]
+        if fault.kind in UNSUPPORTED_KINDS:
+            rows.append(Row(name=short, fault=fault.describe(), expected=sc.expect.text,
+                            reaction="none", modes_expected=list(sc.expect.modes),
+                            supported=False, evidence=fault.reason or ""))
+            continue
+        if progress is not None:
+            progress.write(f"  {short}: {fault.describe()}\n")
+            progress.flush()
+        row = None
+        for attempt in range(ATTEMPTS):
+            run = runner(str(path), out / short / f"run{attempt}", progress=None, bus=bus,
+                         time_scale=time_scale)
+            report = build_report(run)
+            row = evaluate(run, report, sc)
+            row.wall_seconds = round(run.wall_seconds, 1)
+            row.discarded_runs = attempt
+            if report["valid"]:
+                break
+        assert row is not None
+        rows.append(row)
+    return rows
+
+
+def _ms(x: float | None) -> str:
+    return "–" if x is None else f"{x * 1000:.0f} ms"
+
+
+def table(rows: list[Row]) -> str:
+    lines = ["| fault | injected | expected reaction | modes (measured) | detection | bound | "
+             "min spacing | envelope | result |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for r in rows:
+        if not r.supported:
+            lines.append(f"| {r.name} | {r.fault} | {r.expected} | – | – | – | – | – | "
+                         f"not emulable: {r.evidence} |")
+            continue
+        env = "held" if r.envelope_held else "**broken**"
+        if r.accel_range is not None and r.max_jerk is not None:
+            env += (f" ({r.accel_range[0]:+.2f}..{r.accel_range[1]:+.2f} m/s², "
+                    f"jerk ≤ {r.max_jerk:.1f} m/s³)")
+        result = "pass" if r.passed else "**FAIL**: " + "; ".join(r.problems)
+        lines.append(f"| {r.name} | {r.fault} ({r.evidence}) | {r.expected} | "
+                     f"{' → '.join(r.modes) or '–'} | {_ms(r.detection_s)} | {_ms(r.bound_s)} | "
+                     f"{r.min_spacing_m:.2f} m | {env} | {result} |")
+    return "\n".join(lines)
+
+
+def write(rows: list[Row], out: Path) -> str:
+    out.mkdir(parents=True, exist_ok=True)
+    text = table(rows)
+    (out / "faults.json").write_text(json.dumps([asdict(r) | {"passed": r.passed}
+                                                 for r in rows], indent=2) + "\n")
+    passed = sum(r.passed for r in rows)
+    supported = sum(r.supported for r in rows)
+    head = (f"# Fault catalogue\n\n{passed} of {supported} emulable faults pass "
+            f"({len(rows) - supported} not emulable on this bus). Generated by "
+            "`cacc bench --faults`; each row is one run of a scenario in "
+            "`config/scenarios/faults/`.\n\n")
+    (out / "faults.md").write_text(head + text + "\n")
+    return head + text + "\n"
