@@ -118,16 +118,29 @@ def _progress(t: float, total: float, stream: IO[str]) -> None:
 
 
 def _stop(p: Proc, grace: float = STOP_GRACE) -> None:
-    if p.popen.poll() is None:
-        t0 = time.monotonic()
+    _stop_all([p], grace)
+
+
+def _stop_all(procs: list[Proc], grace: float = STOP_GRACE) -> None:
+    """SIGTERM to all at once (a platoon stops together: one by one, each follower would
+    first lose its predecessor's V2V and fall back), then wait for each."""
+    t0 = time.monotonic()
+    running = [p for p in procs if p.popen.poll() is None]
+    for p in running:
         p.popen.send_signal(signal.SIGTERM)
+    for p in running:
         try:
-            p.popen.wait(grace)
+            p.popen.wait(max(0.0, grace - (time.monotonic() - t0)))
         except subprocess.TimeoutExpired:
             p.popen.kill()
             p.popen.wait()
             p.killed = True
         p.exit_seconds = time.monotonic() - t0
+    for p in procs:
+        _closed(p)
+
+
+def _closed(p: Proc) -> None:
     p.exit_code = p.popen.returncode
     if p.output is not None:
         p.output.close()
@@ -188,9 +201,7 @@ def run_bench(name: str, out: Path, progress: IO[str] | None = sys.stderr,
         _follow_hil(run, hil, sc, progress, dict(actions or {}))
     finally:
         grace = STOP_GRACE * time_scale  # writing the HIL's results is slow there too
-        for p in run.procs:
-            if p is not hil:
-                _stop(p, grace)
+        _stop_all([p for p in run.procs if p is not hil], grace)
         if hil is not None:
             _stop(hil, grace)
         run.logs = recorder.stop() if recorder is not None else []
