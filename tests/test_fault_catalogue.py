@@ -29,7 +29,8 @@ def test_every_fault_kind_has_a_catalogue_scenario_with_expectations():
 
 def test_the_readme_table_lists_the_current_catalogue():
     table = (ROOT / "FAULTS.md").read_text()
-    listed = set(re.findall(r"^\| ([a-z0-9-]+) \|", table, flags=re.M)) - {"fault"}
+    listed = {n for n in re.findall(r"^\| ([a-z0-9-]+) \|", table, flags=re.M)
+              if re.search("[a-z]", n)} - {"fault"}
     names = {load_scenario(str(p)).name.removeprefix("fault-") for p in catalogue_files()}
     assert listed == names, "regenerate with: cacc bench --faults --out out/faults --table " \
                             "FAULTS.md"
