@@ -151,7 +151,7 @@ def _checks(run: BenchRun, report: dict[str, Any], dumps: dict[str, Path], codec
             problems.append(f"{n}: cantools decoded {c['lines'] - c['undecoded']} of "
                             f"{c['lines']} candump lines ({c['undecoded_examples']})")
         last = c["last_setpoint"] or ""
-        if "Engaged: 0" not in last or "Mode: 0" not in last:
+        if "Engaged: 0" not in last or "Mode: OFF" not in last:  # cantools decodes choices
             problems.append(f"{n}: last setpoint on the bus is not the shutdown frame: {last}")
     sp = json.loads((run.out / "hil.json").read_text())["frames"][0]["setpoints"]
     seen = f" vcan1 {frame}" in dumps["vcan1"].read_text()
