@@ -89,7 +89,7 @@ def platform_stalls(run: BenchRun, daemons: dict[str, dict[str, Any]]) -> list[d
     stalls: list[dict[str, Any]] = []
     if t0 is None:
         return stalls
-    injected = _injected_windows(run)
+    injected = _injected_windows(run, "radar")
     k = run.time_scale  # wall stamps -> scenario seconds
     t1 = t0 + run.scenario.duration * k
     radar = Codec().frame_id("RADAR_TARGET")
@@ -126,7 +126,9 @@ def platform_stalls(run: BenchRun, daemons: dict[str, dict[str, Any]]) -> list[d
             if "timeout" not in m["reason"] or m["wall"] is None:
                 continue
             t = (m["wall"] - t0) / k
-            if _within(injected.get(name, []), t):
+            starved = next((w for w in ("radar", "wheel speed", "IMU", "HMI", "V2V",
+                                        "tick loop") if m["reason"].startswith(w)), "")
+            if _within(_injected_windows(run, starved).get(name, []), t):
                 continue
             if any(abs(t - h) <= COINCIDENT for h in hiccups):
                 stalls.append({"source": f"caccd {name}: {m['reason']} during a hiccup",
@@ -137,12 +139,26 @@ def platform_stalls(run: BenchRun, daemons: dict[str, dict[str, Any]]) -> list[d
 FAULT_AFTERMATH = 0.3  # s after a fault's end (plus its delay) that its gaps may last
 
 
-def _injected_windows(run: BenchRun) -> dict[str, list[tuple[float, float]]]:
-    """Scenario-time windows in which each channel's faults make gaps and timeouts."""
+# which input a fault can starve: its frame, or everything the vehicle's daemon reads
+_STARVES = {"RADAR_TARGET": "radar", "WHEEL_SPEED": "wheel speed", "IMU_ACCEL": "IMU",
+            "DRIVER_HMI": "HMI", "V2V_IN": "V2V"}
+
+
+def _injected_windows(run: BenchRun, what: str = "radar"
+                      ) -> dict[str, list[tuple[float, float]]]:
+    """Scenario-time windows in which each channel's faults may starve input ``what`` (the
+    radar frames the gap check reads, or the input a timeout names), so that its gaps and
+    timeouts there are the fault's, not the machine's."""
     out: dict[str, list[tuple[float, float]]] = {}
     for f in run.scenario.faults:
-        out.setdefault(run.names[f.vehicle - 1], []).append(
-            (f.start - 0.02, f.end + f.delay + FAULT_AFTERMATH))
+        starved = ({"V2V"} if f.kind in ("v2v_loss", "v2v_latency")
+                   else {_STARVES.get(f.frame or "", "")} if f.frame
+                   else set(_STARVES.values()) | {"tick loop"} if f.kind in ("sigstop",
+                                                                             "sigkill")
+                   else set())
+        if what in starved:
+            out.setdefault(run.names[f.vehicle - 1], []).append(
+                (f.start - 0.02, f.end + f.delay + FAULT_AFTERMATH))
     return out
 
 
