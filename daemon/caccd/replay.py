@@ -17,6 +17,7 @@ before the daemon's first tick (the bench's logs do), or the replayed state star
 
 from __future__ import annotations
 
+import itertools
 from bisect import bisect_left
 from collections.abc import Iterable
 from dataclasses import dataclass, field
@@ -167,11 +168,9 @@ def _consumed(records: list[TickRecord], available: list[int],
     equality at any tick where no frame slipped in between sampling and sending: the
     smallest slack over the run is the start.
     """
-    totals, total = [], records[0].rx_count
-    for prev, rec in zip([records[0], *records], records, strict=False):
-        if rec is not records[0]:
-            total += (rec.rx_count - prev.rx_count) % RX_MODULO
-        totals.append(total)
+    totals = [records[0].rx_count]
+    for prev, rec in itertools.pairwise(records):
+        totals.append(totals[-1] + (rec.rx_count - prev.rx_count) % RX_MODULO)
     start = min(a - t for a, t in zip(available, totals, strict=True))
     if start < 0:
         warnings.append(f"the daemon read {-start} more frames than the log holds before "

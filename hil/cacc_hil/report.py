@@ -116,6 +116,7 @@ def platform_stalls(run: BenchRun, daemons: dict[str, dict[str, Any]]) -> list[d
                 hiccups.append(float(kv["t"]))
     ts = run.scenario.ts
     stopped = {run.names[f.vehicle - 1] for f in run.scenario.faults if f.kind == "sigstop"}
+    by_input = {w: _injected_windows(run, w) for w in (*_STARVES.values(), "tick loop")}
     for name, d in daemons.items():
         if name not in stopped and d["longest_stall"] is not None \
                 and d["longest_stall"] * ts >= PLATFORM_STALL:
@@ -126,9 +127,8 @@ def platform_stalls(run: BenchRun, daemons: dict[str, dict[str, Any]]) -> list[d
             if "timeout" not in m["reason"] or m["wall"] is None:
                 continue
             t = (m["wall"] - t0) / k
-            starved = next((w for w in ("radar", "wheel speed", "IMU", "HMI", "V2V",
-                                        "tick loop") if m["reason"].startswith(w)), "")
-            if _within(_injected_windows(run, starved).get(name, []), t):
+            starved = next((w for w in by_input if m["reason"].startswith(w)), "")
+            if _within(by_input.get(starved, {}).get(name, []), t):
                 continue
             if any(abs(t - h) <= COINCIDENT for h in hiccups):
                 stalls.append({"source": f"caccd {name}: {m['reason']} during a hiccup",
