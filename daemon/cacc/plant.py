@@ -9,6 +9,7 @@ Spacing s_i = x_{i-1} - x_i - length_{i-1}.
 
 from __future__ import annotations
 
+import math
 from collections import deque
 
 import numpy as np
@@ -95,3 +96,104 @@ class DelayLine:
 
     def __len__(self) -> int:
         return len(self._q)
+
+
+class ExactPlatoon:
+    """N vehicles' [x, v, a] in closed form between input changes, for the event-driven HIL.
+
+    Each vehicle's actuator command is piecewise constant; a command given at time t acts on
+    the plant from t + D_i (the input delay). Between two such instants (dy1)-(dy3) is linear
+    with a constant input, so with e = exp(-h / tau) and d = a - u, after h seconds
+
+        a' = u + d e,   v' = v + u h + d tau (1 - e),   x' = x + v h + u h^2 / 2 + d tau (h - tau (1 - e)),
+
+    vectorised over the vehicles: no fixed step, and exact at any instant. A vehicle does not
+    roll backwards (as ``Platoon``): at rest, a braking command holds it with no acceleration,
+    and an interval in which a vehicle would reverse is re-run in ``hold_step`` steps with
+    ``Platoon``'s rule, so both plants stop a vehicle alike.
+    """
+
+    def __init__(self, taus: list[float], delays: list[float], hold_step: float) -> None:
+        self.n = len(taus)
+        self.tau = np.array(taus, dtype=float)
+        self.delay = list(map(float, delays))
+        self.hold_step = hold_step
+        self.t = 0.0
+        self.state = np.zeros((self.n, 3))
+        self.u = np.zeros(self.n)  # the input acting on each plant now
+        self._pending: list[deque[tuple[float, float]]] = [deque() for _ in range(self.n)]
+        self.late_commands = 0  # given after their effective time had passed (never, if used right)
+
+    def set_state(self, x: Array, v: Array, a: Array, t: float = 0.0) -> None:
+        self.state = np.stack([x, v, a], axis=1).astype(float)
+        self.t = t
+
+    def command(self, i: int, t: float, value: float) -> None:
+        """Vehicle i's actuator is commanded ``value`` from time ``t`` (before its delay)."""
+        when = t + self.delay[i]
+        if when < self.t:
+            self.late_commands += 1
+            when = self.t
+        self._pending[i].append((when, value))
+
+    def next_change(self) -> float:
+        return min((q[0][0] for q in self._pending if q), default=math.inf)
+
+    def advance_to(self, t: float) -> None:
+        """Integrate exactly to time ``t``, switching each input at its effective instant."""
+        while (change := self.next_change()) <= t:
+            self._flow(change - self.t)
+            self.t = change
+            for i, q in enumerate(self._pending):
+                while q and q[0][0] <= change:
+                    self.u[i] = q.popleft()[1]
+        self._flow(t - self.t)
+        self.t = max(self.t, t)
+
+    def _flow(self, h: float) -> None:
+        if h <= 0.0:
+            return
+        nxt = self._closed_form(self.state, self.u, self.tau, h)
+        st = self.state
+        rest = (st[:, 1] <= 0.0) & (self.u <= 0.0)
+        nxt[rest] = np.column_stack([st[rest, 0], np.zeros(rest.sum()), np.zeros(rest.sum())])
+        reverse = ((nxt[:, 1] < 0.0) | self._dips_below_zero(st, h)) & ~rest
+        if reverse.any():
+            nxt[reverse] = self._hold_stepwise(st[reverse], self.u[reverse],
+                                               self.tau[reverse], h)
+        self.state = nxt
+
+    def _dips_below_zero(self, st: Array, h: float) -> Array:
+        """Whether v reaches a minimum below zero inside (0, h): where a braking vehicle's
+        acceleration turns positive (a < 0 < u) before the interval ends."""
+        a, u, tau = st[:, 2], self.u, self.tau
+        turning = (a < 0.0) & (u > 0.0)
+        if not turning.any():
+            return turning
+        with np.errstate(divide="ignore", invalid="ignore"):
+            s = tau * np.log(np.where(turning, -(a - u) / u, 1.0))
+        inside = turning & (s > 0.0) & (s < h)
+        if not inside.any():
+            return inside
+        v_min = self._closed_form(st, u, tau, np.where(inside, s, 0.0))[:, 1]
+        return inside & (v_min < 0.0)
+
+    @staticmethod
+    def _closed_form(st: Array, u: Array, tau: Array, h: float | Array) -> Array:
+        x, v, a = st[:, 0], st[:, 1], st[:, 2]
+        e = np.exp(-h / tau)
+        d = a - u
+        one_e = tau * (1.0 - e)
+        return np.column_stack([x + v * h + 0.5 * u * h * h + d * tau * (h - one_e),
+                                v + u * h + d * one_e, u + d * e])
+
+    def _hold_stepwise(self, st: Array, u: Array, tau: Array, h: float) -> Array:
+        steps = max(1, math.ceil(h / self.hold_step - 1e-9))
+        dt = h / steps
+        for _ in range(steps):
+            nxt = self._closed_form(st, u, tau, dt)
+            held = nxt[:, 1] < 0.0
+            nxt[held] = np.column_stack([st[held, 0], np.zeros(held.sum()),
+                                         np.zeros(held.sum())])
+            st = nxt
+        return st
