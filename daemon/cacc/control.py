@@ -207,6 +207,17 @@ def initial_state(ctrl: Controller) -> ControllerState:
     return ControllerState(ego=CommandRing(ctrl.ego_len), pred=PredecessorHistory(ctrl.pred_len))
 
 
+def engage(state: ControllerState, accel: float, envelope: Envelope) -> None:
+    """Start the law bumplessly from the measured acceleration (clamped into the range).
+
+    While disengaged the driver, not our setpoint, drove the actuator: its history becomes
+    the measured acceleration, and so does the command the first tick's jerk limit starts from.
+    """
+    start = min(max(accel, envelope.accel_min), envelope.accel_max)
+    state.ego = CommandRing(state.ego.size, initial=start)
+    state.command = start
+
+
 @dataclass(frozen=True, slots=True)
 class StepInputs:
     """Sampled measurements of one tick; the predecessor's values are as received by V2V."""

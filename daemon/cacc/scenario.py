@@ -23,6 +23,8 @@ from .schema import Checker, Field, between, non_negative, positive, read_yaml
 from .units import ticks_of
 
 PROFILE_KINDS = ("constant", "segments", "sine", "csv")
+ENGAGE_PRESS = 0.3  # s the scripted driver holds the engage button
+DRIVER_BRAKE = -3.0  # m/s^2 the scripted driver's braking, from the brake time on
 
 SCHEMA: dict[str, Any] = {
     "base": Field("str", nullable=True, default=None),  # merged in below this file's keys
@@ -166,6 +168,12 @@ class Scenario:
     @property
     def duration(self) -> float:
         return self.ticks * self.ts
+
+    def seen_tick(self, tick: int, every: int) -> int:
+        """The tick at which a daemon first sees a driver action scripted for ``tick``: the
+        first HMI frame at or after it, one every ``every`` ticks from t = 0 (the bench
+        starts the scenario where every frame's cycle begins)."""
+        return -(-tick // every) * every
 
 
 def scenario_dir() -> Path:

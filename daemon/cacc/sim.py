@@ -3,7 +3,8 @@
 Vehicle 0 leads with the scenario's command profile; each follower runs ``control_step`` at Ts
 on sampled measurements (ZOH), its command passes through an exact delay of D_i, the plant is
 integrated exactly at the plant step, and the predecessor's v, a and u reach the follower after
-its communication delay D_c. Before t = 0 every command is zero (the paper's u_i(s) = 0).
+its communication delay D_c. Before t = 0 every command is zero (the paper's u_i(s) = 0), and
+the driver's engage and brake act at the ticks the bench's daemons see them.
 """
 
 from __future__ import annotations
@@ -12,9 +13,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .control import Law, StepInputs, build_controller, control_step, initial_state
+from .contract import Codec
+from .control import Law, StepInputs, build_controller, control_step, engage, initial_state
 from .plant import DelayLine, Platoon
-from .scenario import Scenario
+from .scenario import DRIVER_BRAKE, Scenario
 
 
 @dataclass(frozen=True)
@@ -47,7 +49,18 @@ def initial_positions(sc: Scenario) -> np.ndarray:
     return np.array(x)
 
 
+def driver_ticks(sc: Scenario) -> tuple[int, int | None]:
+    """The ticks at which every follower's daemon engages, and goes OFF for the driver's
+    brake, on the bench: at the first HMI frame that shows the scripted action."""
+    every = max(1, round(Codec().cycle_time("DRIVER_HMI") / sc.ts))
+    brake = sc.seen_tick(sc.brake_tick, every) if sc.brake_tick is not None else None
+    return sc.seen_tick(sc.engage_tick, every), brake
+
+
 def simulate(sc: Scenario, controller: str = "predictor", limited: bool = True) -> SimResult:
+    """The platoon as the bench runs it: each follower is driven (zero command) until its
+    daemon engages at the driver's press, starts bumplessly from its measured acceleration,
+    and before t = 0 has received its predecessor's V2V frames at standstill input (u = 0)."""
     law = LAWS[controller]
     n = len(sc.followers) + 1
     ticks, m = sc.ticks, sc.steps_per_tick
@@ -63,23 +76,26 @@ def simulate(sc: Scenario, controller: str = "predictor", limited: bool = True) 
     rng = np.random.default_rng(sc.noise.seed)
     noise = sc.noise
     noisy = noise.enabled
+    engage_k, brake_k = driver_ticks(sc)
 
     x = np.empty((ticks, n))
     v = np.empty((ticks, n))
     a = np.empty((ticks, n))
     u = np.zeros((ticks, n))
+    sent_u = np.zeros((ticks, n))  # the u a vehicle's V2V frame carries
     s = np.full((ticks, n), np.nan)
     applied = np.empty(n)
     for k in range(ticks):
         st = plant.state
         x[k], v[k], a[k] = st[:, 0], st[:, 1], st[:, 2]
         s[k, 1:] = x[k, :-1] - x[k, 1:] - lengths[:-1]
-        u[k, 0] = sc.leader.commands[k]
+        u[k, 0] = sent_u[k, 0] = sc.leader.commands[k]
+        braking = brake_k is not None and k >= brake_k
         for i in range(1, n):
             j = k - comm[i - 1]
             if j >= 0:
-                pv, pa, pu = v[j, i - 1], a[j, i - 1], u[j, i - 1]
-            else:
+                pv, pa, pu = v[j, i - 1], a[j, i - 1], sent_u[j, i - 1]
+            else:  # the frames of the vehicles standing by before t = 0
                 pv, pa, pu = v0[i - 1], 0.0, 0.0
             if noisy:
                 e = rng.standard_normal(6)
@@ -90,12 +106,17 @@ def simulate(sc: Scenario, controller: str = "predictor", limited: bool = True) 
             else:
                 meas = (s[k, i], v[k, i], pv, a[k, i], pa)
             st_i = states[i - 1]
-            if j >= 0:
-                st_i.pred.place(j, pu)
+            st_i.pred.place(j, pu)
+            if k < engage_k or braking:  # the driver drives: no command, or the brake
+                u[k, i] = DRIVER_BRAKE if braking else 0.0
+                sent_u[k, i] = meas[3]
+                continue
+            if k == engage_k:
+                engage(st_i, meas[3], ctrls[i - 1].envelope)
             _, u[k, i] = control_step(ctrls[i - 1], st_i, StepInputs(*meas, j, law))
+            sent_u[k, i] = u[k, i]
         for i in range(n):
             applied[i] = delays[i].push(u[k, i])
         plant.advance(applied, m)
     return SimResult(sc, controller, np.arange(ticks) * sc.ts, x, v, a, u, s,
                      tuple(st.limited_ticks for st in states))
-

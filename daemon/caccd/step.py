@@ -21,13 +21,13 @@ from dataclasses import dataclass
 from cacc.config import VehicleConfig
 from cacc.contract import DriverHmi, ImuAccel, RadarTarget, V2vState, WheelSpeed
 from cacc.control import (
-    CommandRing,
     Controller,
     ControllerState,
     Envelope,
     Law,
     StepInputs,
     control_step,
+    engage,
 )
 
 from .modes import Conditions, Mode, transition
@@ -147,8 +147,7 @@ def daemon_tick(ctx: Context, st: DaemonState, s: Sample) -> tuple[DaemonState, 
     speed = s.wheel.rear_axle_speed * ctx.cfg.wheel_radius if s.wheel else 0.0
     accel = s.imu.long_accel if s.imu else 0.0
     if mode.engaged and not before.engaged:
-        lim = ctx.cfg.limits
-        _bumpless(st.ctrl, min(max(accel, lim.accel_min), lim.accel_max))
+        engage(st.ctrl, accel, ctx.transition_env)
     if {before, mode} == {Mode.CACC, Mode.ACC_FALLBACK}:
         st.blending = True
     st.mode = mode
@@ -190,8 +189,3 @@ def unsend(st: DaemonState, previous: float) -> None:
     st.ctrl.ego.replace_newest(previous)
     st.ctrl.command = previous
 
-
-def _bumpless(ctrl: ControllerState, accel: float) -> None:
-    n = ctrl.ego.size
-    ctrl.ego = CommandRing(n, initial=accel)
-    ctrl.command = accel
