@@ -1,4 +1,9 @@
-"""The bench's CAN channels: native vcan when the machine has it, else python-can-remote."""
+"""The bench's CAN channels: native vcan when the machine has it, else the bench's relay.
+
+``relay``: one ``cacc_hil.relay`` process serves every channel and records them (it sees
+every frame). ``remote``: one python-can-remote server per channel, the earlier design, kept
+so that the benchmarks can measure the relay against it in the same run.
+"""
 
 from __future__ import annotations
 
@@ -10,6 +15,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from cacc.errors import BusError
+from caccd.logs import parse
 
 SERVER_START_TIMEOUT = 10.0  # s
 
@@ -33,6 +39,8 @@ class Channels:
     interface: str
     channels: list[str]  # what python-can's Bus(channel=...) takes
     servers: list[subprocess.Popen[str]] = field(default_factory=list)
+    recorded: list[Path] = field(default_factory=list)  # logs the transport itself writes
+    summaries: list[dict[str, str]] = field(default_factory=list)  # the relay's, at close
 
     def close(self) -> list[int | None]:
         codes: list[int | None] = []
@@ -40,14 +48,26 @@ class Channels:
             p.terminate()
         for p in self.servers:
             try:
-                codes.append(p.wait(5))
+                out, _ = p.communicate(timeout=5)
             except subprocess.TimeoutExpired:
                 p.kill()
-                codes.append(p.wait())
+                out, _ = p.communicate()
+            codes.append(p.returncode)
+            self.summaries += [parse(line) for line in (out or "").splitlines()
+                               if line.startswith("event=relay_summary")]
         return codes
 
+    @property
+    def dropped(self) -> dict[str, int]:
+        """Frames the relay refused to a reader that lagged behind, per channel."""
+        return {s["channel"]: int(s["dropped"]) for s in self.summaries}
 
-def bring_up(count: int, prefer: str = "auto") -> Channels:
+
+BUSES = ("auto", "socketcan", "relay", "remote")
+
+
+def bring_up(count: int, prefer: str = "auto", record: Path | None = None) -> Channels:
+    """``count`` channels; with ``record``, the relay writes each to ``record/vcanN.log``."""
     names = [f"vcan{i}" for i in range(1, count + 1)]
     if prefer in ("auto", "socketcan") and native_vcan(names):
         return Channels(names, "socketcan", list(names))
@@ -55,6 +75,35 @@ def bring_up(count: int, prefer: str = "auto") -> Channels:
         raise BusError(f"native vcan channels {', '.join(names)} are not available; create "
                        "them with: sudo modprobe vcan && sudo ip link add dev vcan1 type vcan "
                        "&& sudo ip link set up vcan1 (and so on)")
+    if prefer == "remote":
+        return _remote_servers(names)
+    return _relay(names, record)
+
+
+def _relay(names: list[str], record: Path | None) -> Channels:
+    cmd = [sys.executable, "-m", "cacc_hil.relay"]
+    for n in names:
+        cmd += ["--channel", n]
+    if record is not None:
+        cmd += ["--record", str(record)]
+    env = dict(os.environ, PYTHONUNBUFFERED="1")
+    p = subprocess.Popen(cmd, stdout=subprocess.PIPE, text=True, env=env)
+    assert p.stdout is not None
+    address = p.stdout.readline().strip()
+    chans = Channels(names, "cacc-relay", [f"{address}/{n}" for n in names], [p],
+                     [record / f"{n}.log" for n in names] if record is not None else [])
+    if not address.startswith("127.0.0.1:"):
+        chans.close()
+        raise BusError(f"the bench relay did not start (said {address!r})")
+    return chans
+
+
+def _remote_servers(names: list[str]) -> Channels:
+    try:
+        import can_remote  # noqa: F401
+    except ImportError:
+        raise BusError("--bus remote needs python-can-remote: pip install "
+                       "'predictor-cacc[bench]'") from None
     servers, urls = [], []
     env = dict(os.environ, PYTHONUNBUFFERED="1")
     try:

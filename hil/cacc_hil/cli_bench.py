@@ -17,8 +17,10 @@ def add_subparser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--table", metavar="FILE",
                    help="with --faults: also write the table here (e.g. FAULTS.md)")
     p.add_argument("--out", required=True, metavar="DIR")
-    p.add_argument("--bus", choices=("auto", "socketcan", "remote"), default="auto",
-                   help="auto: native vcan channels when present, else python-can-remote")
+    p.add_argument("--bus", choices=("auto", "socketcan", "relay", "remote"), default="auto",
+                   help="auto: native vcan channels when present, else the bench's relay "
+                        "(one process for every channel, which also records); remote: one "
+                        "python-can-remote server per channel (the earlier design)")
     p.add_argument("--time-scale", type=float, default=1.0, metavar="K",
                    help="run the whole bench K times slower than real time, daemons' clocks "
                         "included (for emulated machines, e.g. the VM test stage)")

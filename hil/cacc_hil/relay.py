@@ -1,0 +1,251 @@
+"""The bench's cross-process CAN: every channel in one small relay process.
+
+    python -m cacc_hil.relay --channel vcan1 --channel vcan2 [--record DIR]
+
+Binds 127.0.0.1 on a port the kernel picks and prints ``127.0.0.1:PORT`` as its first
+stdout line. Clients are python-can buses (``interface="cacc-relay"``,
+``channel="127.0.0.1:PORT/vcan1"``, see ``cacc_hil.relaybus``). Like a kernel vcan channel,
+a frame one client sends reaches every other client of that channel, not the sender.
+
+Because it sees every frame, the relay also records: with ``--record DIR`` each channel is
+written to ``DIR/<channel>.log`` in candump -L format, stamped when the frame arrived.
+
+A slow reader never holds up the others: every client has its own bounded queue (like a
+SocketCAN socket's receive queue), and a frame that does not fit is dropped for that client
+alone and counted. One thread, one epoll loop, and a burst of frames from one sender is
+forwarded with one ``send`` per receiver. On SIGTERM/SIGINT it flushes the recordings and
+prints one ``event=relay_summary`` line per channel.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import selectors
+import signal
+import socket
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import IO
+
+from caccd import logs
+
+from . import wire
+
+HOST = "127.0.0.1"  # loopback only
+QUEUE_LIMIT = 1024 * wire.SIZE  # bytes a receiver may lag behind before frames drop
+SOCKET_BUFFER = 32 * 1024  # bytes: the kernel's share of a receiver's queue
+FLUSH_PERIOD = 1.0  # s between flushes of the recordings
+READ_SIZE = 64 * 1024
+
+
+@dataclass(eq=False)
+class Client:
+    sock: socket.socket
+    name: str = ""  # the channel, once the client said hello
+    rx: bytearray = field(default_factory=bytearray)
+    tx: bytearray = field(default_factory=bytearray)
+    frames_in: int = 0
+    dropped: int = 0  # frames for this client that its full queue refused
+
+
+@dataclass
+class Channel:
+    name: str
+    clients: list[Client] = field(default_factory=list)
+    log: IO[str] | None = None
+    frames: int = 0
+    dropped: int = 0  # of clients that have left, too
+
+
+class Relay:
+    def __init__(self, channels: list[str], record: Path | None = None,
+                 port: int = 0) -> None:
+        self.channels = {n: Channel(n) for n in channels}
+        if record is not None:
+            record.mkdir(parents=True, exist_ok=True)
+            for ch in self.channels.values():
+                ch.log = open(record / f"{ch.name}.log", "w", encoding="ascii",  # noqa: SIM115
+                              buffering=1 << 16)
+        self.listener = socket.create_server((HOST, port))
+        self.listener.setblocking(False)
+        self.address = f"{HOST}:{self.listener.getsockname()[1]}"
+        self.sel = selectors.DefaultSelector()
+        self.sel.register(self.listener, selectors.EVENT_READ, None)
+        self._wake_r, self._wake_w = socket.socketpair()
+        self._wake_r.setblocking(False)
+        self._wake_w.setblocking(False)
+        self.sel.register(self._wake_r, selectors.EVENT_READ, "wake")
+        self.running = True
+
+    # -- connections ---------------------------------------------------------------------------
+
+    def _accept(self) -> None:
+        sock, _ = self.listener.accept()
+        sock.setblocking(False)
+        sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+        sock.setsockopt(socket.SOL_SOCKET, socket.SO_SNDBUF, SOCKET_BUFFER)
+        self.sel.register(sock, selectors.EVENT_READ, Client(sock))
+
+    def _hello(self, c: Client) -> bool:
+        end = c.rx.find(b"\n")
+        if end < 0:
+            return len(c.rx) < 256 or self._drop(c)
+        line, c.rx = bytes(c.rx[:end]), c.rx[end + 1:]
+        name = line.removeprefix(wire.HELLO).decode(errors="replace")
+        if not line.startswith(wire.HELLO) or name not in self.channels:
+            why = f"ERR no channel {name!r} here (have {', '.join(self.channels)})\n"
+            c.sock.send(why.encode())
+            return self._drop(c)
+        c.name = name
+        c.sock.send(wire.OK)
+        self.channels[name].clients.append(c)
+        return True
+
+    def _drop(self, c: Client) -> bool:
+        self.sel.unregister(c.sock)
+        c.sock.close()
+        ch = self.channels.get(c.name)
+        if ch is not None and c in ch.clients:
+            ch.clients.remove(c)
+            ch.dropped += c.dropped
+        return False
+
+    # -- frames ------------------------------------------------------------------------------
+
+    def _readable(self, c: Client) -> None:
+        try:
+            data = c.sock.recv(READ_SIZE)
+        except (BlockingIOError, InterruptedError):
+            return
+        except OSError:
+            data = b""
+        if not data:
+            self._drop(c)
+            return
+        c.rx += data
+        if not c.name and (not self._hello(c) or not c.name):
+            return
+        n = len(c.rx) - len(c.rx) % wire.SIZE
+        if n:
+            chunk = c.rx[:n]
+            del c.rx[:n]
+            self._forward(c, chunk)
+
+    def _forward(self, sender: Client, chunk: bytearray) -> None:
+        now = time.time()
+        for off in range(0, len(chunk), wire.SIZE):
+            wire.STAMP.pack_into(chunk, off, now)
+        frames = len(chunk) // wire.SIZE
+        sender.frames_in += frames
+        ch = self.channels[sender.name]
+        ch.frames += frames
+        if ch.log is not None:
+            ch.log.write(wire.candump_lines(chunk, ch.name))
+        for c in ch.clients:
+            if c is not sender:
+                self._queue(c, chunk, frames)
+
+    def _queue(self, c: Client, chunk: bytearray, frames: int) -> None:
+        if len(c.tx) + len(chunk) > QUEUE_LIMIT:
+            c.dropped += frames
+            return
+        if c.tx:  # already waiting for the socket to drain: keep the order
+            c.tx += chunk
+            return
+        try:
+            sent = c.sock.send(chunk)
+        except (BlockingIOError, InterruptedError):
+            sent = 0
+        except OSError:
+            return  # the read side notices and drops the client
+        if sent < len(chunk):
+            c.tx += chunk[sent:]
+            self.sel.modify(c.sock, selectors.EVENT_READ | selectors.EVENT_WRITE, c)
+
+    def _writable(self, c: Client) -> None:
+        try:
+            sent = c.sock.send(c.tx)
+        except (BlockingIOError, InterruptedError):
+            return
+        except OSError:
+            c.tx.clear()
+            return
+        del c.tx[:sent]
+        if not c.tx:
+            self.sel.modify(c.sock, selectors.EVENT_READ, c)
+
+    # -- loop --------------------------------------------------------------------------------
+
+    def stop(self) -> None:
+        self.running = False
+        with contextlib.suppress(OSError):
+            self._wake_w.send(b"x")
+
+    def serve(self) -> None:
+        flushed = time.monotonic()
+        while self.running:
+            for key, events in self.sel.select(FLUSH_PERIOD):
+                what = key.data
+                if what is None:
+                    self._accept()
+                elif what == "wake":
+                    self._wake_r.recv(64)
+                else:
+                    if events & selectors.EVENT_WRITE:
+                        self._writable(what)
+                    if events & selectors.EVENT_READ:
+                        self._readable(what)
+            now = time.monotonic()
+            if now - flushed >= FLUSH_PERIOD:
+                flushed = now
+                self._flush()
+
+    def _flush(self) -> None:
+        for ch in self.channels.values():
+            if ch.log is not None:
+                ch.log.flush()
+
+    def close(self) -> None:
+        for key in list(self.sel.get_map().values()):
+            if isinstance(key.data, Client):
+                self._drop(key.data)
+        self.sel.close()
+        self.listener.close()
+        self._wake_r.close()
+        self._wake_w.close()
+        for ch in self.channels.values():
+            if ch.log is not None:
+                ch.log.close()
+
+    def summary(self) -> list[dict[str, object]]:
+        return [{"channel": ch.name, "frames": ch.frames,
+                 "dropped": ch.dropped + sum(c.dropped for c in ch.clients)}
+                for ch in self.channels.values()]
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m cacc_hil.relay", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--channel", action="append", required=True, help="a channel to serve")
+    ap.add_argument("--record", type=Path, help="write DIR/<channel>.log (candump -L)")
+    ap.add_argument("--port", type=int, default=0, help="TCP port (0: the kernel picks)")
+    args = ap.parse_args(argv)
+    relay = Relay(args.channel, args.record, args.port)
+    signal.signal(signal.SIGTERM, lambda *_: relay.stop())
+    signal.signal(signal.SIGINT, lambda *_: relay.stop())
+    print(relay.address, flush=True)
+    try:
+        relay.serve()
+    finally:
+        summary = relay.summary()
+        relay.close()
+        for row in summary:
+            print(logs.line(event="relay_summary", **row), flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
