@@ -134,10 +134,9 @@ def test_noise_is_off_by_default(hil):
 def test_driver_script_engages_then_brakes(hil):
     sc, buses = hil
     h = Hil(dataclasses.replace(sc, engage_tick=100, brake_tick=300), buses)
-    assert not h.driver().engage_request  # not running yet
-    h.running = True
-    for m, engage, brake in [(0, False, False), (1000, True, False), (1299, True, False),
-                             (1300, False, False), (3000, False, True)]:
-        h.m = m
-        d = h.driver()
-        assert (d.engage_request, d.brake_pedal) == (engage, brake), m
+    assert not h.driver(1.0).engage_request  # not running yet
+    h.t_start = 0.0
+    for t, engage, brake in [(0.0, False, False), (1.0, True, False), (1.299, True, False),
+                             (1.3, False, False), (3.0, False, True)]:
+        d = h.driver(t)
+        assert (d.engage_request, d.brake_pedal) == (engage, brake), t

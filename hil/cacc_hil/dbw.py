@@ -10,6 +10,7 @@ setpoint, acknowledging it.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from enum import Enum
 
@@ -17,6 +18,7 @@ from cacc.contract import COUNTER_MODULO, Codec
 from cacc.errors import FrameError
 
 BAD_LIMIT = 3  # consecutive invalid setpoints that count as a lost controller
+DEADLINE_MARGIN = 1e-6  # s past a deadline: "stale" is strictly older than the timeout
 
 
 class DbwState(Enum):
@@ -76,6 +78,15 @@ class DriveByWire:
         elif self.state is DbwState.ENGAGED:
             self._event(now, "disengaged by controller")
             self.state = DbwState.DRIVER
+
+    def next_deadline(self) -> float:
+        """When the output next changes by itself if no setpoint arrives: a stale setpoint
+        starts the fallback, the end of the coast starts the braking; inf otherwise."""
+        if self.state is DbwState.ENGAGED:
+            return self.rx_time + self.timeout + DEADLINE_MARGIN
+        if self.state is DbwState.COAST:
+            return self.fallback_since + self.coast_time + DEADLINE_MARGIN
+        return math.inf
 
     def output(self, now: float, driver: float, speed: float) -> float:
         """The command the actuator applies now (before its delay line)."""

@@ -2,13 +2,24 @@
 
 Vehicle i >= 1 has its own channel. On it the HIL publishes, at their DBC cycle times, the
 radar (spacing to vehicle i-1, relative speed), wheel speed and IMU frames and the driver's
-HMI frame; it reads the vehicle's setpoints through the drive-by-wire emulation, which feeds
-the delay line D_i in front of the plant (dy1)-(dy3), stepped at the scenario's plant step.
-The V2V radio carries vehicle i-1's V2V_OUT (the leader's is generated here) to channel i.
+HMI frame; it reads the vehicle's setpoints through the drive-by-wire emulation, whose
+command acts on the plant (dy1)-(dy3) after the input delay D_i. The V2V radio carries
+vehicle i-1's V2V_OUT (the leader's is generated here) to channel i.
 
-The scenario clock starts once every daemon reports STANDBY; until then the vehicles stand
-still in their initial state. Stdout carries one ``event=...`` line per phase for the
-orchestrator.
+Event-driven and exact: the plant (``cacc.plant.ExactPlatoon``) is integrated in closed form
+from one input change to the next, and the process sleeps on a one-shot timerfd until
+something falls due: a publication slot, a V2V delivery, a drive-by-wire deadline (stale
+setpoint, end of the coast), a driver action or a fault's frame. Nothing runs every
+millisecond.
+
+Publication slots lie on the daemons' tick grid (multiples of Ts of the monotonic clock, as
+``caccd`` arms its timerfd). Each slot is published ``LEAD`` before its instant and carries
+the state *at* that instant, which is already determined then: every input acting before it
+was commanded more than D_i earlier. So a daemon's tick samples the plant at the tick
+instant, as the paper's zero-order hold assumes and the offline simulator computes. The
+scenario clock starts on a slot that is a whole number of every frame's cycle, once every
+daemon reports STANDBY; until then the vehicles stand still in their initial state. Stdout
+carries one ``event=...`` line per phase for the orchestrator.
 """
 
 from __future__ import annotations
@@ -17,10 +28,12 @@ import asyncio
 import gc
 import json
 import logging
+import math
 import signal
 import sys
 import time
 from collections.abc import Callable
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -29,26 +42,67 @@ import numpy as np
 
 from cacc.contract import Codec, DriverHmi, ImuAccel, RadarTarget, V2vState, WheelSpeed
 from cacc.errors import FrameError
-from cacc.plant import DelayLine, Platoon
-from cacc.scenario import Scenario
+from cacc.plant import ExactPlatoon
+from cacc.scenario import DRIVER_BRAKE, ENGAGE_PRESS, Scenario
 from cacc.sim import initial_positions
 from caccd import logs
 from caccd.modes import Mode
 from caccd.service import drain
 from caccd.stats import TickStats
-from caccd.ticker import TimerFd, next_boundary
+from caccd.ticker import TimerFd
 
 from .dbw import DriveByWire
 from .injector import Injector
 from .radio import V2vRadio
 
-ENGAGE_PRESS = 0.3  # s the driver holds the engage button
-DRIVER_BRAKE = -3.0  # m/s^2 when the scripted driver brakes
-STALL_REPORT = 15  # steps missed at once that are worth a line on stdout
+LEAD = 0.002  # s (scenario time) a slot's frames go out before the tick they are for
+LATE = 0.001  # s: a slot published later than this counts as late
+STALL_REPORT = 0.015  # s a wake-up may be late before it is worth a line on stdout
+SENSOR_FRAMES = ("RADAR_TARGET", "WHEEL_SPEED", "IMU_ACCEL", "DRIVER_HMI")
 
 
 def say(event: str, **fields: Any) -> None:
     print(logs.line(event=event, **fields), flush=True)
+
+
+def _ms(seconds: float) -> int:
+    return round(seconds * 1000)
+
+
+@dataclass(eq=False)
+class Follower:
+    """One follower's channel and the ECUs the HIL emulates on it."""
+
+    bus: can.BusABC
+    dbw: DriveByWire
+    radio: V2vRadio  # carries the predecessor's V2V to this follower
+    radius: float  # m, wheel radius
+    command: float = 0.0  # the drive-by-wire's output as last given to the plant
+    mode: int | None = None  # as the daemon's CACC_STATUS says
+    v2v_ok: bool = False
+    counters: dict[str, int] = field(default_factory=dict)
+    sent: int = 0
+    received: int = 0
+    bad: int = 0
+    send_errors: int = 0
+
+
+@dataclass(frozen=True)
+class Grid:
+    """Publication slots: every ``slot`` seconds of the (scaled) monotonic clock."""
+
+    slot: float  # s, the largest period that divides Ts and every published frame's cycle
+    every: dict[str, int]  # frame -> slots between two of its frames
+    tick: int  # slots per tick Ts
+    sync: int  # slots in which every frame's phase repeats: the scenario starts on one
+
+    @classmethod
+    def of(cls, codec: Codec, ts: float) -> Grid:
+        cycles = {n: _ms(codec.cycle_time(n)) for n in SENSOR_FRAMES}
+        slot = math.gcd(_ms(ts), *cycles.values())
+        every = {n: c // slot for n, c in cycles.items()}
+        tick = _ms(ts) // slot
+        return cls(slot / 1000, every, tick, math.lcm(tick, *every.values()))
 
 
 class Hil:
@@ -57,65 +111,84 @@ class Hil:
         if len(buses) != len(sc.followers):
             raise ValueError(f"{len(sc.followers)} followers need as many buses, "
                              f"got {len(buses)}")
-        self.sc, self.buses, self.out = sc, buses, out
+        self.sc, self.out = sc, out
         self.time_scale = time_scale  # wall seconds per scenario second (see caccd --time-scale)
         self.clock = clock or (time.monotonic if time_scale == 1.0
                                else lambda: time.monotonic() / time_scale)
         self.codec = Codec()
-        cfgs = [f.config for f in sc.followers]
-        self.n = len(cfgs) + 1
-        self.dt = sc.plant_step
-        self.plant = Platoon([sc.leader.tau] + [c.ego.tau for c in cfgs], self.dt, 1)
-        self.v0 = np.array([sc.leader.speed] + [f.speed for f in sc.followers])
-        self.plant.set_state(initial_positions(sc), self.v0, np.zeros(self.n))
-        self.lengths = np.array([sc.leader.length] + [c.length for c in cfgs])
-        self.radius = [c.wheel_radius for c in cfgs]
-        steps = sc.steps_per_tick
-        delays = [sc.leader.delay_ticks] + [c.ego.delay_ticks for c in cfgs]
-        self.delay_lines = [DelayLine(d * steps) for d in delays]
-        h = sc.hil
-        self.dbw = [DriveByWire(self.codec, h.setpoint_timeout, h.coast_time, h.fallback_decel)
-                    for _ in cfgs]
-        self.rng = np.random.default_rng(h.seed)
-        self.radios = [V2vRadio(c.comm_delay_ticks * c.ts, h.v2v_loss, h.v2v_jitter, self.rng)
-                       for c in cfgs]
+        self.grid = Grid.of(self.codec, sc.ts)
+        self.n = len(sc.followers) + 1
+        self.rng = np.random.default_rng(sc.hil.seed)
+        self.followers = self._make_followers(buses)
         # its own generator: faults never shift the noise and loss draws of a run
-        self.injector = Injector(sc.faults, self.codec, np.random.default_rng(h.seed + 1))
-        self.period = {name: max(1, round(self.codec.cycle_time(name) / self.dt))
-                       for name in ("RADAR_TARGET", "WHEEL_SPEED", "IMU_ACCEL", "DRIVER_HMI")}
-        self.modes: list[int | None] = [None] * len(cfgs)
-        self.v2v_ok = [False] * len(cfgs)
-        self.mode_changes: list[tuple[float, int, str]] = []
-        self.counters: dict[tuple[int, str], int] = {}
-        self.sent = [0] * len(cfgs)
-        self.received = [0] * len(cfgs)
-        self.bad = [0] * len(cfgs)
-        self.send_errors = [0] * len(cfgs)
-        self.w = 0  # plant steps since the HIL started (publishing cadence)
-        self.m = 0  # plant steps since the scenario started
-        self.running = False
+        self.injector = Injector(sc.faults, self.codec, np.random.default_rng(sc.hil.seed + 1))
+        self.plant = self._make_plant()
+        self.lengths = np.array([sc.leader.length] + [f.config.length for f in sc.followers])
+        self.rec = {k: np.full((sc.ticks, self.n), np.nan) for k in ("x", "v", "a", "u")}
+        self._init_run_state()
+
+    def _make_followers(self, buses: list[can.BusABC]) -> list[Follower]:
+        h = self.sc.hil
+        return [Follower(bus, DriveByWire(self.codec, h.setpoint_timeout, h.coast_time,
+                                          h.fallback_decel),
+                         V2vRadio(f.config.comm_delay_ticks * f.config.ts, h.v2v_loss,
+                                  h.v2v_jitter, self.rng), f.config.wheel_radius)
+                for f, bus in zip(self.sc.followers, buses, strict=True)]
+
+    def _make_plant(self) -> ExactPlatoon:
+        sc = self.sc
+        cfgs = [f.config for f in sc.followers]
+        delays = [sc.leader.delay_ticks * sc.ts] + [c.ego.delay_ticks * c.ts for c in cfgs]
+        self.lead = min(LEAD, 0.5 * min(delays)) if min(delays) > 0 else 0.0
+        plant = ExactPlatoon([sc.leader.tau] + [c.ego.tau for c in cfgs], delays,
+                             sc.plant_step)
+        v0 = np.array([sc.leader.speed] + [f.speed for f in sc.followers])
+        plant.set_state(initial_positions(sc), v0, np.zeros(self.n))
+        return plant
+
+    def _init_run_state(self) -> None:
+        self.t_start: float | None = None  # clock time of scenario t = 0, once chosen
+        self.n0 = 0  # slot index of scenario t = 0
+        self.next_slot: int | None = None  # the next slot to publish
         self.complete = False
-        self.t_start = 0.0  # monotonic time of scenario t = 0
-        self.leader_seq = 0
-        self.stats = TickStats(window=100_000)
-        self.deadline_k = -1
-        self.timer: TimerFd | None = None
-        self.timer_start = 0.0
         self.failed = False
+        self.mode_changes: list[tuple[float, int, str]] = []
+        self.leader_seq = 0
+        self.stats = TickStats(window=100_000)  # one record per published slot
+        self.late_slots = 0
+        self.wakes = 0
+        self.timer: TimerFd | None = None
+        self.armed = math.inf
+        self.timer_start = 0.0
+        self.cpu_at_start = 0.0
+        self.cpu_scenario = 0.0
         self._gc_ms = 0.0
         self._gc_t0 = 0.0
         self._stop = asyncio.Event()
         self._last_progress = -1
-        ticks = sc.ticks
-        self.rec = {k: np.full((ticks, self.n), np.nan) for k in ("x", "v", "a", "u")}
+        self._driver_seen = -math.inf  # clock time up to which driver events were applied
+
+    # -- time ----------------------------------------------------------------------------------
+
+    @property
+    def running(self) -> bool:
+        return self.t_start is not None
+
+    def scenario_time(self, now: float | None = None) -> float:
+        if self.t_start is None:
+            return 0.0
+        return (self.clock() if now is None else now) - self.t_start
+
+    def slot_time(self, n: int) -> float:
+        return n * self.grid.slot
 
     # -- bus -----------------------------------------------------------------------------------
 
-    def _send(self, i: int, name: str, value: object) -> None:
-        key = (i, name)
-        c = self.counters.get(key, 0)
-        self.counters[key] = c + 1
-        inj, t = self.injector, self.scenario_time()
+    def _send(self, i: int, name: str, value: object, t: float) -> None:
+        f = self.followers[i]
+        c = f.counters.get(name, 0)
+        f.counters[name] = c + 1
+        inj = self.injector
         if inj.faults:
             value = inj.value(i, name, value, t)
             c = inj.counter(i, name, c, t)
@@ -125,40 +198,58 @@ class Hil:
         msg = can.Message(arbitration_id=self.codec.frame_id(name), is_extended_id=False,
                           data=data)
         for m in inj.route(i, name, msg, t) if inj.faults else (msg,):
-            self._put(i, m)
+            self._put(f, m)
 
-    def _put(self, i: int, msg: can.Message) -> None:
+    @staticmethod
+    def _put(f: Follower, msg: can.Message) -> None:
         try:
-            self.buses[i].send(msg, timeout=0)
-            self.sent[i] += 1
+            f.bus.send(msg, timeout=0)
+            f.sent += 1
         except (can.CanError, OSError):
-            self.send_errors[i] += 1
+            f.send_errors += 1
 
     def on_message(self, i: int, msg: can.Message) -> None:
         now = self.clock()
-        self.received[i] += 1
+        f = self.followers[i]
+        f.received += 1
         name = self.codec.name_of(msg.arbitration_id)
         if name == "ACC_SETPOINT":
-            data: bytes | None = bytes(msg.data)
-            if self.injector.faults:
-                data = self.injector.setpoint(i, bytes(msg.data), self.scenario_time())
-            if data is not None:
-                self.dbw[i].on_setpoint(msg.arbitration_id, data, now)
+            self._on_setpoint(i, bytes(msg.data), now)
             return
         try:
             rec = self.codec.decode(msg.arbitration_id, msg.data)
         except FrameError:
-            self.bad[i] += 1
+            f.bad += 1
             return
-        if name == "V2V_OUT" and i + 1 < len(self.radios):
-            self.radios[i + 1].submit(rec.value, now, *self.injector.radio(
-                i + 1, self.scenario_time()))
+        if name == "V2V_OUT" and i + 1 < len(self.followers):
+            self._radio_submit(i + 1, rec.value, now)
         elif name == "CACC_STATUS":
-            self.v2v_ok[i] = not (rec.value.fault_v2v_stale or rec.value.fault_v2v_implausible)
+            f.v2v_ok = not (rec.value.fault_v2v_stale or rec.value.fault_v2v_implausible)
             mode = rec.value.mode
-            if mode != self.modes[i]:
-                self.mode_changes.append((self.scenario_time(), i + 1, Mode(mode).name))
-            self.modes[i] = mode
+            if mode != f.mode:
+                self.mode_changes.append((self.scenario_time(now), i + 1, Mode(mode).name))
+            f.mode = mode
+
+    def _on_setpoint(self, i: int, data: bytes, now: float) -> None:
+        f = self.followers[i]
+        self._dbw_due(i, now)  # a deadline that passed before this frame came comes first
+        if self.injector.faults:
+            got = self.injector.setpoint(i, data, self.scenario_time(now))
+            if got is None:
+                return
+            data = got
+        f.dbw.on_setpoint(self.codec.frame_id("ACC_SETPOINT"), data, now)
+        self._actuate(i, now)
+        self._rearm(f.dbw.next_deadline())
+
+    def _radio_submit(self, i: int, value: V2vState, now: float) -> None:
+        """Follower i's radio gets its predecessor's frame, sent at the predecessor's tick."""
+        ts = self.sc.ts
+        sent_at = math.floor(now / ts + 1e-6) * ts
+        radio = self.followers[i].radio
+        radio.submit(value, sent_at - self.lead,
+                     *self.injector.radio(i, self.scenario_time(sent_at)))
+        self._rearm(radio.next_due())
 
     def _gc_watch(self, phase: str, _info: dict[str, int]) -> None:
         if phase == "start":
@@ -167,9 +258,9 @@ class Hil:
             self._gc_ms += (time.perf_counter() - self._gc_t0) * 1000
 
     def drain(self) -> None:
-        """Read what is waiting on every bus before stepping (as the daemon's tick does)."""
-        for i, bus in enumerate(self.buses):
-            drain(bus, self._listener(i))
+        """Read what is waiting on every bus before publishing (as the daemon's tick does)."""
+        for i, f in enumerate(self.followers):
+            drain(f.bus, self._listener(i))
 
     def _listener(self, i: int) -> Callable[[can.Message], None]:
         def listen(msg: can.Message) -> None:
@@ -177,10 +268,36 @@ class Hil:
 
         return listen
 
-    def scenario_time(self) -> float:
-        return self.m * self.dt if self.running or self.complete else 0.0
+    # -- the drive-by-wire and the plant's inputs ---------------------------------------------
 
-    # -- sensors -------------------------------------------------------------------------------
+    def _driver_brake(self, t: float) -> bool:
+        b = self.sc.brake_tick
+        return self.running and b is not None and t >= b * self.sc.ts - 1e-9
+
+    def _actuate(self, i: int, now: float) -> None:
+        """Give the plant follower i's drive-by-wire output at ``now`` if it changed."""
+        f = self.followers[i]
+        t = self.scenario_time(now)
+        u = f.dbw.output(now, DRIVER_BRAKE if self._driver_brake(t) else 0.0,
+                         float(self.plant.state[i + 1, 1]))
+        if u != f.command:
+            f.command = u
+            if self.running:
+                self.plant.command(i + 1, max(t, 0.0), u)
+
+    def _dbw_due(self, i: int, now: float) -> None:
+        """Let follower i's drive-by-wire reach each deadline it passed, at its instant."""
+        dbw = self.followers[i].dbw
+        while (when := dbw.next_deadline()) <= now:
+            self._actuate(i, when)
+
+    def _driver_events(self) -> list[float]:
+        """Clock times at which the scripted driver changes the drive-by-wire's input."""
+        if self.t_start is None or self.sc.brake_tick is None:
+            return []
+        return [self.t_start + self.sc.brake_tick * self.sc.ts]
+
+    # -- publication slots ---------------------------------------------------------------------
 
     def _sense(self, value: float, which: int) -> float:
         s = self.sc.hil.sensors
@@ -191,109 +308,166 @@ class Hil:
             value = round(value / s.quantum[which]) * s.quantum[which]
         return value
 
-    def publish_sensors(self) -> None:
-        st = self.plant.state
-        w = self.w
-        for i in range(1, self.n):
-            j = i - 1
-            if w % self.period["RADAR_TARGET"] == 0:
-                spacing = st[i - 1, 0] - st[i, 0] - self.lengths[i - 1]
-                self._send(j, "RADAR_TARGET", RadarTarget(
-                    True, self._sense(spacing, 0), self._sense(st[i - 1, 1] - st[i, 1], 1)))
-            if w % self.period["WHEEL_SPEED"] == 0:
-                self._send(j, "WHEEL_SPEED",
-                           WheelSpeed(self._sense(st[i, 1], 1) / self.radius[j]))
-            if w % self.period["IMU_ACCEL"] == 0:
-                self._send(j, "IMU_ACCEL", ImuAccel(self._sense(st[i, 2], 2)))
-            if w % self.period["DRIVER_HMI"] == 0:
-                self._send(j, "DRIVER_HMI", self.driver())
-
-    def driver(self) -> DriverHmi:
+    def driver(self, t: float | None = None) -> DriverHmi:
+        """The driver's HMI at scenario time ``t`` (now, by default)."""
         if not self.running:
             return DriverHmi(False, False, False, 0.0)
-        t = self.m * self.dt
+        t = self.scenario_time() if t is None else t
         engage_t = self.sc.engage_tick * self.sc.ts
-        brake = self.sc.brake_tick is not None and t >= self.sc.brake_tick * self.sc.ts
-        return DriverHmi(engage_t <= t < engage_t + ENGAGE_PRESS, False, brake, 0.0)
+        return DriverHmi(engage_t - 1e-9 <= t < engage_t + ENGAGE_PRESS - 1e-9, False,
+                         self._driver_brake(t), 0.0)
 
-    # -- one plant step --------------------------------------------------------------------------
-
-    def step(self) -> None:
-        now = self.clock()
-        spt = self.sc.steps_per_tick
-        if self.w % spt == 0:
-            st = self.plant.state
-            k = self.m // spt
-            u0 = float(self.sc.leader.commands[min(k, self.sc.ticks - 1)]) if self.running \
-                else 0.0
-            self.radios[0].submit(V2vState(self.leader_seq % 256, max(float(st[0, 1]), 0.0),
-                                           float(st[0, 2]), u0), now,
-                                  *self.injector.radio(0, self.scenario_time()))
-            self.leader_seq += 1
-        self.publish_sensors()
-        for i, radio in enumerate(self.radios):
-            for v in radio.due(now):
-                self._send(i, "V2V_IN", v)
-        if self.injector.faults:
-            t = self.scenario_time()
-            for i in range(self.n - 1):
-                for m in self.injector.due(i, t):
-                    self._put(i, m)
-        if not self.running:
-            self.w += 1
-            return
-        k, sub = divmod(self.m, spt)
+    def publish_sensors(self, n: int, t: float) -> None:
+        """Slot n's sensor and HMI frames: the state at scenario time ``t``, the slot's."""
         st = self.plant.state
-        u = np.empty(self.n)
-        u[0] = self.sc.leader.commands[min(k, self.sc.ticks - 1)]
-        brake = self.driver().brake_pedal
+        every = self.grid.every
         for i in range(1, self.n):
-            u[i] = self.dbw[i - 1].output(now, DRIVER_BRAKE if brake else 0.0, st[i, 1])
-        if sub == 0 and k < self.sc.ticks:
+            j = i - 1
+            if n % every["RADAR_TARGET"] == 0:
+                spacing = st[i - 1, 0] - st[i, 0] - self.lengths[i - 1]
+                self._send(j, "RADAR_TARGET", RadarTarget(
+                    True, self._sense(spacing, 0), self._sense(st[i - 1, 1] - st[i, 1], 1)), t)
+            if n % every["WHEEL_SPEED"] == 0:
+                self._send(j, "WHEEL_SPEED",
+                           WheelSpeed(self._sense(st[i, 1], 1) / self.followers[j].radius), t)
+            if n % every["IMU_ACCEL"] == 0:
+                self._send(j, "IMU_ACCEL", ImuAccel(self._sense(st[i, 2], 2)), t)
+            if n % every["DRIVER_HMI"] == 0:
+                self._send(j, "DRIVER_HMI", self.driver(t), t)
+
+    def _leader_tick(self, k: int, at: float) -> None:
+        """The leader's tick k at clock time ``at``: its command and its V2V frame."""
+        sc = self.sc
+        u0 = float(sc.leader.commands[min(k, sc.ticks - 1)]) if k >= 0 else 0.0
+        if k >= 0:
+            self.plant.command(0, k * sc.ts, u0)
+        st = self.plant.state
+        radio = self.followers[0].radio
+        radio.submit(V2vState(self.leader_seq % 256, max(float(st[0, 1]), 0.0),
+                              float(st[0, 2]), u0), at - self.lead,
+                     *self.injector.radio(0, self.scenario_time(at)))
+        self.leader_seq += 1
+
+    def _record(self, k: int) -> None:
+        """Tick k's row of the trajectories (the state now is the state at t = k Ts)."""
+        if 0 <= k < self.sc.ticks:
+            st = self.plant.state
             self.rec["x"][k], self.rec["v"][k], self.rec["a"][k] = st[:, 0], st[:, 1], st[:, 2]
-            self.rec["u"][k] = u
-        applied = np.array([line.push(float(x)) for line, x in zip(self.delay_lines, u,
-                                                                     strict=True)])
-        self.plant.advance(applied, 1)
-        self.m += 1
-        self.w += 1
-        if self.m // spt >= self.sc.ticks and not self.complete:
+        if 1 <= k <= self.sc.ticks:  # the setpoints of tick k-1 have arrived by now
+            self.rec["u"][k - 1, 1:] = [f.command for f in self.followers]
+            self.rec["u"][k - 1, 0] = self.sc.leader.commands[k - 1]
+
+    def publish_slot(self, n: int) -> None:
+        """Slot n (and the ticks of any slots skipped before it): plant, records, frames."""
+        g = self.grid
+        first = n if self.next_slot is None else self.next_slot
+        for m in range(first, n + 1):
+            if m % g.tick:
+                continue
+            at = self.slot_time(m)
+            k = (m - self.n0) // g.tick if self.running else -1
+            if self.running and k >= 0:
+                self.plant.advance_to(k * self.sc.ts)
+                self._record(k)
+                self._progress(k)
+            self._leader_tick(k, at)
+        t = self.scenario_time(self.slot_time(n))
+        if self.running and t >= 0:
+            self.plant.advance_to(t)
+        self.publish_sensors(n, t)
+        self.next_slot = n + 1
+
+    def _progress(self, k: int) -> None:
+        sc = self.sc
+        if k >= sc.ticks and not self.complete:
             self.complete = True
-            say("complete", t=f"{self.m * self.dt:.2f}")
-        second = int(self.m * self.dt)
-        if second != self._last_progress:
+            self.cpu_scenario = time.process_time() - self.cpu_at_start
+            say("complete", t=f"{k * sc.ts:.2f}")
+        second = int(k * sc.ts + 1e-9)
+        if second != self._last_progress and k <= sc.ticks:
             self._last_progress = second
-            say("progress", t=second, duration=f"{self.sc.duration:g}")
+            say("progress", t=second, duration=f"{sc.duration:g}")
+
+    # -- the event loop ------------------------------------------------------------------------
+
+    def _deliver(self, now: float) -> None:
+        """V2V frames, fault traffic and drive-by-wire deadlines that are due by now."""
+        t = self.scenario_time(now)
+        for i, f in enumerate(self.followers):
+            for v in f.radio.due(now):
+                self._send(i, "V2V_IN", v, t)
+            if self.injector.faults:
+                for m in self.injector.due(i, t):
+                    self._put(f, m)
+            self._dbw_due(i, now)
+        for when in self._driver_events():
+            if self._driver_seen < when <= now:
+                for i in range(len(self.followers)):
+                    self._actuate(i, when)
+        self._driver_seen = now
+
+    def next_wake(self) -> float:
+        """The earliest clock time at which something falls due."""
+        assert self.next_slot is not None
+        when = self.slot_time(self.next_slot) - self.lead
+        t_now = self.scenario_time()
+        for i, f in enumerate(self.followers):
+            when = min(when, f.radio.next_due(), f.dbw.next_deadline())
+            if self.injector.faults and self.t_start is not None:
+                when = min(when, self.t_start + self.injector.next_due(i, t_now))
+        return min([when, *(w for w in self._driver_events() if w > self._driver_seen)])
+
+    def _arm(self, when: float) -> None:
+        assert self.timer is not None
+        self.armed = when
+        self.timer.arm(max(when, 1e-6) * self.time_scale, 0.0)
+
+    def _rearm(self, when: float) -> None:
+        """Wake earlier than armed: a frame just made something due sooner."""
+        if self.timer is not None and when < self.armed:
+            self._arm(when)
 
     def on_timer(self) -> None:
         assert self.timer is not None
-        passed = self.timer.read()
-        if not passed:
+        if not self.timer.read():
             return
         woke = self.clock()
-        self.deadline_k += passed
-        lateness = woke - (self.timer.start / self.time_scale + self.deadline_k * self.dt)
+        self.wakes += 1
         self.drain()
-        for _ in range(passed):  # catch up: the plant keeps wall-clock time
-            self.step()
-        if not self.running and not self.complete:
-            self._check_start(woke)
-        self.stats.record(lateness, self.clock() - woke, passed - 1)
-        if passed > STALL_REPORT:
-            say("stall", t=f"{self.m * self.dt:.3f}", steps=passed - 1,
-                gc_ms=f"{self._gc_ms:.1f}")
-        self._gc_ms = 0.0
+        self._deliver(woke)
+        slot = math.floor((woke + self.lead) / self.grid.slot + 1e-9)
+        if self.next_slot is None or slot >= self.next_slot:
+            skipped = 0 if self.next_slot is None else slot - self.next_slot
+            lateness = woke - (self.slot_time(slot) - self.lead)
+            self.publish_slot(slot)
+            self._deliver(woke)  # the leader's V2V of this slot, with D_c = 0
+            if not self.running:
+                self._check_start(slot, woke)
+            self.stats.record(lateness, self.clock() - woke, skipped)
+            self.late_slots += lateness > LATE
+            if lateness > STALL_REPORT:
+                say("stall", t=f"{self.scenario_time(woke):.3f}", ms=f"{lateness * 1000:.1f}",
+                    slots=skipped, gc_ms=f"{self._gc_ms:.1f}")
+            self._gc_ms = 0.0
+        self._arm(self.next_wake())
 
-    def _check_start(self, now: float) -> None:
-        """Start once every daemon waits in STANDBY with V2V flowing, so all engage alike."""
-        if all(m == Mode.STANDBY for m in self.modes) and all(self.v2v_ok):
-            self.running = True
-            self.t_start = now
-            say("started", wall=f"{time.time():.3f}")
+    def _check_start(self, slot: int, now: float) -> None:
+        """Start once every daemon waits in STANDBY with V2V flowing, so all engage alike,
+        on a slot where every frame's cycle begins: the HMI's engage frame then reaches
+        every daemon in the tick at which the offline simulator engages it."""
+        fs = self.followers
+        if all(f.mode == Mode.STANDBY and f.v2v_ok for f in fs):
+            sync = self.grid.sync
+            self.n0 = (slot // sync + 2) * sync
+            self.t_start = self.slot_time(self.n0)
+            self.plant.t = 0.0
+            self.plant.u[1:] = [f.command for f in fs]  # as the drive-by-wires hold now
+            self.cpu_at_start = time.process_time()
+            wall = time.time() + (self.t_start - now) * self.time_scale
+            say("started", wall=f"{wall:.3f}")
         elif now - self.timer_start > self.sc.hil.start_timeout:
-            waiting = [i + 1 for i, (m, v) in enumerate(zip(self.modes, self.v2v_ok,
-                                                             strict=True))
-                       if m != Mode.STANDBY or not v]
+            waiting = [i + 1 for i, f in enumerate(fs)
+                       if f.mode != Mode.STANDBY or not f.v2v_ok]
             say("error", reason=f"vehicles {waiting} not in STANDBY with V2V after "
                 f"{self.sc.hil.start_timeout:g} s")
             self.failed = True
@@ -305,45 +479,49 @@ class Hil:
         loop = asyncio.get_running_loop()
         for sig in (signal.SIGTERM, signal.SIGINT):
             loop.add_signal_handler(sig, self._stop.set)
-        notifiers = [can.Notifier(bus, [self._listener(i)], loop=loop)
-                     for i, bus in enumerate(self.buses)]
+        notifiers = [can.Notifier(f.bus, [self._listener(i)], loop=loop)
+                     for i, f in enumerate(self.followers)]
         # a full collection over everything loaded at start-up stalls a loop for ~0.2 s:
         # do it once now and keep those objects out of every later collection
         gc.collect()
         gc.freeze()
         gc.callbacks.append(self._gc_watch)
         self.timer = TimerFd()
-        period = self.dt * self.time_scale  # wall seconds
-        self.timer.arm(next_boundary(period) + 10 * period, period)
         self.timer_start = self.clock()
+        self._arm(self.timer_start + 10 * self.grid.slot)
         loop.add_reader(self.timer.fileno(), self.on_timer)
-        say("waiting", vehicles=self.n - 1, plant_step=self.dt)
+        say("waiting", vehicles=self.n - 1, slot=self.grid.slot)
         try:
             await self._stop.wait()
         finally:
             gc.callbacks.remove(self._gc_watch)
             loop.remove_reader(self.timer.fileno())
             self.timer.close()
-            for n in notifiers:
-                n.stop(timeout=0.2)
+            for nt in notifiers:
+                nt.stop(timeout=0.2)
             if self.out is not None:
                 self.write(self.out)
         return 1 if self.failed else 0
 
     def summary(self) -> dict[str, Any]:
         s = self.stats.summary()
+        fs = self.followers
         return {
             "scenario": self.sc.name, "complete": self.complete,
-            "duration": self.sc.duration, "plant_step": self.dt,
-            "deadline": {"steps": s.ticks, "overruns": s.overruns,
-                         "longest_stall_steps": s.longest_stall, **s.as_ms()},
-            "frames": [{"vehicle": i + 1, "sent": self.sent[i], "received": self.received[i],
-                        "undecodable": self.bad[i], "send_errors": self.send_errors[i],
-                        "v2v_in_submitted": self.radios[i].submitted,
-                        "v2v_in_lost": self.radios[i].lost,
-                        "setpoints": self.dbw[i].counts} for i in range(self.n - 1)],
-            "dbw_events": [{"vehicle": i + 1, "t": round(t - self.t_start, 3), "event": e}
-                           for i, d in enumerate(self.dbw) for t, e in d.events],
+            "duration": self.sc.duration, "slot": self.grid.slot, "lead": self.lead,
+            "deadline": {"slots": s.ticks, "late_slots": self.late_slots,
+                         "late_fraction": self.late_slots / s.ticks if s.ticks else 0.0,
+                         "skipped_slots": s.overruns, "longest_skip": s.longest_stall,
+                         "wakes": self.wakes, **s.as_ms()},
+            "cpu_seconds_scenario": round(self.cpu_scenario, 3),
+            "plant": {"late_commands": self.plant.late_commands},
+            "frames": [{"vehicle": i + 1, "sent": f.sent, "received": f.received,
+                        "undecodable": f.bad, "send_errors": f.send_errors,
+                        "v2v_in_submitted": f.radio.submitted,
+                        "v2v_in_lost": f.radio.lost,
+                        "setpoints": f.dbw.counts} for i, f in enumerate(fs)],
+            "dbw_events": [{"vehicle": i + 1, "t": round(t - (self.t_start or 0.0), 3),
+                            "event": e} for i, f in enumerate(fs) for t, e in f.dbw.events],
             "mode_changes": [{"t": round(t, 3), "vehicle": v, "mode": m}
                              for t, v, m in self.mode_changes],
             "faults": self.injector.summary(),

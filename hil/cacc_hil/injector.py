@@ -13,6 +13,7 @@ from __future__ import annotations
 import dataclasses
 import heapq
 import itertools
+import math
 from typing import Any
 
 import can
@@ -119,12 +120,27 @@ class Injector:
             if f.kind == "reorder" and n in self._held and not f.active(t):
                 out.append(self._held.pop(n))
             if f.kind in ("flood", "error_frames") and f.active(t):
-                want = int((t - f.start) / f.period) + 1
+                want = int((t - f.start) / f.period + 1e-6) + 1
                 for _ in range(want - self._flooded.get(n, 0)):
                     out.append(self._traffic(f))
                     self.touched[n] += 1
                 self._flooded[n] = want
         return out
+
+    def next_due(self, i: int, t: float) -> float:
+        """The scenario time at which ``due(i, ...)`` next has something, inf if never."""
+        heap = self._delayed.get(i)
+        when = heap[0][0] if heap else math.inf
+        for n, f in enumerate(self.faults):
+            if f.vehicle != i + 1:
+                continue
+            if f.kind == "reorder" and n in self._held:
+                when = min(when, max(t, f.end + 1e-9))
+            if f.kind in ("flood", "error_frames"):
+                nxt = f.start + self._flooded.get(n, 0) * f.period
+                if nxt < f.end:
+                    when = min(when, nxt)
+        return when
 
     @staticmethod
     def _traffic(f: Fault) -> can.Message:

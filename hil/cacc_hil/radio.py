@@ -1,10 +1,17 @@
 """The V2V radio link: a frame reaches the follower's bus after the communication delay,
-with optional loss and extra latency jitter (seeded, so runs repeat)."""
+with optional loss and extra latency jitter (seeded, so runs repeat).
+
+The HIL submits a frame at its sender's tick instant (less the HIL's publication lead), so
+D_c is the delay from the sender's sample to the receiver's sample, as the controller and
+the offline simulator count it (``comm_delay`` ticks), not from whenever the sender's
+process got round to writing the frame.
+"""
 
 from __future__ import annotations
 
 import heapq
 import itertools
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -33,6 +40,9 @@ class V2vRadio:
             return
         extra = extra_delay + (self.rng.uniform(0.0, self.jitter) if self.jitter else 0.0)
         heapq.heappush(self._queue, (now + self.delay + extra, next(self._order), value))
+
+    def next_due(self) -> float:
+        return self._queue[0][0] if self._queue else math.inf
 
     def due(self, now: float) -> list[V2vState]:
         out = []
