@@ -1,18 +1,24 @@
-"""The bench report's platform-stall rule, on a synthetic recording.
+"""Why the bench slipped: a frozen machine (a platform stall, discarded) or an overload
+(the bench's or another program's: a bench failure), on synthetic recordings and loads.
 
-An input timeout in a fault-free run counts as the machine's doing only where the machine
-measurably froze (an HIL stall or a gap in the recorded sensor frames) at that moment; a
-timeout with no such hiccup nearby stays a failure.
+An input timeout in a fault-free run is put down to a slip only where one measurably
+happened (an HIL publication sent late, a gap in the recorded sensor frames) at that
+moment; a timeout with no such slip nearby stays a plain failure.
 """
 
 from __future__ import annotations
 
+import os
+import time
+
 import can
+import pytest
 
 from cacc.contract import Codec, RadarTarget
 from cacc.scenario import load_scenario
+from cacc_hil import load
 from cacc_hil.bench import BenchRun
-from cacc_hil.report import platform_stalls
+from cacc_hil.report import hiccups, platform_stalls
 
 T0 = 1_000_000.0  # wall time of scenario t = 0
 CODEC = Codec()
@@ -30,36 +36,86 @@ def recording(path, gaps: dict[float, float]) -> None:
     w.stop()
 
 
+def machine(busy: float = 0.1, bench: float = 0.2, at: tuple[float, float] = (0.0, 0.0),
+            busy_then: float = 0.1, bench_then: float = 0.2) -> list[load.Sample]:
+    """Samples every 50 ms: ``busy`` of both CPUs and ``bench`` cores used by the bench,
+    ``busy_then`` / ``bench_then`` within scenario times ``at``."""
+    out, idle, mine, t = [], 0.0, 0.0, -1.0
+    while t < 11.0:
+        inside = at[0] <= t <= at[1]
+        idle += 0.05 * load.CPUS * (1.0 - (busy_then if inside else busy))
+        mine += 0.05 * (bench_then if inside else bench)
+        out.append(load.Sample(T0 + t, idle, 0.0, None, {"hil": mine}))
+        t += 0.05
+    return out
+
+
 def daemon(reason: str, at: float) -> dict:
-    return {"vcan1": {"longest_stall": 0, "mode_changes": [
+    return {"vcan1": {"overruns_at": [], "mode_changes": [
         {"tick": 1, "from": "CACC", "to": "SAFE_STOP", "reason": reason, "wall": T0 + at}]}}
 
 
-def run_with(tmp_path, gaps, hil_lines) -> BenchRun:
+def run_with(tmp_path, gaps, hil_lines, samples=None) -> BenchRun:
     log = tmp_path / "vcan1.log"
     recording(log, gaps)
-    return BenchRun(load_scenario("experiment-2"), tmp_path, "remote", ["vcan1"], logs=[log],
-                    hil_events=[f"event=started wall={T0}", *hil_lines])
+    return BenchRun(load_scenario("experiment-2"), tmp_path, "cacc-relay", ["vcan1"],
+                    logs=[log], hil_events=[f"event=started wall={T0}", *hil_lines],
+                    load=machine() if samples is None else samples)
 
 
-def test_timeout_during_an_hil_stall_is_a_platform_stall(tmp_path):
-    run = run_with(tmp_path, {4.85: 0.033}, ["event=stall t=4.850 steps=23 gc_ms=0.0"])
+LATE_HIL = "event=stall t=4.850 ms=23.0 slots=2 gc_ms=0.0"
+
+
+def test_timeout_while_the_machine_ran_nothing_is_a_platform_stall(tmp_path):
+    run = run_with(tmp_path, {4.85: 0.033}, [LATE_HIL])
     stalls = platform_stalls(run, daemon("radar timeout (55 ms)", 4.95))
     assert [s["source"] for s in stalls] == [
-        "caccd vcan1: radar timeout (55 ms) during a hiccup"]
+        "caccd vcan1: radar timeout (55 ms) during a slip"]
+    assert stalls[0]["cause"] == load.FROZE
 
 
-def test_long_sensor_gap_is_a_platform_stall_by_itself(tmp_path):
+@pytest.mark.parametrize(("bench_then", "cause"), [(1.9, load.BENCH), (0.3, load.OTHER)])
+def test_timeout_while_the_cpus_were_busy_is_an_overload_not_a_stall(tmp_path, bench_then,
+                                                                     cause):
+    samples = machine(at=(4.7, 5.0), busy_then=1.0, bench_then=bench_then)
+    run = run_with(tmp_path, {4.85: 0.033}, [LATE_HIL], samples)
+    d = daemon("radar timeout (55 ms)", 4.95)
+    assert platform_stalls(run, d) == []
+    severe = [h for h in hiccups(run, d) if h["severe"]]
+    assert severe and {h["cause"] for h in severe} == {cause}
+
+
+def test_long_sensor_gap_is_a_slip_by_itself(tmp_path):
     run = run_with(tmp_path, {3.0: 0.08}, [])
-    stalls = platform_stalls(run, {"vcan1": {"longest_stall": 0, "mode_changes": []}})
+    stalls = platform_stalls(run, {"vcan1": {"overruns_at": [], "mode_changes": []}})
     assert stalls and stalls[0]["ms"] == 80.0 and stalls[0]["t"] == 3.0
 
 
-def test_timeout_without_a_hiccup_stays_a_failure(tmp_path):
-    run = run_with(tmp_path, {4.85: 0.033}, ["event=stall t=4.850 steps=23 gc_ms=0.0"])
+def test_a_burst_of_missed_ticks_is_a_slip(tmp_path):
+    run = run_with(tmp_path, {}, [])
+    d = {"vcan1": {"overruns_at": [{"wall": T0 + 2.0, "missed": 5}], "mode_changes": []}}
+    assert [h["source"] for h in platform_stalls(run, d)] == ["caccd vcan1 missed 5 ticks"]
+
+
+def test_timeout_without_a_slip_stays_a_failure(tmp_path):
+    run = run_with(tmp_path, {4.85: 0.033}, [LATE_HIL])
     assert platform_stalls(run, daemon("radar timeout (55 ms)", 8.0)) == []
 
 
-def test_small_stalls_do_not_excuse_anything(tmp_path):
-    run = run_with(tmp_path, {}, ["event=stall t=4.850 steps=12 gc_ms=0.0"])
+def test_small_slips_do_not_excuse_anything(tmp_path):
+    run = run_with(tmp_path, {}, ["event=stall t=4.850 ms=12.0 slots=1 gc_ms=0.0"])
     assert platform_stalls(run, daemon("radar timeout (55 ms)", 4.9)) == []
+
+
+def test_the_monitor_reads_this_process_and_the_machine():
+    mon = load.LoadMonitor(period=0.01)
+    mon.watch("me", os.getpid())
+    mon.start()
+    end = time.monotonic() + 0.3
+    while time.monotonic() < end:  # 0.3 s of CPU
+        pass
+    samples = mon.stop()
+    assert len(samples) >= 5
+    w = load.window(samples, samples[0].wall, samples[-1].wall)
+    assert w is not None and w.bench > 0.3 and w.busy * load.CPUS >= w.bench * 0.8
+    assert load.cpu_seconds(samples, samples[0].wall, samples[-1].wall)["me"] > 0.05

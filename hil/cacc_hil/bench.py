@@ -25,6 +25,7 @@ from cacc.scenario import Scenario, load_scenario
 from caccd.logs import parse
 
 from .buses import bring_up
+from .load import LoadMonitor, Sample
 from .recorder import Recorder
 
 STOP_GRACE = 3.0  # s a process may take to exit after SIGTERM
@@ -100,6 +101,8 @@ class BenchRun:
     server_exit_codes: list[int | None] = field(default_factory=list)
     time_scale: float = 1.0  # wall seconds per scenario second
     process_faults: list[dict[str, object]] = field(default_factory=list)  # as applied
+    relay_dropped: dict[str, int] = field(default_factory=dict)  # frames a slow reader lost
+    load: list[Sample] = field(default_factory=list)  # the machine, every LoadMonitor.period
 
     def daemon(self, vehicle: int) -> Proc:
         return self.procs[vehicle - 1]
@@ -166,13 +169,19 @@ def run_bench(name: str, out: Path, progress: IO[str] | None = sys.stderr,
     out.mkdir(parents=True, exist_ok=True)
     (out / "logs").mkdir(exist_ok=True)
     t_wall = time.monotonic()
-    chans = bring_up(len(sc.followers), bus)
+    chans = bring_up(len(sc.followers), bus, out / "logs" if record else None)
     run = BenchRun(sc, out, chans.interface, chans.names, time_scale=time_scale)
     scale = ["--time-scale", f"{time_scale:g}"] if time_scale != 1.0 else []
     env = dict(os.environ, PYTHONUNBUFFERED="1")
     env.pop("WATCHDOG_PID", None)
+    # the relay records what it carries; on vcan and the remote servers a client does
     recorder = (Recorder(chans.interface, chans.channels, chans.names, out / "logs")
-                if record else None)
+                if record and not chans.recorded else None)
+    monitor = LoadMonitor().start()
+    for i, p in enumerate(chans.servers):
+        monitor.watch("relay" if chans.interface == "cacc-relay" else f"server {i + 1}", p.pid)
+    if recorder is not None:
+        monitor.watch("recorder", os.getpid())
     hil: Proc | None = None
     try:
         for f, ch, n in zip(sc.followers, chans.channels, chans.names, strict=True):
@@ -187,6 +196,7 @@ def run_bench(name: str, out: Path, progress: IO[str] | None = sys.stderr,
                  "--interface", chans.interface, "--channel", ch, *scale],
                 stdout=fh, stderr=subprocess.STDOUT, text=True, env=denv)
             run.procs.append(Proc(f"caccd {n}", daemon, log, output=fh, notify=notify))
+            monitor.watch(f"caccd {n}", daemon.pid)
         hil_log = out / "logs" / "hil.out"
         cmd = [sys.executable, "-m", "cacc.cli.main", "hil", "--scenario", sc.source,
                "--interface", chans.interface, "--out", str(out), *scale]
@@ -198,6 +208,7 @@ def run_bench(name: str, out: Path, progress: IO[str] | None = sys.stderr,
                               env=env)
         hil = Proc("hil", hp, hil_log)
         run.procs.append(hil)
+        monitor.watch("hil", hp.pid)
         _follow_hil(run, hil, sc, progress, dict(actions or {}))
     finally:
         grace = STOP_GRACE * time_scale  # writing the HIL's results is slow there too
@@ -206,6 +217,9 @@ def run_bench(name: str, out: Path, progress: IO[str] | None = sys.stderr,
             _stop(hil, grace)
         run.logs = recorder.stop() if recorder is not None else []
         run.server_exit_codes = chans.close()
+        run.logs = run.logs or chans.recorded
+        run.relay_dropped = chans.dropped
+        run.load = monitor.stop()
         run.wall_seconds = time.monotonic() - t_wall
     return run
 

@@ -16,6 +16,7 @@ from cacc.contract import Codec
 from cacc.sim import SimResult, simulate
 from caccd.logs import parse
 
+from . import load
 from .bench import BenchRun
 
 
@@ -25,7 +26,7 @@ def load_bench(run: BenchRun) -> SimResult:
 
 
 def daemon_log(path: Path) -> dict[str, Any]:
-    summaries, modes, errors = [], [], []
+    summaries, modes, errors, overruns = [], [], [], []
     for line in path.read_text(encoding="utf-8", errors="replace").splitlines():
         kv = parse(line)
         ev = kv.get("event")
@@ -35,6 +36,8 @@ def daemon_log(path: Path) -> dict[str, Any]:
             modes.append({"tick": int(kv["tick"]), "from": kv["previous"], "to": kv["mode"],
                           "reason": kv.get("reason", ""),
                           "wall": float(kv["wall"]) if "wall" in kv else None})
+        elif ev == "overrun" and "wall" in kv:
+            overruns.append({"wall": float(kv["wall"]), "missed": int(kv["missed"])})
         elif kv.get("level") in ("ERROR", "CRITICAL"):
             errors.append(line)
 
@@ -54,6 +57,7 @@ def daemon_log(path: Path) -> dict[str, Any]:
         "send_failures": int(last.get("send_failures", 0)) if last else None,
         "v2v_filled": int(last.get("v2v_filled", 0)) if last else None,
         "mode_changes": modes,
+        "overruns_at": overruns,
         "errors": errors,
     }
 
@@ -67,7 +71,8 @@ def channel_frames(path: Path, codec: Codec) -> dict[str, int]:
 
 PLATFORM_STALL = 0.035  # s: a gap this long pushes a 10 ms input past a 50 ms timeout
 HICCUP_GAP = 0.025  # s: sensor gap that, with delivery delays, can add up to a timeout
-HICCUP_STEPS = 15  # HIL steps missed at once, ditto
+HICCUP_LATE = 15.0  # ms a HIL publication slot went out late, ditto
+HICCUP_TICKS = 4  # daemon ticks missed at once that are worth a look
 COINCIDENT = 0.3  # s: a timeout this close to a hiccup is the hiccup's doing
 
 
@@ -78,51 +83,93 @@ def started_wall(run: BenchRun) -> float | None:
     return None
 
 
-def platform_stalls(run: BenchRun, daemons: dict[str, dict[str, Any]]) -> list[dict[str, Any]]:
-    """Moments the machine itself froze a process or a bus: the bench's sensor frames stop
-    on a channel (HIL or bus server not running), or a daemon misses a burst of ticks.
+def hiccups(run: BenchRun, daemons: dict[str, dict[str, Any]]) -> list[dict[str, Any]]:
+    """Every moment the bench's timing slipped during the scenario, each with its cause.
 
-    The daemons react correctly to such a gap (their inputs really were missing), but the run
-    then no longer compares with the simulation.
+    Slips: a gap in a channel's recorded sensor frames, an HIL publication slot sent late,
+    a burst of ticks a daemon missed, and an input timeout close to one of these. The cause
+    (``cacc_hil.load``) is "machine froze" when nothing was running (a frozen virtual CPU),
+    else "bench overload" or "other load", whoever kept the CPUs busy. ``severe`` ones
+    could have timed an input out (or did): ``platform_stalls`` and ``overloads`` pick them.
     """
     t0 = started_wall(run)
-    stalls: list[dict[str, Any]] = []
     if t0 is None:
-        return stalls
-    injected = _injected_windows(run, "radar")
+        return []
     k = run.time_scale  # wall stamps -> scenario seconds
+    slips = _sensor_gaps(run, t0) + _hil_late(run) + _daemon_bursts(run, daemons, t0)
+    for h in slips:
+        h["cause"], w = load.cause(run.load, t0 + h["t"] * k)
+        h["load"] = None if w is None else {
+            "busy": round(w.busy, 2), "pressure": None if w.pressure is None
+            else round(w.pressure, 2), "bench_cores": round(w.bench, 2)}
+    return sorted(slips + _coincident_timeouts(run, daemons, t0, slips), key=lambda h: h["t"])
+
+
+def platform_stalls(run: BenchRun, daemons: dict[str, dict[str, Any]]
+                    ) -> list[dict[str, Any]]:
+    """Severe slips while the machine ran nothing: the daemons' inputs really went missing,
+    but not through the bench, and the run no longer compares with the simulation."""
+    return [h for h in hiccups(run, daemons) if h["severe"] and h["cause"] == load.FROZE]
+
+
+def _sensor_gaps(run: BenchRun, t0: float) -> list[dict[str, Any]]:
+    injected = _injected_windows(run, "radar")
+    k = run.time_scale
     t1 = t0 + run.scenario.duration * k
     radar = Codec().frame_id("RADAR_TARGET")
-    hiccups: list[float] = []  # scenario times of smaller freezes
+    out = []
     for path in run.logs:
         stamps = np.array([m.timestamp for m in can.LogReader(str(path))
                            if m.arbitration_id == radar and t0 <= m.timestamp <= t1])
         if stamps.size < 2:
             continue
         gaps = np.diff(stamps) / k
-        channel = path.stem
         for j in np.nonzero(gaps >= HICCUP_GAP)[0]:
-            if _within(injected.get(channel, []), float(stamps[j] - t0) / k):
+            t = float(stamps[j] - t0) / k
+            if _within(injected.get(path.stem, []), t):
                 continue  # the gap a fault made on purpose
-            hiccups.append(float(stamps[j] - t0) / k)
-            if gaps[j] >= PLATFORM_STALL:
-                stalls.append({"source": f"sensor frames on {path.stem}",
-                               "t": round(float(stamps[j] - t0) / k, 3),
-                               "ms": round(float(gaps[j]) * 1000, 1)})
+            out.append({"source": f"sensor frames on {path.stem}", "t": round(t, 3),
+                        "ms": round(float(gaps[j]) * 1000, 1),
+                        "severe": bool(gaps[j] >= PLATFORM_STALL)})
+    return out
+
+
+def _hil_late(run: BenchRun) -> list[dict[str, Any]]:
+    out = []
     for line in run.hil_events:
         if line.startswith("event=stall"):
             kv = parse(line)
-            if int(kv["steps"]) >= HICCUP_STEPS:
-                hiccups.append(float(kv["t"]))
-    ts = run.scenario.ts
+            ms = float(kv["ms"])
+            if ms >= HICCUP_LATE:
+                out.append({"source": "HIL publication", "t": float(kv["t"]), "ms": ms,
+                            "severe": ms >= PLATFORM_STALL * 1000})
+    return out
+
+
+def _daemon_bursts(run: BenchRun, daemons: dict[str, dict[str, Any]],
+                   t0: float) -> list[dict[str, Any]]:
+    ts, k = run.scenario.ts, run.time_scale
     stopped = {run.names[f.vehicle - 1] for f in run.scenario.faults if f.kind == "sigstop"}
-    by_input = {w: _injected_windows(run, w) for w in (*_STARVES.values(), "tick loop")}
+    out = []
     for name, d in daemons.items():
-        if name not in stopped and d["longest_stall"] is not None \
-                and d["longest_stall"] * ts >= PLATFORM_STALL:
-            stalls.append({"source": f"caccd {name}", "t": None,
-                           "ms": round(d["longest_stall"] * ts * 1000, 1)})
-        # an input timeout in a fault-free run, right where the machine froze
+        for o in d.get("overruns_at", []):
+            if name in stopped or o["missed"] < HICCUP_TICKS or o["wall"] < t0:
+                continue
+            ms = o["missed"] * ts * 1000
+            out.append({"source": f"caccd {name} missed {o['missed']} ticks",
+                        "t": round((o["wall"] - t0) / k, 3), "ms": round(ms, 1),
+                        "severe": ms >= PLATFORM_STALL * 1000})
+    return out
+
+
+def _coincident_timeouts(run: BenchRun, daemons: dict[str, dict[str, Any]], t0: float,
+                         slips: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Input timeouts in the run that a fault did not cause, next to a slip: the slip's
+    doing, so they share its cause."""
+    k = run.time_scale
+    by_input = {w: _injected_windows(run, w) for w in (*_STARVES.values(), "tick loop")}
+    out = []
+    for name, d in daemons.items():
         for m in d["mode_changes"]:
             if "timeout" not in m["reason"] or m["wall"] is None:
                 continue
@@ -130,10 +177,13 @@ def platform_stalls(run: BenchRun, daemons: dict[str, dict[str, Any]]) -> list[d
             starved = next((w for w in by_input if m["reason"].startswith(w)), "")
             if _within(by_input.get(starved, {}).get(name, []), t):
                 continue
-            if any(abs(t - h) <= COINCIDENT for h in hiccups):
-                stalls.append({"source": f"caccd {name}: {m['reason']} during a hiccup",
-                               "t": round(t, 3), "ms": None})
-    return stalls
+            near = [h for h in slips if abs(t - h["t"]) <= COINCIDENT]
+            if near:
+                h = min(near, key=lambda h: abs(t - h["t"]))
+                out.append({"source": f"caccd {name}: {m['reason']} during a slip",
+                            "t": round(t, 3), "ms": None, "severe": True,
+                            "cause": h["cause"], "load": h["load"]})
+    return out
 
 
 FAULT_AFTERMATH = 0.3  # s after a fault's end (plus its delay) that its gaps may last
@@ -218,11 +268,33 @@ def build_report(run: BenchRun) -> dict[str, Any]:
                       for p in run.procs if p.notify is not None},
         "plots": [png.name],
     }
-    report["platform_stalls"] = platform_stalls(run, daemons)
+    slips = hiccups(run, daemons)
+    report["load"] = load_summary(run)
+    report["hiccups"] = slips
+    # a frozen machine cannot be compared with the simulation: such a run is discarded;
+    # a bench that starved its own daemons (or was starved) has failed
+    report["platform_stalls"] = [h for h in slips if h["severe"] and h["cause"] == load.FROZE]
+    report["overloads"] = [h for h in slips if h["severe"] and h["cause"] != load.FROZE]
     report["valid"] = not report["platform_stalls"]
     (run.out / "report.json").write_text(json.dumps(report, indent=2) + "\n")
     (run.out / "report.md").write_text(markdown(report) + "\n")
     return report
+
+
+def load_summary(run: BenchRun) -> dict[str, Any]:
+    """CPU per process and of the whole bench over the scenario, and the machine's load."""
+    t0 = started_wall(run)
+    if t0 is None or not run.load:
+        return {}
+    t1 = t0 + run.scenario.duration * run.time_scale
+    cpu = load.cpu_seconds(run.load, t0, t1)
+    w = load.window(run.load, t0, t1)
+    seconds = w.seconds if w is not None else run.scenario.duration * run.time_scale
+    return {"seconds": round(seconds, 2), "cpu_seconds": cpu,
+            "bench_cores": round(sum(cpu.values()) / seconds, 3),
+            "machine_busy": None if w is None else round(w.busy, 3),
+            "pressure": None if w is None or w.pressure is None else round(w.pressure, 3),
+            "steal": None if w is None else round(w.steal, 4)}
 
 
 def summary_text(r: dict[str, Any]) -> str:
@@ -250,19 +322,34 @@ def summary_text(r: dict[str, Any]) -> str:
         lines.append("||a_i||/||a_i-1||: " + ", ".join(f"{x['id']}: {x['ratio']:.3f}"
                                                        for x in ratios))
     hd = r["hil"]["deadline"]
-    lines.append(f"HIL plant steps: lateness p50 {hd['lateness_p50']:.3f} ms, "
+    lines.append(f"HIL publication slots: lateness p50 {hd['lateness_p50']:.3f} ms, "
                  f"p99 {hd['lateness_p99']:.3f} ms, max {hd['lateness_max']:.2f} ms, "
-                 f"overruns {hd['overruns']}, longest stall {hd['longest_stall_steps']} steps")
+                 f"late > 1 ms {hd['late_slots']} of {hd['slots']}, "
+                 f"skipped {hd['skipped_slots']}")
+    ld = r.get("load") or {}
+    if ld:
+        lines.append(f"bench CPU during the scenario: {ld['bench_cores']:.2f} cores ("
+                     + ", ".join(f"{n} {c:.1f} s" for n, c in ld["cpu_seconds"].items())
+                     + f"); machine busy {ld['machine_busy']:.0%}")
     for st in r["platform_stalls"]:
-        when = f" at t = {st['t']:.2f} s" if st["t"] is not None else ""
-        length = f" for {st['ms']:.0f} ms" if st["ms"] is not None else ""
-        lines.append(f"PLATFORM STALL: {st['source']}{length}{when}; the daemons saw a real "
-                     "input loss, the run does not compare with the simulation")
+        lines.append(f"PLATFORM STALL (the machine froze): {_slip(st)}; the daemons saw a "
+                     "real input loss, the run does not compare with the simulation")
+    for st in r.get("overloads", []):
+        lines.append(f"{st['cause'].upper()}: {_slip(st)}; a bench failure, not a "
+                     "platform stall")
     missing = sum(f["_missing"] for f in r["frames"].values())
     lines.append(f"frames missing from the recordings: {missing}; DBW events: "
                  f"{len(r['hil']['dbw_events'])}; processes all exited: "
                  f"{'yes' if r['all_processes_exited'] else 'NO'}")
     return "\n".join(lines)
+
+
+def _slip(h: dict[str, Any]) -> str:
+    length = f" for {h['ms']:.0f} ms" if h["ms"] is not None else ""
+    ld = h.get("load")
+    how = (f" (CPUs {ld['busy']:.0%} busy, bench {ld['bench_cores']:.2f} cores)"
+           if ld else "")
+    return f"{h['source']}{length} at t = {h['t']:.2f} s{how}"
 
 
 def _ms(x: float | None) -> str:
@@ -299,8 +386,9 @@ def markdown(r: dict[str, Any]) -> str:
         out.append(f"| caccd {n} | {_ms(d['late_p50_ms'])} | {_ms(d['late_p99_ms'])} | "
                    f"{_ms(d['late_max_ms'])} | {_ms(d['compute_p99_ms'])} | {d['overruns']} |")
     hd = r["hil"]["deadline"]
-    out.append(f"| HIL (1 ms step) | {hd['lateness_p50']:.3f}ms | {hd['lateness_p99']:.3f}ms | "
-               f"{hd['lateness_max']:.3f}ms | {hd['compute_p99']:.3f}ms | {hd['overruns']} |")
+    out.append(f"| HIL (publication slots) | {hd['lateness_p50']:.3f}ms | "
+               f"{hd['lateness_p99']:.3f}ms | {hd['lateness_max']:.3f}ms | "
+               f"{hd['compute_p99']:.3f}ms | {hd['skipped_slots']} |")
     out += ["", "## sd_notify (as systemd would see it)", "",
             "| daemon | READY | watchdog pings | largest gap | WatchdogSec | STOPPING |",
             "| --- | --- | --- | --- | --- | --- |"]
@@ -313,10 +401,20 @@ def markdown(r: dict[str, Any]) -> str:
     for n, f in r["frames"].items():
         detail = ", ".join(f"{k} {v}" for k, v in f.items() if not k.startswith("_"))
         out.append(f"| {n} | {f['_recorded']} ({detail}) | {f['_missing']} |")
-    out += ["", "## Platform stalls", ""]
-    out += [f"- {st['source']}" + (f": {st['ms']:.0f} ms" if st["ms"] is not None else "")
-            + (f" at t = {st['t']:.2f} s" if st["t"] is not None else "")
-            for st in r["platform_stalls"]] or ["None."]
+    out += ["", "## Timing slips and their causes", ""]
+    out += [f"- {'**' if h['severe'] else ''}{h['cause']}{'**' if h['severe'] else ''}: "
+            f"{_slip(h)}" for h in r.get("hiccups", [])] or ["None."]
+    ld = r.get("load") or {}
+    if ld:
+        out += ["", "## CPU during the scenario", "", "| process | CPU s | share of a core |",
+                "| --- | --- | --- |"]
+        out += [f"| {n} | {c:.2f} | {c / ld['seconds']:.1%} |"
+                for n, c in ld["cpu_seconds"].items()]
+        out += [f"| **bench** | {sum(ld['cpu_seconds'].values()):.2f} | "
+                f"{ld['bench_cores']:.1%} |", "",
+                f"Machine: CPUs {ld['machine_busy']:.0%} busy"
+                + (f", CPU pressure {ld['pressure']:.0%}" if ld["pressure"] is not None
+                   else "") + "."]
     out += ["", "## Mode changes", ""]
     for n, d in r["daemons"].items():
         for m in d["mode_changes"]:

@@ -1,0 +1,158 @@
+"""What the machine was doing during a bench run: CPU per process, CPU pressure, steal.
+
+A sampler thread reads ``/proc/stat`` (busy and stolen CPU time of the machine),
+``/proc/pressure/cpu`` (how long some task waited for a CPU: the run queue, where the kernel
+has PSI) and ``/proc/PID/stat`` of every bench process, every ``PERIOD``. The report uses
+it to name why a daemon's input went missing: the bench itself keeping the CPUs busy (a
+bench failure), another program doing so, or the machine not running anything at all (a
+frozen virtual CPU: the only case the bench cannot cause).
+"""
+
+from __future__ import annotations
+
+import os
+import threading
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+PERIOD = 0.05  # s between samples
+TICK = os.sysconf("SC_CLK_TCK")
+CPUS = os.cpu_count() or 1
+PSI = Path("/proc/pressure/cpu")
+
+# A frozen virtual CPU runs nothing: the window around the slip shows little CPU time. At
+# least a whole core's worth of work on two CPUs (half of them busy), or tasks queueing for a
+# CPU, means something was running instead of the late process: an overload.
+OVERLOAD_BUSY = 0.5  # fraction of all CPUs busy
+OVERLOAD_PRESSURE = 0.2  # fraction of the time some runnable task waited for a CPU
+BENCH_SHARE = 0.5  # of the busy CPU time: above it, the bench starved itself
+
+
+@dataclass(frozen=True)
+class Sample:
+    wall: float  # time.time()
+    idle: float  # s of CPU time (all CPUs) idle since boot
+    steal: float  # s stolen by the hypervisor
+    waiting: float | None  # s some task waited for a CPU (PSI "some"), None without PSI
+    procs: dict[str, float]  # name -> CPU s used by that process since it started
+
+
+def _machine() -> tuple[float, float]:
+    """(idle, stolen) CPU s since boot, all CPUs. Busy time is what is not idle: the busy
+    counters of /proc/stat are sampled at the timer tick and miss a bench's short wake-ups,
+    while a tickless kernel accounts idle time exactly."""
+    with open("/proc/stat", encoding="ascii") as f:
+        v = [int(x) for x in f.readline().split()[1:]]
+    # user nice system idle iowait irq softirq steal guest guest_nice
+    return (v[3] + v[4]) / TICK, (v[7] if len(v) > 7 else 0) / TICK
+
+
+def _waiting() -> float | None:
+    try:
+        line = PSI.read_text(encoding="ascii").split("\n", 1)[0]
+    except OSError:
+        return None
+    return int(line.rsplit("total=", 1)[1]) / 1e6
+
+
+def process_cpu(pid: int) -> float | None:
+    """utime + stime of a process in s; None once it is gone."""
+    try:
+        with open(f"/proc/{pid}/stat", encoding="ascii") as f:
+            fields = f.read().rsplit(")", 1)[1].split()
+    except OSError:
+        return None
+    return (int(fields[11]) + int(fields[12])) / TICK
+
+
+@dataclass
+class LoadMonitor:
+    period: float = PERIOD
+    samples: list[Sample] = field(default_factory=list)
+    pids: dict[str, int] = field(default_factory=dict)
+    _done: threading.Event = field(default_factory=threading.Event)
+    _thread: threading.Thread | None = None
+
+    def watch(self, name: str, pid: int) -> None:
+        self.pids[name] = pid
+
+    def start(self) -> LoadMonitor:
+        self._thread = threading.Thread(target=self._run, daemon=True, name="load-monitor")
+        self._thread.start()
+        return self
+
+    def _run(self) -> None:
+        last: dict[str, float] = {}
+        while not self._done.is_set():
+            idle, steal = _machine()
+            for name, pid in list(self.pids.items()):
+                cpu = process_cpu(pid)
+                if cpu is not None:
+                    last[name] = cpu
+            self.samples.append(Sample(time.time(), idle, steal, _waiting(), dict(last)))
+            self._done.wait(self.period)
+
+    def stop(self) -> list[Sample]:
+        self._done.set()
+        if self._thread is not None:
+            self._thread.join(1.0)
+        return self.samples
+
+
+@dataclass(frozen=True)
+class Window:
+    """The machine between two samples, as fractions of the elapsed time."""
+
+    seconds: float
+    busy: float  # of all CPUs
+    steal: float  # of all CPUs
+    pressure: float | None
+    bench: float  # CPU the bench's processes used, in cores
+
+    @property
+    def overloaded(self) -> bool:
+        return self.busy >= OVERLOAD_BUSY or (self.pressure or 0.0) >= OVERLOAD_PRESSURE
+
+
+def window(samples: list[Sample], t0: float, t1: float) -> Window | None:
+    """The load between the samples around wall times t0 .. t1; None without two."""
+    inside = [s for s in samples if t0 <= s.wall <= t1]
+    before = [s for s in samples if s.wall < t0][-1:]
+    after = [s for s in samples if s.wall > t1][:1]
+    span = before + inside + after
+    if len(span) < 2:
+        return None
+    a, b = span[0], span[-1]
+    dt = b.wall - a.wall
+    if dt <= 0:
+        return None
+    bench = sum(b.procs.get(n, 0.0) - a.procs.get(n, b.procs.get(n, 0.0)) for n in b.procs)
+    pressure = (b.waiting - a.waiting) / dt if a.waiting is not None and \
+        b.waiting is not None else None
+    busy = 1.0 - (b.idle - a.idle) / dt / CPUS
+    return Window(dt, min(max(busy, 0.0), 1.0), (b.steal - a.steal) / dt / CPUS, pressure,
+                  bench / dt)
+
+
+FROZE = "machine froze"  # nothing ran: the only cause the bench cannot make
+BENCH = "bench overload"  # the bench's own processes kept the CPUs busy
+OTHER = "other load"  # something else did
+
+
+def cause(samples: list[Sample], t_wall: float, before: float = 0.2,
+          after: float = 0.1) -> tuple[str, Window | None]:
+    """Why the bench missed a deadline around wall time ``t_wall``."""
+    w = window(samples, t_wall - before, t_wall + after)
+    if w is None or not w.overloaded:
+        return FROZE, w
+    return (BENCH if w.bench >= BENCH_SHARE * w.busy * CPUS else OTHER), w
+
+
+def cpu_seconds(samples: list[Sample], t0: float, t1: float) -> dict[str, float]:
+    """CPU s each process used between wall times t0 and t1 (the nearest samples)."""
+    if not samples:
+        return {}
+    a = min(samples, key=lambda s: abs(s.wall - t0))
+    b = min(samples, key=lambda s: abs(s.wall - t1))
+    return {n: round(b.procs[n] - a.procs.get(n, 0.0), 3) for n in b.procs}
