@@ -14,18 +14,20 @@ def vehicle_configs() -> list[Path]:
 
 
 @pytest.fixture
-def bus_server():
-    """A python-can-remote server on 127.0.0.1 for one channel; yields its URL."""
+def relay(tmp_path):
+    """The bench's relay on 127.0.0.1 with channels "test" and "other", recording into
+    tmp_path/rec; yields (process, address). Stopped with SIGTERM (it flushes then)."""
     import subprocess
     import sys
 
-    proc = subprocess.Popen([sys.executable, "-m", "cacc_hil.busserver", "--channel",
-                             "test"], stdout=subprocess.PIPE, text=True)
+    proc = subprocess.Popen([sys.executable, "-m", "cacc_hil.relay", "--channel", "test",
+                             "--channel", "other", "--record", str(tmp_path / "rec")],
+                            stdout=subprocess.PIPE, text=True)
     try:
         assert proc.stdout is not None
-        url = proc.stdout.readline().strip()
-        assert url.startswith("ws://127.0.0.1:"), url
-        yield url
+        address = proc.stdout.readline().strip()
+        assert address.startswith("127.0.0.1:"), address
+        yield proc, address
     finally:
         proc.terminate()
         try:
@@ -33,3 +35,9 @@ def bus_server():
         except subprocess.TimeoutExpired:
             proc.kill()
             proc.wait()
+
+
+@pytest.fixture
+def bus_server(relay):
+    """One cross-process channel, as ``caccd --interface cacc-relay --channel`` takes it."""
+    return f"{relay[1]}/test"

@@ -37,11 +37,11 @@ def test_notify_watchdog_and_clean_sigterm(tmp_path, bus_server):
     env.pop("WATCHDOG_PID", None)
     proc = subprocess.Popen(
         [sys.executable, "-m", "caccd.app", "--config", str(CONFIG / "vehicle1.yaml"),
-         "--interface", "remote", "--channel", bus_server],
+         "--interface", "cacc-relay", "--channel", bus_server],
         env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    sender = can.Bus(interface="remote", channel=bus_server,
+    sender = can.Bus(interface="cacc-relay", channel=bus_server,
                      can_filters=[{"can_id": 0x7FF, "can_mask": 0x7FF}])  # sends only
-    tap = can.Bus(interface="remote", channel=bus_server)
+    tap = can.Bus(interface="cacc-relay", channel=bus_server)
     notes: list[tuple[float, str]] = []
     frames: list = []
     stop = threading.Event()
