@@ -75,3 +75,33 @@ def test_can_bringup_sets_bitrate_and_bus_off_restart():
     net.read(ROOT / "systemd" / "80-can.network")
     assert net["Match"]["Name"] == "can0"
     assert net["CAN"]["BitRate"] == "500K" and net["CAN"]["RestartSec"] == "100ms"
+
+
+def _service(text: str) -> dict[str, list[str]]:
+    out: dict[str, list[str]] = {}
+    for line in text.splitlines():
+        if "=" in line and not line.startswith("#"):
+            k, v = line.split("=", 1)
+            out.setdefault(k.strip(), []).append(v.strip())
+    return out
+
+
+def test_the_vehicle_unit_allows_no_ip_at_all():
+    svc = _service((ROOT / "systemd" / "caccd@.service").read_text())
+    families = " ".join(svc["RestrictAddressFamilies"]).split()
+    assert sorted(families) == ["AF_CAN", "AF_NETLINK", "AF_UNIX"]
+    assert svc["IPAddressDeny"] == ["any"] and "IPAddressAllow" not in svc
+
+
+BENCH_DROPIN = ROOT / "systemd" / "bench" / "caccd@.service.d" / "bench-relay.conf"
+
+
+def test_the_bench_dropin_adds_tcp_to_localhost_only():
+    svc = _service(BENCH_DROPIN.read_text())
+    assert svc["RestrictAddressFamilies"] == ["AF_INET"]
+    assert svc["IPAddressAllow"] == ["localhost"] and "IPAddressDeny" not in svc
+
+
+def test_daemon_unit_verifies_with_the_bench_dropin(tmp_path):
+    out = verify(ROOT / "systemd" / "caccd@.service", tmp_path, (BENCH_DROPIN,))
+    assert out.returncode == 0 and not out.stderr.strip(), out.stderr
