@@ -2,7 +2,8 @@
 
     python bench/footprint.py [--seconds 60] [--json FILE]
 
-A bus server (python-can-remote on 127.0.0.1), one ``caccd`` with vehicle 2's config (the
+The bench's relay on 127.0.0.1 (``--bus remote``: a python-can-remote server, the earlier
+bus), one ``caccd`` with vehicle 2's config (the
 longest delays), and this process sending its radar, wheel-speed, IMU, V2V and HMI frames
 every 10 ms; the daemon engages after 1 s. CPU share and VmRSS are read from /proc once a
 second; input latency (radar frame arrival -> the tick that uses it) and setpoint latency
@@ -26,6 +27,7 @@ import numpy as np
 
 from cacc.config import load_config
 from cacc.contract import Codec
+from cacc_hil.buses import bring_up
 from cacc_hil.script import SensorScript
 from caccd.logs import parse
 
@@ -49,18 +51,18 @@ def proc_rss_kib(pid: int) -> int:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--seconds", type=float, default=60.0)
+    ap.add_argument("--bus", choices=("relay", "remote"), default="relay",
+                    help="the bench's relay, or python-can-remote (the earlier bus)")
     ap.add_argument("--json")
     args = ap.parse_args()
     cfg = load_config(CONFIG)
-    server = subprocess.Popen([sys.executable, "-m", "cacc_hil.busserver", "--channel", "fp"],
-                              stdout=subprocess.PIPE, text=True)
-    assert server.stdout is not None
-    url = server.stdout.readline().strip()
+    chans = bring_up(1, args.bus)
+    url = chans.channels[0]
     logf = open(Path("/tmp") / f"footprint-{os.getpid()}.log", "w+")  # noqa: SIM115
     daemon = subprocess.Popen([sys.executable, "-m", "caccd.app", "--config", str(CONFIG),
-                               "--interface", "remote", "--channel", url],
+                               "--interface", chans.interface, "--channel", url],
                               stdout=logf, stderr=subprocess.STDOUT, text=True)
-    sender = can.Bus(interface="remote", channel=url,
+    sender = can.Bus(interface=chans.interface, channel=url,
                      can_filters=[{"can_id": 0x7FF, "can_mask": 0x7FF}])
     script = SensorScript(cfg, Codec(), spacing=21.0)
     cpu, rss = [], []
@@ -88,8 +90,7 @@ def main() -> None:
         if daemon.poll() is None:
             daemon.kill()
         sender.shutdown()
-        server.terminate()
-        server.wait(5)
+        chans.close()
     logf.seek(0)
     summary = [ln for ln in logf.read().splitlines() if "event=summary" in ln][-1]
     kv = parse(summary)
@@ -111,12 +112,12 @@ def main() -> None:
         "mode": kv["mode"],
     }
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores; caccd at 100 Hz, "
-          f"{CONFIG.name}, remote bus")
+          f"{CONFIG.name}, {args.bus} bus")
     for k, v in rows.items():
         print(f"{k:<32} {v:>12.3f}" if isinstance(v, float) else f"{k:<32} {v!s:>12}")
     if args.json:
-        Path(args.json).write_text(json.dumps({"machine": platform.platform(), **rows},
-                                              indent=2))
+        Path(args.json).write_text(json.dumps({"machine": platform.platform(),
+                                               "bus": args.bus, **rows}, indent=2))
 
 
 if __name__ == "__main__":

@@ -111,7 +111,7 @@ def test_everything_carried_is_recorded_as_candump(relay, tmp_path):
 
 def test_unknown_channel_and_unreachable_relay_are_one_clear_line(relay):
     _, address = relay
-    with pytest.raises(can.CanInitializationError, match="refused nope.*have test, other"):
+    with pytest.raises(can.CanInitializationError, match=r"refused nope.*have test, other"):
         bus(address, "nope")
     with pytest.raises(can.CanInitializationError, match="cannot reach the bench relay"):
         can.Bus(interface="cacc-relay", channel="127.0.0.1:1/test")

@@ -105,6 +105,12 @@ class Service:
     def drain(self) -> None:
         drain(self.bus, self.on_message)
 
+    def on_burst(self, msg: can.Message) -> None:
+        """Notifier listener: this frame, then the rest of its burst in the same loop
+        iteration (the Notifier reads one frame per iteration; a sensor cycle is five)."""
+        self.on_message(msg)
+        self.drain()
+
     # -- the tick ----------------------------------------------------------------------------
 
     def sample(self, missed: int) -> Sample:
@@ -237,7 +243,7 @@ class Service:
             # outside the main thread (in-process tests) the caller drives stop()
             with contextlib.suppress(ValueError, RuntimeError):
                 loop.add_signal_handler(sig, self.stop, signal.Signals(sig).name)
-        notifier = can.Notifier(self.bus, [self.on_message], loop=loop)
+        notifier = can.Notifier(self.bus, [self.on_burst], loop=loop)
         self.timer = TimerFd()
         period = self.cfg.ts * self.time_scale  # wall seconds
         self.timer.arm(next_boundary(period) + period, period)

@@ -317,12 +317,16 @@ class Hil:
         return DriverHmi(engage_t - 1e-9 <= t < engage_t + ENGAGE_PRESS - 1e-9, False,
                          self._driver_brake(t), 0.0)
 
-    def publish_sensors(self, n: int, t: float) -> None:
-        """Slot n's sensor and HMI frames: the state at scenario time ``t``, the slot's."""
+    def publish_sensors(self, n: int, t: float, now: float) -> None:
+        """Slot n's frames: the V2V frames due, then the sensor and HMI frames with the state
+        at scenario time ``t``, the slot's; channel by channel, so that each daemon gets its
+        slot as one burst (one wake-up, not one per frame)."""
         st = self.plant.state
         every = self.grid.every
         for i in range(1, self.n):
             j = i - 1
+            for v in self.followers[j].radio.due(now):
+                self._send(j, "V2V_IN", v, t)
             if n % every["RADAR_TARGET"] == 0:
                 spacing = st[i - 1, 0] - st[i, 0] - self.lengths[i - 1]
                 self._send(j, "RADAR_TARGET", RadarTarget(
@@ -357,7 +361,7 @@ class Hil:
             self.rec["u"][k - 1, 1:] = [f.command for f in self.followers]
             self.rec["u"][k - 1, 0] = self.sc.leader.commands[k - 1]
 
-    def publish_slot(self, n: int) -> None:
+    def publish_slot(self, n: int, now: float) -> None:
         """Slot n (and the ticks of any slots skipped before it): plant, records, frames."""
         g = self.grid
         first = n if self.next_slot is None else self.next_slot
@@ -374,7 +378,7 @@ class Hil:
         t = self.scenario_time(self.slot_time(n))
         if self.running and t >= 0:
             self.plant.advance_to(t)
-        self.publish_sensors(n, t)
+        self.publish_sensors(n, t, now)
         self.next_slot = n + 1
 
     def _progress(self, k: int) -> None:
@@ -434,13 +438,12 @@ class Hil:
         woke = self.clock()
         self.wakes += 1
         self.drain()
-        self._deliver(woke)
         slot = math.floor((woke + self.lead) / self.grid.slot + 1e-9)
         if self.next_slot is None or slot >= self.next_slot:
             skipped = 0 if self.next_slot is None else slot - self.next_slot
             lateness = woke - (self.slot_time(slot) - self.lead)
-            self.publish_slot(slot)
-            self._deliver(woke)  # the leader's V2V of this slot, with D_c = 0
+            self.publish_slot(slot, woke)
+            self._deliver(woke)  # the rest: faults' frames, deadlines, D_c = 0 frames
             if not self.running:
                 self._check_start(slot, woke)
             self.stats.record(lateness, self.clock() - woke, skipped)
@@ -449,6 +452,8 @@ class Hil:
                 say("stall", t=f"{self.scenario_time(woke):.3f}", ms=f"{lateness * 1000:.1f}",
                     slots=skipped, gc_ms=f"{self._gc_ms:.1f}")
             self._gc_ms = 0.0
+        else:
+            self._deliver(woke)
         self._arm(self.next_wake())
 
     def _check_start(self, slot: int, now: float) -> None:

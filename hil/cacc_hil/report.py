@@ -3,6 +3,7 @@ frames per channel and mode changes, as report.json, report.md and PNGs."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from collections import Counter
 from pathlib import Path
@@ -277,6 +278,8 @@ def build_report(run: BenchRun) -> dict[str, Any]:
     report["overloads"] = [h for h in slips if h["severe"] and h["cause"] != load.FROZE]
     report["valid"] = not report["platform_stalls"]
     (run.out / "report.json").write_text(json.dumps(report, indent=2) + "\n")
+    (run.out / "load.json").write_text(json.dumps([dataclasses.asdict(x) for x in run.load])
+                                       + "\n")
     (run.out / "report.md").write_text(markdown(report) + "\n")
     return report
 
