@@ -2,9 +2,9 @@
 
 The thresholds are cacc_hil.acceptance's, which the real-SocketCAN stage applies too.
 
-This machine's virtual CPUs sometimes freeze for 50-100 ms (about once in two minutes of
-bench time, below anything the guest's scheduler controls). The report detects such a
-platform stall; a run that had one is discarded and run again, and the test says so.
+A virtual machine's CPUs can freeze for 50-100 ms, below anything the guest's scheduler
+controls. The report tells such a platform stall apart from an overload; only a run in which
+the machine froze is discarded and run again, and the test says so.
 """
 
 from __future__ import annotations
@@ -22,8 +22,9 @@ import yaml
 from cacc.contract import default_dbc_path
 from cacc.scenario import scenario_dir
 from cacc_hil import acceptance
-from cacc_hil.bench import run_bench
-from cacc_hil.report import build_report, load_bench
+from cacc_hil.report import load_bench
+
+from .benchruns import clean_run
 
 pytestmark = [pytest.mark.processes, pytest.mark.slow]
 
@@ -35,24 +36,6 @@ def gone(pid: int) -> bool:
     except ProcessLookupError:
         return True
     return False
-
-
-ATTEMPTS = 4
-
-
-def clean_run(name: str, make_dir, actions=None):  # type: ignore[no-untyped-def]
-    """The first run of ``name`` without a platform stall; fails after ATTEMPTS."""
-    stalls = []
-    for attempt in range(ATTEMPTS):
-        run = run_bench(name, make_dir(f"{attempt}"), progress=None,
-                        actions=dict(actions or {}))
-        report = build_report(run)
-        if report["valid"]:
-            if stalls:
-                print(f"{name}: discarded {len(stalls)} run(s) with platform stalls: {stalls}")
-            return run, report
-        stalls.append(report["platform_stalls"])
-    pytest.fail(f"{name}: every one of {ATTEMPTS} runs had a platform stall: {stalls}")
 
 
 @pytest.fixture(scope="module")
@@ -68,7 +51,7 @@ def experiment2(tmp_path_factory):
 
 def test_paper5_passes_the_acceptance_checks(paper5):
     run, report = paper5
-    assert acceptance.paper5(run, report) == []
+    assert acceptance.paper5(run, report) + acceptance.overloads(report) == []
 
 
 def test_paper5_daemons_spoke_sd_notify_as_systemd_expects(paper5):

@@ -105,7 +105,8 @@ class ExactPlatoon:
     the plant from t + D_i (the input delay). Between two such instants (dy1)-(dy3) is linear
     with a constant input, so with e = exp(-h / tau) and d = a - u, after h seconds
 
-        a' = u + d e,   v' = v + u h + d tau (1 - e),   x' = x + v h + u h^2 / 2 + d tau (h - tau (1 - e)),
+        a' = u + d e,   v' = v + u h + d tau (1 - e),
+        x' = x + v h + u h^2 / 2 + d tau (h - tau (1 - e)),
 
     vectorised over the vehicles: no fixed step, and exact at any instant. A vehicle does not
     roll backwards (as ``Platoon``): at rest, a braking command holds it with no acceleration,
@@ -163,7 +164,7 @@ class ExactPlatoon:
                                                self.tau[reverse], h)
         self.state = nxt
 
-    def _dips_below_zero(self, st: Array, h: float) -> Array:
+    def _dips_below_zero(self, st: Array, h: float) -> NDArray[np.bool_]:
         """Whether v reaches a minimum below zero inside (0, h): where a braking vehicle's
         acceleration turns positive (a < 0 < u) before the interval ends."""
         a, u, tau = st[:, 2], self.u, self.tau

@@ -4,8 +4,10 @@ The native bench tests and the real-SocketCAN stage (in a VM, or on a machine wi
 apply the same checks, so "passes on vcan" means the same as "passes on the bench".
 Each check returns the problems found; an empty list is a pass.
 
-Measured on 2 cores: paper-5 agrees with the offline simulation within 2.4 cm of spacing and
-0.033 m/s of speed, experiment-2 within 2 mm and 3 mm/s. The bounds allow twice that.
+Measured on 2 cores with the event-driven HIL: paper-5 agrees with the offline simulation
+within 3 mm of spacing, 2 mm/s of speed and 0.014 m/s^2 of acceleration (one beside a busy
+process too), and its summary metrics to 0.001; the bounds allow three times that or more.
+(The fixed-step HIL agreed to 2.4 cm, 0.036 m/s and 0.25 m/s^2.)
 """
 
 from __future__ import annotations
@@ -17,8 +19,10 @@ import numpy as np
 from .bench import BenchRun
 from .report import load_bench
 
-SPACING_BOUND = 0.05  # m, bench against the offline simulation
-SPEED_BOUND = 0.07  # m/s
+SPACING_BOUND = 0.01  # m, bench against the offline simulation
+SPEED_BOUND = 0.01  # m/s
+ACCEL_BOUND = 0.05  # m/s^2
+METRIC_BOUND = 0.005  # on ||e_i||_2 and ||a_i|| / ||a_i-1||
 PAPER5_SPEED = 9.0  # m/s, the leader's speed in paper-5
 FINAL_SPEED_TOL = 0.02  # m/s
 FINAL_SPACING_TOL = 0.05  # m
@@ -55,12 +59,28 @@ def frames(report: dict[str, Any]) -> list[str]:
 
 
 def agreement(report: dict[str, Any]) -> list[str]:
-    return [f"vehicle {a['id']}: bench differs from the simulation by "
-            f"{a['spacing_max_abs_m']:.3f} m / {a['speed_max_abs_mps']:.3f} m/s "
-            f"(bounds {SPACING_BOUND} m / {SPEED_BOUND} m/s)"
-            for a in report["agreement"]
-            if not (a["spacing_max_abs_m"] < SPACING_BOUND
-                    and a["speed_max_abs_mps"] < SPEED_BOUND)]
+    """The trajectories and the summary metrics, bench against the offline simulation."""
+    out = [f"vehicle {a['id']}: bench differs from the simulation by "
+           f"{a['spacing_max_abs_m']:.4f} m / {a['speed_max_abs_mps']:.4f} m/s / "
+           f"{a['accel_max_abs_mps2']:.4f} m/s^2 (bounds {SPACING_BOUND} m / {SPEED_BOUND} "
+           f"m/s / {ACCEL_BOUND} m/s^2)"
+           for a in report["agreement"]
+           if not (a["spacing_max_abs_m"] < SPACING_BOUND
+                   and a["speed_max_abs_mps"] < SPEED_BOUND
+                   and a["accel_max_abs_mps2"] < ACCEL_BOUND)]
+    bench, sim = report["metrics"], report["simulation_metrics"]
+    pairs = [(f"||e_{b['id']}||_2", b["speed_error_l2"], s["speed_error_l2"])
+             for b, s in zip(bench["vehicles"][1:], sim["vehicles"][1:], strict=True)]
+    pairs += [(f"||a_{b['id']}||/||a_{b['id'] - 1}||", b["ratio"], s["ratio"])
+              for b, s in zip(bench["accel_ratios"], sim["accel_ratios"], strict=True)]
+    return out + [f"{name}: bench {b:.4f}, simulation {s:.4f} (bound {METRIC_BOUND})"
+                  for name, b, s in pairs if abs(b - s) >= METRIC_BOUND]
+
+
+def overloads(report: dict[str, Any]) -> list[str]:
+    """A bench that starved its own daemons, or was starved, has failed: not a stall."""
+    return [f"{h['cause']}: {h['source']} at t = {h['t']:.2f} s"
+            for h in report.get("overloads", [])]
 
 
 def engaged_in_cacc(report: dict[str, Any]) -> list[str]:
@@ -105,4 +125,4 @@ SCENARIO_CHECKS = {"paper-5": paper5, "experiment-2": experiment2}
 def check(run: BenchRun, report: dict[str, Any]) -> list[str]:
     """Every problem of a reference-scenario run: its own checks, processes and frames."""
     own = SCENARIO_CHECKS[run.scenario.name](run, report)
-    return own + processes(run, report) + frames(report)
+    return own + processes(run, report) + frames(report) + overloads(report)

@@ -31,6 +31,10 @@ from .recorder import Recorder
 STOP_GRACE = 3.0  # s a process may take to exit after SIGTERM
 MARGIN = 30.0  # s of wall time beyond start timeout + duration before giving up
 WATCHDOG_USEC = 1_000_000  # as systemd/caccd@.service's WatchdogSec=1s
+POLL = 0.05  # s between looks at the HIL's progress and the processes' start-up
+# one BLAS thread per process: numpy's worker threads spin while they wait, and a spinning
+# thread beside a SCHED_FIFO one starves it (the gains are small matrices anyway)
+SINGLE_THREADED = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
 
 
 class NotifyListener:
@@ -60,6 +64,9 @@ class NotifyListener:
         self._done.set()
         self._thread.join(1.0)
         self.sock.close()
+
+    def ready(self) -> bool:
+        return any("READY=1" in m.split("\n") for _, m in self.messages)
 
     def summary(self, time_scale: float = 1.0) -> dict[str, object]:
         """READY, the largest gap between watchdog pings (wall s) and STOPPING."""
@@ -103,6 +110,7 @@ class BenchRun:
     process_faults: list[dict[str, object]] = field(default_factory=list)  # as applied
     relay_dropped: dict[str, int] = field(default_factory=dict)  # frames a slow reader lost
     load: list[Sample] = field(default_factory=list)  # the machine, every LoadMonitor.period
+    fifo: int | None = None  # the SCHED_FIFO priority the bench's processes ran at
 
     def daemon(self, vehicle: int) -> Proc:
         return self.procs[vehicle - 1]
@@ -155,16 +163,34 @@ def _closed(p: Proc) -> None:
 Action = Callable[["BenchRun"], None]
 
 
+BENCH_FIFO = 20  # SCHED_FIFO priority of the bench's processes, where it may raise them
+
+
+def raise_priority(pid: int, priority: int = BENCH_FIFO) -> bool:
+    """Run ``pid``'s main thread under SCHED_FIFO: the emulated hardware (HIL, relay) must
+    not wait behind other programs, and a vehicle PC runs its controller so too (the unit's
+    CAP_SYS_NICE, ``realtime.sched_fifo_priority``). Raised from outside once the process
+    runs, so that a start-up's spinning BLAS threads stay ordinary. Needs root or
+    CAP_SYS_NICE; False without."""
+    try:
+        os.sched_setscheduler(pid, os.SCHED_FIFO, os.sched_param(priority))
+    except OSError:
+        return False
+    return True
+
+
 def run_bench(name: str, out: Path, progress: IO[str] | None = sys.stderr,
               bus: str = "auto", actions: dict[float, Action] | None = None,
               time_scale: float = 1.0, record: bool = True,
-              hil_fifo: int | None = None) -> BenchRun:
+              hil_fifo: int | None = None, priority: str = "auto") -> BenchRun:
     """Run scenario ``name``; ``actions`` maps scenario times to callbacks (fault injection
     by tests, e.g. killing a daemon), each called once when the HIL reports that time.
 
     Each channel is recorded to ``logs/vcanN.log``; with ``record=False`` the caller does
     that (candump -L on real SocketCAN) and fills ``run.logs`` before the report.
-    ``hil_fifo`` runs the HIL under SCHED_FIFO at that priority."""
+    ``hil_fifo`` runs the HIL under SCHED_FIFO at that priority. ``priority="auto"`` runs
+    every process of the bench under SCHED_FIFO (BENCH_FIFO) where permitted (``run.fifo``
+    says whether it did), ``"normal"`` leaves them under the default scheduler."""
     sc = load_scenario(name)
     out.mkdir(parents=True, exist_ok=True)
     (out / "logs").mkdir(exist_ok=True)
@@ -172,14 +198,27 @@ def run_bench(name: str, out: Path, progress: IO[str] | None = sys.stderr,
     chans = bring_up(len(sc.followers), bus, out / "logs" if record else None)
     run = BenchRun(sc, out, chans.interface, chans.names, time_scale=time_scale)
     scale = ["--time-scale", f"{time_scale:g}"] if time_scale != 1.0 else []
-    env = dict(os.environ, PYTHONUNBUFFERED="1")
+    env = dict(os.environ, PYTHONUNBUFFERED="1", **SINGLE_THREADED)
     env.pop("WATCHDOG_PID", None)
     # the relay records what it carries; on vcan and the remote servers a client does
     recorder = (Recorder(chans.interface, chans.channels, chans.names, out / "logs")
                 if record and not chans.recorded else None)
     monitor = LoadMonitor().start()
+    raised: list[bool] = []
+    waiting: list[tuple[int, Callable[[], bool]]] = []  # raised once running (start-up done)
+
+    def started(name: str, pid: int, running: Callable[[], bool] = lambda: True) -> None:
+        monitor.watch(name, pid)
+        if priority == "auto":
+            waiting.append((pid, running))
+
+    def raise_running() -> None:
+        for item in [w for w in waiting if w[1]()]:
+            waiting.remove(item)
+            raised.append(raise_priority(item[0]))
+
     for i, p in enumerate(chans.servers):
-        monitor.watch("relay" if chans.interface == "cacc-relay" else f"server {i + 1}", p.pid)
+        started("relay" if chans.interface == "cacc-relay" else f"server {i + 1}", p.pid)
     if recorder is not None:
         monitor.watch("recorder", os.getpid())
     hil: Proc | None = None
@@ -196,7 +235,7 @@ def run_bench(name: str, out: Path, progress: IO[str] | None = sys.stderr,
                  "--interface", chans.interface, "--channel", ch, *scale],
                 stdout=fh, stderr=subprocess.STDOUT, text=True, env=denv)
             run.procs.append(Proc(f"caccd {n}", daemon, log, output=fh, notify=notify))
-            monitor.watch(f"caccd {n}", daemon.pid)
+            started(f"caccd {n}", daemon.pid, notify.ready)
         hil_log = out / "logs" / "hil.out"
         cmd = [sys.executable, "-m", "cacc.cli.main", "hil", "--scenario", sc.source,
                "--interface", chans.interface, "--out", str(out), *scale]
@@ -208,8 +247,9 @@ def run_bench(name: str, out: Path, progress: IO[str] | None = sys.stderr,
                               env=env)
         hil = Proc("hil", hp, hil_log)
         run.procs.append(hil)
-        monitor.watch("hil", hp.pid)
-        _follow_hil(run, hil, sc, progress, dict(actions or {}))
+        started("hil", hp.pid, lambda: bool(run.hil_events))
+        _follow_hil(run, hil, sc, progress, dict(actions or {}), raise_running)
+        run.fifo = BENCH_FIFO if raised and all(raised) and not waiting else None
     finally:
         grace = STOP_GRACE * time_scale  # writing the HIL's results is slow there too
         _stop_all([p for p in run.procs if p is not hil], grace)
@@ -225,8 +265,9 @@ def run_bench(name: str, out: Path, progress: IO[str] | None = sys.stderr,
 
 
 def _follow_hil(run: BenchRun, hil: Proc, sc: Scenario, progress: IO[str] | None,
-                actions: dict[float, Action]) -> None:
-    """Read the HIL's event lines until the scenario is complete; raise if it fails."""
+                actions: dict[float, Action], poll: Callable[[], None]) -> None:
+    """Read the HIL's event lines until the scenario is complete; raise if it fails.
+    ``poll`` runs every POLL seconds meanwhile."""
     assert hil.popen.stdout is not None
     lines: list[str] = []
     done = threading.Event()
@@ -245,7 +286,9 @@ def _follow_hil(run: BenchRun, hil: Proc, sc: Scenario, progress: IO[str] | None
     # a slow machine is slow at starting processes too: the margin scales with the run
     deadline = time.monotonic() + (sc.hil.start_timeout + sc.duration + MARGIN) * run.time_scale
     seen = 0
-    while not done.wait(0.2):
+    while not done.wait(POLL):
+        run.hil_events = lines
+        poll()
         for line in lines[seen:]:
             if line.startswith("event=progress"):
                 t = float(parse(line)["t"])

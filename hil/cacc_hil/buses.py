@@ -86,7 +86,7 @@ def _relay(names: list[str], record: Path | None) -> Channels:
         cmd += ["--channel", n]
     if record is not None:
         cmd += ["--record", str(record)]
-    env = dict(os.environ, PYTHONUNBUFFERED="1")
+    env = dict(os.environ, PYTHONUNBUFFERED="1", OPENBLAS_NUM_THREADS="1")
     p = subprocess.Popen(cmd, stdout=subprocess.PIPE, text=True, env=env)
     assert p.stdout is not None
     address = p.stdout.readline().strip()

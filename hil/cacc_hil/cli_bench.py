@@ -21,6 +21,10 @@ def add_subparser(sub: argparse._SubParsersAction) -> None:
                    help="auto: native vcan channels when present, else the bench's relay "
                         "(one process for every channel, which also records); remote: one "
                         "python-can-remote server per channel (the earlier design)")
+    p.add_argument("--priority", choices=("auto", "normal"), default="auto",
+                   help="auto: run the bench's processes under SCHED_FIFO where permitted "
+                        "(root or CAP_SYS_NICE), as a vehicle PC runs its controller; normal: "
+                        "the default scheduler")
     p.add_argument("--time-scale", type=float, default=1.0, metavar="K",
                    help="run the whole bench K times slower than real time, daemons' clocks "
                         "included (for emulated machines, e.g. the VM test stage)")
@@ -34,7 +38,7 @@ def _do_bench(args: argparse.Namespace) -> int:
     from .report import build_report, summary_text
 
     run = run_bench(args.scenario, Path(args.out), progress=sys.stderr, bus=args.bus,
-                    time_scale=args.time_scale)
+                    time_scale=args.time_scale, priority=args.priority)
     report = build_report(run)
     print(summary_text(report))
     print(f"report: {Path(args.out) / 'report.md'}")

@@ -440,8 +440,9 @@ class Hil:
         self.drain()
         slot = math.floor((woke + self.lead) / self.grid.slot + 1e-9)
         if self.next_slot is None or slot >= self.next_slot:
-            skipped = 0 if self.next_slot is None else slot - self.next_slot
-            lateness = woke - (self.slot_time(slot) - self.lead)
+            first = slot if self.next_slot is None else self.next_slot
+            skipped = slot - first
+            lateness = woke - (self.slot_time(first) - self.lead)  # of the oldest slot due
             self.publish_slot(slot, woke)
             self._deliver(woke)  # the rest: faults' frames, deadlines, D_c = 0 frames
             if not self.running:

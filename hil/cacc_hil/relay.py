@@ -13,7 +13,8 @@ written to ``DIR/<channel>.log`` in candump -L format, stamped when the frame ar
 A slow reader never holds up the others: every client has its own bounded queue (like a
 SocketCAN socket's receive queue), and a frame that does not fit is dropped for that client
 alone and counted. One thread, one epoll loop, and a burst of frames from one sender is
-forwarded with one ``send`` per receiver. On SIGTERM/SIGINT it flushes the recordings and
+forwarded with one ``send`` per receiver; the recordings are written by a thread of their own.
+On SIGTERM/SIGINT it flushes the recordings and
 prints one ``event=relay_summary`` line per channel.
 """
 
@@ -21,10 +22,12 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import queue
 import selectors
 import signal
 import socket
 import sys
+import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -55,20 +58,55 @@ class Client:
 class Channel:
     name: str
     clients: list[Client] = field(default_factory=list)
-    log: IO[str] | None = None
     frames: int = 0
     dropped: int = 0  # of clients that have left, too
+
+
+class Writer:
+    """Writes the recordings from its own thread: a write to a file can block for tens of
+    milliseconds (page-cache writeback), and the forwarding loop must never wait for it."""
+
+    def __init__(self, record: Path, names: list[str]) -> None:
+        record.mkdir(parents=True, exist_ok=True)
+        self.files: dict[str, IO[str]] = {
+            n: open(record / f"{n}.log", "w", encoding="ascii", buffering=1 << 16)  # noqa: SIM115
+            for n in names}
+        self.queue: queue.SimpleQueue[tuple[str, bytes] | None] = queue.SimpleQueue()
+        self.thread = threading.Thread(target=self._run, daemon=True, name="relay-writer")
+        self.thread.start()
+
+    def put(self, channel: str, chunk: bytes) -> None:
+        self.queue.put((channel, chunk))
+
+    def _run(self) -> None:
+        flushed = time.monotonic()
+        while True:
+            try:
+                item = self.queue.get(timeout=FLUSH_PERIOD)
+            except queue.Empty:
+                item = ("", b"")
+            if item is None:
+                break
+            name, chunk = item
+            if chunk:
+                self.files[name].write(wire.candump_lines(chunk, name))
+            if time.monotonic() - flushed >= FLUSH_PERIOD:
+                flushed = time.monotonic()
+                for f in self.files.values():
+                    f.flush()
+        for f in self.files.values():
+            f.close()
+
+    def close(self) -> None:
+        self.queue.put(None)
+        self.thread.join(10.0)
 
 
 class Relay:
     def __init__(self, channels: list[str], record: Path | None = None,
                  port: int = 0) -> None:
         self.channels = {n: Channel(n) for n in channels}
-        if record is not None:
-            record.mkdir(parents=True, exist_ok=True)
-            for ch in self.channels.values():
-                ch.log = open(record / f"{ch.name}.log", "w", encoding="ascii",  # noqa: SIM115
-                              buffering=1 << 16)
+        self.writer = Writer(record, channels) if record is not None else None
         self.listener = socket.create_server((HOST, port))
         self.listener.setblocking(False)
         self.address = f"{HOST}:{self.listener.getsockname()[1]}"
@@ -142,8 +180,8 @@ class Relay:
         sender.frames_in += frames
         ch = self.channels[sender.name]
         ch.frames += frames
-        if ch.log is not None:
-            ch.log.write(wire.candump_lines(chunk, ch.name))
+        if self.writer is not None:
+            self.writer.put(ch.name, bytes(chunk))
         for c in ch.clients:
             if c is not sender:
                 self._queue(c, chunk, frames)
@@ -185,9 +223,8 @@ class Relay:
             self._wake_w.send(b"x")
 
     def serve(self) -> None:
-        flushed = time.monotonic()
         while self.running:
-            for key, events in self.sel.select(FLUSH_PERIOD):
+            for key, events in self.sel.select():
                 what = key.data
                 if what is None:
                     self._accept()
@@ -198,15 +235,6 @@ class Relay:
                         self._writable(what)
                     if events & selectors.EVENT_READ:
                         self._readable(what)
-            now = time.monotonic()
-            if now - flushed >= FLUSH_PERIOD:
-                flushed = now
-                self._flush()
-
-    def _flush(self) -> None:
-        for ch in self.channels.values():
-            if ch.log is not None:
-                ch.log.flush()
 
     def close(self) -> None:
         for key in list(self.sel.get_map().values()):
@@ -216,9 +244,8 @@ class Relay:
         self.listener.close()
         self._wake_r.close()
         self._wake_w.close()
-        for ch in self.channels.values():
-            if ch.log is not None:
-                ch.log.close()
+        if self.writer is not None:
+            self.writer.close()
 
     def summary(self) -> list[dict[str, object]]:
         return [{"channel": ch.name, "frames": ch.frames,

@@ -252,6 +252,7 @@ def build_report(run: BenchRun) -> dict[str, Any]:
     report = {
         "scenario": sc.name,
         "interface": run.interface,
+        "sched_fifo": run.fifo,
         "time_scale": run.time_scale,
         "wall_seconds": round(run.wall_seconds, 2),
         "metrics": result_metrics(bench),
@@ -270,6 +271,12 @@ def build_report(run: BenchRun) -> dict[str, Any]:
         "plots": [png.name],
     }
     slips = hiccups(run, daemons)
+    t0 = started_wall(run)
+    report["started_wall"] = t0
+    for d in daemons.values():  # ticks missed while the scenario ran (not at start-up or exit)
+        d["missed_in_scenario"] = sum(
+            o["missed"] for o in d["overruns_at"]
+            if t0 is not None and t0 <= o["wall"] <= t0 + sc.duration * run.time_scale)
     report["load"] = load_summary(run)
     report["hiccups"] = slips
     # a frozen machine cannot be compared with the simulation: such a run is discarded;
@@ -301,8 +308,10 @@ def load_summary(run: BenchRun) -> dict[str, Any]:
 
 
 def summary_text(r: dict[str, Any]) -> str:
-    lines = [f"{r['scenario']} on the HIL bench ({r['interface']} buses), "
-             f"wall time {r['wall_seconds']:.1f} s"]
+    fifo = r.get("sched_fifo")
+    lines = [f"{r['scenario']} on the HIL bench ({r['interface']} buses, "
+             + (f"SCHED_FIFO {fifo}" if fifo else "default scheduling")
+             + f"), wall time {r['wall_seconds']:.1f} s"]
     if r.get("time_scale", 1.0) != 1.0:
         lines[0] += (f", {r['time_scale']:g}x slow motion (times below are scenario "
                      "seconds)")

@@ -1,0 +1,52 @@
+"""Bench runs for the end-to-end tests: the first run the machine did not freeze in.
+
+A run is discarded only for a platform stall: a slip while the machine ran nothing at all
+(a frozen virtual CPU), which the bench cannot cause. A bench that starved its own daemons,
+or was starved by another program, fails the acceptance checks instead (``overloads``).
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from cacc_hil.bench import BenchRun, run_bench
+from cacc_hil.report import build_report
+
+ATTEMPTS = 3
+BUSY_LIMIT = 300.0  # s a busy neighbour spins at most, whatever happens to the test
+
+
+def clean_run(name: str, make_dir: Callable[[str], Path],
+              actions: dict[float, Any] | None = None) -> tuple[BenchRun, dict[str, Any]]:
+    stalls = []
+    for attempt in range(ATTEMPTS):
+        run = run_bench(name, make_dir(f"{attempt}"), progress=None,
+                        actions=dict(actions or {}))
+        report = build_report(run)
+        if report["valid"]:
+            if stalls:
+                print(f"{name}: discarded {len(stalls)} run(s) in which the machine froze: "
+                      f"{stalls}")
+            return run, report
+        stalls.append(report["platform_stalls"])
+    pytest.fail(f"{name}: the machine froze in every one of {ATTEMPTS} runs: {stalls}")
+
+
+@contextmanager
+def busy_neighbour() -> Iterator[subprocess.Popen[bytes]]:
+    """One other process spinning on a CPU beside the bench, bounded in time."""
+    code = (f"import time\nend = time.monotonic() + {BUSY_LIMIT}\n"
+            "while time.monotonic() < end:\n    pass\n")
+    p = subprocess.Popen([sys.executable, "-c", code])
+    try:
+        yield p
+    finally:
+        p.kill()
+        p.wait()

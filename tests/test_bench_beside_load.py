@@ -1,0 +1,32 @@
+"""The bench keeps its timing with one busy process beside it (started here, bounded in
+time): paper-5 passes every acceptance check, no daemon misses a tick, and no
+drive-by-wire falls back."""
+
+from __future__ import annotations
+
+import pytest
+
+from cacc_hil import acceptance
+
+from .benchruns import busy_neighbour, clean_run
+
+pytestmark = [pytest.mark.processes, pytest.mark.slow]
+
+
+@pytest.fixture(scope="module")
+def paper5_beside_load(tmp_path_factory):
+    with busy_neighbour():
+        return clean_run("paper-5", lambda a: tmp_path_factory.mktemp(f"busy-paper-5-{a}"))
+
+
+def test_paper5_passes_beside_a_busy_process(paper5_beside_load):
+    run, report = paper5_beside_load
+    assert acceptance.check(run, report) == []
+
+
+def test_no_daemon_misses_a_tick_beside_a_busy_process(paper5_beside_load):
+    _run, report = paper5_beside_load
+    assert {n: d["missed_in_scenario"] for n, d in report["daemons"].items()} == dict.fromkeys(
+        report["daemons"], 0)
+    assert not [e for e in report["hil"]["dbw_events"] if e["event"].startswith("fallback")]
+    assert report["load"]["machine_busy"] >= 0.45  # the neighbour really kept a CPU busy
