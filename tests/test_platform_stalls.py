@@ -119,3 +119,24 @@ def test_the_monitor_reads_this_process_and_the_machine():
     w = load.window(samples, samples[0].wall, samples[-1].wall)
     assert w is not None and w.bench > 0.3 and w.busy * load.CPUS >= w.bench * 0.8
     assert load.cpu_seconds(samples, samples[0].wall, samples[-1].wall)["me"] > 0.05
+
+
+@pytest.mark.parametrize(("freezes", "busy_then", "cause"), [
+    ([(T0 + 4.84, T0 + 4.88)], 1.0, load.FROZE),  # the probe stopped: frozen, however busy
+    ([], 0.1, load.BENCH),  # the probe kept running: the bench's own slip, however idle
+])
+def test_the_freeze_probe_decides_where_it_ran(tmp_path, freezes, busy_then, cause):
+    samples = machine(at=(4.5, 5.2), busy_then=busy_then, bench_then=0.2)
+    run = run_with(tmp_path, {4.85: 0.033}, [LATE_HIL], samples)
+    run.freezes = freezes
+    slips = [h for h in hiccups(run, daemon("radar timeout (55 ms)", 4.95)) if h["severe"]]
+    assert slips and {h["cause"] for h in slips} == {cause}
+
+
+def test_the_freeze_probe_says_where_the_machine_stopped():
+    probe = load.FreezeProbe()
+    probe.fifo, probe.gaps = True, [(100.0, 100.05)]
+    assert probe.froze(100.04, 100.2) and probe.froze(99.9, 100.01)
+    assert not probe.froze(100.06, 101.0) and not probe.froze(99.0, 99.99)
+    probe.fifo = False  # never ran under SCHED_FIFO: it proves nothing
+    assert not probe.froze(100.04, 100.2)

@@ -126,3 +126,21 @@ def test_caccd_names_a_bad_relay_channel_in_one_line():
     assert done.returncode != 0
     lines = [x for x in done.stderr.splitlines() if x.strip()]
     assert len(lines) == 1 and "cannot reach the bench relay" in lines[0], done.stderr
+
+
+def test_a_client_joining_a_busy_channel_gets_its_answer_then_the_frames(relay):
+    """Frames may follow the relay's OK in the same segment; the client must not read them
+    as part of the answer."""
+    _, address = relay
+    sender = bus(address)
+    try:
+        for _ in range(20):
+            for i in range(50):
+                sender.send(msg(0x400 + i))
+            late = bus(address)  # joins while frames flow
+            sender.send(msg(0x123))
+            got = late.recv(1.0)
+            assert got is not None and got.arbitration_id in {0x123, *range(0x400, 0x432)}
+            late.shutdown()
+    finally:
+        sender.shutdown()

@@ -111,6 +111,8 @@ class BenchRun:
     relay_dropped: dict[str, int] = field(default_factory=dict)  # frames a slow reader lost
     load: list[Sample] = field(default_factory=list)  # the machine, every LoadMonitor.period
     fifo: int | None = None  # the SCHED_FIFO priority the bench's processes ran at
+    # wall-time gaps in which the machine ran nothing (load.FreezeProbe); None: not probed
+    freezes: list[tuple[float, float]] | None = None
 
     def daemon(self, vehicle: int) -> Proc:
         return self.procs[vehicle - 1]
@@ -260,6 +262,7 @@ def run_bench(name: str, out: Path, progress: IO[str] | None = sys.stderr,
         run.logs = run.logs or chans.recorded
         run.relay_dropped = chans.dropped
         run.load = monitor.stop()
+        run.freezes = monitor.probe.gaps if monitor.probe.fifo else None
         run.wall_seconds = time.monotonic() - t_wall
     return run
 

@@ -248,7 +248,7 @@ class Hil:
         sent_at = math.floor(now / ts + 1e-6) * ts
         radio = self.followers[i].radio
         radio.submit(value, sent_at - self.lead,
-                     *self.injector.radio(i, self.scenario_time(sent_at)))
+                     *self.injector.radio(i, round(self.scenario_time(sent_at), 6)))
         self._rearm(radio.next_due())
 
     def _gc_watch(self, phase: str, _info: dict[str, int]) -> None:
@@ -349,7 +349,7 @@ class Hil:
         radio = self.followers[0].radio
         radio.submit(V2vState(self.leader_seq % 256, max(float(st[0, 1]), 0.0),
                               float(st[0, 2]), u0), at - self.lead,
-                     *self.injector.radio(0, self.scenario_time(at)))
+                     *self.injector.radio(0, round(self.scenario_time(at), 6)))
         self.leader_seq += 1
 
     def _record(self, k: int) -> None:
@@ -375,7 +375,8 @@ class Hil:
                 self._record(k)
                 self._progress(k)
             self._leader_tick(k, at)
-        t = self.scenario_time(self.slot_time(n))
+        # from the slot index, not the clock: a fault window's ends fall exactly on slots
+        t = round((n - self.n0) * g.slot, 9) if self.running else 0.0
         if self.running and t >= 0:
             self.plant.advance_to(t)
         self.publish_sensors(n, t, now)
@@ -383,10 +384,10 @@ class Hil:
 
     def _progress(self, k: int) -> None:
         sc = self.sc
-        if k >= sc.ticks and not self.complete:
+        if k > sc.ticks and not self.complete:  # past the last tick's instant, not just before
             self.complete = True
             self.cpu_scenario = time.process_time() - self.cpu_at_start
-            say("complete", t=f"{k * sc.ts:.2f}")
+            say("complete", t=f"{sc.duration:.2f}")
         second = int(k * sc.ts + 1e-9)
         if second != self._last_progress and k <= sc.ticks:
             self._last_progress = second

@@ -66,11 +66,55 @@ def process_cpu(pid: int) -> float | None:
     return (int(fields[11]) + int(fields[12])) / TICK
 
 
+PROBE_PERIOD = 0.005  # s the freeze probe sleeps
+PROBE_GAP = 0.02  # s: a longer gap between its wake-ups is a freeze of the machine
+PROBE_FIFO = 50  # above the bench's own processes: only the kernel or the host can stop it
+
+
+class FreezeProbe:
+    """A thread that only sleeps, under SCHED_FIFO above everything the bench runs. If even
+    it did not run for PROBE_GAP, the machine itself stopped (a frozen virtual CPU, or the
+    kernel): no program, the bench's included, could have caused that."""
+
+    def __init__(self) -> None:
+        self.gaps: list[tuple[float, float]] = []  # wall times (start, end)
+        self.fifo = False
+        self._done = threading.Event()
+        self._thread = threading.Thread(target=self._run, daemon=True, name="freeze-probe")
+
+    def start(self) -> FreezeProbe:
+        self._thread.start()
+        return self
+
+    def _run(self) -> None:
+        try:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(PROBE_FIFO))
+            self.fifo = True
+        except OSError:
+            self.fifo = False
+        last = time.monotonic()
+        while not self._done.wait(PROBE_PERIOD):
+            now = time.monotonic()
+            if now - last > PROBE_GAP:
+                wall = time.time()
+                self.gaps.append((wall - (now - last), wall))
+            last = now
+
+    def stop(self) -> None:
+        self._done.set()
+        self._thread.join(1.0)
+
+    def froze(self, t0: float, t1: float) -> bool:
+        """Whether the machine stopped somewhere in wall times t0 .. t1."""
+        return self.fifo and any(a <= t1 and b >= t0 for a, b in self.gaps)
+
+
 @dataclass
 class LoadMonitor:
     period: float = PERIOD
     samples: list[Sample] = field(default_factory=list)
     pids: dict[str, int] = field(default_factory=dict)
+    probe: FreezeProbe = field(default_factory=FreezeProbe)
     _done: threading.Event = field(default_factory=threading.Event)
     _thread: threading.Thread | None = None
 
@@ -78,6 +122,7 @@ class LoadMonitor:
         self.pids[name] = pid
 
     def start(self) -> LoadMonitor:
+        self.probe.start()
         self._thread = threading.Thread(target=self._run, daemon=True, name="load-monitor")
         self._thread.start()
         return self
@@ -95,6 +140,7 @@ class LoadMonitor:
 
     def stop(self) -> list[Sample]:
         self._done.set()
+        self.probe.stop()
         if self._thread is not None:
             self._thread.join(1.0)
         return self.samples
@@ -140,12 +186,21 @@ BENCH = "bench overload"  # the bench's own processes kept the CPUs busy
 OTHER = "other load"  # something else did
 
 
-def cause(samples: list[Sample], t_wall: float, before: float = 0.2,
-          after: float = 0.1) -> tuple[str, Window | None]:
-    """Why the bench missed a deadline around wall time ``t_wall``."""
+def cause(samples: list[Sample], t_wall: float, gaps: list[tuple[float, float]] | None = None,
+          before: float = 0.2, after: float = 0.1) -> tuple[str, Window | None]:
+    """Why the bench missed a deadline around wall time ``t_wall``.
+
+    With the freeze probe's ``gaps`` (it ran under SCHED_FIFO), the machine froze exactly
+    when the probe saw it stop; anything else is load, the bench's or another program's.
+    Without them, a slip while the CPUs were not overloaded is put down to a freeze."""
     w = window(samples, t_wall - before, t_wall + after)
-    if w is None or not w.overloaded:
+    if gaps is not None:
+        if any(a <= t_wall + after and b >= t_wall - before for a, b in gaps):
+            return FROZE, w
+    elif w is None or not w.overloaded:
         return FROZE, w
+    if w is None:
+        return OTHER, w
     return (BENCH if w.bench >= BENCH_SHARE * w.busy * CPUS else OTHER), w
 
 

@@ -36,6 +36,17 @@ def parse_channel(channel: str) -> tuple[str, int, str]:
     return host, int(port), name
 
 
+def _line(sock: socket.socket, limit: int = 256) -> bytes:
+    """The relay's answer line, read byte by byte: frames may follow it at once."""
+    out = b""
+    while not out.endswith(b"\n") and len(out) < limit:
+        got = sock.recv(1)
+        if not got:
+            break
+        out += got
+    return out
+
+
 class RelayBus(can.BusABC):
     def __init__(self, channel: str, can_filters: can.typechecking.CanFilters | None = None,
                  **kwargs: Any) -> None:
@@ -43,7 +54,7 @@ class RelayBus(can.BusABC):
         try:
             sock = socket.create_connection((host, port), timeout=CONNECT_TIMEOUT)
             sock.sendall(wire.HELLO + name.encode() + b"\n")
-            answer = sock.recv(256)
+            answer = _line(sock)
         except OSError as err:
             raise can.CanInitializationError(
                 f"cannot reach the bench relay at {host}:{port} ({err.strerror or err}); "

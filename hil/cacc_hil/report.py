@@ -99,7 +99,7 @@ def hiccups(run: BenchRun, daemons: dict[str, dict[str, Any]]) -> list[dict[str,
     k = run.time_scale  # wall stamps -> scenario seconds
     slips = _sensor_gaps(run, t0) + _hil_late(run) + _daemon_bursts(run, daemons, t0)
     for h in slips:
-        h["cause"], w = load.cause(run.load, t0 + h["t"] * k)
+        h["cause"], w = load.cause(run.load, t0 + h["t"] * k, run.freezes)
         h["load"] = None if w is None else {
             "busy": round(w.busy, 2), "pressure": None if w.pressure is None
             else round(w.pressure, 2), "bench_cores": round(w.bench, 2)}
@@ -283,6 +283,9 @@ def build_report(run: BenchRun) -> dict[str, Any]:
     # a bench that starved its own daemons (or was starved) has failed
     report["platform_stalls"] = [h for h in slips if h["severe"] and h["cause"] == load.FROZE]
     report["overloads"] = [h for h in slips if h["severe"] and h["cause"] != load.FROZE]
+    report["machine_freezes"] = None if run.freezes is None else [
+        {"t": round((a - t0) / run.time_scale, 3), "ms": round((b - a) * 1000, 1)}
+        for a, b in run.freezes if t0 is not None]
     report["valid"] = not report["platform_stalls"]
     (run.out / "report.json").write_text(json.dumps(report, indent=2) + "\n")
     (run.out / "load.json").write_text(json.dumps([dataclasses.asdict(x) for x in run.load])
