@@ -3,7 +3,8 @@
     python bench/run_all.py        (make bench)
 
 Each figure is measured against its baseline in the same run; the machine is described at
-the top of the table. Takes about eight minutes on two cores.
+the top of the table, and each target says whether it is met. Takes about 20 minutes on
+two cores.
 """
 
 from __future__ import annotations
@@ -23,9 +24,9 @@ RESULTS = HERE / "results"
 TABLE_ONLY = "--table-only" in sys.argv  # rebuild the table from bench/results/*.json
 
 
-def run(script: str, *args: str) -> dict[str, Any]:
+def run(script: str, *args: str, tag: str = "") -> dict[str, Any]:
     RESULTS.mkdir(exist_ok=True)
-    out = RESULTS / f"{Path(script).stem}.json"
+    out = RESULTS / f"{Path(script).stem}{tag}.json"
     if TABLE_ONLY:
         return json.loads(out.read_text())
     print(f"== {script} {' '.join(args)}", flush=True)
@@ -45,8 +46,10 @@ def main() -> None:
     step = run("step.py")
     tick = run("tick.py")
     foot = run("footprint.py", "--seconds", "60")
+    foot_remote = run("footprint.py", "--seconds", "30", "--bus", "remote", tag="-remote")
     off = run("offline.py")
-    scale = run("scale.py", "--sizes", "1,2,3,4,6", "--seconds", "15")
+    scale = run("scale.py", "--sizes", "1,2,4,6,8,10,12", "--seconds", "15")
+    head = run("headroom.py", "--busy-runs", "10")
     fifo_busy = [r for r in tick["rows"] if r.get("fifo") is True and r["load"] == "2 busy"]
     tfd = next((r for r in fifo_busy if r["mechanism"] == "timerfd"), None)
     sleep = next((r for r in fifo_busy if r["mechanism"] == "asyncio.sleep"), None)
@@ -55,73 +58,135 @@ def main() -> None:
     zero = [r["followers"] for r in scale["rows"]
             if first_bad is None or r["followers"] < first_bad["followers"]]
     rows = [
-        ("Predictor step: naive eq. (8) / precomputed gains",
-         f"{step['speedup_naive_over_precomputed']:.0f}x", ">= 100x"),
+        judged("Predictor step: naive eq. (8) / precomputed gains",
+               f"{step['speedup_naive_over_precomputed']:.0f}x", ">= 100x",
+               step["speedup_naive_over_precomputed"] >= 100),
         ("Gain dot products alone", f"{step['precomputed_dot_us']:.1f} us", "a few us"),
-        ("Whole tick, 100 Hz, p50 / p99 / max",
-         f"{step['tick_100hz_p50_us']:.0f} / {step['tick_100hz_p99_us']:.0f} / "
-         f"{step['tick_100hz_max_us']:.0f} us", "p99 < 200 us"),
+        judged("Whole tick, 100 Hz, p50 / p99 / max",
+               f"{step['tick_100hz_p50_us']:.0f} / {step['tick_100hz_p99_us']:.0f} / "
+               f"{step['tick_100hz_max_us']:.0f} us", "p99 < 200 us",
+               step["tick_100hz_p99_us"] < 200),
     ]
     if "tick_100hz_dma0_p99_us" in step:
-        rows.append(("Whole tick, 100 Hz, cpu_dma_latency = 0",
-                     f"{step['tick_100hz_dma0_p50_us']:.0f} / {step['tick_100hz_dma0_p99_us']:.0f}"
-                     f" / {step['tick_100hz_dma0_max_us']:.0f} us", "p99 < 200 us"))
+        rows.append(judged("Whole tick, 100 Hz, cpu_dma_latency = 0",
+                           f"{step['tick_100hz_dma0_p50_us']:.0f} / "
+                           f"{step['tick_100hz_dma0_p99_us']:.0f} / "
+                           f"{step['tick_100hz_dma0_max_us']:.0f} us", "p99 < 200 us",
+                           step["tick_100hz_dma0_p99_us"] < 200))
     b2b = [step[f"tick_back_to_back_{k}_us"] for k in ("p50", "p99", "max")]
-    rows.append(("Whole tick, back to back", " / ".join(f"{x:.0f}" for x in b2b) + " us",
-                 "p99 < 200 us"))
+    rows.append(judged("Whole tick, back to back", " / ".join(f"{x:.0f}" for x in b2b)
+                       + " us", "p99 < 200 us", b2b[1] < 200))
     if tfd and sleep and "late_p50_ms" in tfd:
         rows += [
-            ("Wake lateness, timerfd, SCHED_FIFO + 2 busy, p50/p99/p99.9/max",
-             f"{tfd['late_p50_ms']:.3f} / {tfd['late_p99_ms']:.3f} / {tfd['late_p999_ms']:.3f} / "
-             f"{tfd['late_max_ms']:.2f} ms, {tfd['missed']} missed in {tfd['ticks']}",
-             "p99 <= 0.3, p99.9 <= 1 ms, 0 missed"),
+            judged("Wake lateness, timerfd, SCHED_FIFO + 2 busy, p50/p99/p99.9/max",
+                   f"{tfd['late_p50_ms']:.3f} / {tfd['late_p99_ms']:.3f} / "
+                   f"{tfd['late_p999_ms']:.3f} / {tfd['late_max_ms']:.2f} ms, "
+                   f"{tfd['missed']} missed in {tfd['ticks']}",
+                   "p99 <= 0.3, p99.9 <= 1 ms, 0 missed",
+                   tfd["late_p99_ms"] <= 0.3 and tfd["late_p999_ms"] <= 1.0
+                   and tfd["missed"] == 0),
             ("  same, plain asyncio.sleep loop",
              f"{sleep['late_p50_ms']:.3f} / {sleep['late_p99_ms']:.3f} / "
              f"{sleep['late_p999_ms']:.3f} / {sleep['late_max_ms']:.2f} ms, "
              f"{sleep['missed']} missed", "baseline"),
         ]
+    rows += headroom_rows(head, foot, foot_remote, scale, zero)
     rows += [
-        ("Daemon CPU share of one core at 100 Hz (remote bus)",
-         f"{foot['cpu_share_percent']:.1f} %", "<= 5 %"),
-        ("Daemon RSS, start -> end of 60 s", f"{foot['rss_first_mib']:.1f} -> "
-         f"{foot['rss_last_mib']:.1f} MiB", "no growth"),
+        ("Daemon CPU share of one core at 100 Hz (python-can-remote bus)",
+         f"{foot_remote['cpu_share_percent']:.1f} %", "baseline"),
+        judged("Daemon RSS, start -> end of 60 s", f"{foot['rss_first_mib']:.1f} -> "
+               f"{foot['rss_last_mib']:.1f} MiB", "no growth",
+               foot["rss_growth_second_half_kib"] <= 0),
         ("Input latency: radar frame -> tick using it, p50 / p99",
          f"{foot['input_age_p50_ms']:.2f} / {foot['input_age_p99_ms']:.2f} ms", "-"),
         ("Tick wake-up -> setpoint handed to the bus, p50 / p99",
          f"{foot['setpoint_latency_p50_ms']:.2f} / {foot['setpoint_latency_p99_ms']:.2f} ms",
          "-"),
-        ("Simulator, paper-5", f"{off['simulator_paper5_times_real_time']:.0f}x real time",
-         ">= 200x"),
-        ("Fig. 2 sweep vs python-control", f"{off['fig2_sweep_speedup_vs_python_control']:.0f}x"
-         f" faster ({off['fig2_sweep_wall_s']:.2f} s vs "
-         f"{off['fig2_sweep_python_control_wall_s']:.1f} s)", ">= 50x"),
-        ("  agreement (s-form / printed z-form)",
-         f"{off['fig2_sweep_max_abs_diff_s_form']:.1e} / "
-         f"{off['fig2_sweep_max_abs_diff_printed_z_form']:.1e}", "1e-9"),
-        ("Longest platoon in real time with zero missed ticks",
-         f"{max(zero) if zero else 0} followers"
-         + (f"; at {first_bad['followers']}: " + (first_bad.get('failed') or
-            f"{first_bad['missed_ticks']} missed, HIL overran "
-            f"{100 * first_bad['hil_overruns'] / first_bad['hil_steps']:.0f} % of its 1 ms steps, "
-            f"CPU {first_bad['cpu_percent_of_machine']:.0f} %") if first_bad else ""), "-"),
+        judged("Simulator, paper-5",
+               f"{off['simulator_paper5_times_real_time']:.0f}x real time", ">= 200x",
+               off["simulator_paper5_times_real_time"] >= 200),
+        judged("Fig. 2 sweep vs python-control",
+               f"{off['fig2_sweep_speedup_vs_python_control']:.0f}x"
+               f" faster ({off['fig2_sweep_wall_s']:.2f} s vs "
+               f"{off['fig2_sweep_python_control_wall_s']:.1f} s)", ">= 50x",
+               off["fig2_sweep_speedup_vs_python_control"] >= 50),
+        judged("  agreement (s-form / printed z-form)",
+               f"{off['fig2_sweep_max_abs_diff_s_form']:.1e} / "
+               f"{off['fig2_sweep_max_abs_diff_printed_z_form']:.1e}", "1e-9",
+               off["fig2_sweep_max_abs_diff_s_form"] <= 1e-9),
     ]
     machine = (f"{cpu_model()}, {os.cpu_count()} cores, {platform.system()} "
                f"{platform.release()}, Python {platform.python_version()}")
-    width = max(len(r[0]) for r in rows)
+    table = [(*r, met(r)) for r in rows]
+    width = max(len(r[0]) for r in table)
     print(f"\nmachine: {machine}\n")
-    for name, value, target in rows:
-        print(f"{name:<{width}}  {value:<48}  target: {target}")
+    for name, value, target, ok in table:
+        print(f"{name:<{width}}  {value:<48}  target: {target}  {ok}")
     took = "" if TABLE_ONLY else f" in {(time.monotonic() - t0) / 60:.1f} minutes"
     lines = ["# Benchmarks", "", f"Produced by `make bench` (`python bench/run_all.py`){took} "
              f"on: {machine}.", "",
-             "| figure | measured | target |", "| --- | --- | --- |"]
-    lines += [f"| {n.strip()} | {v} | {t} |" for n, v, t in rows]
+             "| figure | measured | target | met |", "| --- | --- | --- | --- |"]
+    lines += [f"| {n.strip()} | {v} | {t} | {ok} |" for n, v, t, ok in table]
     lines += ["", "Per-benchmark JSON is in `bench/results/` (not committed).",
               "The scale table:", "", "```"]
     lines += [json.dumps(r) for r in scale["rows"]] + ["```", ""]
     (ROOT / "BENCHMARKS.md").write_text("\n".join(lines))
     (RESULTS / "latest.json").write_text(json.dumps({"machine": machine, "rows": [
-        {"figure": n.strip(), "measured": v, "target": t} for n, v, t in rows]}, indent=2))
+        {"figure": n.strip(), "measured": v, "target": t, "met": ok}
+        for n, v, t, ok in table]}, indent=2))
+
+
+JUDGED: dict[str, bool] = {}  # figure -> whether its target is met, filled as rows are made
+
+
+def met(row: tuple[str, str, str]) -> str:
+    """A row's verdict, judged where the figure was made; "-" for a figure with no target."""
+    name = row[0]
+    if name in JUDGED:
+        return "yes" if JUDGED[name] else "**no**"
+    return "-"
+
+
+def judged(name: str, value: str, target: str, ok: bool) -> tuple[str, str, str]:
+    JUDGED[name] = ok
+    return name, value, target
+
+
+def headroom_rows(head: dict[str, Any], foot: dict[str, Any], foot_remote: dict[str, Any],
+                  scale: dict[str, Any], zero: list[int]) -> list[tuple[str, str, str]]:
+    """The bench-headroom targets, each judged against its number."""
+    idle = {r["bus"]: r for r in head["idle"]}
+    relay, remote = idle["relay"], idle["remote"]
+    late = 100.0 * head["busy_hil_late_slots"] / max(1, head["busy_hil_slots"])
+    longest = max(zero) if zero else 0
+    return [
+        judged("Whole bench CPU during paper-5 (relay, event-driven HIL)",
+               f"{relay['bench_cores']:.2f} cores (per-channel python-can-remote servers: "
+               f"{remote['bench_cores']:.2f}; fixed-step HIL and remote servers at 95d4312: "
+               "~1.3)", "<= 0.5 cores", relay["bench_cores"] <= 0.5),
+        judged("HIL publication slots sent > 1 ms late, paper-5 idle",
+               f"{relay['hil_late_slots']} of {relay['hil_slots']} "
+               f"({relay['hil_late_percent']:.2f} %)", "< 0.1 %",
+               relay["hil_late_percent"] < 0.1),
+        judged("  same, beside a busy process (all busy runs)",
+               f"{head['busy_hil_late_slots']} of {head['busy_hil_slots']} ({late:.2f} %)",
+               "< 0.1 %", late < 0.1),
+        judged("One caccd at 100 Hz, CPU share of a core (relay bus)",
+               f"{foot['cpu_share_percent']:.1f} % (python-can-remote: "
+               f"{foot_remote['cpu_share_percent']:.1f} %)", "<= 3 %",
+               foot["cpu_share_percent"] <= 3.0),
+        judged("paper-5 at real time beside one busy process",
+               f"{head['busy_valid']} of {head['busy_runs']} valid runs "
+               f"({head['busy_froze']} with a frozen machine), "
+               f"{head['busy_missed_ticks']} missed ticks",
+               "10 of 10 valid, 0 missed",
+               head["busy_valid"] == head["busy_runs"] >= 10
+               and head["busy_missed_ticks"] == 0),
+        judged("Longest platoon at real time with zero missed ticks",
+               f"{longest} followers (sizes tried: "
+               + ", ".join(str(r["followers"]) for r in scale["rows"]) + ")",
+               ">= 10 followers", longest >= 10),
+    ]
 
 
 if __name__ == "__main__":

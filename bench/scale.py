@@ -4,9 +4,10 @@
 
 Each size is a homogeneous platoon of vehicle-1 clones (Table 2: tau 0.067 s, D 0.3 s)
 behind the paper-5 leader, each follower on its own channel with its own caccd, all on this
-machine with the HIL and one bus server per channel. Reported per size: missed ticks of all
-daemons, the HIL's overruns of its 1 ms step and its longest stall, machine CPU use, bus
-load per channel (at 500 kbit/s, ~130 bits per 8-byte frame), and platform stalls.
+machine with the HIL and the relay. Reported per size: ticks the daemons missed during the
+scenario, the HIL's publication slots sent more than 1 ms late, the bench's CPU in cores and
+the machine's, bus load per channel (at 500 kbit/s, ~130 bits per 8-byte frame), platform
+stalls and overloads.
 """
 
 from __future__ import annotations
@@ -59,7 +60,7 @@ def cpu_times() -> tuple[float, float]:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--sizes", default="1,2,3,4,6,8")
+    ap.add_argument("--sizes", default="1,2,4,6,8,10,12")
     ap.add_argument("--seconds", type=float, default=15.0)
     ap.add_argument("--json")
     args = ap.parse_args()
@@ -77,34 +78,36 @@ def main() -> None:
                 break
             wall = time.monotonic() - t0
             busy1, tot1 = cpu_times()
-            r = build_report(run)
+            r = build_report(run, plot=False)
             daemons = r["daemons"].values()
             frames = max(f["_recorded"] for f in r["frames"].values())
             hd = r["hil"]["deadline"]
             modes = [m["to"] for d in daemons for m in d["mode_changes"]]
             rows.append({
                 "followers": n,
-                "missed_ticks": sum(d["overruns"] or 0 for d in daemons),
+                "missed_ticks": sum(d["missed_in_scenario"] for d in daemons),
                 "worst_daemon_late_p99_ms": max(d["late_p99_ms"] or 0 for d in daemons),
-                "hil_overruns": hd["overruns"],
-                "hil_steps": hd["steps"],
-                "hil_longest_stall_steps": hd["longest_stall_steps"],
+                "hil_late_slots": hd["late_slots"],
+                "hil_slots": hd["slots"],
+                "hil_skipped_slots": hd["skipped_slots"],
+                "bench_cores": r["load"]["bench_cores"],
                 "cpu_percent_of_machine": 100 * (busy1 - busy0) / (tot1 - tot0),
                 "bus_load_percent": 100 * frames * FRAME_BITS / (wall * BITRATE),
                 "left_cacc": any(m in ("SAFE_STOP", "ACC_FALLBACK") for m in modes),
                 "platform_stalls": len(r["platform_stalls"]),
+                "overloads": len(r["overloads"]),
                 "wall_s": wall,
             })
             print(json.dumps(rows[-1]), flush=True)
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores, {args.seconds:g} s runs")
-    print(f"{'N':>3} {'missed':>7} {'late p99':>9} {'HIL overruns':>13} {'stall':>6} "
+    print(f"{'N':>3} {'missed':>7} {'late p99':>9} {'HIL late':>11} {'bench':>6} "
           f"{'CPU %':>6} {'bus %':>6} {'left CACC':>9} {'plat.stalls':>11}")
     for r in rows:
         if "failed" in r:
             print(f"{r['followers']:>3} did not run: {r['failed']}")
             continue
         print(f"{r['followers']:>3} {r['missed_ticks']:>7} {r['worst_daemon_late_p99_ms']:>7.2f}ms "
-              f"{r['hil_overruns']:>7}/{r['hil_steps']:<6} {r['hil_longest_stall_steps']:>5} "
+              f"{r['hil_late_slots']:>4}/{r['hil_slots']:<6} {r['bench_cores']:>6.2f} "
               f"{r['cpu_percent_of_machine']:>6.1f} {r['bus_load_percent']:>6.1f} "
               f"{'yes' if r['left_cacc'] else 'no':>9} {r['platform_stalls']:>11}")
     if args.json:

@@ -42,6 +42,7 @@ QUEUE_LIMIT = 1024 * wire.SIZE  # bytes a receiver may lag behind before frames 
 SOCKET_BUFFER = 32 * 1024  # bytes: the kernel's share of a receiver's queue
 FLUSH_PERIOD = 1.0  # s between flushes of the recordings
 READ_SIZE = 64 * 1024
+COALESCE_ROUNDS = 4  # non-blocking looks for more input before a loop iteration sends
 
 
 @dataclass(eq=False)
@@ -49,7 +50,8 @@ class Client:
     sock: socket.socket
     name: str = ""  # the channel, once the client said hello
     rx: bytearray = field(default_factory=bytearray)
-    tx: bytearray = field(default_factory=bytearray)
+    tx: bytearray = field(default_factory=bytearray)  # waiting for the socket to drain
+    pending: bytearray = field(default_factory=bytearray)  # collected this loop iteration
     frames_in: int = 0
     dropped: int = 0  # frames for this client that its full queue refused
 
@@ -117,6 +119,7 @@ class Relay:
         self._wake_w.setblocking(False)
         self.sel.register(self._wake_r, selectors.EVENT_READ, "wake")
         self.running = True
+        self._dirty: dict[Client, None] = {}  # readers with frames collected, in order
 
     # -- connections ---------------------------------------------------------------------------
 
@@ -187,21 +190,31 @@ class Relay:
                 self._queue(c, chunk, frames)
 
     def _queue(self, c: Client, chunk: bytearray, frames: int) -> None:
-        if len(c.tx) + len(chunk) > QUEUE_LIMIT:
+        """Collect ``chunk`` for ``c``; ``_flush`` sends what a loop iteration collected."""
+        if len(c.tx) + len(c.pending) + len(chunk) > QUEUE_LIMIT:
             c.dropped += frames
             return
-        if c.tx:  # already waiting for the socket to drain: keep the order
-            c.tx += chunk
-            return
-        try:
-            sent = c.sock.send(chunk)
-        except (BlockingIOError, InterruptedError):
-            sent = 0
-        except OSError:
-            return  # the read side notices and drops the client
-        if sent < len(chunk):
-            c.tx += chunk[sent:]
-            self.sel.modify(c.sock, selectors.EVENT_READ | selectors.EVENT_WRITE, c)
+        c.pending += chunk
+        self._dirty[c] = None
+
+    def _flush(self) -> None:
+        """One send per reader for everything this iteration read: a sender's burst reaches
+        each reader as one burst (one wake-up there), however the kernel split it."""
+        for c in self._dirty:
+            data, c.pending = c.pending, bytearray()
+            if c.tx:  # already waiting for the socket to drain: keep the order
+                c.tx += data
+                continue
+            try:
+                sent = c.sock.send(data)
+            except (BlockingIOError, InterruptedError):
+                sent = 0
+            except OSError:
+                continue  # the read side notices and drops the client
+            if sent < len(data):
+                c.tx += data[sent:]
+                self.sel.modify(c.sock, selectors.EVENT_READ | selectors.EVENT_WRITE, c)
+        self._dirty.clear()
 
     def _writable(self, c: Client) -> None:
         try:
@@ -224,17 +237,28 @@ class Relay:
 
     def serve(self) -> None:
         while self.running:
-            for key, events in self.sel.select():
-                what = key.data
-                if what is None:
-                    self._accept()
-                elif what == "wake":
-                    self._wake_r.recv(64)
-                else:
-                    if events & selectors.EVENT_WRITE:
-                        self._writable(what)
-                    if events & selectors.EVENT_READ:
-                        self._readable(what)
+            ready = self.sel.select()
+            for _ in range(COALESCE_ROUNDS):  # what arrived meanwhile goes out with it
+                self._handle(ready)
+                ready = self.sel.select(0)
+                if not ready:
+                    break
+            else:
+                self._handle(ready)
+            self._flush()
+
+    def _handle(self, ready: list[tuple[selectors.SelectorKey, int]]) -> None:
+        for key, events in ready:
+            what = key.data
+            if what is None:
+                self._accept()
+            elif what == "wake":
+                self._wake_r.recv(64)
+            else:
+                if events & selectors.EVENT_WRITE:
+                    self._writable(what)
+                if events & selectors.EVENT_READ:
+                    self._readable(what)
 
     def close(self) -> None:
         for key in list(self.sel.get_map().values()):

@@ -230,9 +230,9 @@ def agreement(bench: SimResult, sim: SimResult) -> list[dict[str, Any]]:
     return rows
 
 
-def build_report(run: BenchRun) -> dict[str, Any]:
-    from cacc import plots
-
+def build_report(run: BenchRun, plot: bool = True) -> dict[str, Any]:
+    """The report of ``run``; ``plot=False`` leaves out the figure (an emulated machine
+    spends a minute on matplotlib alone)."""
     sc = run.scenario
     bench = load_bench(run)
     sim = simulate(sc)
@@ -246,9 +246,14 @@ def build_report(run: BenchRun) -> dict[str, Any]:
         frames[n]["_recorded"] = recorded
         frames[n]["_sent_by_hil_and_daemon"] = sent
         frames[n]["_missing"] = max(0, sent - recorded)
-    png = plots.platoon_figure(bench, run.out / f"{sc.name}_bench.png",
-                               title=f"{sc.name} on the HIL bench (solid) and offline (dashed)",
-                               overlay=sim, overlay_name="offline simulation")
+    pngs = []
+    if plot:
+        from cacc import plots
+
+        pngs.append(plots.platoon_figure(
+            bench, run.out / f"{sc.name}_bench.png",
+            title=f"{sc.name} on the HIL bench (solid) and offline (dashed)",
+            overlay=sim, overlay_name="offline simulation").name)
     report = {
         "scenario": sc.name,
         "interface": run.interface,
@@ -268,7 +273,7 @@ def build_report(run: BenchRun) -> dict[str, Any]:
         "all_processes_exited": run.all_exited,
         "sd_notify": {p.name.removeprefix("caccd "): p.notify.summary(run.time_scale)
                       for p in run.procs if p.notify is not None},
-        "plots": [png.name],
+        "plots": pngs,
     }
     slips = hiccups(run, daemons)
     t0 = started_wall(run)
@@ -377,7 +382,8 @@ def markdown(r: dict[str, Any]) -> str:
            f"All processes exited: {'yes' if r['all_processes_exited'] else 'NO'}."
            + (f" Run {r['time_scale']:g}x slower than real time (timings below are "
               "scenario seconds)." if r.get("time_scale", 1.0) != 1.0 else ""), "",
-           f"![platoon]({r['plots'][0]})", "", "## Metrics (bench)", "",
+           *([f"![platoon]({r['plots'][0]})", ""] if r["plots"] else []),
+           "## Metrics (bench)", "",
            "| vehicle | ‖e‖₂ | peak \\|e\\| | final spacing error | min spacing |",
            "| --- | --- | --- | --- | --- |"]
     for v in r["metrics"]["vehicles"][1:]:

@@ -87,17 +87,21 @@ def decode_capture(path: Path, codec: Codec) -> dict[str, Any]:
             "undecoded_examples": undecoded[:3], "last_setpoint": last_setpoint}
 
 
-def run_scenario(name: str, out: Path, time_scale: float, plant_step: float | None = None,
-                 attempts: int = ATTEMPTS) -> dict[str, Any]:
+# --short: what an emulated machine runs. experiment-2 up to its first step down and back:
+# the steps up and down, the overshoot and the settled 3 m/s its checks look at are all in
+# the first 33 s (the rest repeats them at other speeds)
+SHORT = {"experiment-2": 33.0}
+
+
+def run_scenario(name: str, out: Path, time_scale: float, short: bool = False,
+                 attempts: int = ATTEMPTS, plot: bool = True) -> dict[str, Any]:
     codec = Codec()
     sc = load_scenario(name)
     source = sc.source
-    if plant_step is not None and plant_step != sc.plant_step:
-        # the same scenario on a coarser plant step: the offline simulation it is compared
-        # with runs that step too
+    if short and name in SHORT:
         (out / name).mkdir(parents=True, exist_ok=True)
         derived = out / name / f"{name}.yaml"
-        derived.write_text(f"base: {Path(sc.source).resolve()}\nplant_step: {plant_step}\n")
+        derived.write_text(f"base: {Path(sc.source).resolve()}\nduration: {SHORT[name]}\n")
         source = str(derived)
     names = [f"vcan{i}" for i in range(1, len(sc.followers) + 1)]
     ensure_channels(names)
@@ -129,7 +133,7 @@ def run_scenario(name: str, out: Path, time_scale: float, plant_step: float | No
                 cd.send_signal(signal.SIGINT)
                 cd.wait(5)
         run.logs = list(dumps.values())
-        report = build_report(run)
+        report = build_report(run, plot=plot)
         result = _checks(run, report, dumps, codec, injected, frame)
         result["attempt"] = attempt
         runs.append(result)
@@ -165,7 +169,7 @@ def _checks(run: BenchRun, report: dict[str, Any], dumps: dict[str, Path], codec
     return {
         "scenario": run.scenario.name, "valid": report["valid"], "problems": problems,
         "platform_stalls": report["platform_stalls"], "wall_seconds": report["wall_seconds"],
-        "time_scale": run.time_scale, "plant_step": run.scenario.plant_step,
+        "time_scale": run.time_scale, "duration": run.scenario.duration,
         "metrics": report["metrics"],
         "agreement": report["agreement"], "sd_notify": report["sd_notify"],
         "tick": {n: {k: d[k] for k in ("late_p50_ms", "late_p99_ms", "late_max_ms",
@@ -199,8 +203,9 @@ def main(argv: list[str] | None = None) -> int:
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", required=True, type=Path)
     ap.add_argument("--time-scale", type=float, default=1.0, metavar="K")
-    ap.add_argument("--plant-step", type=float, metavar="S",
-                    help="the HIL's plant step instead of the scenario's (slow machines)")
+    ap.add_argument("--short", action="store_true",
+                    help="shorter runs for emulated machines: " + ", ".join(
+                        f"{n} up to t = {d:g} s" for n, d in SHORT.items()) + "; no plots")
     ap.add_argument("--scenario", action="append", help=f"default: {', '.join(SCENARIOS)}")
     ap.add_argument("--attempts", type=int, default=ATTEMPTS,
                     help="runs of a scenario before a platform stall fails it")
@@ -209,12 +214,13 @@ def main(argv: list[str] | None = None) -> int:
         if shutil.which(tool) is None:
             raise SystemExit(f"{tool} not found: install can-utils")
     t0 = time.monotonic()
-    results = {n: run_scenario(n, args.out, args.time_scale, args.plant_step, args.attempts)
+    results = {n: run_scenario(n, args.out, args.time_scale, args.short, args.attempts,
+                               plot=not args.short)
                for n in args.scenario or SCENARIOS}
     ensure_channels(["vcan1"])
     raw = raw_socket_without_capabilities()
     doc = {"wall_seconds": round(time.monotonic() - t0, 1), "kernel": os.uname().release,
-           "time_scale": args.time_scale, "plant_step": args.plant_step,
+           "time_scale": args.time_scale, "short": args.short,
            "raw_can_socket_without_capabilities": raw, "scenarios": results}
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "stage.json").write_text(json.dumps(doc, indent=2) + "\n")

@@ -20,11 +20,10 @@ import subprocess
 import sys
 from pathlib import Path
 
-# Inside the TCG guest: wall seconds per scenario second, and the HIL's plant step. At 8x
-# and 1 ms the guest's two CPUs were 95 % busy and the HIL fell 0.4 s behind now and then;
-# at 12x and 2 ms the HIL and four daemons still needed 170 % of the 200 %.
-TIME_SCALE = 20.0
-PLANT_STEP = 0.002  # s
+# Inside the TCG guest: wall seconds per scenario second. The fixed-step HIL needed 20x
+# (at 12x it and four daemons took 170 % of the guest's 200 %); the event-driven HIL wakes
+# a tenth as often, and the daemons are the bulk of the load now.
+TIME_SCALE = 8.0
 MEMORY = "2G"
 CPUS = 2
 QEMU_OPTS = "-accel tcg,thread=multi,tb-size=512"  # one host thread per vCPU, bigger JIT cache
@@ -69,7 +68,7 @@ def command(out: Path, time_scale: float = TIME_SCALE) -> list[str]:
     vng = _bin("vng")
     assert vng is not None
     inner = (f"cd {REPO} && {sys.executable} -m cacc_hil.vcan_stage --out {out} "
-             f"--time-scale {time_scale:g} --plant-step {PLANT_STEP:g} --attempts 1")
+             f"--time-scale {time_scale:g} --short --attempts 1")
     # the guest sees the host's files read-only: matplotlib's cache goes to the guest's /tmp
     inner = f"export MPLCONFIGDIR=/tmp/mpl; {inner}"
     if os.environ.get("PYTHONPATH"):  # e.g. a source tree other than the editable install
