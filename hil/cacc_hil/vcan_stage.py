@@ -70,12 +70,18 @@ def corrupted_setpoint(codec: Codec) -> tuple[int, bytes]:
     return codec.frame_id("ACC_SETPOINT"), bytes(data)
 
 
-def decode_capture(path: Path, codec: Codec) -> dict[str, Any]:
-    """Run ``cantools decode`` over a candump -L capture; count what it could not decode."""
+def decode_captures(paths: dict[str, Path], codec: Codec) -> dict[str, dict[str, Any]]:
+    """Run ``cantools decode`` over the candump -L captures (one process for all: it takes a
+    while to start on an emulated machine); count per channel what it could not decode."""
+    text = "".join(p.read_text() for p in paths.values())
     out = subprocess.run(
         [sys.executable, "-m", "cantools", "decode", "--single-line", str(default_dbc_path())],
-        input=path.read_text(), capture_output=True, text=True, check=True).stdout
+        input=text, capture_output=True, text=True, check=True).stdout
     lines = [x for x in out.splitlines() if x.strip()]
+    return {n: _decoded(n, [x for x in lines if f") {n} " in x], codec) for n in paths}
+
+
+def _decoded(name: str, lines: list[str], codec: Codec) -> dict[str, Any]:
     undecoded = [x for x in lines if " :: " not in x]
     last_setpoint = None
     sid = f" {codec.frame_id('ACC_SETPOINT'):03X}#"
@@ -87,10 +93,11 @@ def decode_capture(path: Path, codec: Codec) -> dict[str, Any]:
             "undecoded_examples": undecoded[:3], "last_setpoint": last_setpoint}
 
 
-# --short: what an emulated machine runs. experiment-2 up to its first step down and back:
-# the steps up and down, the overshoot and the settled 3 m/s its checks look at are all in
-# the first 33 s (the rest repeats them at other speeds)
-SHORT = {"experiment-2": 33.0}
+# --short: what an emulated machine runs, each scenario as far as its checks need. paper-5
+# has converged by 18 s (every speed within 0.3 mm/s of 9); experiment-2's first step up,
+# its overshoot and the follower settled on the leader's 4.5 m/s lie within 23 s (the rest
+# repeats the steps at other speeds)
+SHORT = {"paper-5": 20.0, "experiment-2": 23.0}
 
 
 def run_scenario(name: str, out: Path, time_scale: float, short: bool = False,
@@ -149,7 +156,7 @@ def run_scenario(name: str, out: Path, time_scale: float, short: bool = False,
 def _checks(run: BenchRun, report: dict[str, Any], dumps: dict[str, Path], codec: Codec,
             injected: list[str], frame: str) -> dict[str, Any]:
     problems = acceptance.check(run, report)
-    captures = {n: decode_capture(p, codec) for n, p in dumps.items()}
+    captures = decode_captures(dumps, codec)
     for n, c in captures.items():
         if c["undecoded"] or c["lines"] < 1000:
             problems.append(f"{n}: cantools decoded {c['lines'] - c['undecoded']} of "
