@@ -28,17 +28,13 @@ import numpy as np
 from cacc.config import load_config
 from cacc.contract import Codec
 from cacc_hil.buses import bring_up
+from cacc_hil.load import process_cpu
 from cacc_hil.script import SensorScript
 from caccd.logs import parse
 
 ROOT = Path(__file__).resolve().parents[1]
 
 CONFIG = ROOT / "config" / "vehicle2.yaml"
-
-
-def proc_cpu_seconds(pid: int) -> float:
-    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
 def proc_rss_kib(pid: int) -> int:
@@ -76,7 +72,9 @@ def main() -> None:
                 sender.send(m)
             now = time.monotonic()
             if now >= next_s:
-                c = proc_cpu_seconds(daemon.pid)
+                c = process_cpu(daemon.pid)
+                if c is None:
+                    raise SystemExit(f"caccd exited early (see {logf.name})")
                 if base is None:
                     base = (now, c)
                 cpu.append((now, c))

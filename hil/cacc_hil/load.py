@@ -1,6 +1,6 @@
 """What the machine was doing during a bench run: CPU per process, CPU pressure, steal.
 
-A sampler thread reads ``/proc/stat`` (busy and stolen CPU time of the machine),
+A sampler thread reads ``/proc/stat`` (idle and stolen CPU time of the machine),
 ``/proc/pressure/cpu`` (how long some task waited for a CPU: the run queue, where the kernel
 has PSI) and ``/proc/PID/stat`` of every bench process, every ``PERIOD``. The report uses
 it to name why a daemon's input went missing: the bench itself keeping the CPUs busy (a
@@ -106,7 +106,12 @@ class FreezeProbe:
 
     def froze(self, t0: float, t1: float) -> bool:
         """Whether the machine stopped somewhere in wall times t0 .. t1."""
-        return self.fifo and any(a <= t1 and b >= t0 for a, b in self.gaps)
+        return self.fifo and stopped(self.gaps, t0, t1)
+
+
+def stopped(gaps: list[tuple[float, float]], t0: float, t1: float) -> bool:
+    """Whether one of the probe's ``gaps`` overlaps wall times t0 .. t1."""
+    return any(a <= t1 and b >= t0 for a, b in gaps)
 
 
 @dataclass
@@ -195,7 +200,7 @@ def cause(samples: list[Sample], t_wall: float, gaps: list[tuple[float, float]] 
     Without them, a slip while the CPUs were not overloaded is put down to a freeze."""
     w = window(samples, t_wall - before, t_wall + after)
     if gaps is not None:
-        if any(a <= t_wall + after and b >= t_wall - before for a, b in gaps):
+        if stopped(gaps, t_wall - before, t_wall + after):
             return FROZE, w
     elif w is None or not w.overloaded:
         return FROZE, w

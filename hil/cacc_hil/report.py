@@ -110,7 +110,11 @@ def platform_stalls(run: BenchRun, daemons: dict[str, dict[str, Any]]
                     ) -> list[dict[str, Any]]:
     """Severe slips while the machine ran nothing: the daemons' inputs really went missing,
     but not through the bench, and the run no longer compares with the simulation."""
-    return [h for h in hiccups(run, daemons) if h["severe"] and h["cause"] == load.FROZE]
+    return froze(hiccups(run, daemons))
+
+
+def froze(slips: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    return [h for h in slips if h["severe"] and h["cause"] == load.FROZE]
 
 
 def _sensor_gaps(run: BenchRun, t0: float) -> list[dict[str, Any]]:
@@ -286,7 +290,7 @@ def build_report(run: BenchRun, plot: bool = True) -> dict[str, Any]:
     report["hiccups"] = slips
     # a frozen machine cannot be compared with the simulation: such a run is discarded;
     # a bench that starved its own daemons (or was starved) has failed
-    report["platform_stalls"] = [h for h in slips if h["severe"] and h["cause"] == load.FROZE]
+    report["platform_stalls"] = froze(slips)
     report["overloads"] = [h for h in slips if h["severe"] and h["cause"] != load.FROZE]
     report["machine_freezes"] = None if run.freezes is None else [
         {"t": round((a - t0) / run.time_scale, 3), "ms": round((b - a) * 1000, 1)}
