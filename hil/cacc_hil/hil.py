@@ -243,7 +243,8 @@ class Hil:
         self._rearm(f.dbw.next_deadline())
 
     def _radio_submit(self, i: int, value: V2vState, now: float) -> None:
-        """Follower i's radio gets its predecessor's frame, sent at the predecessor's tick."""
+        """Follower i's radio gets its predecessor's frame, sent at the predecessor's tick
+        (the tick instant at or before ``now``: the leader's ticks are exactly on it)."""
         ts = self.sc.ts
         sent_at = math.floor(now / ts + 1e-6) * ts
         radio = self.followers[i].radio
@@ -346,10 +347,8 @@ class Hil:
         if k >= 0:
             self.plant.command(0, k * sc.ts, u0)
         st = self.plant.state
-        radio = self.followers[0].radio
-        radio.submit(V2vState(self.leader_seq % 256, max(float(st[0, 1]), 0.0),
-                              float(st[0, 2]), u0), at - self.lead,
-                     *self.injector.radio(0, round(self.scenario_time(at), 6)))
+        self._radio_submit(0, V2vState(self.leader_seq % 256, max(float(st[0, 1]), 0.0),
+                                       float(st[0, 2]), u0), at)
         self.leader_seq += 1
 
     def _record(self, k: int) -> None:
