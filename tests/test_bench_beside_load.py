@@ -1,12 +1,12 @@
 """The bench keeps its timing with one busy process beside it (started here, bounded in
-time): paper-5 passes every acceptance check, no daemon misses a tick, and no
-drive-by-wire falls back."""
+time): paper-5 passes every acceptance check, no daemon misses a tick but while its CPU
+froze (the freeze probe saw it run nothing), and no drive-by-wire falls back."""
 
 from __future__ import annotations
 
 import pytest
 
-from cacc_hil import acceptance
+from cacc_hil import acceptance, load
 
 from .benchruns import busy_neighbour, clean_run
 
@@ -25,8 +25,10 @@ def test_paper5_passes_beside_a_busy_process(paper5_beside_load):
 
 
 def test_no_daemon_misses_a_tick_beside_a_busy_process(paper5_beside_load):
-    _run, report = paper5_beside_load
-    assert {n: d["missed_in_scenario"] for n, d in report["daemons"].items()} == dict.fromkeys(
-        report["daemons"], 0)
+    run, report = paper5_beside_load
+    assert run.freezes is not None  # the probe ran at the top priority: it can tell
+    missed = {n: [m for m in d["missed_ticks"] if m["cause"] != load.FROZE]
+              for n, d in report["daemons"].items()}
+    assert missed == {n: [] for n in report["daemons"]}
     assert not [e for e in report["hil"]["dbw_events"] if e["event"].startswith("fallback")]
     assert report["load"]["machine_busy"] >= 0.45  # the neighbour really kept a CPU busy

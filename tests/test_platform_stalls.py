@@ -9,6 +9,7 @@ moment; a timeout with no such slip nearby stays a plain failure.
 from __future__ import annotations
 
 import os
+import signal
 import time
 
 import can
@@ -18,7 +19,7 @@ from cacc.contract import Codec, RadarTarget
 from cacc.scenario import load_scenario
 from cacc_hil import load
 from cacc_hil.bench import BenchRun
-from cacc_hil.report import hiccups, platform_stalls
+from cacc_hil.report import hiccups, missed_ticks, platform_stalls
 
 T0 = 1_000_000.0  # wall time of scenario t = 0
 CODEC = Codec()
@@ -140,3 +141,43 @@ def test_the_freeze_probe_says_where_the_machine_stopped():
     assert not probe.froze(100.06, 101.0) and not probe.froze(99.0, 99.99)
     probe.fifo = False  # never ran under SCHED_FIFO: it proves nothing
     assert not probe.froze(100.04, 100.2)
+
+
+# a daemon woke at T0 + 6.0 having missed one tick: it could not run from 5.98 on
+@pytest.mark.parametrize(("freezes", "cause"), [
+    ([(T0 + 5.985, T0 + 5.997)], load.FROZE),  # its CPU froze across the missed deadline
+    ([(T0 + 5.80, T0 + 5.81)], load.BENCH),  # a freeze, but long before: no excuse
+    ([(T0 + 6.01, T0 + 6.03)], load.BENCH),  # ... or after it woke
+    ([], load.BENCH),  # the probes kept running: the bench's own slip
+])
+def test_a_missed_tick_is_excused_only_by_a_freeze_across_it(tmp_path, freezes, cause):
+    run = run_with(tmp_path, {}, [], machine(bench=0.3))
+    run.freezes = freezes
+    assert missed_ticks(run, [{"wall": T0 + 6.0, "missed": 1}]) == [
+        {"t": 6.0, "missed": 1, "cause": cause}]
+
+
+def test_ticks_missed_outside_the_scenario_are_not_counted(tmp_path):
+    run = run_with(tmp_path, {}, [], machine())
+    run.freezes = []
+    end = T0 + run.scenario.duration
+    assert missed_ticks(run, [{"wall": T0 - 1.0, "missed": 3},
+                              {"wall": end + 1.0, "missed": 2}]) == []
+
+
+def test_the_probe_sees_its_own_process_stopped():
+    """SIGSTOP the probe's process for 50 ms: every CPU's probe reports the gap (what a
+    frozen virtual CPU looks like to it)."""
+    probe = load.FreezeProbe().start()
+    time.sleep(0.2)
+    assert probe._proc is not None
+    a = time.time()
+    os.kill(probe._proc.pid, signal.SIGSTOP)
+    time.sleep(0.05)
+    os.kill(probe._proc.pid, signal.SIGCONT)
+    b = time.time()
+    time.sleep(0.2)
+    probe.stop()
+    long = [(s, e) for s, e in probe.gaps if e - s >= 0.04]
+    assert len(long) == len(os.sched_getaffinity(0))
+    assert all(a - 0.01 <= s and e <= b + 0.01 for s, e in long)

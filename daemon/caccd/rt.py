@@ -54,3 +54,15 @@ def freeze_gc(cfg: VehicleConfig) -> None:
         gc.freeze()
         event(logging.INFO, "realtime", setting="gc_freeze", frozen=gc.get_freeze_count(),
               result="granted")
+
+
+def leave_realtime() -> None:
+    """Back to the default scheduler, for the way out. Tearing an interpreter down takes
+    ~20 ms of CPU; under SCHED_FIFO, which does not time-slice between equal priorities,
+    several processes exiting at once would keep every CPU from the others at their
+    priority (on the bench: the relay carrying this daemon's last frames) for that long."""
+    try:
+        if os.sched_getscheduler(0) != os.SCHED_OTHER:
+            os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+    except OSError:
+        pass  # never raised, or not permitted: nothing to give back

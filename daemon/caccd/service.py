@@ -19,7 +19,7 @@ from cacc.config import VehicleConfig
 from cacc.contract import AccelSetpoint, CaccStatus, Codec, TickStats, V2vState
 from cacc.control import Controller, initial_state
 
-from . import sdnotify
+from . import rt, sdnotify
 from .inputs import Inputs, sample_inputs, stall_fault
 from .logs import event
 from .modes import Mode
@@ -267,6 +267,7 @@ class Service:
             self.timer.close()
             self.sd.notify("STOPPING=1")
             self.shutdown_frames()
+            rt.leave_realtime()  # the last frame is out: the rest is not real-time
             notifier.stop(timeout=0.2)
             self.log_summary()
 

@@ -47,6 +47,7 @@ from cacc.scenario import DRIVER_BRAKE, ENGAGE_PRESS, Scenario
 from cacc.sim import initial_positions
 from caccd import logs
 from caccd.modes import Mode
+from caccd.rt import leave_realtime
 from caccd.service import drain
 from caccd.stats import TickStats
 from caccd.ticker import TimerFd
@@ -500,6 +501,7 @@ class Hil:
         try:
             await self._stop.wait()
         finally:
+            leave_realtime()  # writing the results must not hold up the bench's others
             gc.callbacks.remove(self._gc_watch)
             loop.remove_reader(self.timer.fileno())
             self.timer.close()

@@ -11,6 +11,8 @@ frozen virtual CPU: the only case the bench cannot cause).
 from __future__ import annotations
 
 import os
+import subprocess
+import sys
 import threading
 import time
 from dataclasses import dataclass, field
@@ -66,43 +68,47 @@ def process_cpu(pid: int) -> float | None:
     return (int(fields[11]) + int(fields[12])) / TICK
 
 
-PROBE_PERIOD = 0.005  # s the freeze probe sleeps
-PROBE_GAP = 0.02  # s: a longer gap between its wake-ups is a freeze of the machine
+PROBE_PERIOD = 0.002  # s each CPU's probe sleeps
+# s: a longer gap between a probe's wake-ups is a freeze of its CPU. A daemon misses a tick
+# only if it cannot run for a whole tick (10 ms); a top-priority thread here wakes within
+# 0.2 ms of its time, so 6 ms past it is no scheduling jitter
+PROBE_GAP = 0.008
 PROBE_FIFO = 50  # above the bench's own processes: only the kernel or the host can stop it
+PROBE_START = 5.0  # s the probe's process may take to start
 
 
 class FreezeProbe:
-    """A thread that only sleeps, under SCHED_FIFO above everything the bench runs. If even
-    it did not run for PROBE_GAP, the machine itself stopped (a frozen virtual CPU, or the
-    kernel): no program, the bench's included, could have caused that."""
+    """Where the machine stopped: ``cacc_hil.probe`` in a process of its own, a SCHED_FIFO
+    thread per CPU that only sleeps. If even one of them did not run for PROBE_GAP, its CPU
+    ran nothing (a frozen virtual CPU, or the kernel): no program, the bench's included,
+    could have caused that."""
 
     def __init__(self) -> None:
-        self.gaps: list[tuple[float, float]] = []  # wall times (start, end)
+        self.gaps: list[tuple[float, float]] = []  # wall times (start, end), any CPU
         self.fifo = False
-        self._done = threading.Event()
-        self._thread = threading.Thread(target=self._run, daemon=True, name="freeze-probe")
+        self._proc: subprocess.Popen[str] | None = None
 
     def start(self) -> FreezeProbe:
-        self._thread.start()
+        self._proc = subprocess.Popen(
+            [sys.executable, "-m", "cacc_hil.probe", f"{PROBE_PERIOD}", f"{PROBE_GAP}",
+             f"{PROBE_FIFO}"], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+        assert self._proc.stdout is not None
+        ready = self._proc.stdout.readline().split()
+        self.fifo = ready == ["ready", "fifo=1"]
         return self
 
-    def _run(self) -> None:
-        try:
-            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(PROBE_FIFO))
-            self.fifo = True
-        except OSError:
-            self.fifo = False
-        last = time.monotonic()
-        while not self._done.wait(PROBE_PERIOD):
-            now = time.monotonic()
-            if now - last > PROBE_GAP:
-                wall = time.time()
-                self.gaps.append((wall - (now - last), wall))
-            last = now
-
     def stop(self) -> None:
-        self._done.set()
-        self._thread.join(1.0)
+        if self._proc is None:
+            return
+        try:
+            out, _ = self._proc.communicate("", timeout=PROBE_START)
+        except subprocess.TimeoutExpired:
+            self._proc.kill()
+            out, _ = self._proc.communicate()
+        self._proc = None
+        for line in out.splitlines():
+            _cpu, a, b = line.split()
+            self.gaps.append((float(a), float(b)))
 
     def froze(self, t0: float, t1: float) -> bool:
         """Whether the machine stopped somewhere in wall times t0 .. t1."""

@@ -167,6 +167,27 @@ def _daemon_bursts(run: BenchRun, daemons: dict[str, dict[str, Any]],
     return out
 
 
+def missed_ticks(run: BenchRun, overruns: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Each time a daemon missed ticks while the scenario ran, and why.
+
+    The daemon logs an overrun when it wakes: it could not run from one tick before the
+    first missed deadline until then. "machine froze" if a freeze probe stopped inside that
+    stretch (its CPU ran nothing), else whoever kept the CPUs busy (``load.cause``)."""
+    t0 = started_wall(run)
+    if t0 is None:
+        return []
+    k, ts = run.time_scale, run.scenario.ts
+    out = []
+    for o in overruns:
+        if not t0 <= o["wall"] <= t0 + run.scenario.duration * k:
+            continue
+        why, _ = load.cause(run.load, o["wall"], run.freezes,
+                            before=(o["missed"] + 2) * ts * k, after=0.0)
+        out.append({"t": round((o["wall"] - t0) / k, 3), "missed": o["missed"],
+                    "cause": why})
+    return out
+
+
 def _coincident_timeouts(run: BenchRun, daemons: dict[str, dict[str, Any]], t0: float,
                          slips: list[dict[str, Any]]) -> list[dict[str, Any]]:
     """Input timeouts in the run that a fault did not cause, next to a slip: the slip's
@@ -283,9 +304,10 @@ def build_report(run: BenchRun, plot: bool = True) -> dict[str, Any]:
     t0 = started_wall(run)
     report["started_wall"] = t0
     for d in daemons.values():  # ticks missed while the scenario ran (not at start-up or exit)
-        d["missed_in_scenario"] = sum(
-            o["missed"] for o in d["overruns_at"]
-            if t0 is not None and t0 <= o["wall"] <= t0 + sc.duration * run.time_scale)
+        d["missed_ticks"] = missed_ticks(run, d["overruns_at"])
+        d["missed_in_scenario"] = sum(m["missed"] for m in d["missed_ticks"])
+        d["missed_unexplained"] = sum(m["missed"] for m in d["missed_ticks"]
+                                      if m["cause"] != load.FROZE)
     report["load"] = load_summary(run)
     report["hiccups"] = slips
     # a frozen machine cannot be compared with the simulation: such a run is discarded;
