@@ -41,6 +41,9 @@ def one_run(bus: str, out: Path) -> dict[str, Any]:
         "hil_late_slots": hd["late_slots"], "hil_slots": hd["slots"],
         "hil_late_percent": 100.0 * hd["late_fraction"],
         "missed_ticks": sum(d["missed_in_scenario"] for d in r["daemons"].values()),
+        # of them, ticks missed while a CPU ran nothing (the freeze probe saw it stop)
+        "missed_ticks_frozen": sum(d["missed_in_scenario"] - d["missed_unexplained"]
+                                   for d in r["daemons"].values()),
         "machine_froze": bool(r["platform_stalls"]),
         "overloads": len(r["overloads"]),
         "problems": problems,
@@ -72,6 +75,7 @@ def main() -> None:
         "busy_valid": sum(r["valid"] for r in busy),
         "busy_froze": sum(r["machine_froze"] for r in busy),
         "busy_missed_ticks": sum(r["missed_ticks"] for r in busy),
+        "busy_missed_ticks_frozen": sum(r["missed_ticks_frozen"] for r in busy),
         "busy_hil_late_slots": sum(r["hil_late_slots"] for r in busy),
         "busy_hil_slots": sum(r["hil_slots"] for r in busy),
     }
@@ -80,7 +84,8 @@ def main() -> None:
               f"{r['hil_late_slots']} of {r['hil_slots']}, missed ticks {r['missed_ticks']}")
     print(f"beside a busy process: {summary['busy_valid']} of {summary['busy_runs']} runs "
           f"valid ({summary['busy_froze']} with a frozen machine), "
-          f"{summary['busy_missed_ticks']} missed ticks")
+          f"{summary['busy_missed_ticks']} missed ticks "
+          f"({summary['busy_missed_ticks_frozen']} while a CPU froze)")
     if args.json:
         Path(args.json).write_text(json.dumps({**rows, **summary}, indent=2))
 

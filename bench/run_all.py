@@ -178,7 +178,8 @@ def headroom_rows(head: dict[str, Any], foot: dict[str, Any], foot_remote: dict[
         judged("paper-5 at real time beside one busy process",
                f"{head['busy_valid']} of {head['busy_runs']} valid runs "
                f"({head['busy_froze']} with a frozen machine), "
-               f"{head['busy_missed_ticks']} missed ticks",
+               f"{head['busy_missed_ticks']} missed ticks "
+               f"({head.get('busy_missed_ticks_frozen', '?')} while a CPU froze)",
                "10 of 10 valid, 0 missed",
                head["busy_valid"] == head["busy_runs"] >= 10
                and head["busy_missed_ticks"] == 0),
