@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import pytest
 
-from cacc_hil import acceptance, load
+from cacc_hil import acceptance, dbw, load
 
 from .benchruns import busy_neighbour, clean_run
 
@@ -30,5 +30,5 @@ def test_no_daemon_misses_a_tick_beside_a_busy_process(paper5_beside_load):
     missed = {n: [m for m in d["missed_ticks"] if m["cause"] != load.FROZE]
               for n, d in report["daemons"].items()}
     assert missed == {n: [] for n in report["daemons"]}
-    assert not [e for e in report["hil"]["dbw_events"] if e["event"].startswith("fallback")]
+    assert not [e for e in report["hil"]["dbw_events"] if e["code"] in dbw.FALLBACK_EVENTS]
     assert report["load"]["machine_busy"] >= 0.45  # the neighbour really kept a CPU busy

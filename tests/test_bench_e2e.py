@@ -22,6 +22,7 @@ import yaml
 from cacc.contract import default_dbc_path
 from cacc.scenario import scenario_dir
 from cacc_hil import acceptance
+from cacc_hil.dbw import DbwEvent
 from cacc_hil.report import load_bench
 
 from .benchruns import clean_run
@@ -106,9 +107,9 @@ def test_killed_daemon_makes_the_drive_by_wire_coast_then_brake(tmp_path):
         killed_at.append(6.0)
 
     run, report = clean_run(str(path), lambda a: tmp_path / f"out-{a}", {6.0: kill})
-    events = [(e["t"], e["event"]) for e in report["hil"]["dbw_events"] if e["vehicle"] == 1]
-    stale = [t for t, e in events if e.startswith("fallback: setpoint stale")]
-    braking = [t for t, e in events if e == "fallback: braking"]
+    events = [(e["t"], e["code"]) for e in report["hil"]["dbw_events"] if e["vehicle"] == 1]
+    stale = [t for t, c in events if c == DbwEvent.FALLBACK_STALE]
+    braking = [t for t, c in events if c == DbwEvent.FALLBACK_BRAKING]
     assert killed_at and stale and braking, events
     sc_hil = 0.05  # s, setpoint_timeout
     assert 6.0 <= stale[0] <= 6.0 + 0.5 + sc_hil  # the kill lands within 0.5 s of t = 6

@@ -12,8 +12,8 @@ import pytest
 from cacc.config import load_config
 from cacc.contract import Codec
 from cacc.control import build_controller
+from cacc.modes import Mode
 from cacc_hil.script import SensorScript
-from caccd.modes import Mode
 from caccd.service import Service
 
 from .conftest import CONFIG

@@ -16,8 +16,8 @@ import pytest
 
 from cacc.config import load_config
 from cacc.contract import Codec
+from cacc.modes import Mode
 from cacc_hil.script import SensorScript
-from caccd.modes import Mode
 
 from .conftest import CONFIG
 

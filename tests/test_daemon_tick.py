@@ -8,9 +8,14 @@ import math
 import numpy as np
 import pytest
 
-from caccd.modes import Mode
+from cacc.modes import INPUT_OF, Code, Mode
 
 from .harness import Harness
+
+
+def code(out):
+    """The code of why the mode changed at this tick, None if it did not."""
+    return out.reason.code if out.reason is not None else None
 
 
 @pytest.fixture
@@ -23,7 +28,7 @@ def h():
 def test_off_to_standby_to_cacc(h):
     assert h.step().mode is Mode.STANDBY  # first tick with valid inputs
     out = h.engage()
-    assert out.mode is Mode.CACC and out.engaged and out.reason == "driver engage"
+    assert out.mode is Mode.CACC and out.engaged and code(out) is Code.DRIVER_ENGAGE
     out = h.step(50)
     # 10 m/s reaches the bus as 33.335 rad/s * 0.3 m = 10.0005 m/s; times tau (alpha + b)
     assert out.mode is Mode.CACC and out.command == pytest.approx(0.0, abs=1e-3)
@@ -54,7 +59,7 @@ def test_brake_goes_off_within_one_tick(h):
     h.engage()
     h.script.brake = True
     out = h.step()
-    assert out.mode is Mode.OFF and out.reason == "brake pedal" and out.command == 0.0
+    assert out.mode is Mode.OFF and code(out) is Code.BRAKE_PEDAL and out.command == 0.0
 
 
 def test_v2v_loss_falls_back_to_acc_with_jerk_limited_change(h):
@@ -70,7 +75,8 @@ def test_v2v_loss_falls_back_to_acc_with_jerk_limited_change(h):
     assert out.mode is Mode.ACC_FALLBACK
     steps = np.abs(np.diff([before, *cmds]))
     assert np.all(steps <= jerk * ts + 1e-12)
-    assert any("V2V" in (o.reason or "") for o in h.outputs)
+    assert any(o.reason is not None and INPUT_OF.get(o.reason.code) == "V2V"
+               for o in h.outputs)
 
 
 def test_return_to_cacc_needs_hysteresis(h):
@@ -100,7 +106,7 @@ def test_implausible_v2v_falls_back(h):
 
     h.script.cycle = lying
     out = h.step()
-    assert out.mode is Mode.ACC_FALLBACK and "implausible" in out.reason
+    assert out.mode is Mode.ACC_FALLBACK and code(out) is Code.V2V_IMPLAUSIBLE
     assert out.faults.v2v_implausible
 
 
@@ -199,7 +205,8 @@ def test_a_stall_longer_than_the_actuator_timeout_safe_stops(h):
     assert out.mode is Mode.CACC
     out = h.step(missed=h.cfg.timeouts.actuator)  # 50 ms: it has fallen back by now
     assert out.mode is Mode.SAFE_STOP and out.takeover
-    assert "tick loop stalled 5 ticks" in (out.reason or "")
+    assert out.reason is not None and out.reason.code is Code.TICK_LOOP_STALLED
+    assert "tick loop stalled 5 ticks" in out.reason.text
 
 
 @pytest.mark.parametrize("measured", [3.7, -9.0])  # plausible IMU values beyond the limits

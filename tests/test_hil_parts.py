@@ -11,7 +11,7 @@ import pytest
 
 from cacc.contract import AccelSetpoint, Codec, V2vState
 from cacc.scenario import load_scenario
-from cacc_hil.dbw import DbwState, DriveByWire
+from cacc_hil.dbw import DbwEvent, DbwState, DriveByWire
 from cacc_hil.hil import Hil
 from cacc_hil.radio import V2vRadio
 
@@ -42,8 +42,9 @@ def test_stale_setpoint_coasts_then_brakes_until_standstill():
     assert d.state is DbwState.COAST
     assert d.output(0.552, 0.0, 10.0) == -3.0 and d.state is DbwState.BRAKE  # 0.051 + 0.5
     assert d.output(0.6, 0.0, 0.0) == 0.0  # stopped
-    assert [e for _, e in d.events][-2:] == ["fallback: setpoint stale (51 ms)",
-                                              "fallback: braking"]
+    assert [(c, e) for _, c, e in d.events][-2:] == [
+        (DbwEvent.FALLBACK_STALE, "fallback: setpoint stale (51 ms)"),
+        (DbwEvent.FALLBACK_BRAKING, "fallback: braking")]
 
 
 def test_corrupted_setpoints_make_it_fall_back():

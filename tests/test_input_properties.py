@@ -21,7 +21,7 @@ from hypothesis import strategies as st
 
 from cacc.contract import FRAME_TYPES, Codec
 from cacc.errors import FrameError
-from caccd.modes import Mode
+from cacc.modes import Mode
 from caccd.step import DaemonState, Sample, daemon_tick, make_context
 
 from .harness import Harness

@@ -13,6 +13,7 @@ from hypothesis import strategies as st
 from cacc.config import load_config
 from cacc.contract import Codec, ImuAccel, RadarTarget, V2vState, WheelSpeed
 from cacc.control import PredecessorHistory
+from cacc.modes import Code, Reason
 from caccd.inputs import Inputs, V2vAlignment
 
 from .conftest import CONFIG
@@ -66,7 +67,7 @@ def test_a_spacing_jump_is_implausible_until_the_radar_times_out():
     for c, t in ((2, 0.02), (3, 0.03), (4, 0.04)):
         inp.on_frame(RADAR, CODEC.encode("RADAR_TARGET", RadarTarget(True, 28.0, -2.0), c), t)
     assert inp.radar.counts["implausible"] == 3 and not inp.radar.fresh(0.04)
-    assert "bad frames" in inp.radar.problem(0.04)
+    assert inp.radar.problem(0.04).code is Code.RADAR_INVALID
     inp.on_frame(RADAR, CODEC.encode("RADAR_TARGET", RadarTarget(True, 28.0, -2.0), 5), 0.07)
     assert inp.radar.value.spacing == 28.0  # timed out (60 ms): the new target is taken
 
@@ -87,7 +88,7 @@ def test_consecutive_bad_frames_invalidate_until_a_good_one():
         assert inp.radar.fresh(0.001 * i)
         inp.on_frame(RADAR, bytes(bad), 0.001 * i)
     assert not inp.radar.fresh(0.004) and inp.radar.counts["crc"] == 3
-    assert "bad frames" in inp.radar.problem(0.004)
+    assert inp.radar.problem(0.004).code is Code.RADAR_INVALID
     inp.on_frame(RADAR, radar(2), 0.005)
     assert inp.radar.fresh(0.005)
 
@@ -116,8 +117,8 @@ def test_freshness_follows_the_timeout():
     inp = make()
     inp.on_frame(RADAR, radar(0), 0.0)
     assert inp.radar.fresh(0.05) and not inp.radar.fresh(0.0501)
-    assert "timeout" in inp.radar.problem(0.2)
-    assert "never" in make().radar.problem(0.0)
+    assert inp.radar.problem(0.2) == Reason(Code.RADAR_TIMEOUT, "radar timeout (200 ms)")
+    assert make().radar.problem(0.0).code is Code.RADAR_NEVER_RECEIVED
 
 
 def v2v(seq: int, u: float, counter: int) -> bytes:

@@ -16,6 +16,7 @@ import can
 import pytest
 
 from cacc.contract import Codec, RadarTarget
+from cacc.modes import Code
 from cacc.scenario import load_scenario
 from cacc_hil import load
 from cacc_hil.bench import BenchRun
@@ -51,9 +52,10 @@ def machine(busy: float = 0.1, bench: float = 0.2, at: tuple[float, float] = (0.
     return out
 
 
-def daemon(reason: str, at: float) -> dict:
+def daemon(reason: str, at: float, code: Code = Code.RADAR_TIMEOUT) -> dict:
     return {"vcan1": {"overruns_at": [], "mode_changes": [
-        {"tick": 1, "from": "CACC", "to": "SAFE_STOP", "reason": reason, "wall": T0 + at}]}}
+        {"tick": 1, "from": "CACC", "to": "SAFE_STOP", "reason": reason, "code": code.value,
+         "wall": T0 + at}]}}
 
 
 def run_with(tmp_path, gaps, hil_lines, samples=None) -> BenchRun:
@@ -96,6 +98,16 @@ def test_a_burst_of_missed_ticks_is_a_slip(tmp_path):
     run = run_with(tmp_path, {}, [])
     d = {"vcan1": {"overruns_at": [{"wall": T0 + 2.0, "missed": 5}], "mode_changes": []}}
     assert [h["source"] for h in platform_stalls(run, d)] == ["caccd vcan1 missed 5 ticks"]
+
+
+@pytest.mark.parametrize(("text", "code", "excused"), [
+    ("lost the radar for 55 ms", Code.RADAR_TIMEOUT, True),  # reworded: the code decides
+    ("own sensor timeout", Code.OWN_SENSOR_LOST, False),  # says "timeout", is none
+])
+def test_the_verdict_reads_the_code_not_the_sentence(tmp_path, text, code, excused):
+    run = run_with(tmp_path, {4.85: 0.033}, [LATE_HIL])
+    sources = [s["source"] for s in platform_stalls(run, daemon(text, 4.95, code))]
+    assert (f"caccd vcan1: {text} during a slip" in sources) is excused
 
 
 def test_timeout_without_a_slip_stays_a_failure(tmp_path):

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from cacc.cli.main import main
-from cacc.cli.simulate import result_metrics
+from cacc.metrics import result_metrics
 from cacc.scenario import load_scenario
 from cacc.sim import simulate
 

@@ -6,6 +6,8 @@ from typing import Any
 
 import numpy as np
 
+from .sim import SimResult
+
 
 def speed_errors(v: np.ndarray) -> np.ndarray:
     """v_i - v_0(end): each vehicle's error against the leader's final speed, (K, N+1)."""
@@ -46,3 +48,17 @@ def accel_ratios(t: np.ndarray, a: np.ndarray) -> list[dict[str, Any]]:
     l2 = np.sqrt(np.sum(a * a, axis=0) * dt)
     return [{"id": i, "ratio": float(l2[i] / l2[i - 1])}
             for i in range(1, a.shape[1]) if l2[i - 1] > 1e-9]
+
+
+def result_metrics(r: SimResult) -> dict[str, Any]:
+    fs = r.scenario.followers
+    m = platoon_metrics(r.t, r.v, r.s, [f.config.gains.standstill for f in fs],
+                        [f.config.gains.headway for f in fs])
+    return {
+        "scenario": r.scenario.name,
+        "controller": r.controller,
+        "duration": r.scenario.duration,
+        **m,
+        "accel_ratios": accel_ratios(r.t, r.a),
+        "limited_ticks": {str(i + 1): n for i, n in enumerate(r.limited_ticks)},
+    }

@@ -29,6 +29,7 @@ from cacc.config import VehicleConfig
 from cacc.contract import COUNTER_MODULO, Codec, RadarTarget, Received
 from cacc.control import PredecessorHistory
 from cacc.errors import FrameError
+from cacc.modes import CHANNEL_CODES, Code, Reason
 
 from .step import Sample
 
@@ -88,13 +89,15 @@ class InputChannel:
         self.rx_time = now
         return True
 
-    def problem(self, now: float) -> str | None:
+    def problem(self, now: float) -> Reason | None:
+        never, invalid, timeout = CHANNEL_CODES[self.name]
         if self.value is None:
-            return f"{self.name} never received"
+            return Reason(never, f"{self.name} never received")
         if self.consecutive_bad >= self.bad_limit:
-            return f"{self.name} invalid ({self.consecutive_bad} bad frames in a row)"
+            return Reason(invalid,
+                          f"{self.name} invalid ({self.consecutive_bad} bad frames in a row)")
         if now - self.rx_time > self.timeout:
-            return f"{self.name} timeout ({(now - self.rx_time) * 1000:.0f} ms)"
+            return Reason(timeout, f"{self.name} timeout ({(now - self.rx_time) * 1000:.0f} ms)")
         return None
 
 
@@ -216,7 +219,7 @@ class Inputs:
 
 
 def sample_inputs(inputs: Inputs, tick: int, missed: int, now: float,
-                  internal_fault: str | None) -> Sample:
+                  internal_fault: Reason | None) -> Sample:
     """The freshest valid value of every input at ``now``, for tick ``tick``."""
     ego = inputs.radar.problem(now) or inputs.wheel.problem(now) or inputs.imu.problem(now)
     v2v_fresh = inputs.v2v.fresh(now)
@@ -232,10 +235,11 @@ def sample_inputs(inputs: Inputs, tick: int, missed: int, now: float,
     )
 
 
-def stall_fault(cfg: VehicleConfig, missed: int) -> str | None:
+def stall_fault(cfg: VehicleConfig, missed: int) -> Reason | None:
     """A tick loop that missed the actuator's timeout has lost it: the drive-by-wire stopped
     taking our setpoints meanwhile and is in its own fallback."""
     if missed < cfg.timeouts.actuator:
         return None
-    return (f"tick loop stalled {missed} ticks ({missed * cfg.ts * 1000:.0f} ms, actuator "
-            f"timeout {cfg.timeouts.actuator * cfg.ts * 1000:.0f} ms)")
+    return Reason(Code.TICK_LOOP_STALLED,
+                  f"tick loop stalled {missed} ticks ({missed * cfg.ts * 1000:.0f} ms, actuator "
+                  f"timeout {cfg.timeouts.actuator * cfg.ts * 1000:.0f} ms)")

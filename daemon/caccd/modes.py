@@ -14,55 +14,46 @@ engaging again needs a new engage request.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from enum import IntEnum
 
-
-class Mode(IntEnum):  # values are the DBC's Mode value table
-    OFF = 0
-    STANDBY = 1
-    CACC = 2
-    ACC_FALLBACK = 3
-    SAFE_STOP = 4
-
-    @property
-    def engaged(self) -> bool:
-        return self in (Mode.CACC, Mode.ACC_FALLBACK, Mode.SAFE_STOP)
+from cacc.modes import Code, Mode, Reason
 
 
 @dataclass(frozen=True, slots=True)
 class Conditions:
     """What the mode logic looks at in one tick, derived from the sampled inputs."""
 
-    ego_problem: str | None  # None: radar, wheel speed and IMU all valid
-    v2v_problem: str | None  # None: V2V fresh and plausible
+    ego_problem: Reason | None  # None: radar, wheel speed and IMU all valid
+    v2v_problem: Reason | None  # None: V2V fresh and plausible
     hmi_ok: bool
     brake: bool
     gas_override: bool
     engage: bool  # rising edge of the engage request
     disengage: bool
-    internal_fault: str | None
+    internal_fault: Reason | None
     v2v_good_ticks: int
     return_ticks: int
 
 
-def transition(mode: Mode, c: Conditions) -> tuple[Mode, str | None]:
+def transition(mode: Mode, c: Conditions) -> tuple[Mode, Reason | None]:
     """The next mode and, when it changes, why."""
     if c.brake:
-        return _to(mode, Mode.OFF, "brake pedal")
+        return _to(mode, Mode.OFF, Reason(Code.BRAKE_PEDAL, "brake pedal"))
     if c.disengage:
-        return _to(mode, Mode.OFF, "driver disengage")
+        return _to(mode, Mode.OFF, Reason(Code.DRIVER_DISENGAGE, "driver disengage"))
     if c.gas_override and mode.engaged:
-        return Mode.OFF, "driver override (gas pedal)"
+        return Mode.OFF, Reason(Code.GAS_OVERRIDE, "driver override (gas pedal)")
     problem = _not_ready(c)
     if mode is Mode.OFF:
-        return (Mode.STANDBY, "inputs valid") if problem is None else (mode, None)
+        return ((Mode.STANDBY, Reason(Code.INPUTS_VALID, "inputs valid")) if problem is None
+                else (mode, None))
     if mode is Mode.STANDBY:
         if problem is not None:
             return Mode.OFF, problem
         if c.engage:
             if c.v2v_problem is None:
-                return Mode.CACC, "driver engage"
-            return Mode.ACC_FALLBACK, f"driver engage without V2V ({c.v2v_problem})"
+                return Mode.CACC, Reason(Code.DRIVER_ENGAGE, "driver engage")
+            return Mode.ACC_FALLBACK, Reason(Code.ENGAGE_WITHOUT_V2V,
+                                             f"driver engage without V2V ({c.v2v_problem})")
         return mode, None
     if mode is Mode.SAFE_STOP:
         return mode, None
@@ -73,18 +64,18 @@ def transition(mode: Mode, c: Conditions) -> tuple[Mode, str | None]:
         return Mode.ACC_FALLBACK, c.v2v_problem
     if mode is Mode.ACC_FALLBACK and c.v2v_problem is None \
             and c.v2v_good_ticks >= c.return_ticks:
-        return Mode.CACC, f"V2V good for {c.v2v_good_ticks} ticks"
+        return Mode.CACC, Reason(Code.V2V_RESTORED, f"V2V good for {c.v2v_good_ticks} ticks")
     return mode, None
 
 
-def _not_ready(c: Conditions) -> str | None:
+def _not_ready(c: Conditions) -> Reason | None:
     """Why the controller cannot act (internal fault, own sensors, HMI), or None."""
     if c.internal_fault is not None:
         return c.internal_fault
     if c.ego_problem is not None:
         return c.ego_problem
-    return None if c.hmi_ok else "HMI lost"
+    return None if c.hmi_ok else Reason(Code.HMI_LOST, "HMI lost")
 
 
-def _to(mode: Mode, target: Mode, reason: str) -> tuple[Mode, str | None]:
+def _to(mode: Mode, target: Mode, reason: Reason) -> tuple[Mode, Reason | None]:
     return (target, reason) if mode is not target else (mode, None)

@@ -28,6 +28,7 @@ from cacc.config import VehicleConfig
 from cacc.contract import AccelSetpoint, Codec
 from cacc.control import build_controller, initial_state
 from cacc.errors import FrameError
+from cacc.modes import Reason
 
 from .inputs import Inputs, sample_inputs, stall_fault
 from .step import DaemonState, daemon_tick, make_context
@@ -63,7 +64,7 @@ class ReplayResult:
     differing: int = 0
     max_accel_error: float = 0.0  # m/s^2
     first: Divergence | None = None
-    mode_changes: list[tuple[int, str, str]] = field(default_factory=list)  # tick, mode, why
+    mode_changes: list[tuple[int, str, Reason]] = field(default_factory=list)  # tick, mode, why
     warnings: list[str] = field(default_factory=list)
 
     @property

@@ -18,11 +18,11 @@ import can
 from cacc.config import VehicleConfig
 from cacc.contract import AccelSetpoint, CaccStatus, Codec, TickStats, V2vState
 from cacc.control import Controller, initial_state
+from cacc.modes import Code, Mode, Reason
 
 from . import rt, sdnotify
 from .inputs import Inputs, sample_inputs, stall_fault
 from .logs import event
-from .modes import Mode
 from .stats import Ring, Summary
 from .stats import TickStats as Stats
 from .step import Context, DaemonState, Sample, TickOutput, daemon_tick, make_context, unsend
@@ -114,7 +114,8 @@ class Service:
     # -- the tick ----------------------------------------------------------------------------
 
     def sample(self, missed: int) -> Sample:
-        internal = f"listener errors: {self._listener_errors}" if self._listener_errors else None
+        internal = (Reason(Code.LISTENER_ERRORS, f"listener errors: {self._listener_errors}")
+                    if self._listener_errors else None)
         internal = stall_fault(self.cfg, missed) or internal
         return sample_inputs(self.inputs, self.k, missed, self.clock(), internal)
 
@@ -146,7 +147,8 @@ class Service:
             # wall time too, to line the event up with a candump log's timestamps
             event(logging.INFO if out.mode is not Mode.SAFE_STOP else logging.WARNING,
                   "mode", tick=self.k, previous=before.name, mode=out.mode.name,
-                  reason=out.reason, wall=f"{time.time():.3f}")
+                  reason=out.reason.text, code=out.reason.code.value,
+                  wall=f"{time.time():.3f}")
             self.sd.notify(f"STATUS=mode={out.mode.name} ({out.reason})")
         ok = self.publish(out)
         if not ok and out.engaged:

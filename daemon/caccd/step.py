@@ -29,8 +29,9 @@ from cacc.control import (
     control_step,
     engage,
 )
+from cacc.modes import Code, Mode, Reason
 
-from .modes import Conditions, Mode, transition
+from .modes import Conditions, transition
 
 GAS_OVERRIDE = 5.0  # %, pedal travel that counts as the driver taking over
 STANDSTILL = 0.05  # m/s
@@ -65,9 +66,9 @@ class Sample:
     v2v: V2vState | None
     v2v_index: int | None  # predecessor tick number current at this tick
     hmi: DriverHmi | None
-    ego_problem: str | None = None  # why radar/wheel/IMU is unusable, if it is
-    v2v_problem: str | None = None
-    internal_fault: str | None = None
+    ego_problem: Reason | None = None  # why radar/wheel/IMU is unusable, if it is
+    v2v_problem: Reason | None = None
+    internal_fault: Reason | None = None
 
 
 @dataclass
@@ -87,7 +88,7 @@ class TickOutput:
     command: float  # m/s^2, what the setpoint frame carries
     engaged: bool
     takeover: bool
-    reason: str | None  # why the mode changed at this tick, if it did
+    reason: Reason | None  # why the mode changed at this tick, if it did
     law: Law | None
     faults: Faults
     speed: float  # m/s, for the V2V frame
@@ -110,18 +111,18 @@ def conditions(ctx: Context, st: DaemonState, s: Sample) -> tuple[Conditions, Fa
                     hmi=s.hmi is None, internal=s.internal_fault is not None)
     ego = s.ego_problem
     if ego is None and s.radar is not None and not s.radar.target_valid:
-        ego, faults.radar = "radar has no target", True
+        ego, faults.radar = Reason(Code.RADAR_NO_TARGET, "radar has no target"), True
     if ego is None and (s.radar is None or s.wheel is None or s.imu is None):
-        ego = "own sensor lost"
+        ego = Reason(Code.OWN_SENSOR_LOST, "own sensor lost")
     v2v = s.v2v_problem
     if v2v is None and (s.v2v is None or s.v2v_index is None):
-        v2v = "V2V lost"
+        v2v = Reason(Code.V2V_LOST, "V2V lost")
     faults.v2v_stale = v2v is not None
     if v2v is None and s.radar is not None and s.wheel is not None and s.v2v is not None:
         radar_speed = s.wheel.rear_axle_speed * ctx.cfg.wheel_radius + s.radar.rel_speed
         if abs(s.v2v.speed - radar_speed) > ctx.cfg.speed_tolerance:
-            v2v = (f"V2V implausible (V2V {s.v2v.speed:.2f} m/s, "
-                   f"radar {radar_speed:.2f} m/s)")
+            v2v = Reason(Code.V2V_IMPLAUSIBLE, f"V2V implausible (V2V {s.v2v.speed:.2f} m/s, "
+                                               f"radar {radar_speed:.2f} m/s)")
             faults.v2v_implausible = True
     hmi = s.hmi
     level = bool(hmi and hmi.engage_request)

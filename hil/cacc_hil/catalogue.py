@@ -28,6 +28,7 @@ from cacc.errors import FrameError
 from cacc.faults import PROCESS_KINDS, UNSUPPORTED_KINDS, Fault
 from cacc.scenario import Scenario, load_scenario, scenario_dir
 
+from . import dbw
 from .bench import BenchRun, run_bench
 from .report import build_report, load_bench
 
@@ -143,7 +144,7 @@ def evaluate(run: BenchRun, report: dict[str, Any], sc: Scenario) -> Row:
     elif ex.reaction == "dbw":
         ev = [e["t"] for e in hil["dbw_events"] if e["vehicle"] == v
               and e["t"] >= start - CLOCK_SKEW
-              and ("fallback:" in e["event"] or "disengaged" in e["event"])]
+              and e["code"] in dbw.REACTIONS]
         row.detection_s = round(max(0.0, ev[0] - start), 4) if ev else None
     if ex.reaction != "none":
         if row.detection_s is None:
@@ -152,7 +153,7 @@ def evaluate(run: BenchRun, report: dict[str, Any], sc: Scenario) -> Row:
             row.problems.append(f"detected after {row.detection_s * 1000:.0f} ms, bound "
                                 f"{ex.within * 1000:.0f} ms")
     else:
-        fallbacks = [e for e in hil["dbw_events"] if "fallback" in e["event"]]
+        fallbacks = [e for e in hil["dbw_events"] if e["code"] in dbw.FALLBACK_EVENTS]
         if fallbacks:
             row.problems.append(f"unexpected drive-by-wire fallback: {fallbacks[0]}")
     bench = load_bench(run)

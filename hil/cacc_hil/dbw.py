@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from enum import Enum
+from enum import Enum, StrEnum
 
 from cacc.contract import COUNTER_MODULO, Codec
 from cacc.errors import FrameError
@@ -28,6 +28,24 @@ class DbwState(Enum):
     BRAKE = "fallback brake"
 
 
+class DbwEvent(StrEnum):
+    """What the drive-by-wire did, as a code beside the sentence: the catalogue, the
+    acceptance checks and the tests read these, never the text."""
+
+    ENGAGED = "ENGAGED"
+    DISENGAGED = "DISENGAGED"  # by the controller's disengaged setpoint
+    FALLBACK_STALE = "FALLBACK_STALE"  # no fresh setpoint within the timeout
+    FALLBACK_INVALID = "FALLBACK_INVALID"  # BAD_LIMIT invalid setpoints in a row
+    FALLBACK_BRAKING = "FALLBACK_BRAKING"  # the coast is over
+    FALLBACK_ACKNOWLEDGED = "FALLBACK_ACKNOWLEDGED"  # by a disengaged setpoint
+
+
+FALLBACKS = frozenset({DbwEvent.FALLBACK_STALE, DbwEvent.FALLBACK_INVALID})  # how one starts
+FALLBACK_EVENTS = FALLBACKS | {DbwEvent.FALLBACK_BRAKING, DbwEvent.FALLBACK_ACKNOWLEDGED}
+# the drive-by-wire reacted to a lost or disengaging controller
+REACTIONS = FALLBACK_EVENTS | {DbwEvent.DISENGAGED}
+
+
 @dataclass
 class DriveByWire:
     codec: Codec
@@ -41,7 +59,7 @@ class DriveByWire:
     consecutive_bad: int = 0
     fallback_since: float = 0.0
     counts: dict[str, int] = field(default_factory=dict)
-    events: list[tuple[float, str]] = field(default_factory=list)
+    events: list[tuple[float, DbwEvent, str]] = field(default_factory=list)
 
     def _count(self, key: str) -> None:
         self.counts[key] = self.counts.get(key, 0) + 1
@@ -67,16 +85,17 @@ class DriveByWire:
         sp = rec.value
         if self.state in (DbwState.COAST, DbwState.BRAKE):
             if not sp.engaged:
-                self._event(now, "controller acknowledged fallback (disengaged setpoint)")
+                self._event(now, DbwEvent.FALLBACK_ACKNOWLEDGED,
+                            "controller acknowledged fallback (disengaged setpoint)")
                 self.state = DbwState.DRIVER
             return
         if sp.engaged:
             if self.state is DbwState.DRIVER:
-                self._event(now, "engaged")
+                self._event(now, DbwEvent.ENGAGED, "engaged")
             self.state = DbwState.ENGAGED
             self.command = sp.accel_cmd
         elif self.state is DbwState.ENGAGED:
-            self._event(now, "disengaged by controller")
+            self._event(now, DbwEvent.DISENGAGED, "disengaged by controller")
             self.state = DbwState.DRIVER
 
     def next_deadline(self) -> float:
@@ -92,24 +111,26 @@ class DriveByWire:
         """The command the actuator applies now (before its delay line)."""
         if self.state is DbwState.ENGAGED:
             if now - self.rx_time > self.timeout:
-                self._fallback(now, f"setpoint stale ({(now - self.rx_time) * 1000:.0f} ms)")
+                self._fallback(now, DbwEvent.FALLBACK_STALE,
+                               f"setpoint stale ({(now - self.rx_time) * 1000:.0f} ms)")
             elif self.consecutive_bad >= BAD_LIMIT:
-                self._fallback(now, f"{self.consecutive_bad} invalid setpoints in a row")
+                self._fallback(now, DbwEvent.FALLBACK_INVALID,
+                               f"{self.consecutive_bad} invalid setpoints in a row")
             else:
                 return self.command
         if self.state is DbwState.COAST:
             if now - self.fallback_since < self.coast_time:
                 return 0.0
             self.state = DbwState.BRAKE
-            self._event(now, "fallback: braking")
+            self._event(now, DbwEvent.FALLBACK_BRAKING, "fallback: braking")
         if self.state is DbwState.BRAKE:
             return self.fallback_decel if speed > 0.0 else 0.0
         return driver
 
-    def _fallback(self, now: float, why: str) -> None:
+    def _fallback(self, now: float, code: DbwEvent, why: str) -> None:
         self.state = DbwState.COAST
         self.fallback_since = now
-        self._event(now, f"fallback: {why}")
+        self._event(now, code, f"fallback: {why}")
 
-    def _event(self, now: float, text: str) -> None:
-        self.events.append((now, text))
+    def _event(self, now: float, code: DbwEvent, text: str) -> None:
+        self.events.append((now, code, text))

@@ -42,11 +42,11 @@ import numpy as np
 
 from cacc.contract import Codec, DriverHmi, ImuAccel, RadarTarget, V2vState, WheelSpeed
 from cacc.errors import FrameError
+from cacc.modes import Mode
 from cacc.plant import ExactPlatoon
 from cacc.scenario import DRIVER_BRAKE, ENGAGE_PRESS, Scenario
 from cacc.sim import initial_positions
 from caccd import logs
-from caccd.modes import Mode
 from caccd.rt import leave_realtime
 from caccd.service import drain
 from caccd.stats import TickStats
@@ -529,7 +529,8 @@ class Hil:
                         "v2v_in_lost": f.radio.lost,
                         "setpoints": f.dbw.counts} for i, f in enumerate(fs)],
             "dbw_events": [{"vehicle": i + 1, "t": round(t - (self.t_start or 0.0), 3),
-                            "event": e} for i, f in enumerate(fs) for t, e in f.dbw.events],
+                            "code": c.value, "event": e}
+                           for i, f in enumerate(fs) for t, c, e in f.dbw.events],
             "mode_changes": [{"t": round(t, 3), "vehicle": v, "mode": m}
                              for t, v, m in self.mode_changes],
             "faults": self.injector.summary(),

@@ -12,8 +12,9 @@ from typing import Any
 import can
 import numpy as np
 
-from cacc.cli.simulate import result_metrics
 from cacc.contract import Codec
+from cacc.metrics import result_metrics
+from cacc.modes import INPUT_OF, TIMEOUTS, Code
 from cacc.sim import SimResult, simulate
 from caccd.logs import parse
 
@@ -35,7 +36,7 @@ def daemon_log(path: Path) -> dict[str, Any]:
             summaries.append(kv)
         elif ev == "mode":
             modes.append({"tick": int(kv["tick"]), "from": kv["previous"], "to": kv["mode"],
-                          "reason": kv.get("reason", ""),
+                          "reason": kv.get("reason", ""), "code": kv.get("code"),
                           "wall": float(kv["wall"]) if "wall" in kv else None})
         elif ev == "overrun" and "wall" in kv:
             overruns.append({"wall": float(kv["wall"]), "missed": int(kv["missed"])})
@@ -197,10 +198,10 @@ def _coincident_timeouts(run: BenchRun, daemons: dict[str, dict[str, Any]], t0: 
     out = []
     for name, d in daemons.items():
         for m in d["mode_changes"]:
-            if "timeout" not in m["reason"] or m["wall"] is None:
+            if m["code"] not in TIMEOUTS or m["wall"] is None:
                 continue
             t = (m["wall"] - t0) / k
-            starved = next((w for w in by_input if m["reason"].startswith(w)), "")
+            starved = INPUT_OF.get(Code(m["code"]), "")
             if _within(by_input.get(starved, {}).get(name, []), t):
                 continue
             near = [h for h in slips if abs(t - h["t"]) <= COINCIDENT]

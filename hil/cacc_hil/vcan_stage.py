@@ -34,7 +34,7 @@ from typing import Any
 from cacc.contract import AccelSetpoint, Codec, default_dbc_path
 from cacc.scenario import load_scenario
 
-from . import acceptance
+from . import acceptance, dbw
 from .bench import BenchRun, run_bench
 from .buses import native_vcan
 from .report import build_report
@@ -170,7 +170,7 @@ def _checks(run: BenchRun, report: dict[str, Any], dumps: dict[str, Path], codec
         problems.append(f"the corrupted setpoint {frame} was not sent or not captured")
     if sp.get("crc", 0) != 1:
         problems.append(f"drive-by-wire counted {sp.get('crc', 0)} CRC errors, expected 1")
-    fallbacks = [e for e in report["hil"]["dbw_events"] if "fallback" in e["event"]]
+    fallbacks = [e for e in report["hil"]["dbw_events"] if e["code"] in dbw.FALLBACK_EVENTS]
     if fallbacks:
         problems.append(f"drive-by-wire fell back: {fallbacks}")
     return {

@@ -23,7 +23,7 @@ def add_subparser(sub: argparse._SubParsersAction) -> None:
 
 
 def _fmt(sp: Any) -> str:
-    from caccd.modes import Mode
+    from cacc.modes import Mode
 
     return (f"mode {Mode(sp.mode).name}, engaged {int(sp.engaged)}, "
             f"takeover {int(sp.takeover_request)}, accel {sp.accel_cmd:+.3f} m/s^2")

@@ -6,9 +6,8 @@ import argparse
 import csv
 import json
 from pathlib import Path
-from typing import Any
 
-from ..metrics import accel_ratios, platoon_metrics
+from ..metrics import result_metrics
 from ..scenario import load_scenario
 from ..sim import LAWS, SimResult, simulate
 
@@ -22,20 +21,6 @@ def add_subparser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", required=True, metavar="DIR")
     p.add_argument("--no-plots", action="store_true")
     p.set_defaults(func=_do_simulate)
-
-
-def result_metrics(r: SimResult) -> dict[str, Any]:
-    fs = r.scenario.followers
-    m = platoon_metrics(r.t, r.v, r.s, [f.config.gains.standstill for f in fs],
-                        [f.config.gains.headway for f in fs])
-    return {
-        "scenario": r.scenario.name,
-        "controller": r.controller,
-        "duration": r.scenario.duration,
-        **m,
-        "accel_ratios": accel_ratios(r.t, r.a),
-        "limited_ticks": {str(i + 1): n for i, n in enumerate(r.limited_ticks)},
-    }
 
 
 def write_trajectories(r: SimResult, path: Path) -> None:
