@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import copy
+import dataclasses
 
 import pytest
 import yaml
 
+from cacc import config
 from cacc.cli.main import main
 from cacc.config import load_config, parse_config
 from cacc.errors import ConfigError
@@ -53,8 +55,13 @@ def with_change(path: str, value):
         ("vehicle.delay", 0.305, "nearest valid: 0.3 or 0.31"),
         ("preceding.comm_delay", 0.025, "nearest valid: 0.02 or 0.03"),
         ("timeouts.radar", 0.055, "whole multiple of controller.ts"),
-        ("vehicle.tau", "fast", "must be a float"),
-        ("vehicle.tau", True, "must be a float"),
+        ("vehicle.tau", "fast", "must be a number"),
+        ("vehicle.tau", True, "must be a number"),
+        ("vehicle.tau", float("inf"), "must be finite"),
+        ("vehicle.tau", float("nan"), "must be finite"),
+        ("vehicle.id", 1.5, "must be an integer"),
+        ("timeouts.bad_frames", "3", "must be an integer"),
+        ("realtime.gc_freeze", "yes please", "must be true or false"),
         ("vehicle.tau", KeyError, "is required"),
         ("controller.ts", KeyError, "is required"),
         ("limits.accel_max", -1.0, "must be > 0"),
@@ -98,6 +105,45 @@ def test_unparsable_files(tmp_path, text, needle):
     with pytest.raises(ConfigError) as info:
         load_config(p)
     assert needle in str(info.value) and str(p) in str(info.value)
+
+
+# each a file a newcomer might hand over: one line saying what is wrong, exit status 2
+@pytest.mark.parametrize(("content", "line"), [
+    (bytes(range(128, 256)), "{p}: not UTF-8 text (byte 0): a YAML file is expected"),
+    (b"", "{p}: the file is empty (expected a mapping of vehicle, preceding, controller, "
+          "fallback, limits, timeouts, bus, realtime, logging)"),
+    (b"# only a comment\n", "{p}: the file is empty (expected a mapping of vehicle, "
+                             "preceding, controller, fallback, limits, timeouts, bus, "
+                             "realtime, logging)"),
+    (b"[1, 2, 3]\n", "{p}: (top level): [1, 2, 3]: must be a mapping"),
+])
+def test_a_bad_file_is_one_line(tmp_path, capsys, content, line):
+    p = tmp_path / "v.yaml"
+    p.write_bytes(content)
+    assert main(["check-config", str(p)]) == 2
+    out = capsys.readouterr()
+    assert "Traceback" not in out.err
+    assert out.err.strip().splitlines() == [f"cacc: error: {line.format(p=p)}"]
+
+
+def test_a_section_that_is_not_a_mapping_is_one_line_without_a_stray_dot(tmp_path, capsys):
+    doc = copy.deepcopy(BASE)
+    doc["controller"] = [1, 2, 3]
+    p = tmp_path / "v.yaml"
+    p.write_text(yaml.safe_dump(doc))
+    assert main(["check-config", str(p)]) == 2
+    assert capsys.readouterr().err.strip().splitlines() == [
+        f"cacc: error: {p}: controller: [1, 2, 3]: must be a mapping"]
+
+
+def test_every_key_is_declared_once_on_its_section():
+    """The schema is the sections' fields: a key added to a section is checked and built."""
+    for name, cls in config.SECTIONS.items():
+        assert set(config.SCHEMA[name]) == {f.name for f in dataclasses.fields(cls)}
+    assert "timeouts.actuator" in config.DELAY_KEYS and "timeouts.bad_frames" not in \
+        config.DELAY_KEYS
+    cfg = parse_config(with_change("timeouts.imu", 0.07), "v.yaml")
+    assert cfg.timeouts.imu == 7 and cfg.timeouts.radar == 5 and cfg.timeouts.bad_frames == 3
 
 
 def test_check_config_cli_ok(capsys, vehicle_configs):

@@ -7,12 +7,22 @@ object carries them as whole ticks.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
 from .errors import ConfigError
-from .schema import Checker, Field, between, negative, non_negative, positive, read_yaml
+from .schema import (
+    MISSING,
+    Checker,
+    Field,
+    between,
+    negative,
+    non_negative,
+    positive,
+    read_yaml,
+)
 from .units import nearest_multiples, ticks_of
 
 # Defaults that carry a source. ISO 15622 bounds ACC at 2 m/s^2 up, -3.5 m/s^2 (average) down;
@@ -24,79 +34,110 @@ SAFE_STOP_DECEL = -3.0  # m/s^2, controlled stop when own sensors are lost
 SAFE_STOP_JERK = 5.0  # m/s^3, ISO 22179 FSRA: 5 m/s^3 at low speed
 TRANSITION_JERK = 2.5  # m/s^3, ISO 15622 ACC comfort bound, for CACC <-> ACC changes
 
-SCHEMA: dict[str, Any] = {
-    "vehicle": {
-        "id": Field("int", check=non_negative),
-        "tau": Field("float", check=positive),  # s, lag tau_i
-        "delay": Field("float", check=non_negative),  # s, input delay D_i
-        "wheel_radius": Field("float", default=0.3, check=between(0.1, 1.0)),  # m
-        "length": Field("float", default=4.0, check=positive),  # m
-    },
-    "preceding": {
-        "tau": Field("float", check=positive),  # s, tau_{i-1}
-        "delay": Field("float", check=non_negative),  # s, D_{i-1}
-        "comm_delay": Field("float", check=non_negative),  # s, D_{c,i-1}
-    },
-    "controller": {
-        "ts": Field("float", check=between(1e-4, 10.0)),  # s, sampling period
-        "alpha": Field("float", check=positive),
-        "b": Field("float", check=positive),
-        "c": Field("float", check=non_negative),
-        "headway": Field("float", check=positive),  # s, h_i
-        "standstill": Field("float", check=positive),  # m, r_i
-    },
-    "fallback": {
-        "headway": Field("float", default=2.0, check=positive),  # s, ACC headway
-        "alpha": Field("float", nullable=True, default=None, check=positive),
-        "b": Field("float", nullable=True, default=None, check=positive),
-        "speed_tolerance": Field("float", default=1.5, check=positive),  # m/s, V2V vs radar
-        "return_delay": Field("float", default=2.0, check=non_negative),  # s, hysteresis
-    },
-    "limits": {
-        "accel_min": Field("float", default=ACCEL_MIN, check=negative),
-        "accel_max": Field("float", default=ACCEL_MAX, check=positive),
-        "jerk_max": Field("float", default=JERK_MAX, check=positive),
-        "safe_stop_decel": Field("float", default=SAFE_STOP_DECEL, check=negative),
-        "safe_stop_jerk": Field("float", default=SAFE_STOP_JERK, check=positive),
-        "transition_jerk": Field("float", default=TRANSITION_JERK, check=positive),
-        "spacing_max": Field("float", default=250.0, check=positive),  # m
-        "speed_max": Field("float", default=45.0, check=positive),  # m/s
-        # m a radar spacing may differ from the previous one carried forward at its relative
-        # speed: more is a glitch or a target switch, and the frame is implausible
-        "spacing_jump": Field("float", default=1.0, check=positive),
-    },
-    "timeouts": {  # s, a few periods of each input
-        "radar": Field("float", default=0.05, check=positive),
-        "wheel_speed": Field("float", default=0.05, check=positive),
-        "imu": Field("float", default=0.05, check=positive),
-        "v2v": Field("float", default=0.1, check=positive),
-        "hmi": Field("float", default=0.1, check=positive),
-        # the drive-by-wire's setpoint freshness: a tick loop stalled longer has lost the
-        # actuator, which is in its own fallback by then
-        "actuator": Field("float", default=0.05, check=positive),
-        "bad_frames": Field("int", default=3, check=positive),  # consecutive, make input invalid
-    },
-    "bus": {
-        # empty: python-can's own configuration (CAN_INTERFACE, ~/.canrc, ...)
-        "interface": Field("str", nullable=True, default=None),
-        "channel": Field("str", nullable=True, default=None),
-    },
-    "realtime": {
-        "sched_fifo_priority": Field("int", nullable=True, default=None, check=between(1, 99)),
-        "cpu_affinity": Field("list", nullable=True, default=None),
-        "gc_freeze": Field("bool", default=True),
-        # us; holds /dev/cpu_dma_latency so idle CPUs wake fast (0: no deep idle states)
-        "cpu_dma_latency": Field("int", nullable=True, default=None, check=non_negative),
-    },
-    "logging": {
-        "level": Field("str", default="INFO", choices=("DEBUG", "INFO", "WARNING", "ERROR")),
-        "summary_period": Field("float", default=10.0, check=positive),  # s
-    },
-}
+Check = Callable[[Any], "str | None"]
 
-DELAY_KEYS = ("vehicle.delay", "preceding.delay", "preceding.comm_delay",
-              "fallback.return_delay", "timeouts.radar", "timeouts.wheel_speed",
-              "timeouts.imu", "timeouts.v2v", "timeouts.hmi", "timeouts.actuator")
+def key(kind: str, default: Any = MISSING, check: Check | None = None, *,
+        nullable: bool = False, choices: tuple[Any, ...] | None = None,
+        ticks: bool = False) -> Any:
+    """A section field and its file key, declared once: the schema, the default and, for a
+    duration (``ticks``), that the file gives seconds and the object whole ticks."""
+    return field(metadata={"schema": Field(kind, default, check, nullable, choices),
+                           "ticks": ticks})
+
+
+@dataclass(frozen=True)
+class VehicleSection:
+    id: int = key("int", check=non_negative)
+    tau: float = key("float", check=positive)  # s, lag tau_i
+    delay: int = key("float", check=non_negative, ticks=True)  # D_i
+    wheel_radius: float = key("float", 0.3, between(0.1, 1.0))  # m
+    length: float = key("float", 4.0, positive)  # m
+
+
+@dataclass(frozen=True)
+class PrecedingSection:
+    tau: float = key("float", check=positive)  # s, tau_{i-1}
+    delay: int = key("float", check=non_negative, ticks=True)  # D_{i-1}
+    comm_delay: int = key("float", check=non_negative, ticks=True)  # D_{c,i-1}
+
+
+@dataclass(frozen=True)
+class ControllerSection:
+    ts: float = key("float", check=between(1e-4, 10.0))  # s, sampling period
+    alpha: float = key("float", check=positive)
+    b: float = key("float", check=positive)
+    c: float = key("float", check=non_negative)
+    headway: float = key("float", check=positive)  # s, h_i
+    standstill: float = key("float", check=positive)  # m, r_i
+
+
+@dataclass(frozen=True)
+class FallbackSection:
+    headway: float = key("float", 2.0, positive)  # s, ACC headway
+    alpha: float | None = key("float", None, positive, nullable=True)  # None: the CACC gains'
+    b: float | None = key("float", None, positive, nullable=True)
+    speed_tolerance: float = key("float", 1.5, positive)  # m/s, V2V vs radar
+    return_delay: int = key("float", 2.0, non_negative, ticks=True)  # hysteresis
+
+
+@dataclass(frozen=True)
+class Limits:
+    accel_min: float = key("float", ACCEL_MIN, negative)  # m/s^2
+    accel_max: float = key("float", ACCEL_MAX, positive)  # m/s^2
+    jerk_max: float = key("float", JERK_MAX, positive)  # m/s^3
+    safe_stop_decel: float = key("float", SAFE_STOP_DECEL, negative)  # m/s^2
+    safe_stop_jerk: float = key("float", SAFE_STOP_JERK, positive)  # m/s^3
+    transition_jerk: float = key("float", TRANSITION_JERK, positive)  # m/s^3
+    spacing_max: float = key("float", 250.0, positive)  # m
+    speed_max: float = key("float", 45.0, positive)  # m/s
+    # m a radar spacing may differ from the previous one carried forward at its relative
+    # speed: more is a glitch or a target switch, and the frame is implausible
+    spacing_jump: float = key("float", 1.0, positive)
+
+
+@dataclass(frozen=True)
+class Timeouts:  # whole ticks (the file: seconds, a few periods of each input)
+    radar: int = key("float", 0.05, positive, ticks=True)
+    wheel_speed: int = key("float", 0.05, positive, ticks=True)
+    imu: int = key("float", 0.05, positive, ticks=True)
+    v2v: int = key("float", 0.1, positive, ticks=True)
+    hmi: int = key("float", 0.1, positive, ticks=True)
+    bad_frames: int = key("int", 3, positive)  # consecutive, make an input invalid
+    # the drive-by-wire's setpoint freshness: a tick loop stalled longer has lost the
+    # actuator, which is in its own fallback by then
+    actuator: int = key("float", 0.05, positive, ticks=True)
+
+
+@dataclass(frozen=True)
+class BusSection:
+    # empty: python-can's own configuration (CAN_INTERFACE, ~/.canrc, ...)
+    interface: str | None = key("str", None, nullable=True)
+    channel: str | None = key("str", None, nullable=True)
+
+
+@dataclass(frozen=True)
+class RealtimeSection:
+    sched_fifo_priority: int | None = key("int", None, between(1, 99), nullable=True)
+    cpu_affinity: list[int] | None = key("list", None, nullable=True)
+    gc_freeze: bool = key("bool", True)
+    # us; holds /dev/cpu_dma_latency so idle CPUs wake fast (0: no deep idle states)
+    cpu_dma_latency: int | None = key("int", None, non_negative, nullable=True)
+
+
+@dataclass(frozen=True)
+class LoggingSection:
+    level: str = key("str", "INFO", choices=("DEBUG", "INFO", "WARNING", "ERROR"))
+    summary_period: float = key("float", 10.0, positive)  # s
+
+
+SECTIONS: dict[str, type] = {
+    "vehicle": VehicleSection, "preceding": PrecedingSection, "controller": ControllerSection,
+    "fallback": FallbackSection, "limits": Limits, "timeouts": Timeouts, "bus": BusSection,
+    "realtime": RealtimeSection, "logging": LoggingSection}
+SCHEMA: dict[str, dict[str, Field]] = {
+    name: {f.name: f.metadata["schema"] for f in fields(cls)} for name, cls in SECTIONS.items()}
+DELAY_KEYS = tuple(f"{name}.{f.name}" for name, cls in SECTIONS.items() for f in fields(cls)
+                   if f.metadata["ticks"])
 
 
 @dataclass(frozen=True)
@@ -112,30 +153,6 @@ class ControlGains:
     c: float
     headway: float  # s
     standstill: float  # m
-
-
-@dataclass(frozen=True)
-class Limits:
-    accel_min: float  # m/s^2
-    accel_max: float  # m/s^2
-    jerk_max: float  # m/s^3
-    safe_stop_decel: float  # m/s^2
-    safe_stop_jerk: float  # m/s^3
-    transition_jerk: float  # m/s^3
-    spacing_max: float  # m
-    speed_max: float  # m/s
-    spacing_jump: float  # m
-
-
-@dataclass(frozen=True)
-class Timeouts:  # whole ticks
-    radar: int
-    wheel_speed: int
-    imu: int
-    v2v: int
-    hmi: int
-    bad_frames: int
-    actuator: int
 
 
 @dataclass(frozen=True)
@@ -167,29 +184,23 @@ class VehicleConfig:
         return ticks * self.ts
 
 
-def _get(doc: dict[str, Any], dotted: str) -> Any:
-    section, key = dotted.split(".")
-    return doc[section][key]
-
-
-def parse_config(doc: Any, source: str = "<config>") -> VehicleConfig:
-    chk = Checker(source)
-    v = chk.walk(doc, SCHEMA)
+def _durations_in_ticks(chk: Checker, v: dict[str, Any]) -> None:
+    """Every duration key (seconds in the file) as whole ticks of controller.ts, in place."""
     ts = v["controller"]["ts"]
-    ticks: dict[str, int] = {}
-    if ts is not None:
-        for dotted in DELAY_KEYS:
-            value = _get(v, dotted)
-            if value is None:
-                continue
-            n = ticks_of(value, ts)
-            if n is None:
-                lo, hi = nearest_multiples(value, ts)
-                chk.problem(dotted, value,
-                            f"must be a whole multiple of controller.ts = {ts} s "
-                            f"(nearest valid: {lo:g} or {hi:g})")
-            else:
-                ticks[dotted] = n
+    for dotted in DELAY_KEYS:
+        section, name = dotted.split(".")
+        value = v[section][name]
+        if value is None or ts is None:
+            continue
+        n = ticks_of(value, ts)
+        if n is None:
+            lo, hi = nearest_multiples(value, ts)
+            chk.problem(dotted, value, f"must be a whole multiple of controller.ts = {ts} s "
+                                       f"(nearest valid: {lo:g} or {hi:g})")
+        v[section][name] = n
+
+
+def _cross_checks(chk: Checker, v: dict[str, Any]) -> None:
     lim = v["limits"]
     if lim["accel_min"] is not None and lim["safe_stop_decel"] is not None \
             and lim["safe_stop_decel"] < lim["accel_min"]:
@@ -198,39 +209,44 @@ def parse_config(doc: Any, source: str = "<config>") -> VehicleConfig:
     aff = v["realtime"]["cpu_affinity"]
     if aff is not None and not all(isinstance(c, int) and c >= 0 for c in aff):
         chk.problem("realtime.cpu_affinity", aff, "must be a list of CPU numbers")
+
+
+def parse_config(doc: Any, source: str = "<config>") -> VehicleConfig:
+    chk = Checker(source)
+    v = chk.walk(doc, SCHEMA)
+    _durations_in_ticks(chk, v)
+    _cross_checks(chk, v)
     if chk.problems:
         raise ConfigError(chk.problems)
-    c, f = v["controller"], v["fallback"]
-    gains = ControlGains(c["alpha"], c["b"], c["c"], c["headway"], c["standstill"])
-    fallback = ControlGains(f["alpha"] if f["alpha"] is not None else c["alpha"],
-                     f["b"] if f["b"] is not None else c["b"], 0.0, f["headway"], c["standstill"])
-    t = v["timeouts"]
-    summary_ticks = max(1, round(v["logging"]["summary_period"] / ts))
+    sec: dict[str, Any] = {name: cls(**v[name]) for name, cls in SECTIONS.items()}
+    return _assemble(source, **sec)
+
+
+def _assemble(source: str, *, vehicle: VehicleSection, preceding: PrecedingSection,
+              controller: ControllerSection, fallback: FallbackSection, limits: Limits,
+              timeouts: Timeouts, bus: BusSection, realtime: RealtimeSection,
+              logging: LoggingSection) -> VehicleConfig:
+    """The controller's view of the sections, by keyword."""
+    c, f = controller, fallback
     return VehicleConfig(
-        source=source,
-        vehicle_id=v["vehicle"]["id"],
-        ts=ts,
-        ego=VehicleModel(v["vehicle"]["tau"], ticks["vehicle.delay"]),
-        preceding=VehicleModel(v["preceding"]["tau"], ticks["preceding.delay"]),
-        comm_delay_ticks=ticks["preceding.comm_delay"],
-        gains=gains,
-        fallback=fallback,
-        speed_tolerance=f["speed_tolerance"],
-        return_delay_ticks=ticks["fallback.return_delay"],
-        limits=Limits(**lim),
-        timeouts=Timeouts(ticks["timeouts.radar"], ticks["timeouts.wheel_speed"],
-                          ticks["timeouts.imu"], ticks["timeouts.v2v"], ticks["timeouts.hmi"],
-                          t["bad_frames"], ticks["timeouts.actuator"]),
-        wheel_radius=v["vehicle"]["wheel_radius"],
-        length=v["vehicle"]["length"],
-        interface=v["bus"]["interface"],
-        channel=v["bus"]["channel"],
-        sched_fifo_priority=v["realtime"]["sched_fifo_priority"],
-        cpu_affinity=tuple(aff) if aff is not None else None,
-        gc_freeze=v["realtime"]["gc_freeze"],
-        cpu_dma_latency=v["realtime"]["cpu_dma_latency"],
-        log_level=v["logging"]["level"],
-        summary_period_ticks=summary_ticks,
+        source=source, vehicle_id=vehicle.id, ts=c.ts,
+        ego=VehicleModel(tau=vehicle.tau, delay_ticks=vehicle.delay),
+        preceding=VehicleModel(tau=preceding.tau, delay_ticks=preceding.delay),
+        comm_delay_ticks=preceding.comm_delay,
+        gains=ControlGains(alpha=c.alpha, b=c.b, c=c.c, headway=c.headway,
+                           standstill=c.standstill),
+        fallback=ControlGains(alpha=c.alpha if f.alpha is None else f.alpha,
+                              b=c.b if f.b is None else f.b, c=0.0, headway=f.headway,
+                              standstill=c.standstill),
+        speed_tolerance=f.speed_tolerance, return_delay_ticks=f.return_delay,
+        limits=limits, timeouts=timeouts,
+        wheel_radius=vehicle.wheel_radius, length=vehicle.length,
+        interface=bus.interface, channel=bus.channel,
+        sched_fifo_priority=realtime.sched_fifo_priority,
+        cpu_affinity=None if realtime.cpu_affinity is None else tuple(realtime.cpu_affinity),
+        gc_freeze=realtime.gc_freeze, cpu_dma_latency=realtime.cpu_dma_latency,
+        log_level=logging.level,
+        summary_period_ticks=max(1, round(logging.summary_period / c.ts)),
     )
 
 

@@ -47,3 +47,7 @@ class ScenarioError(CaccError):
 
 class BenchError(CaccError):
     """The HIL bench could not run a scenario to its end."""
+
+
+class MissingExtra(CaccError):
+    """An optional part needs a package that is not installed: names it and its extra."""

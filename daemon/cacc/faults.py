@@ -12,6 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
+from .modes import Mode
 from .schema import Checker, Field, between, non_negative, positive
 
 # frame faults, on what the HIL sends to a follower (or, for ACC_SETPOINT, on the setpoints
@@ -146,10 +147,9 @@ def parse_expect(chk: Checker, doc: Any) -> Expectation | None:
         return None
     v = chk.walk(doc, EXPECT_SCHEMA, "expect.")
     modes = v["modes"] or []
-    from_modes = ("OFF", "STANDBY", "CACC", "ACC_FALLBACK", "SAFE_STOP")
-    bad = [m for m in modes if m not in from_modes]
+    bad = [m for m in modes if m not in Mode.__members__]
     if bad:
-        chk.problem("expect.modes", bad, f"modes are {', '.join(from_modes)}")
+        chk.problem("expect.modes", bad, f"modes are {', '.join(Mode.__members__)}")
     if v["reaction"] in ("mode", "dbw") and v["within"] is None:
         chk.problem("expect.within", None, f"is required for reaction {v['reaction']}")
     if v["reaction"] is None or v["text"] is None:

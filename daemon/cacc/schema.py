@@ -49,22 +49,43 @@ def between(lo: float, hi: float) -> Callable[[float], str | None]:
 Schema = Mapping[str, "Field | Mapping[str, Any]"]
 
 
+# what each kind must be, in words: "must be an integer"
+KIND_TEXT = {"float": "a number", "int": "an integer", "bool": "true or false",
+             "str": "a non-empty text", "list": "a list", "map": "a mapping"}
+
+
 @dataclass
 class Checker:
     """Collects problems while walking a document against a schema."""
 
     source: str
     problems: list[str] = field(default_factory=list)
+    _muted: int = 0  # inside a section that is itself wrong: its keys' problems are noise
 
     def problem(self, key: str, value: Any, rule: str) -> None:
+        if self._muted:
+            return
         shown = "(missing)" if value is MISSING else repr(value)
         self.problems.append(f"{self.source}: {key}: {shown}: {rule}")
 
     def walk(self, doc: Any, schema: Schema, prefix: str = "") -> dict[str, Any]:
-        out: dict[str, Any] = {}
         if not isinstance(doc, Mapping):
-            self.problem(prefix or "(top level)", doc, "must be a mapping")
-            doc = {}
+            # one line for the section; the keys it lacks would only repeat it
+            where = prefix.rstrip(".") or "(top level)"
+            if doc is None and not prefix:
+                self.problems.append(f"{self.source}: the file is empty (expected a mapping "
+                                     f"of {', '.join(schema)})")
+            else:
+                self.problem(where, doc, "must be a mapping")
+            self._muted += 1
+            try:
+                return self._walk({}, schema, prefix)
+            finally:
+                self._muted -= 1
+        return self._walk(doc, schema, prefix)
+
+    def _walk(self, doc: Mapping[str, Any], schema: Schema, prefix: str) -> dict[str, Any]:
+        out: dict[str, Any] = {}
         for key in doc:
             if key not in schema:
                 known = ", ".join(sorted(schema))
@@ -73,7 +94,8 @@ class Checker:
             path = f"{prefix}{key}"
             value = doc.get(key, MISSING)
             if isinstance(spec, Mapping):
-                out[key] = self.walk({} if value is MISSING else value, spec, path + ".")
+                out[key] = (self._walk({}, spec, path + ".") if value is MISSING
+                            else self.walk(value, spec, path + "."))
                 continue
             out[key] = self.value(path, value, spec)
         return out
@@ -87,11 +109,11 @@ class Checker:
         if value is None:
             if spec.nullable:
                 return None
-            self.problem(path, value, f"must be a {spec.kind}, not empty")
+            self.problem(path, value, f"must be {KIND_TEXT[spec.kind]}, not empty")
             return None
-        converted = _convert(value, spec.kind)
-        if converted is MISSING:
-            self.problem(path, value, f"must be a {spec.kind}")
+        converted, rule = _convert(value, spec.kind)
+        if rule is not None:
+            self.problem(path, value, rule)
             return None
         if spec.choices is not None and converted not in spec.choices:
             self.problem(path, value, f"must be one of {', '.join(map(str, spec.choices))}")
@@ -104,23 +126,24 @@ class Checker:
         return converted
 
 
-def _convert(value: Any, kind: str) -> Any:
+_TYPES: dict[str, Callable[[Any], bool]] = {
+    "float": lambda v: isinstance(v, int | float) and not isinstance(v, bool),
+    "int": lambda v: isinstance(v, int) and not isinstance(v, bool),
+    "bool": lambda v: isinstance(v, bool),
+    "str": lambda v: isinstance(v, str) and bool(v),
+    "list": lambda v: isinstance(v, list),
+    "map": lambda v: isinstance(v, Mapping),
+}
+
+
+def _convert(value: Any, kind: str) -> tuple[Any, str | None]:
+    """The value as ``kind``, or the rule it breaks."""
+    if not _TYPES[kind](value):
+        return None, f"must be {KIND_TEXT[kind]}"
     if kind == "float":
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            return MISSING
         v = float(value)
-        return v if math.isfinite(v) else MISSING
-    if kind == "int":
-        return value if isinstance(value, int) and not isinstance(value, bool) else MISSING
-    if kind == "bool":
-        return value if isinstance(value, bool) else MISSING
-    if kind == "str":
-        return value if isinstance(value, str) and value else MISSING
-    if kind == "list":
-        return value if isinstance(value, list) else MISSING
-    if kind == "map":
-        return value if isinstance(value, Mapping) else MISSING
-    raise AssertionError(kind)
+        return (v, None) if math.isfinite(v) else (None, "must be finite")
+    return value, None
 
 
 def read_yaml(path: str | Path) -> Any:
@@ -129,6 +152,9 @@ def read_yaml(path: str | Path) -> Any:
         text = p.read_text(encoding="utf-8")
     except OSError as err:
         raise ConfigError(f"{p}: cannot read: {err.strerror or err}") from err
+    except UnicodeDecodeError as err:
+        raise ConfigError(f"{p}: not UTF-8 text (byte {err.start}): a YAML file is "
+                          "expected") from err
     try:
         return yaml.safe_load(text)
     except yaml.YAMLError as err:

@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from cacc.errors import BusError
+from cacc.extras import missing_extra
 from caccd.logs import parse
 
 SERVER_START_TIMEOUT = 10.0  # s
@@ -101,9 +102,8 @@ def _relay(names: list[str], record: Path | None) -> Channels:
 def _remote_servers(names: list[str]) -> Channels:
     try:
         import can_remote  # noqa: F401
-    except ImportError:
-        raise BusError("--bus remote needs python-can-remote: pip install "
-                       "'predictor-cacc[bench]'") from None
+    except ModuleNotFoundError as err:
+        raise missing_extra("--bus remote", err) from None
     servers, urls = [], []
     env = dict(os.environ, PYTHONUNBUFFERED="1")
     try:

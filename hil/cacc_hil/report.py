@@ -13,6 +13,8 @@ import can
 import numpy as np
 
 from cacc.contract import Codec
+from cacc.errors import MissingExtra
+from cacc.extras import load_plots
 from cacc.metrics import result_metrics
 from cacc.modes import INPUT_OF, TIMEOUTS, Code
 from cacc.sim import SimResult, simulate
@@ -272,14 +274,16 @@ def build_report(run: BenchRun, plot: bool = True) -> dict[str, Any]:
         frames[n]["_recorded"] = recorded
         frames[n]["_sent_by_hil_and_daemon"] = sent
         frames[n]["_missing"] = max(0, sent - recorded)
-    pngs = []
+    pngs, no_plot = [], None
     if plot:
-        from cacc import plots
-
-        pngs.append(plots.platoon_figure(
-            bench, run.out / f"{sc.name}_bench.png",
-            title=f"{sc.name} on the HIL bench (solid) and offline (dashed)",
-            overlay=sim, overlay_name="offline simulation").name)
+        try:
+            plots = load_plots("the bench's plot")
+            pngs.append(plots.platoon_figure(
+                bench, run.out / f"{sc.name}_bench.png",
+                title=f"{sc.name} on the HIL bench (solid) and offline (dashed)",
+                overlay=sim, overlay_name="offline simulation").name)
+        except MissingExtra as err:
+            no_plot = str(err)
     report = {
         "scenario": sc.name,
         "interface": run.interface,
@@ -300,6 +304,7 @@ def build_report(run: BenchRun, plot: bool = True) -> dict[str, Any]:
         "sd_notify": {p.name.removeprefix("caccd "): p.notify.summary(run.time_scale)
                       for p in run.procs if p.notify is not None},
         "plots": pngs,
+        "no_plot": no_plot,
     }
     slips = hiccups(run, daemons)
     t0 = started_wall(run)
@@ -388,6 +393,8 @@ def summary_text(r: dict[str, Any]) -> str:
     lines.append(f"frames missing from the recordings: {missing}; DBW events: "
                  f"{len(r['hil']['dbw_events'])}; processes all exited: "
                  f"{'yes' if r['all_processes_exited'] else 'NO'}")
+    if r.get("no_plot"):
+        lines.append(f"no plot: {r['no_plot']}")
     return "\n".join(lines)
 
 

@@ -46,11 +46,12 @@ def _do_analyze(args: argparse.Namespace) -> int:
 
 
 def write_plots(cfg: VehicleConfig, out: Path) -> list[Path]:
-    from .. import plots
+    from ..extras import load_plots
     from ..scenario import load_scenario
     from ..sim import simulate
     from ..stability import g_discrete_magnitude, omega_grid
 
+    plots = load_plots("cacc analyze --plots")
     out.mkdir(parents=True, exist_ok=True)
     p = PairParams.of(cfg)
     alpha = np.linspace(0.25, 20.0, 200)

@@ -5,15 +5,46 @@ from __future__ import annotations
 import argparse
 import sys
 import traceback
-from collections.abc import Sequence
-
-from cacc_hil import cli_bench, cli_hil
+from collections.abc import Callable, Sequence
+from importlib.metadata import EntryPoint, entry_points
 
 from .. import __version__
 from ..errors import CaccError, ConfigError
-from . import analyze, check_config, replay, simulate
+from ..extras import missing_extra
 
-SUBCOMMANDS = [check_config, analyze, simulate, replay, cli_hil, cli_bench]
+# Every subcommand is an entry point of this group (pyproject.toml), the core's own and
+# those of the layers above it (the daemon's replay, the bench's hil and bench): the core
+# names none of them, and one whose module cannot load leaves the others working.
+COMMANDS = "cacc.commands"
+ORDER = ("check-config", "analyze", "simulate", "replay", "hil", "bench")  # in --help
+
+
+def commands() -> list[EntryPoint]:
+    eps = list(entry_points(group=COMMANDS))
+    return sorted(eps, key=lambda e: (ORDER.index(e.name) if e.name in ORDER else len(ORDER),
+                                      e.name))
+
+
+def _unavailable(err: CaccError) -> Callable[[argparse.Namespace], int]:
+    def run(_args: argparse.Namespace) -> int:
+        raise err
+
+    return run
+
+
+def _load_subparser(ep: EntryPoint, sub: argparse._SubParsersAction) -> None:
+    try:
+        module = ep.load()
+    except ModuleNotFoundError as err:
+        # listed still, so that using it says what to install instead of "invalid choice"
+        missing = missing_extra(f"cacc {ep.name}", err)
+        # no option prefix: whatever follows is taken as is, and the command says why not
+        p = sub.add_parser(ep.name, help=f"(unavailable: {missing})", add_help=False,
+                           prefix_chars="\0")
+        p.add_argument("rest", nargs="*")
+        p.set_defaults(func=_unavailable(missing))
+        return
+    module.add_subparser(sub)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -21,8 +52,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     parser.add_argument("--debug", action="store_true", help="show tracebacks on errors")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
-    for module in SUBCOMMANDS:
-        module.add_subparser(sub)
+    for ep in commands():
+        _load_subparser(ep, sub)
     return parser
 
 

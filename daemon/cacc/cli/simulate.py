@@ -7,6 +7,8 @@ import csv
 import json
 from pathlib import Path
 
+from ..errors import MissingExtra
+from ..extras import load_plots
 from ..metrics import result_metrics
 from ..scenario import load_scenario
 from ..sim import LAWS, SimResult, simulate
@@ -60,8 +62,11 @@ def _do_simulate(args: argparse.Namespace) -> int:
             f"{d['id']}: {d['ratio']:.3f}" for d in metrics["accel_ratios"]))
     print(f"wrote {out / 'trajectories.csv'} and {out / 'metrics.json'}")
     if not args.no_plots:
-        from .. import plots
-
+        try:
+            plots = load_plots("the plot")
+        except MissingExtra as err:  # the figures are written: the run succeeded
+            print(f"no plot: {err}")
+            return 0
         png = plots.platoon_figure(r, out / f"{sc.name}_{args.controller}.png")
         print(f"wrote {png}")
     return 0

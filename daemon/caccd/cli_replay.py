@@ -1,5 +1,8 @@
 """``cacc replay LOG --config FILE``: recompute a recorded run's setpoints offline.
 
+The daemon's own subcommand of ``cacc`` (entry point ``cacc.commands``): it runs the
+daemon's tick over the log.
+
 LOG is one vehicle's channel as candump -L or the bench recorded it (``.log``, or ``.log.gz``).
 Exit status 0 when every recomputed setpoint equals the recorded one, 1 when they differ.
 """
@@ -11,7 +14,8 @@ import json
 from pathlib import Path
 from typing import Any
 
-from ..errors import ConfigError
+from cacc.errors import ConfigError
+from cacc.modes import Mode
 
 
 def add_subparser(sub: argparse._SubParsersAction) -> None:
@@ -23,8 +27,6 @@ def add_subparser(sub: argparse._SubParsersAction) -> None:
 
 
 def _fmt(sp: Any) -> str:
-    from cacc.modes import Mode
-
     return (f"mode {Mode(sp.mode).name}, engaged {int(sp.engaged)}, "
             f"takeover {int(sp.takeover_request)}, accel {sp.accel_cmd:+.3f} m/s^2")
 
@@ -32,9 +34,9 @@ def _fmt(sp: Any) -> str:
 def _do_replay(args: argparse.Namespace) -> int:
     import can
 
-    from caccd.replay import replay
+    from cacc.config import load_config
 
-    from ..config import load_config
+    from .replay import replay
 
     cfg = load_config(args.config)
     path = Path(args.log)

@@ -1,0 +1,95 @@
+"""The layers run one way: contract and core (``cacc``) <- daemon (``caccd``) <- bench
+(``cacc_hil``) <- tools (``bench/``). No module imports a layer above its own, not even
+lazily inside a function, and no modules import each other in a cycle."""
+
+from __future__ import annotations
+
+import ast
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+LAYERS = {"cacc": 0, "caccd": 1, "cacc_hil": 2, "tools": 3}
+SOURCES = {"cacc": ROOT / "daemon" / "cacc", "caccd": ROOT / "daemon" / "caccd",
+           "cacc_hil": ROOT / "hil" / "cacc_hil", "tools": ROOT / "bench"}
+
+
+def modules() -> dict[str, Path]:
+    out = {}
+    for pkg, where in SOURCES.items():
+        for path in where.rglob("*.py"):
+            rel = path.relative_to(where).with_suffix("")
+            parts = [p for p in rel.parts if p != "__init__"]
+            out[".".join([pkg, *parts]) if pkg != "tools" else f"tools.{rel.stem}"] = path
+    return out
+
+
+def imports(name: str, path: Path, top_level_only: bool = False) -> set[str]:
+    """The first-party modules ``name`` imports (relative imports resolved)."""
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    nodes = tree.body if top_level_only else list(ast.walk(tree))
+    package = name if path.name == "__init__.py" else name.rpartition(".")[0]
+    found: set[str] = set()
+    for node in nodes:
+        if isinstance(node, ast.Import):
+            found |= {a.name for a in node.names}
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                up = package.split(".")[: len(package.split(".")) - node.level + 1]
+                base = ".".join(up + ([base] if base else []))
+            found |= {f"{base}.{a.name}" for a in node.names} | {base}
+    return {m for m in found if m.split(".")[0] in LAYERS}
+
+
+def layer(module: str) -> int:
+    return LAYERS[module.split(".")[0]]
+
+
+ALL = modules()
+
+
+@pytest.mark.parametrize("name", sorted(ALL))
+def test_no_module_imports_a_layer_above_its_own(name):
+    above = sorted(m for m in imports(name, ALL[name]) if layer(m) > layer(name))
+    assert above == []
+
+
+def test_no_modules_import_each_other_in_a_cycle():
+    graph = {n: {m for m in imports(n, p, top_level_only=True) if m in ALL} for n, p in
+             ALL.items()}
+    done: set[str] = set()
+
+    def visit(n: str, path: list[str]) -> None:
+        if n in path:
+            pytest.fail("import cycle: " + " -> ".join([*path[path.index(n):], n]))
+        if n in done:
+            return
+        for m in sorted(graph[n]):
+            visit(m, [*path, n])
+        done.add(n)
+
+    for n in sorted(graph):
+        visit(n, [])
+
+
+def test_the_scan_sees_the_imports_it_judges():
+    """The checks above would pass on a scan that found nothing: it finds known edges."""
+    assert "cacc.modes" in imports("caccd.step", ALL["caccd.step"])
+    assert "caccd.rt" in imports("cacc_hil.hil", ALL["cacc_hil.hil"])
+    assert layer("tools.run_all") > layer("cacc_hil.report")
+
+
+@pytest.mark.parametrize("entry", ["caccd.app", "cacc.cli.main", "cacc.cli.analyze"])
+def test_the_daemon_and_the_core_load_without_the_bench_or_its_extras(entry):
+    """A vehicle PC's install: no python-can-remote, no matplotlib; the bench's package is
+    never imported by the daemon or the core."""
+    code = ("import sys\n"
+            "for m in ('can_remote', 'matplotlib'):\n    sys.modules[m] = None\n"
+            f"import {entry}\n"
+            "bench = sorted(m for m in sys.modules if m.split('.')[0] == 'cacc_hil')\n"
+            "assert not bench, bench\n")
+    subprocess.run([sys.executable, "-c", code], check=True)
