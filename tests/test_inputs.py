@@ -137,7 +137,7 @@ def test_v2v_is_placed_by_sequence_across_the_8_bit_wrap():
 
 
 def test_v2v_jitter_does_not_move_the_alignment():
-    al = V2vAlignment()
+    al = V2vAlignment(CODEC.modulo("V2V_IN", "SeqNr"))
     for n in range(50):
         al.arrived(n, n + 2 + (n % 3 == 0))  # every third frame one tick late
     assert al.offset == 2

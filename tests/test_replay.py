@@ -88,7 +88,7 @@ def test_a_log_cut_after_the_daemon_started_warns():
 ])
 def test_consumed_counts(rx, available, expected):
     recs = [replay_mod.TickRecord(i, 0.0, i, r, None) for i, r in enumerate(rx)]  # type: ignore[arg-type]
-    assert replay_mod._consumed(recs, available, []) == expected
+    assert replay_mod._consumed(recs, available, [], 64) == expected
 
 
 @pytest.mark.parametrize("content, needle", [

@@ -14,6 +14,7 @@ import dataclasses
 import math
 import re
 from dataclasses import dataclass
+from enum import IntEnum
 from functools import cache
 from importlib import resources
 from pathlib import Path
@@ -24,8 +25,8 @@ from cantools.database.can import Database, Message
 from e2e.p01 import e2e_p01_check, e2e_p01_protect
 
 from .errors import ContractError, FrameError
+from .modes import Mode
 
-COUNTER_MODULO = 15  # AUTOSAR E2E profile 1: counter runs 0..14, 15 is invalid
 E2E_ATTRIBUTE = "E2EDataID"
 CRC_SIGNAL = "CRC"
 COUNTER_SIGNAL = "Counter"
@@ -205,6 +206,49 @@ class Codec:
                     raise ContractError(f"the DBC defines no message {name}") from err
                 self._by_name[name] = _Spec(message, kind)
         self._by_id = {s.frame_id: s for s in self._by_name.values()}
+        self.counter_modulo = self._counter_modulo()
+        self._check_value_table(Mode, "Mode", ("ACC_SETPOINT", "CACC_STATUS"))
+
+    def _counter_modulo(self) -> int:
+        """The alive counter's cycle: E2E profile 1 reserves the top value of its 4 bits
+        (15 is "invalid"), so the counter runs 0 .. 2^length - 2. Every protected message's
+        Counter must say so in its DBC range."""
+        moduli = set()
+        for spec in self._by_name.values():
+            if spec.data_id is None:
+                continue
+            sig = spec.message.get_signal_by_name(COUNTER_SIGNAL)
+            modulo = (1 << sig.length) - 1
+            if sig.maximum is not None and int(sig.maximum) != modulo - 1:
+                raise ContractError(f"{spec.name}.{COUNTER_SIGNAL}: range [0|{sig.maximum}], "
+                                    f"E2E profile 1 needs [0|{modulo - 1}]")
+            moduli.add(modulo)
+        if len(moduli) != 1:
+            raise ContractError(f"the DBC's alive counters do not share one cycle: {moduli}")
+        return moduli.pop()
+
+    def _check_value_table(self, enum: type[IntEnum], signal: str, names: tuple[str, ...]
+                           ) -> None:
+        """The code's enum and the DBC's value table must be the same table."""
+        want = {int(m): m.name for m in enum}
+        for name in names:
+            sig = self._by_name[name].message.get_signal_by_name(signal)
+            have = {int(k): str(v) for k, v in (sig.choices or {}).items()}
+            if have != want:
+                raise ContractError(f"{name}.{signal}: the DBC's value table {have} differs "
+                                    f"from {enum.__name__} {want}")
+
+    def modulo(self, name: str, signal: str) -> int:
+        """How many values an unsigned signal holds (2^length): the wrap of a sequence
+        number or a count that the frame carries modulo its width."""
+        return 1 << self._by_name[name].message.get_signal_by_name(signal).length
+
+    def sender(self, name: str) -> str:
+        """The node the DBC names as the one sender of message ``name``."""
+        senders = self._by_name[name].message.senders
+        if len(senders) != 1:
+            raise ContractError(f"{name}: the DBC names {len(senders)} senders, expected one")
+        return senders[0]
 
     # -- facts from the DBC ---------------------------------------------------------------------
 
@@ -252,7 +296,7 @@ class Codec:
             data = self._pack(spec, name, value)
             spec.last = (value, bytes(data))
         if spec.data_id is not None:
-            data[1] = (data[1] & 0xF0) | (counter % COUNTER_MODULO)
+            data[1] = (data[1] & 0xF0) | (counter % self.counter_modulo)
             e2e_p01_protect(data, spec.data_id, increment_counter=False)
         return bytes(data)
 
@@ -316,7 +360,7 @@ class Codec:
         counter: int | None = None
         if spec.data_id is not None:
             counter = data[1] & 0x0F
-            if counter >= COUNTER_MODULO:
+            if counter >= self.counter_modulo:
                 raise FrameError(f"{spec.name}: invalid alive counter {counter}", "counter")
             if not e2e_p01_check(bytearray(data), spec.data_id):
                 raise FrameError(f"{spec.name}: CRC mismatch", "crc")

@@ -28,7 +28,6 @@ from . import logs, rt
 from .logs import event
 from .service import Service
 
-NODE = "CACC"  # this daemon's node name in the DBC
 VCAN_HINT = ("create it with: sudo modprobe vcan && sudo ip link add dev {ch} type vcan && "
              "sudo ip link set up {ch}")
 
@@ -96,7 +95,8 @@ def start(args: argparse.Namespace) -> Service:
             raise StabilityError(text + "; fix the gains, or pass --allow-unstable on a bench")
         event(logging.CRITICAL, "UNSTABLE_CONFIG_ALLOWED", detail=text)
     codec = Codec()
-    bus = open_bus(cfg, [codec.frame_id(n) for n in codec.received_by(NODE)])
+    me = codec.sender("ACC_SETPOINT")  # this daemon's node in the DBC
+    bus = open_bus(cfg, [codec.frame_id(n) for n in codec.received_by(me)])
     event(logging.INFO, "gains", ego_terms=ctrl.ego_len, predecessor_terms=ctrl.pred_len,
           K=" ".join(f"{x:.5g}" for x in ctrl.cacc.K))
     rt.apply(cfg)

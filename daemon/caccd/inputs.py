@@ -26,15 +26,13 @@ from typing import Any
 import can
 
 from cacc.config import VehicleConfig
-from cacc.contract import COUNTER_MODULO, Codec, RadarTarget, Received
+from cacc.contract import Codec, RadarTarget, Received
 from cacc.control import PredecessorHistory
 from cacc.errors import FrameError
 from cacc.modes import CHANNEL_CODES, Code, Reason
 
 from .step import Sample
 
-SEQ_MODULO = 256  # V2V SeqNr is 8 bits
-MAX_DELTA = COUNTER_MODULO // 2  # counter steps ahead of the newest; more is behind it
 ALIGN_WINDOW = 100  # V2V arrivals over which the smallest lag sets the alignment
 ACCEL_PLAUSIBLE = 15.0  # m/s^2, beyond any road vehicle's longitudinal capability
 
@@ -46,6 +44,7 @@ class InputChannel:
     name: str
     timeout: float  # s
     bad_limit: int
+    modulo: int  # the alive counter's cycle (the DBC's Counter)
     value: Any = None
     rx_time: float = -math.inf
     counter: int | None = None
@@ -74,12 +73,12 @@ class InputChannel:
         self._count("frames")
         self.consecutive_bad = 0
         if rec.counter is not None and self.counter is not None:
-            step = (rec.counter - self.counter) % COUNTER_MODULO
+            step = (rec.counter - self.counter) % self.modulo
             if step == 0:  # never new data, however long ago the last frame was
                 self._count("repeated")
                 return False
             if now - self.rx_time <= self.timeout:  # in sequence; after a timeout, any step
-                if step > MAX_DELTA:
+                if step > self.modulo // 2:  # ahead of the newest by more: behind it
                     self._count("reordered")
                     return False
                 if step > 1:
@@ -109,7 +108,8 @@ class V2vAlignment:
     and the sliding window follows a slow drift between the two vehicles' clocks.
     """
 
-    def __init__(self) -> None:
+    def __init__(self, seq_modulo: int) -> None:
+        self.seq_modulo = seq_modulo  # V2V SeqNr's wrap (the DBC's signal width)
         self.offset: int | None = None
         self._lags: deque[int] = deque(maxlen=ALIGN_WINDOW)
         self._last_seq: int | None = None
@@ -122,9 +122,9 @@ class V2vAlignment:
     def unwrap(self, seq8: int) -> int:
         if self._last_seq is None:
             return seq8
-        step = (seq8 - self._last_seq) % SEQ_MODULO
-        if step >= SEQ_MODULO // 2:  # older than the newest: a late or reordered frame
-            step -= SEQ_MODULO
+        step = (seq8 - self._last_seq) % self.seq_modulo
+        if step >= self.seq_modulo // 2:  # older than the newest: a late or reordered frame
+            step -= self.seq_modulo
         return self._last_seq + step
 
     def arrived(self, seq: int, rx_tick: int) -> None:
@@ -145,14 +145,15 @@ class Inputs:
         self.cfg = cfg
         self.codec = codec
         self.pred = pred
-        self.radar = InputChannel("radar", t.radar * ts, t.bad_frames)
-        self.wheel = InputChannel("wheel speed", t.wheel_speed * ts, t.bad_frames)
-        self.imu = InputChannel("IMU", t.imu * ts, t.bad_frames)
-        self.v2v = InputChannel("V2V", t.v2v * ts, t.bad_frames)
-        self.hmi = InputChannel("HMI", t.hmi * ts, t.bad_frames)
+        m = codec.counter_modulo
+        self.radar = InputChannel("radar", t.radar * ts, t.bad_frames, m)
+        self.wheel = InputChannel("wheel speed", t.wheel_speed * ts, t.bad_frames, m)
+        self.imu = InputChannel("IMU", t.imu * ts, t.bad_frames, m)
+        self.v2v = InputChannel("V2V", t.v2v * ts, t.bad_frames, m)
+        self.hmi = InputChannel("HMI", t.hmi * ts, t.bad_frames, m)
         self.by_message = {"RADAR_TARGET": self.radar, "WHEEL_SPEED": self.wheel,
                            "IMU_ACCEL": self.imu, "V2V_IN": self.v2v, "DRIVER_HMI": self.hmi}
-        self.align = V2vAlignment()
+        self.align = V2vAlignment(codec.modulo("V2V_IN", "SeqNr"))
         self.foreign = 0  # frames on the bus that are not ours to read
         self.tick = 0  # the receiver tick the next sample belongs to
 

@@ -33,9 +33,6 @@ from cacc.modes import Reason
 from .inputs import Inputs, sample_inputs, stall_fault
 from .step import DaemonState, daemon_tick, make_context
 
-NODE = "CACC"
-RX_MODULO = 64  # CACC_STATUS.RxCount is 6 bits
-SEQ_MODULO = 256  # V2V_OUT.SeqNr is 8 bits
 FIRST_TICK_MAX = 16  # a first SeqNr below this: the log saw the daemon start
 
 
@@ -114,7 +111,7 @@ def replay(messages: Iterable[can.Message], cfg: VehicleConfig,
            codec: Codec | None = None) -> ReplayResult:
     codec = codec or Codec()
     msgs = [m for m in messages if not (m.is_error_frame or m.is_remote_frame)]
-    ours = {codec.frame_id(n) for n in codec.received_by(NODE)}
+    ours = {codec.frame_id(n) for n in codec.received_by(codec.sender("ACC_SETPOINT"))}
     records, warnings = _ticks(msgs, codec)
     result = ReplayResult(warnings=warnings)
     if not records:
@@ -133,14 +130,15 @@ def replay(messages: Iterable[can.Message], cfg: VehicleConfig,
         result.warnings.append(f"the log starts at tick {first} (mod 256): the "
                                "daemon ran before it, so early ticks may differ")
     counts = _consumed(records, [bisect_left(rx_positions, r.index) for r in records],
-                       result.warnings)
+                       result.warnings, codec.modulo("CACC_STATUS", "RxCount"))
+    seq_modulo = codec.modulo("V2V_OUT", "SeqNr")
     fed = 0  # input frames fed so far
     k_prev = -1 if started_in_log else first - 1
     inputs.tick = k_prev + 1  # what frames read before the first tick are labelled with
     t0 = t_prev = records[0].time
     for rec, consumed in zip(records, counts, strict=True):
         if rec.seq is not None:
-            k = k_prev + 1 + (rec.seq - (k_prev + 1)) % SEQ_MODULO
+            k = k_prev + 1 + (rec.seq - (k_prev + 1)) % seq_modulo
         else:  # no V2V_OUT this tick: its number from the recorded timing
             k = k_prev + max(1, round((rec.time - t_prev) / cfg.ts))
         for pos in rx_positions[fed:consumed]:
@@ -159,11 +157,11 @@ def replay(messages: Iterable[can.Message], cfg: VehicleConfig,
     return result
 
 
-def _consumed(records: list[TickRecord], available: list[int],
-              warnings: list[str]) -> list[int]:
+def _consumed(records: list[TickRecord], available: list[int], warnings: list[str],
+              rx_modulo: int) -> list[int]:
     """How many of the log's input frames each tick had read, as positions in the log.
 
-    RxCount gives the increments exactly (fewer than 64 frames between two ticks); what is
+    RxCount gives the increments exactly (fewer than rx_modulo frames between two ticks); what is
     unknown is where in the log the daemon's socket opened. Frames consumed by tick k were
     on the bus before its setpoint, so start + total_k <= available_k at every tick, with
     equality at any tick where no frame slipped in between sampling and sending: the
@@ -171,7 +169,7 @@ def _consumed(records: list[TickRecord], available: list[int],
     """
     totals = [records[0].rx_count]
     for prev, rec in itertools.pairwise(records):
-        totals.append(totals[-1] + (rec.rx_count - prev.rx_count) % RX_MODULO)
+        totals.append(totals[-1] + (rec.rx_count - prev.rx_count) % rx_modulo)
     start = min(a - t for a, t in zip(available, totals, strict=True))
     if start < 0:
         warnings.append(f"the daemon read {-start} more frames than the log holds before "

@@ -28,8 +28,6 @@ from .stats import TickStats as Stats
 from .step import Context, DaemonState, Sample, TickOutput, daemon_tick, make_context, unsend
 from .ticker import TimerFd, next_boundary
 
-OVERRUN_SATURATION = 65535  # OverrunCount is 16 bits
-RX_MODULO = 64  # RxCount is 6 bits
 STATS_REFRESH = 100  # ticks between percentile refreshes for the status frame
 DRAIN_LIMIT = 256  # frames read before a tick at most
 
@@ -84,6 +82,10 @@ class Service:
         self._failing = 0  # failures in the current burst
         self._counters = {name: 0 for name in
                           ("ACC_SETPOINT", "V2V_OUT", "CACC_STATUS", "CACC_TICK_STATS")}
+        # the widths of what the frames carry, from the DBC
+        self.seq_modulo = self.codec.modulo("V2V_OUT", "SeqNr")
+        self.rx_modulo = self.codec.modulo("CACC_STATUS", "RxCount")
+        self.overrun_max = self.codec.modulo("CACC_STATUS", "OverrunCount") - 1  # saturates
         self._stop = asyncio.Event()
         self._listener_errors = 0
         self._stats_ticks = max(1, round(self.codec.cycle_time("CACC_TICK_STATS") / cfg.ts))
@@ -194,7 +196,8 @@ class Service:
         # a human-driven vehicle's best known "input" is its own acceleration
         u = out.command if out.engaged and ok else out.accel
         if out.own_state_valid:  # else the follower's V2V ages out instead of reading 0 m/s
-            self._send("V2V_OUT", V2vState(self.k % 256, max(out.speed, 0.0), out.accel, u))
+            self._send("V2V_OUT", V2vState(self.k % self.seq_modulo, max(out.speed, 0.0),
+                                                out.accel, u))
         s, f = self.summary, out.faults
         self._send("CACC_STATUS", CaccStatus(
             mode=int(out.mode), takeover_request=out.takeover, fault_radar=f.radar,
@@ -203,8 +206,8 @@ class Service:
             fault_deadline=self.stats.overruns > 0, fault_send=self._failing > 0,
             fault_internal=f.internal, wake_lateness_p99=s.lateness_p99 * 1000,
             compute_p99=s.compute_p99 * 1000,
-            overrun_count=min(self.stats.overruns, OVERRUN_SATURATION),
-            rx_count=self.received % RX_MODULO))
+            overrun_count=min(self.stats.overruns, self.overrun_max),
+            rx_count=self.received % self.rx_modulo))
         if self.k % self._stats_ticks == 0:
             self._send("CACC_TICK_STATS", TickStats(
                 s.lateness_p50 * 1000, s.lateness_p99 * 1000, s.lateness_max * 1000,
@@ -282,5 +285,5 @@ class Service:
                                 if f.startswith("fault_")), False)
         self._send("CACC_STATUS", CaccStatus(
             mode=int(Mode.OFF), takeover_request=False, **faults, wake_lateness_p99=0.0,
-            compute_p99=0.0, overrun_count=min(self.stats.overruns, OVERRUN_SATURATION),
-            rx_count=self.received % RX_MODULO))
+            compute_p99=0.0, overrun_count=min(self.stats.overruns, self.overrun_max),
+            rx_count=self.received % self.rx_modulo))

@@ -14,7 +14,7 @@ import math
 from dataclasses import dataclass, field
 from enum import Enum, StrEnum
 
-from cacc.contract import COUNTER_MODULO, Codec
+from cacc.contract import Codec
 from cacc.errors import FrameError
 
 BAD_LIMIT = 3  # consecutive invalid setpoints that count as a lost controller
@@ -77,7 +77,7 @@ class DriveByWire:
             self._count("repeated")
             return  # no new data: not fresh
         if self.counter is not None and rec.counter is not None:
-            lost = (rec.counter - self.counter) % COUNTER_MODULO - 1
+            lost = (rec.counter - self.counter) % self.codec.counter_modulo - 1
             if lost > 0:
                 self.counts["lost"] = self.counts.get("lost", 0) + lost
         self.counter = rec.counter

@@ -348,7 +348,8 @@ class Hil:
         if k >= 0:
             self.plant.command(0, k * sc.ts, u0)
         st = self.plant.state
-        self._radio_submit(0, V2vState(self.leader_seq % 256, max(float(st[0, 1]), 0.0),
+        seq = self.leader_seq % self.codec.modulo("V2V_IN", "SeqNr")
+        self._radio_submit(0, V2vState(seq, max(float(st[0, 1]), 0.0),
                                        float(st[0, 2]), u0), at)
         self.leader_seq += 1
 

@@ -19,7 +19,7 @@ from typing import Any
 import can
 import numpy as np
 
-from cacc.contract import COUNTER_MODULO, Codec
+from cacc.contract import Codec
 from cacc.faults import DBC_SIGNAL, Fault
 
 FLOOD_ID = 0x7F0  # not in the DBC: a babbling node's frames
@@ -67,7 +67,7 @@ class Injector:
             else:
                 self._counter[n] = self._counter.get(n, 0) + f.step - 1
                 counter += self._counter[n]
-        return counter % COUNTER_MODULO
+        return counter % self.codec.counter_modulo
 
     def payload(self, i: int, name: str, data: bytes, t: float) -> bytes:
         for n, f in self._active(i, t, name, ("corrupt_crc", "wrong_length", "out_of_range")):

@@ -44,7 +44,8 @@ class SensorScript:
             self._frame("IMU_ACCEL", ImuAccel(self.accel)),
         ]
         if v2v:
-            out.append(self._frame("V2V_IN", V2vState(self.seq % 256, self.pred_speed,
+            seq = self.seq % self.codec.modulo("V2V_IN", "SeqNr")
+            out.append(self._frame("V2V_IN", V2vState(seq, self.pred_speed,
                                                       self.pred_accel, self.pred_input)))
         self.seq += 1
         if hmi:
