@@ -20,13 +20,14 @@ from __future__ import annotations
 
 import math
 from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
 import can
 
 from cacc.config import VehicleConfig
-from cacc.contract import Codec, RadarTarget, Received
+from cacc.contract import Codec, ImuAccel, RadarTarget, Received, V2vState, WheelSpeed
 from cacc.control import PredecessorHistory
 from cacc.errors import FrameError
 from cacc.modes import CHANNEL_CODES, Code, Reason
@@ -202,21 +203,31 @@ class Inputs:
         return None
 
     def _implausible(self, value: Any) -> str | None:
-        lim = self.cfg.limits
-        name = type(value).__name__
-        if name == "RadarTarget":
-            if value.target_valid and not 0.0 <= value.spacing <= lim.spacing_max:
-                return "spacing"
-        elif name == "WheelSpeed":
-            if abs(value.rear_axle_speed * self.cfg.wheel_radius) > lim.speed_max:
-                return "speed"
-        elif name == "ImuAccel":
-            if abs(value.long_accel) > ACCEL_PLAUSIBLE:
-                return "accel"
-        elif name == "V2vState" and (value.speed > lim.speed_max
-                                     or abs(value.accel) > ACCEL_PLAUSIBLE):
-            return "v2v"
-        return None
+        """Why a decoded value cannot be physical, by its type; None if it can be."""
+        rule = PLAUSIBLE.get(type(value))
+        return rule(self.cfg, value) if rule is not None else None
+
+
+def _radar(cfg: VehicleConfig, v: RadarTarget) -> str | None:
+    ok = not v.target_valid or 0.0 <= v.spacing <= cfg.limits.spacing_max
+    return None if ok else "spacing"
+
+
+def _wheel(cfg: VehicleConfig, v: WheelSpeed) -> str | None:
+    return "speed" if abs(v.rear_axle_speed * cfg.wheel_radius) > cfg.limits.speed_max else None
+
+
+def _imu(_cfg: VehicleConfig, v: ImuAccel) -> str | None:
+    return "accel" if abs(v.long_accel) > ACCEL_PLAUSIBLE else None
+
+
+def _v2v(cfg: VehicleConfig, v: V2vState) -> str | None:
+    return "v2v" if v.speed > cfg.limits.speed_max or abs(v.accel) > ACCEL_PLAUSIBLE else None
+
+
+# each input type's physical plausibility rule (frames without one, e.g. the HMI, pass)
+PLAUSIBLE: dict[type, Callable[[VehicleConfig, Any], str | None]] = {
+    RadarTarget: _radar, WheelSpeed: _wheel, ImuAccel: _imu, V2vState: _v2v}
 
 
 def sample_inputs(inputs: Inputs, tick: int, missed: int, now: float,
