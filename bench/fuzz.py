@@ -25,17 +25,18 @@ import random
 import sys
 import time
 import traceback
+import uuid
 from collections import Counter
 from pathlib import Path
 
+import can
 import numpy as np
 
 from cacc.config import load_config
 from cacc.contract import Codec, DriverHmi, ImuAccel, RadarTarget, V2vState, WheelSpeed
-from cacc.control import build_controller, initial_state
+from cacc.control import build_controller
 from cacc.errors import FrameError
-from caccd.inputs import Inputs, sample_inputs
-from caccd.step import DaemonState, daemon_tick, make_context
+from caccd.service import Service
 
 ROOT = Path(__file__).resolve().parents[1]
 SEEDS = {
@@ -89,11 +90,12 @@ def run(seconds: float, seed: int) -> dict[str, object]:
     rng = random.Random(seed)
     codec = Codec()
     cfg = load_config(ROOT / "config" / "vehicle1.yaml")
-    ctrl = build_controller(cfg)
-    ctx = make_context(cfg, ctrl)
-    state = DaemonState(ctrl=initial_state(ctrl))
-    inputs = Inputs(cfg, codec, state.ctrl.pred)
-    ids = [codec.frame_id(n) for n in codec.received_by("CACC")]
+    clock = [0.0]
+    # the daemon's own service, on a bus of its own: the tick is the one it runs
+    bus = can.Bus(interface="virtual", channel=f"fuzz-{uuid.uuid4().hex}")
+    svc = Service(cfg, build_controller(cfg), bus, codec, clock=lambda: clock[0])
+    inputs = svc.inputs
+    ids = [codec.frame_id(n) for n in codec.received_by(codec.sender("ACC_SETPOINT"))]
     tried, failures, decoded, ticks = 0, [], 0, 0
     reasons: Counter[str] = Counter()
     now, k = 0.0, 0
@@ -103,6 +105,7 @@ def run(seconds: float, seed: int) -> dict[str, object]:
             fid, data = mutate(rng, codec, ids)
             tried += 1
             now += 0.001
+            clock[0] = now
             try:
                 rec = codec.decode(fid, data)
                 decoded += 1
@@ -114,22 +117,22 @@ def run(seconds: float, seed: int) -> dict[str, object]:
             except Exception as err:  # the point: nothing else may escape
                 failures.append(f"decode 0x{fid:X} {data.hex()}: {err!r}")
             try:
-                inputs.on_frame(fid, data, now)
+                inputs.on_frame(fid, data, now)  # the listener's body, exceptions unhidden
                 if tried % 10 == 0:
                     k += 1
-                    inputs.tick = k + 1
-                    state, out = daemon_tick(ctx, state, sample_inputs(inputs, k, 0, now, None))
+                    out = svc.advance(1, now)
                     ticks += 1
                     if not (math.isfinite(out.command)
                             and cfg.limits.accel_min <= out.command <= cfg.limits.accel_max):
                         failures.append(f"tick {k}: command {out.command}")
-                    if not np.all(np.isfinite(state.ctrl.pred._buf)):
+                    if not np.all(np.isfinite(svc.state.ctrl.pred._buf)):
                         failures.append(f"tick {k}: non-finite predecessor history")
             except Exception:
                 failures.append(f"receive path 0x{fid:X} {data.hex()}: "
                                 f"{traceback.format_exc(limit=3)}")
             if len(failures) > 20:
                 break
+    bus.shutdown()
     return {"seconds": seconds, "seed": seed, "inputs": tried, "decoded": decoded,
             "rejected": dict(reasons.most_common()), "ticks": ticks,
             "failures": len(failures), "failure_examples": failures[:5],

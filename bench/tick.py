@@ -71,9 +71,7 @@ def _daemon_tick(with_service: bool = False):
 
         @staticmethod
         def tick_only(k: int) -> None:
-            svc.k = k
-            svc.inputs.tick = k + 1
-            svc.tick(0)
+            svc.advance(k - svc.k, time.monotonic())
 
     def step(k: int) -> None:
         Split.drain_inputs(k)

@@ -48,9 +48,7 @@ class Harness:
                 for msg in self.script.cycle(v2v=v2v, hmi=hmi):
                     self.svc.on_message(msg)
             self.clock.t += self.cfg.ts * (1 + missed)
-            self.svc.k += 1 + missed
-            self.svc.inputs.tick = self.svc.k + 1
-            out = self.svc.tick(missed)
+            out = self.svc.advance(1 + missed, self.clock())
             self.outputs.append(out)
         assert out is not None
         return out

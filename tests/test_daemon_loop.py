@@ -3,18 +3,22 @@
 from __future__ import annotations
 
 import asyncio
+import copy
 import itertools
 import uuid
+from dataclasses import dataclass
 
 import can
 import pytest
 
 from cacc.config import load_config
 from cacc.contract import Codec
-from cacc.control import build_controller
+from cacc.control import Law, StepInputs, build_controller, control_step
 from cacc.modes import Mode
 from cacc_hil.script import SensorScript
 from caccd.service import Service
+from caccd.stats import Summary
+from caccd.step import DaemonState, Sample, TickOutput
 
 from .conftest import CONFIG
 
@@ -31,6 +35,23 @@ def run():
     tap = can.Bus(interface="virtual", channel=channel)
     svc = Service(cfg, build_controller(cfg), bus, codec)
     script = SensorScript(cfg, codec, spacing=21.0)
+    ticks: list[Tick] = []
+    tick = svc.tick
+
+    def recorded(missed: int):
+        """The real tick, with what it sampled and the controller state it started from."""
+        before, published = copy.deepcopy(svc.state), svc.summary
+        sampled = []
+        sample = svc.sample
+        svc.sample = lambda m: sampled.append(sample(m)) or sampled[-1]  # type: ignore[method-assign]
+        try:
+            out = tick(missed)
+        finally:
+            svc.sample = sample  # type: ignore[method-assign]
+        ticks.append(Tick(svc.k, before, sampled[0], out, published))
+        return out
+
+    svc.tick = recorded  # type: ignore[method-assign]
 
     async def feed() -> None:
         await asyncio.sleep(0.05)
@@ -52,7 +73,16 @@ def run():
             frames.append(codec.decode(m.arbitration_id, m.data))
     for b in (bus, sender, tap):
         b.shutdown()
-    return cfg, svc, frames
+    return cfg, svc, frames, ticks
+
+
+@dataclass
+class Tick:
+    k: int
+    before: DaemonState
+    sample: Sample
+    out: TickOutput
+    summary: Summary  # the statistics its frames published
 
 
 def of(frames, name):
@@ -60,14 +90,14 @@ def of(frames, name):
 
 
 def test_modes_go_off_standby_cacc(run):
-    _cfg, _svc, frames = run
+    _cfg, _svc, frames, _ticks = run
     modes = [f.value.mode for f in of(frames, "ACC_SETPOINT")]
     seen = [m for i, m in enumerate(modes) if i == 0 or modes[i - 1] != m]
     assert seen[:3] == [Mode.OFF, Mode.STANDBY, Mode.CACC]
 
 
 def test_one_setpoint_v2v_and_status_per_tick(run):
-    _cfg, svc, frames = run
+    _cfg, svc, frames, _ticks = run
     sp, v2v, st = of(frames, "ACC_SETPOINT"), of(frames, "V2V_OUT"), of(frames, "CACC_STATUS")
     # plus the two shutdown frames (setpoint, status); V2V_OUT from the first tick that had
     # the vehicle's own speed and acceleration, then every tick
@@ -78,7 +108,7 @@ def test_one_setpoint_v2v_and_status_per_tick(run):
 
 
 def test_counters_crc_and_sequence(run):
-    _cfg, _svc, frames = run
+    _cfg, _svc, frames, _ticks = run
     sp = of(frames, "ACC_SETPOINT")  # decode already checked every CRC
     assert [f.counter for f in sp] == [i % 15 for i in range(len(sp))]
     # the tick number: it skips only where ticks were missed (or had no own speed)
@@ -88,26 +118,51 @@ def test_counters_crc_and_sequence(run):
     assert skipped <= _svc.stats.overruns + 5
 
 
-def test_setpoints_follow_the_law_within_the_envelope(run):
-    cfg, _svc, frames = run
-    engaged = [f.value.accel_cmd for f in of(frames, "ACC_SETPOINT") if f.value.engaged]
-    assert engaged, "never engaged"
-    lim = cfg.limits
-    assert all(lim.accel_min <= u <= lim.accel_max for u in engaged)
-    steps = [abs(b - a) for a, b in itertools.pairwise(engaged)]
-    assert max(steps) <= lim.jerk_max * cfg.ts + 0.0011  # one DBC step of rounding
-    assert engaged[-1] > 0.01  # 1 m too far back: it closes the gap
+def test_setpoints_are_control_steps_output_for_what_the_tick_sampled(run):
+    """Every CACC tick's command is exactly what ``control_step`` gives for the sample the
+    loop took and the state it started from; the frame carries it at the DBC's resolution."""
+    cfg, _svc, frames, ticks = run
+    ctrl = build_controller(cfg)
+    cacc = [t for t in ticks if t.before.mode is Mode.CACC and t.out.mode is Mode.CACC
+            and not t.before.blending and t.sample.missed == 0]
+    assert len(cacc) >= CYCLES // 2, "too few CACC ticks to judge"
+    for t in cacc:
+        s = t.sample
+        speed = s.wheel.rear_axle_speed * cfg.wheel_radius
+        x = StepInputs(spacing=s.radar.spacing, speed=speed, pred_speed=s.v2v.speed,
+                       accel=s.imu.long_accel, pred_accel=s.v2v.accel, pred_index=s.v2v_index,
+                       law=Law.PREDICTOR)
+        _, expected = control_step(ctrl, copy.deepcopy(t.before.ctrl), x)
+        assert t.out.command == expected
+    sent = [f.value.accel_cmd for f in of(frames, "ACC_SETPOINT") if f.value.engaged]
+    commands = [t.out.command for t in ticks if t.out.engaged]
+    assert sent == pytest.approx(commands, abs=0.0005)  # AccelCmd: 0.001 m/s^2 steps
+    assert commands[-1] > 0.01  # 1 m too far back: it closes the gap
 
 
-def test_status_and_tick_stats_report_timing(run):
-    _cfg, svc, frames = run
+def test_status_and_tick_stats_report_the_loops_own_timing(run):
+    """Each status frame carries its tick's published p99 lateness and each tick-stats
+    frame the p50, p99 and max, at the DBC's resolution; after the first refresh they are
+    real figures (a timerfd never fires early: every lateness is positive)."""
+    _cfg, svc, frames, ticks = run
     st = of(frames, "CACC_STATUS")
     assert [f.value.mode for f in st][-1] == Mode.OFF
-    assert of(frames, "CACC_TICK_STATS"), "no tick statistics frame"
-    assert svc.stats.summary().lateness_p50 >= 0.0
+    for f, t in zip(st, ticks, strict=False):
+        assert f.value.wake_lateness_p99 == pytest.approx(
+            min(t.summary.lateness_p99 * 1000, 2.55), abs=0.005)
+    with_stats = [t for t in ticks if t.k % svc._stats_ticks == 0]
+    stats = [f.value for f in of(frames, "CACC_TICK_STATS")]
+    assert len(stats) == len(with_stats) >= 2
+    for f, t in zip(stats, with_stats, strict=True):
+        s = t.summary
+        assert (f.wake_lateness_p50, f.wake_lateness_p99, f.wake_lateness_max) == \
+            pytest.approx((s.lateness_p50 * 1000, s.lateness_p99 * 1000,
+                           s.lateness_max * 1000), abs=0.0005)
+    refreshed = with_stats[-1].summary
+    assert 0.0 < refreshed.lateness_p50 <= refreshed.lateness_p99 <= refreshed.lateness_max
 
 
 def test_final_setpoint_is_disengaged(run):
-    _cfg, _svc, frames = run
+    _cfg, _svc, frames, _ticks = run
     last = of(frames, "ACC_SETPOINT")[-1].value
     assert not last.engaged and last.accel_cmd == 0.0 and last.mode == Mode.OFF

@@ -22,7 +22,7 @@ from hypothesis import strategies as st
 from cacc.contract import FRAME_TYPES, Codec
 from cacc.errors import FrameError
 from cacc.modes import Mode
-from caccd.step import DaemonState, Sample, daemon_tick, make_context
+from caccd.step import DaemonState, Sample, make_context, tick_in_place
 
 from .harness import Harness
 
@@ -133,14 +133,14 @@ samples = st.builds(
 
 @settings(max_examples=300, deadline=None)
 @given(st.lists(samples, min_size=1, max_size=60))
-def test_the_pure_tick_keeps_any_decodable_inputs_in_the_envelope(seq):
+def test_the_tick_keeps_any_decodable_inputs_in_the_envelope(seq):
     h = Harness()
     try:
         ctx = make_context(h.cfg, h.svc.ctx.ctrl)
         state = DaemonState(ctrl=h.svc.state.ctrl)
         lim = h.cfg.limits
         for s in seq:
-            state, out = daemon_tick(ctx, state, s)
+            out = tick_in_place(ctx, state, s)
             assert math.isfinite(out.command) and lim.accel_min <= out.command <= lim.accel_max
             assert isinstance(out.mode, Mode)
             assert np.all(np.isfinite(state.ctrl.ego.window()))

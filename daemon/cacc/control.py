@@ -260,7 +260,10 @@ def law_value(ctrl: Controller, state: ControllerState, x: StepInputs) -> float:
 def control_step(
     ctrl: Controller, state: ControllerState, x: StepInputs
 ) -> tuple[ControllerState, float]:
-    """One tick: law, envelope, history. A non-finite law output holds the previous command."""
+    """One tick: law, envelope, history. A non-finite law output holds the previous command.
+
+    Updates ``state`` in place (its histories are ring buffers) and returns it with the
+    command."""
     raw = law_value(ctrl, state, x)
     env = x.envelope or ctrl.envelope
     if not math.isfinite(raw):

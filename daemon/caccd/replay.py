@@ -4,8 +4,9 @@ A candump (or bench) log of one vehicle's channel holds everything the daemon re
 everything it wrote. Per tick the daemon sends ACC_SETPOINT, then V2V_OUT (whose SeqNr is
 the tick number modulo 256) and CACC_STATUS (whose RxCount is how many frames it had read
 before sampling, modulo 64). Those two fix which input frames each tick saw and how many
-deadlines it missed, so the replay feeds the same frames to the same code (``Inputs``,
-``sample_inputs``, ``daemon_tick``) in the same order, and recomputes every setpoint:
+deadlines it missed, so the replay feeds the same frames to the same code (the daemon's
+``Service``: its listener, then ``advance``, the tick sequence the timer runs) in the same
+order, and recomputes every setpoint:
 
 * identical config and code: every recomputed setpoint equals the recorded one, bit for bit
   at the DBC's resolution;
@@ -17,21 +18,24 @@ before the daemon's first tick (the bench's logs do), or the replayed state star
 
 from __future__ import annotations
 
+import contextlib
 import itertools
+import logging
+import uuid
 from bisect import bisect_left
-from collections.abc import Iterable
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 
 import can
 
 from cacc.config import VehicleConfig
 from cacc.contract import AccelSetpoint, Codec
-from cacc.control import build_controller, initial_state
+from cacc.control import build_controller
 from cacc.errors import FrameError
 from cacc.modes import Reason
 
-from .inputs import Inputs, sample_inputs, stall_fault
-from .step import DaemonState, daemon_tick, make_context
+from . import logs
+from .service import Service
 
 FIRST_TICK_MAX = 16  # a first SeqNr below this: the log saw the daemon start
 
@@ -111,17 +115,13 @@ def replay(messages: Iterable[can.Message], cfg: VehicleConfig,
            codec: Codec | None = None) -> ReplayResult:
     codec = codec or Codec()
     msgs = [m for m in messages if not (m.is_error_frame or m.is_remote_frame)]
-    ours = {codec.frame_id(n) for n in codec.received_by(codec.sender("ACC_SETPOINT"))}
     records, warnings = _ticks(msgs, codec)
     result = ReplayResult(warnings=warnings)
     if not records:
         result.warnings.append("no daemon ticks in the log (no ACC_SETPOINT with V2V_OUT "
                                "and CACC_STATUS after it)")
         return result
-    ctrl = build_controller(cfg)
-    ctx = make_context(cfg, ctrl)
-    state = DaemonState(ctrl=initial_state(ctrl))
-    inputs = Inputs(cfg, codec, state.ctrl.pred)
+    ours = {codec.frame_id(n) for n in codec.received_by(codec.sender("ACC_SETPOINT"))}
     rx_positions = [i for i, m in enumerate(msgs) if m.arbitration_id in ours]
     # the daemon's first tick is 0, or a few more if its first wake-up was late
     first = next((r.seq for r in records if r.seq is not None), 0)
@@ -131,30 +131,53 @@ def replay(messages: Iterable[can.Message], cfg: VehicleConfig,
                                "daemon ran before it, so early ticks may differ")
     counts = _consumed(records, [bisect_left(rx_positions, r.index) for r in records],
                        result.warnings, codec.modulo("CACC_STATUS", "RxCount"))
-    seq_modulo = codec.modulo("V2V_OUT", "SeqNr")
-    fed = 0  # input frames fed so far
-    k_prev = -1 if started_in_log else first - 1
-    inputs.tick = k_prev + 1  # what frames read before the first tick are labelled with
-    t0 = t_prev = records[0].time
-    for rec, consumed in zip(records, counts, strict=True):
-        if rec.seq is not None:
-            k = k_prev + 1 + (rec.seq - (k_prev + 1)) % seq_modulo
-        else:  # no V2V_OUT this tick: its number from the recorded timing
-            k = k_prev + max(1, round((rec.time - t_prev) / cfg.ts))
-        for pos in rx_positions[fed:consumed]:
-            m = msgs[pos]
-            inputs.on_message(m, float(m.timestamp))
-        fed = max(fed, consumed)
-        missed = k - k_prev - 1
-        sample = sample_inputs(inputs, k, missed, rec.time, stall_fault(cfg, missed))
-        state, out = daemon_tick(ctx, state, sample)
-        if out.reason:
-            result.mode_changes.append((k, out.mode.name, out.reason))
-        mine = AccelSetpoint(int(out.mode), out.engaged, out.takeover, out.command)
-        _compare(result, codec, k, rec, mine, rec.time - t0)
-        inputs.tick = k + 1
-        k_prev, t_prev = k, rec.time
+    with _quiet(logs.LOGGER):
+        _run(result, cfg, codec, msgs, records, [rx_positions[:n] for n in counts],
+             -1 if started_in_log else first - 1)
     return result
+
+
+def _run(result: ReplayResult, cfg: VehicleConfig, codec: Codec, msgs: list[can.Message],
+         records: list[TickRecord], seen: list[list[int]], k_prev: int) -> None:
+    """The daemon's own service, fed the log: before each recorded tick the frames it had
+    read by then (``seen``: positions in ``msgs``), at their timestamps, then the tick the
+    timer would have run, ``advance``, at the setpoint's time."""
+    clock = [records[0].time]
+    bus = can.Bus(interface="virtual", channel=f"replay-{uuid.uuid4().hex}")  # its output
+    try:
+        svc = Service(cfg, build_controller(cfg), bus, codec, clock=lambda: clock[0])
+        svc.k, svc.inputs.tick = k_prev, k_prev + 1
+        seq_modulo = codec.modulo("V2V_OUT", "SeqNr")
+        fed, t0, t_prev = 0, records[0].time, records[0].time
+        for rec, positions in zip(records, seen, strict=True):
+            if rec.seq is not None:
+                k = svc.k + 1 + (rec.seq - (svc.k + 1)) % seq_modulo
+            else:  # no V2V_OUT this tick: its number from the recorded timing
+                k = svc.k + max(1, round((rec.time - t_prev) / cfg.ts))
+            for pos in positions[fed:]:
+                clock[0] = float(msgs[pos].timestamp)
+                svc.on_message(msgs[pos])
+            fed = max(fed, len(positions))
+            clock[0] = rec.time
+            out = svc.advance(k - svc.k, rec.time)
+            if out.reason:
+                result.mode_changes.append((k, out.mode.name, out.reason))
+            mine = AccelSetpoint(int(out.mode), out.engaged, out.takeover, out.command)
+            _compare(result, codec, k, rec, mine, rec.time - t0)
+            t_prev = rec.time
+    finally:
+        bus.shutdown()
+
+
+@contextlib.contextmanager
+def _quiet(logger: logging.Logger) -> Iterator[None]:
+    """The service logs its mode changes and overruns: in a replay those are results, not
+    events of this process."""
+    was, logger.disabled = logger.disabled, True
+    try:
+        yield
+    finally:
+        logger.disabled = was
 
 
 def _consumed(records: list[TickRecord], available: list[int], warnings: list[str],

@@ -1,4 +1,4 @@
-"""The asyncio shell around ``daemon_tick``: sample, step, publish, keep the rate.
+"""The asyncio shell around ``tick_in_place``: sample, step, publish, keep the rate.
 
 Frames arrive through ``can.Notifier`` on the running loop (``add_reader`` on the bus's file
 descriptor). The tick is a timerfd on the same loop.
@@ -6,10 +6,7 @@ descriptor). The tick is a timerfd on the same loop.
 
 from __future__ import annotations
 
-import asyncio
-import contextlib
 import logging
-import signal
 import time
 from collections.abc import Callable
 
@@ -23,31 +20,13 @@ from cacc.modes import Code, Mode, Reason
 from . import rt, sdnotify
 from .inputs import Inputs, sample_inputs, stall_fault
 from .logs import event
+from .loop import LoopShell, drain
 from .stats import Ring, Summary
 from .stats import TickStats as Stats
-from .step import Context, DaemonState, Sample, TickOutput, daemon_tick, make_context, unsend
-from .ticker import TimerFd, next_boundary
+from .step import Context, DaemonState, Sample, TickOutput, make_context, tick_in_place, unsend
+from .ticker import next_boundary
 
 STATS_REFRESH = 100  # ticks between percentile refreshes for the status frame
-DRAIN_LIMIT = 256  # frames read before a tick at most
-
-
-def drain(bus: can.BusABC, handle: Callable[[can.Message], None],
-          limit: int = DRAIN_LIMIT) -> None:
-    """Read every frame already waiting on ``bus`` before a tick samples.
-
-    The Notifier takes one frame per loop iteration, so after any delay the timer and a
-    backlog of frames are ready together; without this the tick would sample stale inputs
-    while fresh ones sit in the socket. ``limit`` keeps a babbling bus from starving it.
-    """
-    for _ in range(limit):
-        try:
-            msg = bus.recv(0)
-        except (can.CanError, OSError):
-            return
-        if msg is None:
-            return
-        handle(msg)
 
 
 class Service:
@@ -59,14 +38,14 @@ class Service:
         # machines too slow for real time (the VM test stage), never on a vehicle
         self.cfg = cfg
         self.time_scale = time_scale
+        self.shell = LoopShell(time_scale, clock)
+        self.clock = self.shell.clock
         self.bus = bus
         self.codec = codec or Codec()
         self.ctx: Context = make_context(cfg, ctrl)
         self.state = DaemonState(ctrl=initial_state(ctrl))
         self.inputs = Inputs(cfg, self.codec, self.state.ctrl.pred)
         self.sd = notifier or sdnotify.Notifier()
-        self.clock = clock or (time.monotonic if time_scale == 1.0
-                               else lambda: time.monotonic() / time_scale)
         self.stats = Stats(window=cfg.summary_period_ticks)  # one summary line per window
         # radar frame arrival -> the tick that uses it; wake-up -> setpoint handed to the bus
         self.input_age = Ring(cfg.summary_period_ticks)
@@ -74,7 +53,7 @@ class Service:
         self._woke = 0.0
         self.summary: Summary = self.stats.summary()
         self.k = -1  # index of the newest deadline passed
-        self.timer: TimerFd | None = None
+        self.t0: float | None = None  # clock time of deadline 0
         self.ready = False
         self.sent = 0
         self.received = 0  # frames read from the bus, for CACC_STATUS.RxCount
@@ -86,7 +65,6 @@ class Service:
         self.seq_modulo = self.codec.modulo("V2V_OUT", "SeqNr")
         self.rx_modulo = self.codec.modulo("CACC_STATUS", "RxCount")
         self.overrun_max = self.codec.modulo("CACC_STATUS", "OverrunCount") - 1  # saturates
-        self._stop = asyncio.Event()
         self._listener_errors = 0
         self._stats_ticks = max(1, round(self.codec.cycle_time("CACC_TICK_STATS") / cfg.ts))
         self._watchdog_ticks = (max(1, int(self.sd.watchdog_interval / 2 / cfg.ts / time_scale))
@@ -122,21 +100,30 @@ class Service:
         return sample_inputs(self.inputs, self.k, missed, self.clock(), internal)
 
     def on_timer(self) -> None:
-        assert self.timer is not None
-        passed = self.timer.read()
-        if passed == 0:
-            return
-        woke = self._woke = self.clock()
+        assert self.shell.timer is not None
+        passed = self.shell.timer.read()
+        if passed:
+            self.advance(passed, self.clock())
+
+    def advance(self, passed: int, woke: float) -> TickOutput:
+        """One wake-up of the tick loop, the sequence that the timer, the tests, the
+        benchmarks and the replay all run: ``passed`` deadlines went by since the last
+        wake-up (more than one after a stall), at clock time ``woke``. Counts the missed
+        slots, reads what waits on the bus, labels later frames with the next tick, ticks,
+        and records the timing."""
+        if self.t0 is None:  # driven without a timer: the first wake-up is on time
+            self.t0 = woke - (self.k + passed) * self.cfg.ts
+        self._woke = woke
         self.k += passed
-        lateness = woke - (self.timer.start / self.time_scale + self.k * self.cfg.ts)
         missed = passed - 1
         self.drain()
         self.inputs.tick = self.k + 1  # frames from now on are sampled at the next tick
-        self.tick(missed)
-        self.stats.record(lateness, self.clock() - woke, missed)
+        out = self.tick(missed)
+        lateness = self.shell.record(self.stats, self.t0 + self.k * self.cfg.ts, woke, missed)
         if missed:
             event(logging.WARNING, "overrun", tick=self.k, missed=missed,
                   lateness_ms=lateness * 1000, wall=f"{time.time():.3f}")
+        return out
 
     def tick(self, missed: int) -> TickOutput:
         before = self.state.mode
@@ -144,7 +131,7 @@ class Service:
         sample = self.sample(missed)
         if sample.radar is not None:
             self.input_age.add(self.clock() - self.inputs.radar.rx_time)
-        _, out = daemon_tick(self.ctx, self.state, sample)
+        out = tick_in_place(self.ctx, self.state, sample)
         if out.reason:
             # wall time too, to line the event up with a candump log's timestamps
             event(logging.INFO if out.mode is not Mode.SAFE_STOP else logging.WARNING,
@@ -161,8 +148,8 @@ class Service:
             event(logging.INFO, "ready", tick=self.k, mode=out.mode.name)
         if self._watchdog_ticks and self.k % self._watchdog_ticks == 0:
             self.sd.notify("WATCHDOG=1")
-        if self.k % STATS_REFRESH == 0:
-            self.summary = self.stats.summary()
+        if (self.k + 1) % STATS_REFRESH == 0:  # fresh for the next tick's frames, and
+            self.summary = self.stats.summary()  # off this tick's path to the setpoint
         if self.k > 0 and self.k % self.cfg.summary_period_ticks == 0:
             self.log_summary()
         return out
@@ -238,42 +225,32 @@ class Service:
     # -- lifecycle ---------------------------------------------------------------------------
 
     def stop(self, why: str = "requested") -> None:
-        if not self._stop.is_set():
+        if not self.shell.stopping:
             event(logging.INFO, "stopping", reason=why)
-            self._stop.set()
+            self.shell.stop()
+
+    def _start(self) -> None:
+        ts = self.cfg.ts
+        self.t0 = next_boundary(ts, self.clock()) + ts - (self.k + 1) * ts
+        self.shell.arm(self.t0 + (self.k + 1) * ts, ts)
+        event(logging.INFO, "running", vehicle=self.cfg.vehicle_id, ts=ts,
+              channel=getattr(self.bus, "channel_info", "?"))
+
+    def _last_word(self) -> None:
+        self.sd.notify("STOPPING=1")
+        self.shutdown_frames()
+        rt.leave_realtime()  # the last frame is out: the rest is not real-time
 
     async def run(self, max_ticks: int | None = None) -> None:
-        loop = asyncio.get_running_loop()
-        for sig in (signal.SIGTERM, signal.SIGINT):
-            # outside the main thread (in-process tests) the caller drives stop()
-            with contextlib.suppress(ValueError, RuntimeError):
-                loop.add_signal_handler(sig, self.stop, signal.Signals(sig).name)
-        notifier = can.Notifier(self.bus, [self.on_burst], loop=loop)
-        self.timer = TimerFd()
-        period = self.cfg.ts * self.time_scale  # wall seconds
-        self.timer.arm(next_boundary(period) + period, period)
-        if max_ticks is not None:
-            base = self.on_timer
+        def on_timer() -> None:
+            self.on_timer()
+            if max_ticks is not None and self.k + 1 >= max_ticks:
+                self.stop("max ticks")
 
-            def limited() -> None:
-                base()
-                if self.k + 1 >= max_ticks:
-                    self.stop("max ticks")
-
-            loop.add_reader(self.timer.fileno(), limited)
-        else:
-            loop.add_reader(self.timer.fileno(), self.on_timer)
-        event(logging.INFO, "running", vehicle=self.cfg.vehicle_id, ts=self.cfg.ts,
-              channel=getattr(self.bus, "channel_info", "?"))
         try:
-            await self._stop.wait()
+            await self.shell.serve(on_timer, [(self.bus, [self.on_burst])], self._start,
+                                   on_signal=self.stop, last_word=self._last_word)
         finally:
-            loop.remove_reader(self.timer.fileno())
-            self.timer.close()
-            self.sd.notify("STOPPING=1")
-            self.shutdown_frames()
-            rt.leave_realtime()  # the last frame is out: the rest is not real-time
-            notifier.stop(timeout=0.2)
             self.log_summary()
 
     def shutdown_frames(self) -> None:

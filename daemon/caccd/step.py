@@ -1,8 +1,10 @@
-"""The daemon's tick as a pure function: ``daemon_tick(ctx, state, sample) -> (state, out)``.
+"""The daemon's tick: ``tick_in_place(ctx, state, sample) -> out``.
 
-No I/O, no clock: the asyncio shell samples the inputs into a ``Sample``, calls this, and
-publishes the result. Order inside a tick follows sample -> conditions -> transition ->
-control.
+No I/O, no clock, no logging: the asyncio shell samples the inputs into a ``Sample``, calls
+this, and publishes the result. It updates ``state`` in place rather than returning a new
+one: the predictor's histories are ring buffers that a copy per tick would reallocate.
+Everything else it decides is in the returned ``TickOutput``. Order inside a tick follows
+sample -> conditions -> transition -> control.
 
 Rules that keep the predictor's history true to what the actuator held:
 
@@ -137,7 +139,8 @@ def conditions(ctx: Context, st: DaemonState, s: Sample) -> tuple[Conditions, Fa
     return cond, faults
 
 
-def daemon_tick(ctx: Context, st: DaemonState, s: Sample) -> tuple[DaemonState, TickOutput]:
+def tick_in_place(ctx: Context, st: DaemonState, s: Sample) -> TickOutput:
+    """Tick ``st`` forward by one sample, in place; what to publish is the return value."""
     for _ in range(s.missed):
         st.ctrl.hold_slot()
     cond, faults = conditions(ctx, st, s)
@@ -179,7 +182,7 @@ def daemon_tick(ctx: Context, st: DaemonState, s: Sample) -> tuple[DaemonState, 
         st.blending = False
     if not math.isfinite(command):  # control_step guarantees this; a last line of defence
         command = st.ctrl.command = 0.0
-    return st, TickOutput(mode=mode, command=command, engaged=mode.engaged,
+    return TickOutput(mode=mode, command=command, engaged=mode.engaged,
                           takeover=mode is Mode.SAFE_STOP, reason=reason, law=law,
                           faults=faults, speed=speed, accel=accel,
                           own_state_valid=s.wheel is not None and s.imu is not None)

@@ -29,7 +29,6 @@ import gc
 import json
 import logging
 import math
-import signal
 import sys
 import time
 from collections.abc import Callable
@@ -47,10 +46,9 @@ from cacc.plant import ExactPlatoon
 from cacc.scenario import DRIVER_BRAKE, ENGAGE_PRESS, Scenario
 from cacc.sim import initial_positions
 from caccd import logs
+from caccd.loop import LoopShell, drain
 from caccd.rt import leave_realtime
-from caccd.service import drain
 from caccd.stats import TickStats
-from caccd.ticker import TimerFd
 
 from .dbw import DriveByWire
 from .injector import Injector
@@ -114,8 +112,8 @@ class Hil:
                              f"got {len(buses)}")
         self.sc, self.out = sc, out
         self.time_scale = time_scale  # wall seconds per scenario second (see caccd --time-scale)
-        self.clock = clock or (time.monotonic if time_scale == 1.0
-                               else lambda: time.monotonic() / time_scale)
+        self.shell = LoopShell(time_scale, clock)
+        self.clock = self.shell.clock
         self.codec = Codec()
         self.grid = Grid.of(self.codec, sc.ts)
         self.n = len(sc.followers) + 1
@@ -158,14 +156,12 @@ class Hil:
         self.stats = TickStats(window=100_000)  # one record per published slot
         self.late_slots = 0
         self.wakes = 0
-        self.timer: TimerFd | None = None
         self.armed = math.inf
         self.timer_start = 0.0
         self.cpu_at_start = 0.0
         self.cpu_scenario = 0.0
         self._gc_ms = 0.0
         self._gc_t0 = 0.0
-        self._stop = asyncio.Event()
         self._last_progress = -1
         self._driver_seen = -math.inf  # clock time up to which driver events were applied
 
@@ -424,18 +420,17 @@ class Hil:
         return min([when, *(w for w in self._driver_events() if w > self._driver_seen)])
 
     def _arm(self, when: float) -> None:
-        assert self.timer is not None
         self.armed = when
-        self.timer.arm(max(when, 1e-6) * self.time_scale, 0.0)
+        self.shell.arm(max(when, 1e-6))
 
     def _rearm(self, when: float) -> None:
         """Wake earlier than armed: a frame just made something due sooner."""
-        if self.timer is not None and when < self.armed:
+        if self.shell.timer is not None and when < self.armed:
             self._arm(when)
 
     def on_timer(self) -> None:
-        assert self.timer is not None
-        if not self.timer.read():
+        assert self.shell.timer is not None
+        if not self.shell.timer.read():
             return
         woke = self.clock()
         self.wakes += 1
@@ -444,12 +439,12 @@ class Hil:
         if self.next_slot is None or slot >= self.next_slot:
             first = slot if self.next_slot is None else self.next_slot
             skipped = slot - first
-            lateness = woke - (self.slot_time(first) - self.lead)  # of the oldest slot due
+            due = self.slot_time(first) - self.lead  # the oldest slot's publication time
             self.publish_slot(slot, woke)
             self._deliver(woke)  # the rest: faults' frames, deadlines, D_c = 0 frames
             if not self.running:
                 self._check_start(slot, woke)
-            self.stats.record(lateness, self.clock() - woke, skipped)
+            lateness = self.shell.record(self.stats, due, woke, skipped)
             self.late_slots += lateness > LATE
             if lateness > STALL_REPORT:
                 say("stall", t=f"{self.scenario_time(woke):.3f}", ms=f"{lateness * 1000:.1f}",
@@ -479,35 +474,31 @@ class Hil:
             say("error", reason=f"vehicles {waiting} not in STANDBY with V2V after "
                 f"{self.sc.hil.start_timeout:g} s")
             self.failed = True
-            self._stop.set()
+            self.shell.stop()
 
     # -- lifecycle ---------------------------------------------------------------------------
 
     async def run(self) -> int:
-        loop = asyncio.get_running_loop()
-        for sig in (signal.SIGTERM, signal.SIGINT):
-            loop.add_signal_handler(sig, self._stop.set)
-        notifiers = [can.Notifier(f.bus, [self._listener(i)], loop=loop)
-                     for i, f in enumerate(self.followers)]
-        # a full collection over everything loaded at start-up stalls a loop for ~0.2 s:
-        # do it once now and keep those objects out of every later collection
-        gc.collect()
-        gc.freeze()
-        gc.callbacks.append(self._gc_watch)
-        self.timer = TimerFd()
-        self.timer_start = self.clock()
-        self._arm(self.timer_start + 10 * self.grid.slot)
-        loop.add_reader(self.timer.fileno(), self.on_timer)
-        say("waiting", vehicles=self.n - 1, slot=self.grid.slot)
-        try:
-            await self._stop.wait()
-        finally:
+        def start() -> None:
+            # a full collection over everything loaded at start-up stalls a loop for ~0.2 s:
+            # do it once now and keep those objects out of every later collection
+            gc.collect()
+            gc.freeze()
+            gc.callbacks.append(self._gc_watch)
+            self.timer_start = self.clock()
+            self._arm(self.timer_start + 10 * self.grid.slot)
+            say("waiting", vehicles=self.n - 1, slot=self.grid.slot)
+
+        def last_word() -> None:
             leave_realtime()  # writing the results must not hold up the bench's others
             gc.callbacks.remove(self._gc_watch)
-            loop.remove_reader(self.timer.fileno())
-            self.timer.close()
-            for nt in notifiers:
-                nt.stop(timeout=0.2)
+
+        try:
+            await self.shell.serve(self.on_timer,
+                                   [(f.bus, [self._listener(i)])
+                                    for i, f in enumerate(self.followers)], start,
+                                   last_word=last_word)
+        finally:
             if self.out is not None:
                 self.write(self.out)
         return 1 if self.failed else 0
