@@ -21,6 +21,7 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import can
 import numpy as np
@@ -51,8 +52,23 @@ def main() -> None:
                     help="the bench's relay, or python-can-remote (the earlier bus)")
     ap.add_argument("--json")
     args = ap.parse_args()
+    cpu, rss, log = drive_daemon(args.seconds, args.bus)
+    rows = figures(cpu, rss, parse([ln for ln in log if "event=summary" in ln][-1]))
+    print(f"machine: {platform.machine()}, {os.cpu_count()} cores; caccd at 100 Hz, "
+          f"{CONFIG.name}, {args.bus} bus")
+    for k, v in rows.items():
+        print(f"{k:<32} {v:>12.3f}" if isinstance(v, float) else f"{k:<32} {v!s:>12}")
+    if args.json:
+        Path(args.json).write_text(json.dumps({"machine": platform.platform(),
+                                               "bus": args.bus, **rows}, indent=2))
+
+
+def drive_daemon(seconds: float, bus: str) -> tuple[list[tuple[float, float]], list[int],
+                                                     list[str]]:
+    """One caccd fed 100 Hz sensor cycles for ``seconds`` (after 2 s of start-up): its CPU
+    seconds and RSS once a second, and its log lines."""
     cfg = load_config(CONFIG)
-    chans = bring_up(1, args.bus)
+    chans = bring_up(1, bus)
     url = chans.channels[0]
     logf = open(Path("/tmp") / f"footprint-{os.getpid()}.log", "w+")  # noqa: SIM115
     daemon = subprocess.Popen([sys.executable, "-m", "caccd.app", "--config", str(CONFIG),
@@ -61,12 +77,12 @@ def main() -> None:
     sender = can.Bus(interface=chans.interface, channel=url,
                      can_filters=[{"can_id": 0x7FF, "can_mask": 0x7FF}])
     script = SensorScript(cfg, Codec(), spacing=21.0)
-    cpu, rss = [], []
+    cpu: list[tuple[float, float]] = []
+    rss: list[int] = []
     try:
         t0 = time.monotonic()
         next_t, next_s = t0, t0 + 2.0  # measure from 2 s: start-up is not the footprint
-        base = None
-        while time.monotonic() - t0 < args.seconds + 2.0:
+        while time.monotonic() - t0 < seconds + 2.0:
             script.engage = time.monotonic() - t0 > 1.0
             for m in script.cycle():
                 sender.send(m)
@@ -75,8 +91,6 @@ def main() -> None:
                 c = process_cpu(daemon.pid)
                 if c is None:
                     raise SystemExit(f"caccd exited early (see {logf.name})")
-                if base is None:
-                    base = (now, c)
                 cpu.append((now, c))
                 rss.append(proc_rss_kib(daemon.pid))
                 next_s += 1.0
@@ -90,12 +104,16 @@ def main() -> None:
         sender.shutdown()
         chans.close()
     logf.seek(0)
-    summary = [ln for ln in logf.read().splitlines() if "event=summary" in ln][-1]
-    kv = parse(summary)
+    return cpu, rss, logf.read().splitlines()
+
+
+def figures(cpu: list[tuple[float, float]], rss: list[int],
+            kv: dict[str, str]) -> dict[str, Any]:
+    """CPU share and RSS from the samples; latencies from the daemon's last summary line."""
     (t_a, c_a), (t_b, c_b) = cpu[0], cpu[-1]
     rss_arr = np.array(rss)
     half = len(rss_arr) // 2
-    rows = {
+    return {
         "seconds": t_b - t_a,
         "cpu_share_percent": 100.0 * (c_b - c_a) / (t_b - t_a),
         "rss_first_mib": rss_arr[0] / 1024,
@@ -109,13 +127,6 @@ def main() -> None:
         "overruns": int(kv["overruns"]),
         "mode": kv["mode"],
     }
-    print(f"machine: {platform.machine()}, {os.cpu_count()} cores; caccd at 100 Hz, "
-          f"{CONFIG.name}, {args.bus} bus")
-    for k, v in rows.items():
-        print(f"{k:<32} {v:>12.3f}" if isinstance(v, float) else f"{k:<32} {v!s:>12}")
-    if args.json:
-        Path(args.json).write_text(json.dumps({"machine": platform.platform(),
-                                               "bus": args.bus, **rows}, indent=2))
 
 
 if __name__ == "__main__":

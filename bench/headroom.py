@@ -32,22 +32,22 @@ SPIN = "import time\nend = time.monotonic() + 600\nwhile time.monotonic() < end:
 def one_run(bus: str, out: Path) -> dict[str, Any]:
     run = run_bench("paper-5", out, progress=None, bus=bus)
     r = build_report(run, plot=False)
-    hd = r["hil"]["deadline"]
+    hd = r.hil["deadline"]
     problems = acceptance.check(run, r)
     return {
-        "bus": bus, "sched_fifo": r["sched_fifo"],
-        "bench_cores": r["load"]["bench_cores"], "cpu_seconds": r["load"]["cpu_seconds"],
-        "machine_busy": r["load"]["machine_busy"],
+        "bus": bus, "sched_fifo": r.sched_fifo,
+        "bench_cores": r.load["bench_cores"], "cpu_seconds": r.load["cpu_seconds"],
+        "machine_busy": r.load["machine_busy"],
         "hil_late_slots": hd["late_slots"], "hil_slots": hd["slots"],
         "hil_late_percent": 100.0 * hd["late_fraction"],
-        "missed_ticks": sum(d["missed_in_scenario"] for d in r["daemons"].values()),
+        "missed_ticks": sum(d["missed_in_scenario"] for d in r.daemons.values()),
         # of them, ticks missed while a CPU ran nothing (the freeze probe saw it stop)
         "missed_ticks_frozen": sum(d["missed_in_scenario"] - d["missed_unexplained"]
-                                   for d in r["daemons"].values()),
-        "machine_froze": bool(r["platform_stalls"]),
-        "overloads": len(r["overloads"]),
+                                   for d in r.daemons.values()),
+        "machine_froze": bool(r.platform_stalls),
+        "overloads": len(r.overloads),
         "problems": problems,
-        "valid": not problems and not r["platform_stalls"],
+        "valid": not problems and not r.platform_stalls,
     }
 
 

@@ -41,22 +41,41 @@ def cpu_model() -> str:
     return platform.processor() or platform.machine()
 
 
+Row = tuple[str, str, str]  # figure, measured, target
+
+
 def main() -> None:
     t0 = time.monotonic()
-    step = run("step.py")
-    tick = run("tick.py")
-    foot = run("footprint.py", "--seconds", "60")
-    foot_remote = run("footprint.py", "--seconds", "30", "--bus", "remote", tag="-remote")
-    off = run("offline.py")
-    scale = run("scale.py", "--sizes", "1,2,4,6,8,10,12", "--seconds", "15")
-    head = run("headroom.py", "--busy-runs", "10")
-    fifo_busy = [r for r in tick["rows"] if r.get("fifo") is True and r["load"] == "2 busy"]
-    tfd = next((r for r in fifo_busy if r["mechanism"] == "timerfd"), None)
-    sleep = next((r for r in fifo_busy if r["mechanism"] == "asyncio.sleep"), None)
-    # the longest N such that every platoon up to it ran with zero missed ticks
+    res = measure()
+    rows = (step_rows(res["step"]) + wakeup_rows(res["tick"])
+            + headroom_rows(res["head"], res["foot"], res["foot_remote"], res["scale"],
+                            zero_miss_sizes(res["scale"]))
+            + daemon_rows(res["foot"], res["foot_remote"]) + offline_rows(res["off"]))
+    took = "" if TABLE_ONLY else f" in {(time.monotonic() - t0) / 60:.1f} minutes"
+    write(rows, res["scale"], took)
+
+
+def measure() -> dict[str, dict[str, Any]]:
+    """Every benchmark's JSON (run now, or read back with --table-only)."""
+    return {
+        "step": run("step.py"), "tick": run("tick.py"),
+        "foot": run("footprint.py", "--seconds", "60"),
+        "foot_remote": run("footprint.py", "--seconds", "30", "--bus", "remote",
+                           tag="-remote"),
+        "off": run("offline.py"),
+        "scale": run("scale.py", "--sizes", "1,2,4,6,8,10,12", "--seconds", "15"),
+        "head": run("headroom.py", "--busy-runs", "10"),
+    }
+
+
+def zero_miss_sizes(scale: dict[str, Any]) -> list[int]:
+    """The platoon sizes below the first one that missed a tick (or failed)."""
     first_bad = next((r for r in scale["rows"] if "failed" in r or r["missed_ticks"]), None)
-    zero = [r["followers"] for r in scale["rows"]
+    return [r["followers"] for r in scale["rows"]
             if first_bad is None or r["followers"] < first_bad["followers"]]
+
+
+def step_rows(step: dict[str, Any]) -> list[Row]:
     rows = [
         judged("Predictor step: naive eq. (8) / precomputed gains",
                f"{step['speedup_naive_over_precomputed']:.0f}x", ">= 100x",
@@ -76,22 +95,32 @@ def main() -> None:
     b2b = [step[f"tick_back_to_back_{k}_us"] for k in ("p50", "p99", "max")]
     rows.append(judged("Whole tick, back to back", " / ".join(f"{x:.0f}" for x in b2b)
                        + " us", "p99 < 200 us", b2b[1] < 200))
-    if tfd and sleep and "late_p50_ms" in tfd:
-        rows += [
-            judged("Wake lateness, timerfd, SCHED_FIFO + 2 busy, p50/p99/p99.9/max",
-                   f"{tfd['late_p50_ms']:.3f} / {tfd['late_p99_ms']:.3f} / "
-                   f"{tfd['late_p999_ms']:.3f} / {tfd['late_max_ms']:.2f} ms, "
-                   f"{tfd['missed']} missed in {tfd['ticks']}",
-                   "p99 <= 0.3, p99.9 <= 1 ms, 0 missed",
-                   tfd["late_p99_ms"] <= 0.3 and tfd["late_p999_ms"] <= 1.0
-                   and tfd["missed"] == 0),
-            ("  same, plain asyncio.sleep loop",
-             f"{sleep['late_p50_ms']:.3f} / {sleep['late_p99_ms']:.3f} / "
-             f"{sleep['late_p999_ms']:.3f} / {sleep['late_max_ms']:.2f} ms, "
-             f"{sleep['missed']} missed", "baseline"),
-        ]
-    rows += headroom_rows(head, foot, foot_remote, scale, zero)
-    rows += [
+    return rows
+
+
+def wakeup_rows(tick: dict[str, Any]) -> list[Row]:
+    fifo_busy = [r for r in tick["rows"] if r.get("fifo") is True and r["load"] == "2 busy"]
+    tfd = next((r for r in fifo_busy if r["mechanism"] == "timerfd"), None)
+    sleep = next((r for r in fifo_busy if r["mechanism"] == "asyncio.sleep"), None)
+    if not (tfd and sleep and "late_p50_ms" in tfd):
+        return []
+    return [
+        judged("Wake lateness, timerfd, SCHED_FIFO + 2 busy, p50/p99/p99.9/max",
+               f"{tfd['late_p50_ms']:.3f} / {tfd['late_p99_ms']:.3f} / "
+               f"{tfd['late_p999_ms']:.3f} / {tfd['late_max_ms']:.2f} ms, "
+               f"{tfd['missed']} missed in {tfd['ticks']}",
+               "p99 <= 0.3, p99.9 <= 1 ms, 0 missed",
+               tfd["late_p99_ms"] <= 0.3 and tfd["late_p999_ms"] <= 1.0
+               and tfd["missed"] == 0),
+        ("  same, plain asyncio.sleep loop",
+         f"{sleep['late_p50_ms']:.3f} / {sleep['late_p99_ms']:.3f} / "
+         f"{sleep['late_p999_ms']:.3f} / {sleep['late_max_ms']:.2f} ms, "
+         f"{sleep['missed']} missed", "baseline"),
+    ]
+
+
+def daemon_rows(foot: dict[str, Any], foot_remote: dict[str, Any]) -> list[Row]:
+    return [
         ("Daemon CPU share of one core at 100 Hz (python-can-remote bus)",
          f"{foot_remote['cpu_share_percent']:.1f} %", "baseline"),
         judged("Daemon RSS, start -> end of 60 s", f"{foot['rss_first_mib']:.1f} -> "
@@ -102,6 +131,11 @@ def main() -> None:
         ("Tick wake-up -> setpoint handed to the bus, p50 / p99",
          f"{foot['setpoint_latency_p50_ms']:.2f} / {foot['setpoint_latency_p99_ms']:.2f} ms",
          "-"),
+    ]
+
+
+def offline_rows(off: dict[str, Any]) -> list[Row]:
+    return [
         judged("Simulator, paper-5",
                f"{off['simulator_paper5_times_real_time']:.0f}x real time", ">= 200x",
                off["simulator_paper5_times_real_time"] >= 200),
@@ -115,6 +149,10 @@ def main() -> None:
                f"{off['fig2_sweep_max_abs_diff_printed_z_form']:.1e}", "1e-9",
                off["fig2_sweep_max_abs_diff_s_form"] <= 1e-9),
     ]
+
+
+def write(rows: list[Row], scale: dict[str, Any], took: str) -> None:
+    """The table on stdout, in BENCHMARKS.md and in bench/results/latest.json."""
     machine = (f"{cpu_model()}, {os.cpu_count()} cores, {platform.system()} "
                f"{platform.release()}, Python {platform.python_version()}")
     table = [(*r, met(r)) for r in rows]
@@ -122,7 +160,6 @@ def main() -> None:
     print(f"\nmachine: {machine}\n")
     for name, value, target, ok in table:
         print(f"{name:<{width}}  {value:<48}  target: {target}  {ok}")
-    took = "" if TABLE_ONLY else f" in {(time.monotonic() - t0) / 60:.1f} minutes"
     lines = ["# Benchmarks", "", f"Produced by `make bench` (`python bench/run_all.py`){took} "
              f"on: {machine}.", "",
              "| figure | measured | target | met |", "| --- | --- | --- | --- |"]
@@ -139,7 +176,7 @@ def main() -> None:
 JUDGED: dict[str, bool] = {}  # figure -> whether its target is met, filled as rows are made
 
 
-def met(row: tuple[str, str, str]) -> str:
+def met(row: Row) -> str:
     """A row's verdict, judged where the figure was made; "-" for a figure with no target."""
     name = row[0]
     if name in JUDGED:
@@ -147,13 +184,13 @@ def met(row: tuple[str, str, str]) -> str:
     return "-"
 
 
-def judged(name: str, value: str, target: str, ok: bool) -> tuple[str, str, str]:
+def judged(name: str, value: str, target: str, ok: bool) -> Row:
     JUDGED[name] = ok
     return name, value, target
 
 
 def headroom_rows(head: dict[str, Any], foot: dict[str, Any], foot_remote: dict[str, Any],
-                  scale: dict[str, Any], zero: list[int]) -> list[tuple[str, str, str]]:
+                  scale: dict[str, Any], zero: list[int]) -> list[Row]:
     """The bench-headroom targets, each judged against its number."""
     idle = {r["bus"]: r for r in head["idle"]}
     relay, remote = idle["relay"], idle["remote"]

@@ -78,10 +78,10 @@ def main() -> None:
                 break
             wall = time.monotonic() - t0
             busy1, tot1 = cpu_times()
-            r = build_report(run, plot=False)
-            daemons = r["daemons"].values()
-            frames = max(f["_recorded"] for f in r["frames"].values())
-            hd = r["hil"]["deadline"]
+            rep = build_report(run, plot=False)
+            daemons = rep.daemons.values()
+            frames = max(f.recorded for f in rep.frames.values())
+            hd = rep.hil["deadline"]
             modes = [m["to"] for d in daemons for m in d["mode_changes"]]
             rows.append({
                 "followers": n,
@@ -90,12 +90,12 @@ def main() -> None:
                 "hil_late_slots": hd["late_slots"],
                 "hil_slots": hd["slots"],
                 "hil_skipped_slots": hd["skipped_slots"],
-                "bench_cores": r["load"]["bench_cores"],
+                "bench_cores": rep.load["bench_cores"],
                 "cpu_percent_of_machine": 100 * (busy1 - busy0) / (tot1 - tot0),
                 "bus_load_percent": 100 * frames * FRAME_BITS / (wall * BITRATE),
                 "left_cacc": any(m in ("SAFE_STOP", "ACC_FALLBACK") for m in modes),
-                "platform_stalls": len(r["platform_stalls"]),
-                "overloads": len(r["overloads"]),
+                "platform_stalls": len(rep.platform_stalls),
+                "overloads": len(rep.overloads),
                 "wall_s": wall,
             })
             print(json.dumps(rows[-1]), flush=True)

@@ -33,7 +33,7 @@ import yaml
 
 from cacc.scenario import scenario_dir
 from cacc_hil.bench import BenchRun, run_bench
-from cacc_hil.report import build_report, platform_stalls
+from cacc_hil.report import BenchReport, build_report, platform_stalls
 from caccd.logs import parse
 
 SAMPLE_EVERY = 10  # s of scenario time between memory samples
@@ -128,10 +128,10 @@ def main(argv: list[str] | None = None) -> int:
     return 0 if ok else 1
 
 
-def summarise(run: BenchRun, report: dict[str, Any],
+def summarise(run: BenchRun, report: BenchReport,
               samples: dict[str, list[tuple[float, int]]], duration: float) -> dict[str, Any]:
     t0 = next(float(parse(x)["wall"]) for x in run.hil_events if x.startswith("event=started"))
-    stalls = [s for s in platform_stalls(run, report["daemons"]) if s["t"] is not None]
+    stalls = [s for s in platform_stalls(run, report.daemons) if s["t"] is not None]
     hil_stalls = [float(parse(x)["t"]) for x in run.hil_events if x.startswith("event=stall")]
     machine = [s["t"] for s in stalls] + hil_stalls
     daemons = {}
@@ -150,7 +150,7 @@ def summarise(run: BenchRun, report: dict[str, Any],
                 platform += missed
             else:
                 other += missed
-        d = report["daemons"][name]
+        d = report.daemons[name]
         daemons[name] = {"missed_injected": injected, "missed_platform": platform,
                          "missed_other": other, "late_p99_ms": d["late_p99_ms"],
                          "late_max_ms": d["late_max_ms"], "modes": [m["to"] for m in
@@ -165,10 +165,10 @@ def summarise(run: BenchRun, report: dict[str, Any],
                         "after_warmup_kb": sorted(early)[len(early) // 2] if early else None,
                         "last_kb": pts[-1][1] if pts else None, "growth_kb": growth}
     hil = json.loads((run.out / "hil.json").read_text())
-    frames = {n: {"missing_from_recording": f["_missing"],
+    frames = {n: {"missing_from_recording": f.missing,
                   "dbw_setpoints_lost": hil["frames"][i]["setpoints"].get("lost", 0),
                   "v2v_lost_by_radio": hil["frames"][i]["v2v_in_lost"]}
-              for i, (n, f) in enumerate(report["frames"].items())}
+              for i, (n, f) in enumerate(report.frames.items())}
     return {"minutes": duration / 60.0, "faults": len(run.scenario.faults),
             "platform_stalls": stalls, "hil_stall_events": len(hil_stalls),
             "daemons": daemons, "memory": memory, "frames": frames,

@@ -180,18 +180,31 @@ def main() -> None:
     ap.add_argument("--json", help="also write the results here")
     ap.add_argument("--no-fifo", action="store_true")
     args = ap.parse_args()
-    rows = []
-    for fifo in ([False] if args.no_fifo else [False, True]):
-        for load in (False, True):
-            for mech in ("timerfd", "asyncio.sleep"):
-                secs = args.long_seconds if (fifo and load) else args.seconds
-                rows.append(run_case(mech, load, fifo, secs) | {"seconds": secs})
+    rows = run_cases(args.seconds, args.long_seconds, fifo=not args.no_fifo)
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores, "
           f"python {platform.python_version()}, {args.seconds:g} s per case at 100 Hz "
           f"({args.long_seconds:g} s for SCHED_FIFO + 2 busy)")
-    head = (f"{'mechanism':<14} {'load':<7} {'fifo':<8} {'p50 ms':>7} {'p99 ms':>7} "
-            f"{'p99.9 ms':>8} {'max ms':>7} {'missed':>6} {'tick p50 us':>11} {'p99 us':>7}")
-    print(head)
+    print_table(rows)
+    if args.json:
+        with open(args.json, "w", encoding="utf-8") as fh:
+            json.dump({"machine": platform.platform(), "rows": rows}, fh, indent=2)
+
+
+def run_cases(seconds: float, long_seconds: float, fifo: bool) -> list[dict[str, Any]]:
+    """Every mechanism, idle and loaded, without and (where asked) with SCHED_FIFO; the
+    target case, SCHED_FIFO beside two busy processes, for ``long_seconds``."""
+    rows = []
+    for with_fifo in ([False, True] if fifo else [False]):
+        for load in (False, True):
+            for mech in ("timerfd", "asyncio.sleep"):
+                secs = long_seconds if (with_fifo and load) else seconds
+                rows.append(run_case(mech, load, with_fifo, secs) | {"seconds": secs})
+    return rows
+
+
+def print_table(rows: list[dict[str, Any]]) -> None:
+    print(f"{'mechanism':<14} {'load':<7} {'fifo':<8} {'p50 ms':>7} {'p99 ms':>7} "
+          f"{'p99.9 ms':>8} {'max ms':>7} {'missed':>6} {'tick p50 us':>11} {'p99 us':>7}")
     for r in rows:
         if r.get("fifo") == "refused":
             print(f"{r['mechanism']:<14} {r['load']:<7} refused")
@@ -201,9 +214,6 @@ def main() -> None:
         print(f"{r['mechanism']:<14} {r['load']:<7} {r['fifo']!s:<8} "
               f"{r['late_p50_ms']:>7.3f} {r['late_p99_ms']:>7.3f} {r['late_p999_ms']:>8.3f} "
               f"{r['late_max_ms']:>7.3f} {r['missed']:>6} {tick}")
-    if args.json:
-        with open(args.json, "w", encoding="utf-8") as fh:
-            json.dump({"machine": platform.platform(), "rows": rows}, fh, indent=2)
 
 
 if __name__ == "__main__":

@@ -17,25 +17,25 @@ from typing import Any
 import pytest
 
 from cacc_hil.bench import BenchRun, run_bench
-from cacc_hil.report import build_report
+from cacc_hil.report import BenchReport, build_report
 
 ATTEMPTS = 3
 BUSY_LIMIT = 300.0  # s a busy neighbour spins at most, whatever happens to the test
 
 
 def clean_run(name: str, make_dir: Callable[[str], Path],
-              actions: dict[float, Any] | None = None) -> tuple[BenchRun, dict[str, Any]]:
+              actions: dict[float, Any] | None = None) -> tuple[BenchRun, BenchReport]:
     stalls = []
     for attempt in range(ATTEMPTS):
         run = run_bench(name, make_dir(f"{attempt}"), progress=None,
                         actions=dict(actions or {}))
         report = build_report(run)
-        if report["valid"]:
+        if report.valid:
             if stalls:
                 print(f"{name}: discarded {len(stalls)} run(s) in which the machine froze: "
                       f"{stalls}")
             return run, report
-        stalls.append(report["platform_stalls"])
+        stalls.append(report.platform_stalls)
     pytest.fail(f"{name}: the machine froze in every one of {ATTEMPTS} runs: {stalls}")
 
 

@@ -58,13 +58,13 @@ def test_paper5_passes_the_acceptance_checks(paper5):
 def test_paper5_daemons_spoke_sd_notify_as_systemd_expects(paper5):
     run, report = paper5
     assert acceptance.processes(run, report) == []
-    for w in report["sd_notify"].values():
-        assert w["watchdog_pings"] >= 2 * report["metrics"]["duration"]  # every 0.5 s
+    for w in report.sd_notify.values():
+        assert w["watchdog_pings"] >= 2 * report.metrics["duration"]  # every 0.5 s
 
 
 def test_paper5_every_process_exited_cleanly(paper5):
     run, report = paper5
-    assert report["all_processes_exited"]
+    assert report.all_processes_exited
     for p in run.procs:
         assert p.exit_code == 0 and not p.killed, p.name
         assert gone(p.popen.pid), p.name
@@ -107,7 +107,7 @@ def test_killed_daemon_makes_the_drive_by_wire_coast_then_brake(tmp_path):
         killed_at.append(6.0)
 
     run, report = clean_run(str(path), lambda a: tmp_path / f"out-{a}", {6.0: kill})
-    events = [(e["t"], e["code"]) for e in report["hil"]["dbw_events"] if e["vehicle"] == 1]
+    events = [(e["t"], e["code"]) for e in report.hil["dbw_events"] if e["vehicle"] == 1]
     stale = [t for t, c in events if c == DbwEvent.FALLBACK_STALE]
     braking = [t for t, c in events if c == DbwEvent.FALLBACK_BRAKING]
     assert killed_at and stale and braking, events

@@ -12,12 +12,10 @@ process too), and its summary metrics to 0.001; the bounds allow three times tha
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 
 from .bench import BenchRun
-from .report import load_bench
+from .report import BenchReport, load_bench
 
 SPACING_BOUND = 0.01  # m, bench against the offline simulation
 SPEED_BOUND = 0.01  # m/s
@@ -32,13 +30,13 @@ EXPERIMENT2_OVERSHOOT = 0.03 * 1.5  # m/s: 3 % of the 1.5 m/s step, as the simul
 MIN_SETPOINTS_PER_S = 80  # of 100 Hz, pre-roll aside
 
 
-def processes(run: BenchRun, report: dict[str, Any]) -> list[str]:
+def processes(run: BenchRun, report: BenchReport) -> list[str]:
     problems = []
     for p in run.procs:
         if p.exit_code != 0 or p.killed:
             problems.append(f"{p.name}: exit code {p.exit_code}"
                             + (" (killed after SIGTERM grace)" if p.killed else ""))
-    for n, w in report.get("sd_notify", {}).items():
+    for n, w in report.sd_notify.items():
         if not w["ready"] or not w["stopping"]:
             problems.append(f"caccd {n}: sd_notify READY={w['ready']} STOPPING={w['stopping']}")
         gap = w["max_ping_gap_s"]
@@ -48,28 +46,28 @@ def processes(run: BenchRun, report: dict[str, Any]) -> list[str]:
     return problems
 
 
-def frames(report: dict[str, Any]) -> list[str]:
-    need = MIN_SETPOINTS_PER_S * report["metrics"]["duration"]
+def frames(report: BenchReport) -> list[str]:
+    need = MIN_SETPOINTS_PER_S * report.metrics["duration"]
     out = []
-    for name, f in report["frames"].items():
-        if f["_missing"]:
-            out.append(f"{name}: {f['_missing']} frames sent but not recorded")
-        if f.get("ACC_SETPOINT", 0) < need:
-            out.append(f"{name}: {f.get('ACC_SETPOINT', 0)} setpoints, expected > {need:g}")
+    for name, f in report.frames.items():
+        if f.missing:
+            out.append(f"{name}: {f.missing} frames sent but not recorded")
+        if f.counts.get("ACC_SETPOINT", 0) < need:
+            out.append(f"{name}: {f.counts.get('ACC_SETPOINT', 0)} setpoints, expected > {need:g}")
     return out
 
 
-def agreement(report: dict[str, Any]) -> list[str]:
+def agreement(report: BenchReport) -> list[str]:
     """The trajectories and the summary metrics, bench against the offline simulation."""
     out = [f"vehicle {a['id']}: bench differs from the simulation by "
            f"{a['spacing_max_abs_m']:.4f} m / {a['speed_max_abs_mps']:.4f} m/s / "
            f"{a['accel_max_abs_mps2']:.4f} m/s^2 (bounds {SPACING_BOUND} m / {SPEED_BOUND} "
            f"m/s / {ACCEL_BOUND} m/s^2)"
-           for a in report["agreement"]
+           for a in report.agreement
            if not (a["spacing_max_abs_m"] < SPACING_BOUND
                    and a["speed_max_abs_mps"] < SPEED_BOUND
                    and a["accel_max_abs_mps2"] < ACCEL_BOUND)]
-    bench, sim = report["metrics"], report["simulation_metrics"]
+    bench, sim = report.metrics, report.simulation_metrics
     pairs = [(f"||e_{b['id']}||_2", b["speed_error_l2"], s["speed_error_l2"])
              for b, s in zip(bench["vehicles"][1:], sim["vehicles"][1:], strict=True)]
     pairs += [(f"||a_{b['id']}||/||a_{b['id'] - 1}||", b["ratio"], s["ratio"])
@@ -78,38 +76,38 @@ def agreement(report: dict[str, Any]) -> list[str]:
                   for name, b, s in pairs if abs(b - s) >= METRIC_BOUND]
 
 
-def overloads(report: dict[str, Any]) -> list[str]:
+def overloads(report: BenchReport) -> list[str]:
     """A bench that starved its own daemons, or was starved, has failed: not a stall."""
     return [f"{h['cause']}: {h['source']} at t = {h['t']:.2f} s"
-            for h in report.get("overloads", [])]
+            for h in report.overloads]
 
 
-def engaged_in_cacc(report: dict[str, Any]) -> list[str]:
+def engaged_in_cacc(report: BenchReport) -> list[str]:
     out = []
-    for name, d in report["daemons"].items():
+    for name, d in report.daemons.items():
         modes = [m["to"] for m in d["mode_changes"]]
         if modes[:2] != ["STANDBY", "CACC"] or {"SAFE_STOP", "ACC_FALLBACK"} & set(modes):
             out.append(f"{name}: mode sequence {modes}")
     return out
 
 
-def paper5(run: BenchRun, report: dict[str, Any]) -> list[str]:
+def paper5(run: BenchRun, report: BenchReport) -> list[str]:
     bench = load_bench(run)
     out = []
     dv = np.abs(bench.v[-1] - PAPER5_SPEED)
     if not np.all(dv < FINAL_SPEED_TOL):
         out.append(f"final speeds {np.round(bench.v[-1], 3).tolist()}, expected "
                    f"{PAPER5_SPEED} +- {FINAL_SPEED_TOL}")
-    for v in report["metrics"]["vehicles"][1:]:
+    for v in report.metrics["vehicles"][1:]:
         if abs(v["final_spacing_error"]) >= FINAL_SPACING_TOL:
             out.append(f"vehicle {v['id']}: final spacing error {v['final_spacing_error']:.3f} m")
-    for r in report["metrics"]["accel_ratios"]:
+    for r in report.metrics["accel_ratios"]:
         if r["ratio"] >= 1.0:
             out.append(f"vehicle {r['id']}: |a_i|/|a_i-1| = {r['ratio']:.3f} (string-unstable)")
     return out + agreement(report) + engaged_in_cacc(report)
 
 
-def experiment2(run: BenchRun, report: dict[str, Any]) -> list[str]:
+def experiment2(run: BenchRun, report: BenchReport) -> list[str]:
     bench = load_bench(run)
     v0, v1 = bench.v[:, 0], bench.v[:, 1]
     out = []
@@ -123,7 +121,7 @@ def experiment2(run: BenchRun, report: dict[str, Any]) -> list[str]:
 SCENARIO_CHECKS = {"paper-5": paper5, "experiment-2": experiment2}
 
 
-def check(run: BenchRun, report: dict[str, Any]) -> list[str]:
+def check(run: BenchRun, report: BenchReport) -> list[str]:
     """Every problem of a reference-scenario run: its own checks, processes and frames."""
     own = SCENARIO_CHECKS[run.scenario.name](run, report)
     return own + processes(run, report) + frames(report) + overloads(report)

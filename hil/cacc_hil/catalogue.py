@@ -30,7 +30,7 @@ from cacc.scenario import Scenario, load_scenario, scenario_dir
 
 from . import dbw
 from .bench import BenchRun, run_bench
-from .report import build_report, load_bench
+from .report import BenchReport, build_report, load_bench
 
 ATTEMPTS = 3  # runs of a fault before a platform stall counts against it
 JERK_SLACK = 0.0015  # m/s^2 per step: two DBC resolution steps of rounding
@@ -124,7 +124,7 @@ def envelope(sps: list[tuple[float, bool, float]], cfg: VehicleConfig
     return (lo, hi), jerk, problems
 
 
-def evaluate(run: BenchRun, report: dict[str, Any], sc: Scenario) -> Row:
+def evaluate(run: BenchRun, report: BenchReport, sc: Scenario) -> Row:
     assert sc.expect is not None
     ex = sc.expect
     fault = sc.faults[0]
@@ -169,8 +169,8 @@ def evaluate(run: BenchRun, report: dict[str, Any], sc: Scenario) -> Row:
     row.stopped = final_v == 0.0
     if ex.stopped and not row.stopped:
         row.problems.append(f"not at standstill at the end ({final_v:.2f} m/s)")
-    if not report["valid"]:
-        row.problems.append(f"platform stall: {report['platform_stalls']}")
+    if not report.valid:
+        row.problems.append(f"platform stall: {report.platform_stalls}")
     return row
 
 
@@ -218,7 +218,7 @@ def run_catalogue(out: Path, only: list[str] | None = None, bus: str = "auto",
             row = evaluate(run, report, sc)
             row.wall_seconds = round(run.wall_seconds, 1)
             row.discarded_runs = attempt
-            if report["valid"]:
+            if report.valid:
                 break
         assert row is not None
         rows.append(row)

@@ -42,7 +42,7 @@ def _do_bench(args: argparse.Namespace) -> int:
     report = build_report(run)
     print(summary_text(report))
     print(f"report: {Path(args.out) / 'report.md'}")
-    return 0 if report["all_processes_exited"] else 1
+    return 0 if report.all_processes_exited else 1
 
 
 def _do_faults(args: argparse.Namespace) -> int:

@@ -6,6 +6,7 @@ from __future__ import annotations
 import dataclasses
 import json
 from collections import Counter
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -258,77 +259,123 @@ def agreement(bench: SimResult, sim: SimResult) -> list[dict[str, Any]]:
     return rows
 
 
-def build_report(run: BenchRun, plot: bool = True) -> dict[str, Any]:
-    """The report of ``run``; ``plot=False`` leaves out the figure (an emulated machine
-    spends a minute on matplotlib alone)."""
-    sc = run.scenario
-    bench = load_bench(run)
-    sim = simulate(sc)
+@dataclass(frozen=True)
+class ChannelFrames:
+    """What one channel's recording holds, against what was sent on it."""
+
+    counts: dict[str, int]  # frame name -> frames recorded
+    recorded: int
+    sent: int  # by the HIL and the daemon, its shutdown frames included
+    missing: int  # sent but not recorded
+
+
+@dataclass
+class BenchReport:
+    """A bench run judged: metrics, agreement with the simulation, timing, frames, slips.
+    Nested parts that are read as tables (metrics, per-daemon figures) stay mappings."""
+
+    scenario: str
+    interface: str
+    sched_fifo: int | None
+    time_scale: float
+    wall_seconds: float
+    metrics: dict[str, Any]
+    simulation_metrics: dict[str, Any]
+    agreement: list[dict[str, Any]]
+    hil: dict[str, Any]  # deadline, dbw_events, mode_changes
+    daemons: dict[str, dict[str, Any]]  # channel -> daemon_log() and its missed ticks
+    frames: dict[str, ChannelFrames]
+    processes: list[dict[str, Any]]
+    all_processes_exited: bool
+    sd_notify: dict[str, dict[str, Any]]
+    plots: list[str]
+    no_plot: str | None  # why there is no figure
+    started_wall: float | None
+    load: dict[str, Any]
+    hiccups: list[dict[str, Any]]
+    # a frozen machine cannot be compared with the simulation: such a run is discarded;
+    # a bench that starved its own daemons (or was starved) has failed
+    platform_stalls: list[dict[str, Any]]
+    overloads: list[dict[str, Any]]
+    machine_freezes: list[dict[str, Any]] | None
+    valid: bool
+
+    def as_json(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+
+def build_report(run: BenchRun, plot: bool = True) -> BenchReport:
+    """The report of ``run``, also written as report.json, load.json and report.md;
+    ``plot=False`` leaves out the figure (an emulated machine spends a minute on matplotlib
+    alone)."""
+    bench, sim = load_bench(run), simulate(run.scenario)
     hil = json.loads((run.out / "hil.json").read_text())
-    codec = Codec()
     daemons = {n: daemon_log(run.out / "logs" / f"caccd-{n}.out") for n in run.names}
-    frames = {p.stem: channel_frames(p, codec) for p in run.logs}
-    for i, n in enumerate(run.names):
-        recorded = sum(frames.get(n, {}).values())
-        sent = hil["frames"][i]["sent"] + (daemons[n]["sent"] or 0)  # incl. shutdown frames
-        frames[n]["_recorded"] = recorded
-        frames[n]["_sent_by_hil_and_daemon"] = sent
-        frames[n]["_missing"] = max(0, sent - recorded)
-    pngs, no_plot = [], None
-    if plot:
-        try:
-            plots = load_plots("the bench's plot")
-            pngs.append(plots.platoon_figure(
-                bench, run.out / f"{sc.name}_bench.png",
-                title=f"{sc.name} on the HIL bench (solid) and offline (dashed)",
-                overlay=sim, overlay_name="offline simulation").name)
-        except MissingExtra as err:
-            no_plot = str(err)
-    report = {
-        "scenario": sc.name,
-        "interface": run.interface,
-        "sched_fifo": run.fifo,
-        "time_scale": run.time_scale,
-        "wall_seconds": round(run.wall_seconds, 2),
-        "metrics": result_metrics(bench),
-        "simulation_metrics": result_metrics(sim),
-        "agreement": agreement(bench, sim),
-        "hil": {"deadline": hil["deadline"], "dbw_events": hil["dbw_events"],
-                "mode_changes": hil["mode_changes"]},
-        "daemons": daemons,
-        "frames": frames,
-        "processes": [{"name": p.name, "exit_code": p.exit_code,
-                       "exit_seconds": None if p.exit_seconds is None
-                       else round(p.exit_seconds, 3), "killed": p.killed} for p in run.procs],
-        "all_processes_exited": run.all_exited,
-        "sd_notify": {p.name.removeprefix("caccd "): p.notify.summary(run.time_scale)
-                      for p in run.procs if p.notify is not None},
-        "plots": pngs,
-        "no_plot": no_plot,
-    }
-    slips = hiccups(run, daemons)
-    t0 = started_wall(run)
-    report["started_wall"] = t0
     for d in daemons.values():  # ticks missed while the scenario ran (not at start-up or exit)
         d["missed_ticks"] = missed_ticks(run, d["overruns_at"])
         d["missed_in_scenario"] = sum(m["missed"] for m in d["missed_ticks"])
         d["missed_unexplained"] = sum(m["missed"] for m in d["missed_ticks"]
                                       if m["cause"] != load.FROZE)
-    report["load"] = load_summary(run)
-    report["hiccups"] = slips
-    # a frozen machine cannot be compared with the simulation: such a run is discarded;
-    # a bench that starved its own daemons (or was starved) has failed
-    report["platform_stalls"] = froze(slips)
-    report["overloads"] = [h for h in slips if h["severe"] and h["cause"] != load.FROZE]
-    report["machine_freezes"] = None if run.freezes is None else [
-        {"t": round((a - t0) / run.time_scale, 3), "ms": round((b - a) * 1000, 1)}
-        for a, b in run.freezes if t0 is not None]
-    report["valid"] = not report["platform_stalls"]
-    (run.out / "report.json").write_text(json.dumps(report, indent=2) + "\n")
+    pngs, no_plot = _plot(run, bench, sim) if plot else ([], None)
+    slips = hiccups(run, daemons)
+    report = BenchReport(
+        scenario=run.scenario.name, interface=run.interface, sched_fifo=run.fifo,
+        time_scale=run.time_scale, wall_seconds=round(run.wall_seconds, 2),
+        metrics=result_metrics(bench), simulation_metrics=result_metrics(sim),
+        agreement=agreement(bench, sim),
+        hil={k: hil[k] for k in ("deadline", "dbw_events", "mode_changes")},
+        daemons=daemons, frames=_frames(run, hil, daemons), processes=_processes(run),
+        all_processes_exited=run.all_exited,
+        sd_notify={p.name.removeprefix("caccd "): p.notify.summary(run.time_scale)
+                   for p in run.procs if p.notify is not None},
+        plots=pngs, no_plot=no_plot, started_wall=started_wall(run),
+        load=load_summary(run), hiccups=slips, platform_stalls=froze(slips),
+        overloads=[h for h in slips if h["severe"] and h["cause"] != load.FROZE],
+        machine_freezes=_freezes(run), valid=not froze(slips))
+    (run.out / "report.json").write_text(json.dumps(report.as_json(), indent=2) + "\n")
     (run.out / "load.json").write_text(json.dumps([dataclasses.asdict(x) for x in run.load])
                                        + "\n")
     (run.out / "report.md").write_text(markdown(report) + "\n")
     return report
+
+
+def _frames(run: BenchRun, hil: dict[str, Any], daemons: dict[str, dict[str, Any]]
+            ) -> dict[str, ChannelFrames]:
+    codec = Codec()
+    counts = {p.stem: channel_frames(p, codec) for p in run.logs}
+    out = {}
+    for i, n in enumerate(run.names):
+        c = counts.get(n, {})
+        sent = hil["frames"][i]["sent"] + (daemons[n]["sent"] or 0)  # incl. shutdown frames
+        out[n] = ChannelFrames(c, sum(c.values()), sent, max(0, sent - sum(c.values())))
+    return out
+
+
+def _processes(run: BenchRun) -> list[dict[str, Any]]:
+    return [{"name": p.name, "exit_code": p.exit_code,
+             "exit_seconds": None if p.exit_seconds is None else round(p.exit_seconds, 3),
+             "killed": p.killed} for p in run.procs]
+
+
+def _freezes(run: BenchRun) -> list[dict[str, Any]] | None:
+    t0 = started_wall(run)
+    if run.freezes is None or t0 is None:
+        return None
+    return [{"t": round((a - t0) / run.time_scale, 3), "ms": round((b - a) * 1000, 1)}
+            for a, b in run.freezes]
+
+
+def _plot(run: BenchRun, bench: SimResult, sim: SimResult) -> tuple[list[str], str | None]:
+    """The figure's file name, or why there is none."""
+    sc = run.scenario
+    try:
+        plots = load_plots("the bench's plot")
+    except MissingExtra as err:
+        return [], str(err)
+    return [plots.platoon_figure(
+        bench, run.out / f"{sc.name}_bench.png",
+        title=f"{sc.name} on the HIL bench (solid) and offline (dashed)",
+        overlay=sim, overlay_name="offline simulation").name], None
 
 
 def load_summary(run: BenchRun) -> dict[str, Any]:
@@ -347,54 +394,54 @@ def load_summary(run: BenchRun) -> dict[str, Any]:
             "steal": None if w is None else round(w.steal, 4)}
 
 
-def summary_text(r: dict[str, Any]) -> str:
-    fifo = r.get("sched_fifo")
-    lines = [f"{r['scenario']} on the HIL bench ({r['interface']} buses, "
+def summary_text(r: BenchReport) -> str:
+    fifo = r.sched_fifo
+    lines = [f"{r.scenario} on the HIL bench ({r.interface} buses, "
              + (f"SCHED_FIFO {fifo}" if fifo else "default scheduling")
-             + f"), wall time {r['wall_seconds']:.1f} s"]
-    if r.get("time_scale", 1.0) != 1.0:
-        lines[0] += (f", {r['time_scale']:g}x slow motion (times below are scenario "
+             + f"), wall time {r.wall_seconds:.1f} s"]
+    if r.time_scale != 1.0:
+        lines[0] += (f", {r.time_scale:g}x slow motion (times below are scenario "
                      "seconds)")
     lines.append(f"{'veh':>3} {'|e|_2':>7} {'peak|e|':>7} {'final ds':>8} {'min s':>6} "
                  f"{'ds vs sim':>9} {'dv vs sim':>9} {'late p99':>8} {'overruns':>8}")
-    agree = {a["id"]: a for a in r["agreement"]}
-    for v in r["metrics"]["vehicles"]:
+    agree = {a["id"]: a for a in r.agreement}
+    for v in r.metrics["vehicles"]:
         i = v["id"]
         if i == 0:
             continue
-        d = r["daemons"][f"vcan{i}"]
+        d = r.daemons[f"vcan{i}"]
         a = agree[i]
         lines.append(
             f"{i:>3} {v['speed_error_l2']:>7.3f} {v['speed_error_peak']:>7.3f} "
             f"{v['final_spacing_error']:>8.3f} {v['min_spacing']:>6.2f} "
             f"{a['spacing_max_abs_m']:>8.3f}m {a['speed_max_abs_mps']:>7.3f}m/s "
             f"{_ms(d['late_p99_ms']):>8} {d['overruns'] if d['overruns'] is not None else '?':>8}")
-    ratios = r["metrics"]["accel_ratios"]
+    ratios = r.metrics["accel_ratios"]
     if ratios:
         lines.append("||a_i||/||a_i-1||: " + ", ".join(f"{x['id']}: {x['ratio']:.3f}"
                                                        for x in ratios))
-    hd = r["hil"]["deadline"]
+    hd = r.hil["deadline"]
     lines.append(f"HIL publication slots: lateness p50 {hd['lateness_p50']:.3f} ms, "
                  f"p99 {hd['lateness_p99']:.3f} ms, max {hd['lateness_max']:.2f} ms, "
                  f"late > 1 ms {hd['late_slots']} of {hd['slots']}, "
                  f"skipped {hd['skipped_slots']}")
-    ld = r.get("load") or {}
+    ld = r.load
     if ld:
         lines.append(f"bench CPU during the scenario: {ld['bench_cores']:.2f} cores ("
                      + ", ".join(f"{n} {c:.1f} s" for n, c in ld["cpu_seconds"].items())
                      + f"); machine busy {ld['machine_busy']:.0%}")
-    for st in r["platform_stalls"]:
+    for st in r.platform_stalls:
         lines.append(f"PLATFORM STALL (the machine froze): {_slip(st)}; the daemons saw a "
                      "real input loss, the run does not compare with the simulation")
-    for st in r.get("overloads", []):
+    for st in r.overloads:
         lines.append(f"{st['cause'].upper()}: {_slip(st)}; a bench failure, not a "
                      "platform stall")
-    missing = sum(f["_missing"] for f in r["frames"].values())
+    missing = sum(f.missing for f in r.frames.values())
     lines.append(f"frames missing from the recordings: {missing}; DBW events: "
-                 f"{len(r['hil']['dbw_events'])}; processes all exited: "
-                 f"{'yes' if r['all_processes_exited'] else 'NO'}")
-    if r.get("no_plot"):
-        lines.append(f"no plot: {r['no_plot']}")
+                 f"{len(r.hil['dbw_events'])}; processes all exited: "
+                 f"{'yes' if r.all_processes_exited else 'NO'}")
+    if r.no_plot:
+        lines.append(f"no plot: {r.no_plot}")
     return "\n".join(lines)
 
 
@@ -410,56 +457,56 @@ def _ms(x: float | None) -> str:
     return "?" if x is None else f"{x:.3f}ms"
 
 
-def markdown(r: dict[str, Any]) -> str:
-    out = [f"# Bench report: {r['scenario']}", "",
-           f"Buses: {r['interface']}. Wall time {r['wall_seconds']:.1f} s. "
-           f"All processes exited: {'yes' if r['all_processes_exited'] else 'NO'}."
-           + (f" Run {r['time_scale']:g}x slower than real time (timings below are "
-              "scenario seconds)." if r.get("time_scale", 1.0) != 1.0 else ""), "",
-           *([f"![platoon]({r['plots'][0]})", ""] if r["plots"] else []),
+def markdown(r: BenchReport) -> str:
+    out = [f"# Bench report: {r.scenario}", "",
+           f"Buses: {r.interface}. Wall time {r.wall_seconds:.1f} s. "
+           f"All processes exited: {'yes' if r.all_processes_exited else 'NO'}."
+           + (f" Run {r.time_scale:g}x slower than real time (timings below are "
+              "scenario seconds)." if r.time_scale != 1.0 else ""), "",
+           *([f"![platoon]({r.plots[0]})", ""] if r.plots else []),
            "## Metrics (bench)", "",
            "| vehicle | ‖e‖₂ | peak \\|e\\| | final spacing error | min spacing |",
            "| --- | --- | --- | --- | --- |"]
-    for v in r["metrics"]["vehicles"][1:]:
+    for v in r.metrics["vehicles"][1:]:
         out.append(f"| {v['id']} | {v['speed_error_l2']:.3f} | {v['speed_error_peak']:.3f} | "
                    f"{v['final_spacing_error']:.3f} m | {v['min_spacing']:.2f} m |")
     out += ["", "String-stability ratios: ‖e_i‖/‖e_{i-1}‖ "
-            + (", ".join(f"{x['id']}: {x['ratio']:.3f}" for x in r["metrics"]["string_ratios"])
+            + (", ".join(f"{x['id']}: {x['ratio']:.3f}" for x in r.metrics["string_ratios"])
                or "–")
             + "; ‖a_i‖/‖a_{i-1}‖ "
-            + (", ".join(f"{x['id']}: {x['ratio']:.3f}" for x in r["metrics"]["accel_ratios"])
+            + (", ".join(f"{x['id']}: {x['ratio']:.3f}" for x in r.metrics["accel_ratios"])
                or "–"), "",
             "## Agreement with the offline simulation", "",
             "| vehicle | max \\|Δs\\| | max \\|Δv\\| | max \\|Δa\\| |", "| --- | --- | --- | --- |"]
-    for a in r["agreement"]:
+    for a in r.agreement:
         out.append(f"| {a['id']} | {a['spacing_max_abs_m']:.4f} m | "
                    f"{a['speed_max_abs_mps']:.4f} m/s | {a['accel_max_abs_mps2']:.4f} m/s² |")
     out += ["", "## Tick statistics", "",
             "| node | wake p50 | wake p99 | wake max | compute p99 | overruns |",
             "| --- | --- | --- | --- | --- | --- |"]
-    for n, d in r["daemons"].items():
+    for n, d in r.daemons.items():
         out.append(f"| caccd {n} | {_ms(d['late_p50_ms'])} | {_ms(d['late_p99_ms'])} | "
                    f"{_ms(d['late_max_ms'])} | {_ms(d['compute_p99_ms'])} | {d['overruns']} |")
-    hd = r["hil"]["deadline"]
+    hd = r.hil["deadline"]
     out.append(f"| HIL (publication slots) | {hd['lateness_p50']:.3f}ms | "
                f"{hd['lateness_p99']:.3f}ms | {hd['lateness_max']:.3f}ms | "
                f"{hd['compute_p99']:.3f}ms | {hd['skipped_slots']} |")
     out += ["", "## sd_notify (as systemd would see it)", "",
             "| daemon | READY | watchdog pings | largest gap | WatchdogSec | STOPPING |",
             "| --- | --- | --- | --- | --- | --- |"]
-    for n, w in r.get("sd_notify", {}).items():
+    for n, w in r.sd_notify.items():
         gap = "–" if w["max_ping_gap_s"] is None else f"{w['max_ping_gap_s']:.3f} s"
         out.append(f"| {n} | {'yes' if w['ready'] else 'NO'} | {w['watchdog_pings']} | {gap} | "
                    f"{w['watchdog_sec']:g} s | {'yes' if w['stopping'] else 'NO'} |")
     out += ["", "## Frames per channel", "", "| channel | frames recorded | missing |",
             "| --- | --- | --- |"]
-    for n, f in r["frames"].items():
-        detail = ", ".join(f"{k} {v}" for k, v in f.items() if not k.startswith("_"))
-        out.append(f"| {n} | {f['_recorded']} ({detail}) | {f['_missing']} |")
+    for n, f in r.frames.items():
+        detail = ", ".join(f"{k} {v}" for k, v in f.counts.items())
+        out.append(f"| {n} | {f.recorded} ({detail}) | {f.missing} |")
     out += ["", "## Timing slips and their causes", ""]
     out += [f"- {'**' if h['severe'] else ''}{h['cause']}{'**' if h['severe'] else ''}: "
-            f"{_slip(h)}" for h in r.get("hiccups", [])] or ["None."]
-    ld = r.get("load") or {}
+            f"{_slip(h)}" for h in r.hiccups] or ["None."]
+    ld = r.load
     if ld:
         out += ["", "## CPU during the scenario", "", "| process | CPU s | share of a core |",
                 "| --- | --- | --- |"]
@@ -471,9 +518,9 @@ def markdown(r: dict[str, Any]) -> str:
                 + (f", CPU pressure {ld['pressure']:.0%}" if ld["pressure"] is not None
                    else "") + "."]
     out += ["", "## Mode changes", ""]
-    for n, d in r["daemons"].items():
+    for n, d in r.daemons.items():
         for m in d["mode_changes"]:
             out.append(f"- {n} tick {m['tick']}: {m['from']} → {m['to']} ({m['reason']})")
-    for e in r["hil"]["dbw_events"]:
+    for e in r.hil["dbw_events"]:
         out.append(f"- drive-by-wire of vehicle {e['vehicle']} at t = {e['t']} s: {e['event']}")
     return "\n".join(out)

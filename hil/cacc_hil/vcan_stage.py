@@ -37,7 +37,7 @@ from cacc.scenario import load_scenario
 from . import acceptance, dbw
 from .bench import BenchRun, run_bench
 from .buses import native_vcan
-from .report import build_report
+from .report import BenchReport, build_report
 
 SCENARIOS = ("paper-5", "experiment-2")
 INJECT_AT = 5.0  # s of scenario time: vehicle 1 is in CACC by then in both scenarios
@@ -144,7 +144,7 @@ def run_scenario(name: str, out: Path, time_scale: float, short: bool = False,
         result = _checks(run, report, dumps, codec, injected, frame)
         result["attempt"] = attempt
         runs.append(result)
-        if report["valid"]:
+        if report.valid:
             break
     final = runs[-1]
     final["discarded_runs"] = [a["platform_stalls"] for a in runs[:-1]]
@@ -153,7 +153,7 @@ def run_scenario(name: str, out: Path, time_scale: float, short: bool = False,
     return final
 
 
-def _checks(run: BenchRun, report: dict[str, Any], dumps: dict[str, Path], codec: Codec,
+def _checks(run: BenchRun, report: BenchReport, dumps: dict[str, Path], codec: Codec,
             injected: list[str], frame: str) -> dict[str, Any]:
     problems = acceptance.check(run, report)
     captures = decode_captures(dumps, codec)
@@ -170,21 +170,21 @@ def _checks(run: BenchRun, report: dict[str, Any], dumps: dict[str, Path], codec
         problems.append(f"the corrupted setpoint {frame} was not sent or not captured")
     if sp.get("crc", 0) != 1:
         problems.append(f"drive-by-wire counted {sp.get('crc', 0)} CRC errors, expected 1")
-    fallbacks = [e for e in report["hil"]["dbw_events"] if e["code"] in dbw.FALLBACK_EVENTS]
+    fallbacks = [e for e in report.hil["dbw_events"] if e["code"] in dbw.FALLBACK_EVENTS]
     if fallbacks:
         problems.append(f"drive-by-wire fell back: {fallbacks}")
     return {
-        "scenario": run.scenario.name, "valid": report["valid"], "problems": problems,
-        "platform_stalls": report["platform_stalls"], "wall_seconds": report["wall_seconds"],
+        "scenario": run.scenario.name, "valid": report.valid, "problems": problems,
+        "platform_stalls": report.platform_stalls, "wall_seconds": report.wall_seconds,
         "time_scale": run.time_scale, "duration": run.scenario.duration,
-        "metrics": report["metrics"],
-        "agreement": report["agreement"], "sd_notify": report["sd_notify"],
+        "metrics": report.metrics,
+        "agreement": report.agreement, "sd_notify": report.sd_notify,
         "tick": {n: {k: d[k] for k in ("late_p50_ms", "late_p99_ms", "late_max_ms",
                                        "compute_p99_ms", "overruns")}
-                 for n, d in report["daemons"].items()},
-        "hil_deadline": report["hil"]["deadline"], "captures": captures,
+                 for n, d in report.daemons.items()},
+        "hil_deadline": report.hil["deadline"], "captures": captures,
         "dbw_setpoints_vehicle1": sp, "corrupted_frame": frame,
-        "processes": report["processes"],
+        "processes": report.processes,
     }
 
 
