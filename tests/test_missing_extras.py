@@ -8,6 +8,7 @@ from importlib.metadata import EntryPoint
 
 import pytest
 
+import cacc
 from cacc.cli import main as cli
 
 pytestmark = pytest.mark.filterwarnings("ignore::DeprecationWarning")
@@ -18,6 +19,7 @@ def without(monkeypatch, *modules: str) -> None:
     for name in list(sys.modules):
         if name.split(".")[0] in modules or name == "cacc.plots":
             monkeypatch.delitem(sys.modules, name)
+    monkeypatch.delattr(cacc, "plots", raising=False)
     for m in modules:
         monkeypatch.setitem(sys.modules, m, None)
 

@@ -3,6 +3,7 @@ needs, which extra of this distribution brings it, and the one line a user sees 
 
 from __future__ import annotations
 
+import importlib
 from types import ModuleType
 
 from .errors import MissingExtra
@@ -24,7 +25,6 @@ def missing_extra(what: str, err: ModuleNotFoundError) -> MissingExtra:
 def load_plots(what: str) -> ModuleType:
     """``cacc.plots``, or MissingExtra naming matplotlib and the ``plots`` extra."""
     try:
-        from . import plots
+        return importlib.import_module("cacc.plots")
     except ModuleNotFoundError as err:
         raise missing_extra(what, err) from None
-    return plots
