@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 
@@ -108,6 +109,29 @@ def fig3(ts: np.ndarray, rho: np.ndarray, limit: float, path: Path) -> Path:
     ax.grid(True, alpha=0.3)
     ax.legend()
     fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def identification_figure(fit: Any, path: Path) -> Path:
+    """The IMU's acceleration beside the identified model's (``cacc.identify.Fit``), and
+    the residual."""
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(10, 6), sharex=True,
+                                      gridspec_kw={"height_ratios": [3, 1]})
+    top.plot(fit.t, fit.measured, lw=0.8, label="measured (IMU)")
+    top.plot(fit.t, fit.modelled, lw=1.0, ls="--",
+             label=f"model: D = {fit.delay:.3f} s, tau = {fit.tau:.3f} s, K = {fit.gain:.3f}")
+    top.set_ylabel("acceleration [m/s²]")
+    top.set_title(f"identification: {fit.vaf:.1f} % of the variance accounted for")
+    top.legend(loc="upper right")
+    bottom.plot(fit.t, fit.measured - fit.modelled, lw=0.6, color="grey")
+    bottom.set_ylabel("residual [m/s²]")
+    bottom.set_xlabel("time [s]")
+    for ax in (top, bottom):
+        ax.grid(True, alpha=0.3)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path

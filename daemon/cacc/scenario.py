@@ -91,6 +91,13 @@ FOLLOWER_SCHEMA: dict[str, Any] = {
     "config": Field("str"),
     "speed": Field("float", check=non_negative),  # m/s, initial
     "spacing": Field("float", nullable=True, default=None, check=positive),  # m; None: h v + r
+    # the vehicle as the HIL and the simulator emulate it, where it differs from what its
+    # controller's config believes: a' = (gain u(t - delay) - a) / tau
+    "plant": {
+        "tau": Field("float", nullable=True, default=None, check=positive),  # s; None: config's
+        "delay": Field("float", nullable=True, default=None, check=non_negative),  # s
+        "gain": Field("float", default=1.0, check=positive),
+    },
 }
 
 SEGMENT_SCHEMA: dict[str, Any] = {
@@ -132,10 +139,25 @@ class HilSettings:
 
 
 @dataclass(frozen=True)
+class Actuation:
+    """A follower's actuator as emulated: lag, input delay (whole ticks) and gain."""
+
+    tau: float  # s
+    delay_ticks: int
+    gain: float
+
+
+@dataclass(frozen=True)
 class Follower:
     config: VehicleConfig
     speed: float  # m/s
     spacing: float  # m
+    plant: Actuation  # what the vehicle does; ``config.ego`` is what its controller believes
+
+    @property
+    def mismatched(self) -> bool:
+        p, ego = self.plant, self.config.ego
+        return (p.tau, p.delay_ticks, p.gain) != (ego.tau, ego.delay_ticks, 1.0)
 
 
 @dataclass(frozen=True)
@@ -280,9 +302,12 @@ def parse_scenario(doc: Any, path: Path) -> Scenario:
         raise ConfigError(chk.problems)
     followers = tuple(
         Follower(cfg, fv["speed"], fv["spacing"] if fv["spacing"] is not None
-                 else cfg.gains.headway * fv["speed"] + cfg.gains.standstill)
-        for cfg, fv in configs
+                 else cfg.gains.headway * fv["speed"] + cfg.gains.standstill,
+                 _actuation(chk, cfg, fv["plant"], n))
+        for n, (cfg, fv) in enumerate(configs)
     )
+    if chk.problems:
+        raise ConfigError(chk.problems)
     assert steps is not None and leader_ticks is not None and commands is not None
     return Scenario(
         name=v["name"], description=v["description"], source=src, ts=ts, plant_step=dt,
@@ -292,6 +317,19 @@ def parse_scenario(doc: Any, path: Path) -> Scenario:
         brake_tick=round(brake / ts) if brake is not None else None,
         hil=_hil(v["hil"]), faults=faults, expect=expect,
     )
+
+
+def _actuation(chk: Checker, cfg: VehicleConfig, p: dict[str, Any], n: int) -> Actuation:
+    """The follower's emulated actuator: its config's, but for what ``plant:`` overrides."""
+    delay = cfg.ego.delay_ticks
+    if p["delay"] is not None:
+        ticks = ticks_of(p["delay"], cfg.ts)
+        if ticks is None:
+            chk.problem(f"followers[{n}].plant.delay", p["delay"],
+                        f"must be a whole multiple of Ts = {cfg.ts} s")
+        else:
+            delay = ticks
+    return Actuation(cfg.ego.tau if p["tau"] is None else p["tau"], delay, p["gain"])
 
 
 def _hil(h: dict[str, Any]) -> HilSettings:

@@ -69,8 +69,11 @@ def simulate(sc: Scenario, controller: str = "predictor", limited: bool = True) 
     states = [initial_state(c) for c in ctrls]
     lengths = np.array([sc.leader.length] + [c.length for c in cfgs])
     comm = [c.comm_delay_ticks for c in cfgs]
-    delays = [DelayLine(sc.leader.delay_ticks)] + [DelayLine(c.ego.delay_ticks) for c in cfgs]
-    plant = Platoon([sc.leader.tau] + [c.ego.tau for c in cfgs], sc.plant_step, m)
+    # the vehicles as they are (a scenario's plant:), which their controllers may not know
+    acts = [f.plant for f in sc.followers]
+    delays = [DelayLine(sc.leader.delay_ticks)] + [DelayLine(p.delay_ticks) for p in acts]
+    gains = np.array([1.0] + [p.gain for p in acts])
+    plant = Platoon([sc.leader.tau] + [p.tau for p in acts], sc.plant_step, m)
     v0 = np.array([sc.leader.speed] + [f.speed for f in sc.followers])
     plant.set_state(initial_positions(sc), v0, np.zeros(n))
     rng = np.random.default_rng(sc.noise.seed)
@@ -116,7 +119,7 @@ def simulate(sc: Scenario, controller: str = "predictor", limited: bool = True) 
             _, u[k, i] = control_step(ctrls[i - 1], st_i, StepInputs(*meas, j, law))
             sent_u[k, i] = u[k, i]
         for i in range(n):
-            applied[i] = delays[i].push(u[k, i])
+            applied[i] = gains[i] * delays[i].push(u[k, i])
         plant.advance(applied, m)
     return SimResult(sc, controller, np.arange(ticks) * sc.ts, x, v, a, u, s,
                      tuple(st.limited_ticks for st in states))

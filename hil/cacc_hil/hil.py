@@ -136,11 +136,12 @@ class Hil:
 
     def _make_plant(self) -> ExactPlatoon:
         sc = self.sc
-        cfgs = [f.config for f in sc.followers]
-        delays = [sc.leader.delay_ticks * sc.ts] + [c.ego.delay_ticks * c.ts for c in cfgs]
+        # the vehicles as they are (a scenario's plant:), which their controllers may not know
+        acts = [f.plant for f in sc.followers]
+        self.gains = [1.0] + [p.gain for p in acts]
+        delays = [sc.leader.delay_ticks * sc.ts] + [p.delay_ticks * sc.ts for p in acts]
         self.lead = min(LEAD, 0.5 * min(delays)) if min(delays) > 0 else 0.0
-        plant = ExactPlatoon([sc.leader.tau] + [c.ego.tau for c in cfgs], delays,
-                             sc.plant_step)
+        plant = ExactPlatoon([sc.leader.tau] + [p.tau for p in acts], delays, sc.plant_step)
         v0 = np.array([sc.leader.speed] + [f.speed for f in sc.followers])
         plant.set_state(initial_positions(sc), v0, np.zeros(self.n))
         return plant
@@ -281,7 +282,7 @@ class Hil:
         if u != f.command:
             f.command = u
             if self.running:
-                self.plant.command(i + 1, max(t, 0.0), u)
+                self.plant.command(i + 1, max(t, 0.0), self.gains[i + 1] * u)
 
     def _dbw_due(self, i: int, now: float) -> None:
         """Let follower i's drive-by-wire reach each deadline it passed, at its instant."""
@@ -464,7 +465,8 @@ class Hil:
             self.n0 = (slot // sync + 2) * sync
             self.t_start = self.slot_time(self.n0)
             self.plant.t = 0.0
-            self.plant.u[1:] = [f.command for f in fs]  # as the drive-by-wires hold now
+            # as the drive-by-wires hold now, through each powertrain's gain
+            self.plant.u[1:] = [g * f.command for g, f in zip(self.gains[1:], fs, strict=True)]
             self.cpu_at_start = time.process_time()
             wall = time.time() + (self.t_start - now) * self.time_scale
             say("started", wall=f"{wall:.3f}")

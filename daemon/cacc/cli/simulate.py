@@ -22,6 +22,9 @@ def add_subparser(sub: argparse._SubParsersAction) -> None:
                    help="no acceleration/jerk envelope: the paper's linear closed loop")
     p.add_argument("--out", required=True, metavar="DIR")
     p.add_argument("--no-plots", action="store_true")
+    p.add_argument("--candump", metavar="DIR",
+                   help="also write each follower's setpoints and IMU as a candump -L log "
+                        "(for cacc identify)")
     p.set_defaults(func=_do_simulate)
 
 
@@ -61,6 +64,11 @@ def _do_simulate(args: argparse.Namespace) -> int:
         print("||a_i||/||a_i-1||: " + ", ".join(
             f"{d['id']}: {d['ratio']:.3f}" for d in metrics["accel_ratios"]))
     print(f"wrote {out / 'trajectories.csv'} and {out / 'metrics.json'}")
+    if args.candump:
+        from ..simlog import write_result_logs
+
+        logs = write_result_logs(r, Path(args.candump), seed=sc.noise.seed)
+        print(f"wrote {', '.join(str(p) for p in logs)}")
     if not args.no_plots:
         try:
             plots = load_plots("the plot")

@@ -1,0 +1,200 @@
+"""``cacc identify LOG --config FILE``: the actuation's delay D, lag tau and gain K from a log.
+
+LOG is a candump -L log (the bench's, the logger unit's, a vehicle's; ``.gz`` too) holding the
+controller's ACC_SETPOINT frames and the IMU_ACCEL frames of one vehicle. The longest stretch
+in which the controller drove the actuator is fitted (``cacc.identify``). ``--write`` puts
+D (rounded to the config's tick) and tau into the config's ``vehicle`` section, keeping its
+comments, and checks the config.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import re
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..config import VehicleConfig, load_config
+from ..errors import ConfigError
+from ..identify import (
+    DELAY_MAX,
+    GAIN_TOLERANCE,
+    Fit,
+    IdentifyError,
+    Record,
+    excitation_problem,
+    identify,
+)
+
+GAP_TICKS = 5  # setpoints further apart than this many ticks end an engaged stretch
+
+
+def add_subparser(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("identify", help="fit the actuation's delay, lag and gain to a log")
+    p.add_argument("log", help="candump -L log (.log or .log.gz) with ACC_SETPOINT and IMU_ACCEL")
+    p.add_argument("--config", required=True, help="the vehicle's config (YAML)")
+    p.add_argument("--channel", help="only frames of this CAN channel (a log of several)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--plot", metavar="PNG", help="measured response beside the model's")
+    p.add_argument("--write", action="store_true",
+                   help="write D and tau into the config, then check it")
+    p.set_defaults(func=_do_identify)
+
+
+def read_record(path: Path, channel: str | None, ts: float) -> Record:
+    """The longest engaged stretch of setpoints and every IMU sample, times from 0."""
+    import can
+
+    from ..contract import Codec
+    from ..errors import FrameError
+
+    if not path.exists():
+        raise ConfigError(f"{path}: no such log file")
+    codec = Codec()
+    sp_id, imu_id = codec.frame_id("ACC_SETPOINT"), codec.frame_id("IMU_ACCEL")
+    cmd: list[tuple[float, float, bool]] = []
+    meas: list[tuple[float, float]] = []
+    try:
+        with can.LogReader(str(path)) as reader:
+            for m in reader:
+                if m.arbitration_id not in (sp_id, imu_id) or (
+                        channel is not None and m.channel != channel):
+                    continue
+                try:
+                    rec = codec.decode(m.arbitration_id, m.data)
+                except FrameError:
+                    continue
+                if m.arbitration_id == sp_id:
+                    cmd.append((m.timestamp, rec.value.accel_cmd, rec.value.engaged))
+                else:
+                    meas.append((m.timestamp, rec.value.long_accel))
+    except (OSError, ValueError, EOFError) as err:
+        raise ConfigError(f"{path}: not a readable CAN log ({err})") from err
+    if not cmd:
+        raise IdentifyError(f"{path}: no ACC_SETPOINT frames"
+                            + (f" on channel {channel}" if channel else "")
+                            + ": identification needs the controller's setpoints")
+    if not meas:
+        raise IdentifyError(f"{path}: no IMU_ACCEL frames"
+                            + (f" on channel {channel}" if channel else "")
+                            + ": identification needs the measured acceleration")
+    t, u = _engaged_stretch(cmd, ts)
+    tm = np.array([x[0] for x in meas])
+    start = t[0] if t.size else tm[0]
+    return Record(t - start, u, tm - start, np.array([x[1] for x in meas]))
+
+
+def _engaged_stretch(cmd: list[tuple[float, float, bool]], ts: float
+                     ) -> tuple[np.ndarray, np.ndarray]:
+    best: list[tuple[float, float]] = []
+    run: list[tuple[float, float]] = []
+    for t, u, engaged in cmd:
+        if not engaged or (run and t - run[-1][0] > GAP_TICKS * ts):
+            best = max(best, run, key=len)
+            run = []
+        if engaged:
+            run.append((t, u))
+    best = max(best, run, key=len)
+    return np.array([x[0] for x in best]), np.array([x[1] for x in best])
+
+
+def _do_identify(args: argparse.Namespace) -> int:
+    cfg = load_config(args.config)
+    rec = read_record(Path(args.log), args.channel, cfg.ts)
+    problem = excitation_problem(rec, cfg.limits.accel_min, cfg.limits.accel_max)
+    if problem:
+        raise IdentifyError(f"{args.log}: {problem}; no fit")
+    fit = identify(rec)
+    written = write_config(Path(args.config), cfg, fit) if args.write else None
+    if args.plot:
+        from ..extras import load_plots
+
+        load_plots("cacc identify --plot").identification_figure(fit, Path(args.plot))
+    doc = summary(fit, cfg, args.log, written)
+    if args.json:
+        print(json.dumps(doc, indent=2))
+    else:
+        print(text(doc))
+    return 0
+
+
+def summary(fit: Fit, cfg: VehicleConfig, log: str, written: dict[str, Any] | None
+            ) -> dict[str, Any]:
+    return {
+        "log": log, "config": cfg.source,
+        "delay": round(fit.delay, 4), "delay_ci95": [round(x, 4) for x in fit.delay_ci],
+        "tau": round(fit.tau, 4), "tau_ci95": [round(x, 4) for x in fit.tau_ci],
+        "gain": round(fit.gain, 4), "gain_ci95": [round(x, 4) for x in fit.gain_ci],
+        "unit_gain": fit.unit_gain, "vaf_percent": round(fit.vaf, 2),
+        "residual_rms": round(fit.residual_rms, 4), "samples": fit.samples,
+        "seconds": round(fit.span, 1),
+        "config_has": {"delay": cfg.seconds(cfg.ego.delay_ticks), "tau": cfg.ego.tau},
+        "written": written,
+    }
+
+
+def text(d: dict[str, Any]) -> str:
+    lines = [
+        f"{d['log']}: {d['samples']} IMU samples over {d['seconds']:g} s "
+        f"(from {DELAY_MAX:g} s after the controller engaged)",
+        f"  D   = {d['delay']:.4f} s    95 % [{d['delay_ci95'][0]:.4f}, {d['delay_ci95'][1]:.4f}]"
+        f"   (config: {d['config_has']['delay']:g} s)",
+        f"  tau = {d['tau']:.4f} s    95 % [{d['tau_ci95'][0]:.4f}, {d['tau_ci95'][1]:.4f}]"
+        f"   (config: {d['config_has']['tau']:g} s)",
+        f"  K   = {d['gain']:.4f}      95 % [{d['gain_ci95'][0]:.4f}, {d['gain_ci95'][1]:.4f}]",
+        f"  fit: {d['vaf_percent']:.2f} % of the variance accounted for, residual RMS "
+        f"{d['residual_rms']:.4f} m/s^2",
+    ]
+    if not d["unit_gain"]:
+        lines.append(f"  warning: K differs from 1 by more than {GAIN_TOLERANCE:g}: the paper's "
+                     "model (and this controller's predictor) assumes unit gain")
+    w = d["written"]
+    if w:
+        lines.append(f"wrote {w['config']}: vehicle.delay {w['delay']:g} s (identified "
+                     f"{d['delay']:.4f} s, rounded to the {w['ts']:g} s tick by "
+                     f"{w['rounding']:+.4f} s), vehicle.tau {w['tau']:g} s; config check: ok")
+    return "\n".join(lines)
+
+
+_KEY = re.compile(r"^(?P<lead>\s+(?P<key>tau|delay):\s*)(?P<value>[^#\s]+)(?P<rest>.*)$")
+
+
+def write_config(path: Path, cfg: VehicleConfig, fit: Fit) -> dict[str, Any]:
+    """D (on the tick) and tau into ``vehicle:`` of ``path``, every comment kept; the
+    config must check afterwards, or the file is left as it was."""
+    ticks = max(0, round(fit.delay / cfg.ts))
+    delay = round(ticks * cfg.ts, 9)
+    tau = float(f"{fit.tau:.4g}")
+    old = path.read_text(encoding="utf-8")
+    lines, section, done = old.splitlines(keepends=True), None, set()
+    for n, line in enumerate(lines):
+        if line.strip() and not line[0].isspace():
+            section = line.split(":", 1)[0].strip()
+            continue
+        m = _KEY.match(line.rstrip("\n"))
+        if section == "vehicle" and m and m["key"] not in done:
+            value = f"{delay:g}" if m["key"] == "delay" else f"{tau:g}"
+            lines[n] = f"{m['lead']}{value}{_realign(m['value'], value, m['rest'])}\n"
+            done.add(m["key"])
+    if done != {"tau", "delay"}:
+        raise ConfigError(f"{path}: no vehicle.tau and vehicle.delay lines to write into")
+    path.write_text("".join(lines), encoding="utf-8")
+    try:
+        load_config(path)
+    except ConfigError:
+        path.write_text(old, encoding="utf-8")
+        raise
+    return {"config": str(path), "delay": delay, "tau": tau, "ts": cfg.ts,
+            "rounding": round(delay - fit.delay, 4)}
+
+
+def _realign(old: str, new: str, rest: str) -> str:
+    """``rest`` (spaces, then a comment) moved so that the comment keeps its column."""
+    body = rest.lstrip(" ")
+    if not body:
+        return ""
+    spaces = len(rest) - len(body) + len(old) - len(new)
+    return " " * max(1, spaces) + body
