@@ -104,6 +104,22 @@ class Grid:
         return cls(slot / 1000, every, tick, math.lcm(tick, *every.values()))
 
 
+@dataclass
+class SlotTiming:
+    """How the HIL kept its slots: lateness and compute per published slot, the late ones,
+    wake-ups, the armed wake-up, the CPU it spent on the scenario, collector pauses."""
+
+    stats: TickStats = field(default_factory=lambda: TickStats(window=100_000))
+    late_slots: int = 0  # published more than LATE after their time
+    wakes: int = 0
+    armed: float = math.inf  # clock time the timer is set for
+    timer_start: float = 0.0  # clock time the timer started
+    cpu_at_start: float = 0.0  # process CPU s when the scenario started
+    cpu_scenario: float = 0.0  # process CPU s the scenario took
+    gc_ms: float = 0.0  # collector pauses since the last slot
+    gc_t0: float = 0.0
+
+
 class Hil:
     def __init__(self, sc: Scenario, buses: list[can.BusABC], out: Path | None = None,
                  clock: Callable[[], float] | None = None, time_scale: float = 1.0) -> None:
@@ -154,15 +170,7 @@ class Hil:
         self.failed = False
         self.mode_changes: list[tuple[float, int, str]] = []
         self.leader_seq = 0
-        self.stats = TickStats(window=100_000)  # one record per published slot
-        self.late_slots = 0
-        self.wakes = 0
-        self.armed = math.inf
-        self.timer_start = 0.0
-        self.cpu_at_start = 0.0
-        self.cpu_scenario = 0.0
-        self._gc_ms = 0.0
-        self._gc_t0 = 0.0
+        self.timing = SlotTiming()
         self._last_progress = -1
         self._driver_seen = -math.inf  # clock time up to which driver events were applied
 
@@ -252,9 +260,9 @@ class Hil:
 
     def _gc_watch(self, phase: str, _info: dict[str, int]) -> None:
         if phase == "start":
-            self._gc_t0 = time.perf_counter()
+            self.timing.gc_t0 = time.perf_counter()
         else:
-            self._gc_ms += (time.perf_counter() - self._gc_t0) * 1000
+            self.timing.gc_ms += (time.perf_counter() - self.timing.gc_t0) * 1000
 
     def drain(self) -> None:
         """Read what is waiting on every bus before publishing (as the daemon's tick does)."""
@@ -384,7 +392,7 @@ class Hil:
         sc = self.sc
         if k > sc.ticks and not self.complete:  # past the last tick's instant, not just before
             self.complete = True
-            self.cpu_scenario = time.process_time() - self.cpu_at_start
+            self.timing.cpu_scenario = time.process_time() - self.timing.cpu_at_start
             say("complete", t=f"{sc.duration:.2f}")
         second = int(k * sc.ts + 1e-9)
         if second != self._last_progress and k <= sc.ticks:
@@ -421,12 +429,12 @@ class Hil:
         return min([when, *(w for w in self._driver_events() if w > self._driver_seen)])
 
     def _arm(self, when: float) -> None:
-        self.armed = when
+        self.timing.armed = when
         self.shell.arm(max(when, 1e-6))
 
     def _rearm(self, when: float) -> None:
         """Wake earlier than armed: a frame just made something due sooner."""
-        if self.shell.timer is not None and when < self.armed:
+        if self.shell.timer is not None and when < self.timing.armed:
             self._arm(when)
 
     def on_timer(self) -> None:
@@ -434,7 +442,7 @@ class Hil:
         if not self.shell.timer.read():
             return
         woke = self.clock()
-        self.wakes += 1
+        self.timing.wakes += 1
         self.drain()
         slot = math.floor((woke + self.lead) / self.grid.slot + 1e-9)
         if self.next_slot is None or slot >= self.next_slot:
@@ -445,12 +453,12 @@ class Hil:
             self._deliver(woke)  # the rest: faults' frames, deadlines, D_c = 0 frames
             if not self.running:
                 self._check_start(slot, woke)
-            lateness = self.shell.record(self.stats, due, woke, skipped)
-            self.late_slots += lateness > LATE
+            lateness = self.shell.record(self.timing.stats, due, woke, skipped)
+            self.timing.late_slots += lateness > LATE
             if lateness > STALL_REPORT:
                 say("stall", t=f"{self.scenario_time(woke):.3f}", ms=f"{lateness * 1000:.1f}",
-                    slots=skipped, gc_ms=f"{self._gc_ms:.1f}")
-            self._gc_ms = 0.0
+                    slots=skipped, gc_ms=f"{self.timing.gc_ms:.1f}")
+            self.timing.gc_ms = 0.0
         else:
             self._deliver(woke)
         self._arm(self.next_wake())
@@ -467,10 +475,10 @@ class Hil:
             self.plant.t = 0.0
             # as the drive-by-wires hold now, through each powertrain's gain
             self.plant.u[1:] = [g * f.command for g, f in zip(self.gains[1:], fs, strict=True)]
-            self.cpu_at_start = time.process_time()
+            self.timing.cpu_at_start = time.process_time()
             wall = time.time() + (self.t_start - now) * self.time_scale
             say("started", wall=f"{wall:.3f}")
-        elif now - self.timer_start > self.sc.hil.start_timeout:
+        elif now - self.timing.timer_start > self.sc.hil.start_timeout:
             waiting = [i + 1 for i, f in enumerate(fs)
                        if f.mode != Mode.STANDBY or not f.v2v_ok]
             say("error", reason=f"vehicles {waiting} not in STANDBY with V2V after "
@@ -487,8 +495,8 @@ class Hil:
             gc.collect()
             gc.freeze()
             gc.callbacks.append(self._gc_watch)
-            self.timer_start = self.clock()
-            self._arm(self.timer_start + 10 * self.grid.slot)
+            self.timing.timer_start = self.clock()
+            self._arm(self.timing.timer_start + 10 * self.grid.slot)
             say("waiting", vehicles=self.n - 1, slot=self.grid.slot)
 
         def last_word() -> None:
@@ -506,16 +514,16 @@ class Hil:
         return 1 if self.failed else 0
 
     def summary(self) -> dict[str, Any]:
-        s = self.stats.summary()
+        s = self.timing.stats.summary()
         fs = self.followers
         return {
             "scenario": self.sc.name, "complete": self.complete,
             "duration": self.sc.duration, "slot": self.grid.slot, "lead": self.lead,
-            "deadline": {"slots": s.ticks, "late_slots": self.late_slots,
-                         "late_fraction": self.late_slots / s.ticks if s.ticks else 0.0,
+            "deadline": {"slots": s.ticks, "late_slots": self.timing.late_slots,
+                         "late_fraction": self.timing.late_slots / s.ticks if s.ticks else 0.0,
                          "skipped_slots": s.overruns, "longest_skip": s.longest_stall,
-                         "wakes": self.wakes, **s.as_ms()},
-            "cpu_seconds_scenario": round(self.cpu_scenario, 3),
+                         "wakes": self.timing.wakes, **s.as_ms()},
+            "cpu_seconds_scenario": round(self.timing.cpu_scenario, 3),
             "plant": {"late_commands": self.plant.late_commands},
             "frames": [{"vehicle": i + 1, "sent": f.sent, "received": f.received,
                         "undecodable": f.bad, "send_errors": f.send_errors,
