@@ -53,6 +53,10 @@ def test_shipped_scenarios_load():
         (lambda d: d["leader"]["profile"].update(kind="segments",
                                                  segments=[{"duration": 0, "accel": 1}]),
          "segments[0].duration"),
+        (lambda d: d["followers"][0].update(plant={"delay": 0.355}),
+         "followers[0].plant.delay"),
+        (lambda d: d["followers"][0].update(plant={"tau": 0}), "plant.tau"),
+        (lambda d: d["followers"][0].update(plant={"gian": 1.0}), "unknown key"),
     ],
 )
 def test_bad_scenarios(tmp_path, change, needle):
@@ -88,3 +92,31 @@ def test_sine_leader_profile(tmp_path):
 def test_check_config_accepts_scenarios(capsys):
     assert main(["check-config", str(scenario_dir() / "paper-5.yaml")]) == 0
     assert "scenario paper-5, 4 followers" in capsys.readouterr().out
+
+
+def test_a_follower_plant_defaults_to_its_config_and_overrides_what_it_names(tmp_path):
+    sc = load_scenario(str(write(tmp_path, base(tmp_path))))
+    f = sc.followers[0]
+    assert (f.plant.tau, f.plant.delay_ticks, f.plant.gain) == (0.067, 30, 1.0)
+    assert not f.mismatched
+    doc = base(tmp_path)
+    doc["followers"][0]["plant"] = {"delay": 0.35, "gain": 0.9}
+    f = load_scenario(str(write(tmp_path, doc, "m.yaml"))).followers[0]
+    assert (f.plant.tau, f.plant.delay_ticks, f.plant.gain) == (0.067, 35, 0.9) and f.mismatched
+    assert f.config.ego.delay_ticks == 30  # the controller still believes its config
+
+
+def test_the_simulator_drives_the_scenarios_plant(tmp_path):
+    """A follower whose actuator is 50 ms slower answers the leader's step 5 ticks later
+    than the same follower as configured; its controller is the same."""
+    doc = base(tmp_path, kind="segments", segments=[{"duration": 1.0, "accel": 0.0},
+                                                   {"duration": 4.0, "accel": 1.0}])
+    doc["driver"] = {"engage": 0.0}
+    plain = simulate(load_scenario(str(write(tmp_path, doc))))
+    doc["followers"][0]["plant"] = {"delay": 0.35}
+    late = simulate(load_scenario(str(write(tmp_path, doc, "late.yaml"))))
+
+    def first_move(r):
+        return int(np.argmax(np.abs(r.a[:, 1]) > 1e-6))
+
+    assert first_move(late) == first_move(plain) + 5
