@@ -50,7 +50,8 @@ def main() -> None:
     rows = (step_rows(res["step"]) + wakeup_rows(res["tick"])
             + headroom_rows(res["head"], res["foot"], res["foot_remote"], res["scale"],
                             zero_miss_sizes(res["scale"]))
-            + daemon_rows(res["foot"], res["foot_remote"]) + offline_rows(res["off"]))
+            + daemon_rows(res["foot"], res["foot_remote"]) + offline_rows(res["off"])
+            + tool_rows(res["tools"]))
     took = "" if TABLE_ONLY else f" in {(time.monotonic() - t0) / 60:.1f} minutes"
     write(rows, res["scale"], took)
 
@@ -63,6 +64,7 @@ def measure() -> dict[str, dict[str, Any]]:
         "foot_remote": run("footprint.py", "--seconds", "30", "--bus", "remote",
                            tag="-remote"),
         "off": run("offline.py"),
+        "tools": run("tools.py"),
         "scale": run("scale.py", "--sizes", "1,2,4,6,8,10,12", "--seconds", "15"),
         "head": run("headroom.py", "--busy-runs", "10"),
     }
@@ -148,6 +150,18 @@ def offline_rows(off: dict[str, Any]) -> list[Row]:
                f"{off['fig2_sweep_max_abs_diff_s_form']:.1e} / "
                f"{off['fig2_sweep_max_abs_diff_printed_z_form']:.1e}", "1e-9",
                off["fig2_sweep_max_abs_diff_s_form"] <= 1e-9),
+    ]
+
+
+def tool_rows(tools: dict[str, Any]) -> list[Row]:
+    return [
+        judged("cacc tune, slowest shipped vehicle (3600 gain sets)",
+               f"{tools['tune_max_s']:.1f} s", "<= 5 s", tools["tune_max_s"] <= 5.0),
+        judged("Exact analysis (the daemon's gate), slowest shipped vehicle",
+               f"{tools['exact_analysis_max_s'] * 1000:.0f} ms", "<= 500 ms",
+               tools["exact_analysis_max_s"] <= 0.5),
+        judged("cacc identify, 60 s log", f"{tools['identify_60s_log_s']:.1f} s", "<= 5 s",
+               tools["identify_60s_log_s"] <= 5.0),
     ]
 
 

@@ -135,3 +135,31 @@ def identification_figure(fit: Any, path: Path) -> Path:
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+def tune_figure(r: Any, cfg: Any, out: Path) -> Path:
+    """Fig. 2 for one vehicle (``cacc.tune.Tuning``): each (alpha, b) coloured by its delay
+    margin at the recommended c, the recommended and the config's gains marked."""
+    import numpy as np
+
+    k = int(np.argmin(np.abs(r.grid_c - r.best.c)))
+    m = r.margins[k].astype(float) * cfg.ts
+    m[r.margins[k] < 0] = np.nan
+    fig, ax = plt.subplots(figsize=(8, 6))
+    mesh = ax.pcolormesh(r.grid_b, r.grid_alpha, m, shading="nearest", cmap="viridis")
+    fig.colorbar(mesh, ax=ax, label="delay margin ±ε [s] (lag ±20 %)")
+    ax.plot(r.best.b, r.best.alpha, "r*", ms=14,
+            label=f"recommended: α {r.best.alpha:g}, b {r.best.b:g}, c {r.best.c:g}")
+    ax.plot(r.given.b, r.given.alpha, "wo", ms=8, mec="k",
+            label=f"config: α {r.given.alpha:g}, b {r.given.b:g}, c {r.given.c:g}")
+    ax.set_xlabel("b")
+    ax.set_ylabel("α")
+    ax.set_title(f"vehicle {cfg.vehicle_id}: string stable (exact, D_c) and settling; "
+                 f"c = {r.grid_c[k]:g}; blank: neither")
+    ax.legend(loc="upper right")
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / f"tune_vehicle{cfg.vehicle_id}.png"
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

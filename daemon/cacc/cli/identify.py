@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import re
 from pathlib import Path
 from typing import Any
 
@@ -28,6 +27,7 @@ from ..identify import (
     excitation_problem,
     identify,
 )
+from ..yamledit import set_values
 
 GAP_TICKS = 5  # setpoints further apart than this many ticks end an engaged stretch
 
@@ -159,29 +159,13 @@ def text(d: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
-_KEY = re.compile(r"^(?P<lead>\s+(?P<key>tau|delay):\s*)(?P<value>[^#\s]+)(?P<rest>.*)$")
-
-
 def write_config(path: Path, cfg: VehicleConfig, fit: Fit) -> dict[str, Any]:
     """D (on the tick) and tau into ``vehicle:`` of ``path``, every comment kept; the
     config must check afterwards, or the file is left as it was."""
     ticks = max(0, round(fit.delay / cfg.ts))
     delay = round(ticks * cfg.ts, 9)
     tau = float(f"{fit.tau:.4g}")
-    old = path.read_text(encoding="utf-8")
-    lines, section, done = old.splitlines(keepends=True), None, set()
-    for n, line in enumerate(lines):
-        if line.strip() and not line[0].isspace():
-            section = line.split(":", 1)[0].strip()
-            continue
-        m = _KEY.match(line.rstrip("\n"))
-        if section == "vehicle" and m and m["key"] not in done:
-            value = f"{delay:g}" if m["key"] == "delay" else f"{tau:g}"
-            lines[n] = f"{m['lead']}{value}{_realign(m['value'], value, m['rest'])}\n"
-            done.add(m["key"])
-    if done != {"tau", "delay"}:
-        raise ConfigError(f"{path}: no vehicle.tau and vehicle.delay lines to write into")
-    path.write_text("".join(lines), encoding="utf-8")
+    old = set_values(path, {"vehicle": {"tau": f"{tau:g}", "delay": f"{delay:g}"}})
     try:
         load_config(path)
     except ConfigError:
@@ -189,12 +173,3 @@ def write_config(path: Path, cfg: VehicleConfig, fit: Fit) -> dict[str, Any]:
         raise
     return {"config": str(path), "delay": delay, "tau": tau, "ts": cfg.ts,
             "rounding": round(delay - fit.delay, 4)}
-
-
-def _realign(old: str, new: str, rest: str) -> str:
-    """``rest`` (spaces, then a comment) moved so that the comment keeps its column."""
-    body = rest.lstrip(" ")
-    if not body:
-        return ""
-    spaces = len(rest) - len(body) + len(old) - len(new)
-    return " " * max(1, spaces) + body
