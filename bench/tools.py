@@ -15,6 +15,7 @@ import platform
 import tempfile
 import time
 from collections.abc import Callable
+from functools import partial
 from pathlib import Path
 
 from cacc.cli.identify import read_record
@@ -43,9 +44,9 @@ def main() -> None:
     rows: dict[str, float] = {}
     for path in configs:
         cfg = load_config(path)
-        rows[f"tune_{path.stem}_s"] = best_of(lambda cfg=cfg: tune(cfg), 2)
+        rows[f"tune_{path.stem}_s"] = best_of(partial(tune, cfg), 2)
         rows[f"exact_analysis_{path.stem}_s"] = best_of(
-            lambda cfg=cfg: assess(cfg, with_ts_limit=False), 3)
+            partial(assess, cfg, with_ts_limit=False), 3)
     with tempfile.TemporaryDirectory() as tmp:
         log = write_actuator_log(Path(tmp) / "run.log", Actuator(0.1, 0.6))
         rec = read_record(log, None, 0.01)
