@@ -84,7 +84,9 @@ def start(args: argparse.Namespace) -> Service:
     ctrl = build_controller(cfg)
     report = assess(cfg, with_ts_limit=False)
     event(logging.INFO, "stability", spectral_radius=report.spectral_radius,
-          sup_gain=report.sup_gain,
+          sup_gain=report.sup_gain, method=report.method, tolerance=report.tolerance,
+          above_one=f"{max(0.0, report.sup_gain - 1.0):.2e}",
+          tustin_sup_gain=report.tustin_sup_gain,
           vehicle_stable=report.vehicle_stable, string_stable=report.string_stable)
     if not report.stable:
         what = ", ".join(w for w, ok in (("vehicle", report.vehicle_stable),
