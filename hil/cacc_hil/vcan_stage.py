@@ -31,7 +31,10 @@ import time
 from pathlib import Path
 from typing import Any
 
+import can
+
 from cacc.contract import AccelSetpoint, Codec, default_dbc_path
+from cacc.modes import Mode
 from cacc.scenario import load_scenario
 
 from . import acceptance, dbw
@@ -79,6 +82,16 @@ def decode_captures(paths: dict[str, Path], codec: Codec) -> dict[str, dict[str,
         input=text, capture_output=True, text=True, check=True).stdout
     lines = [x for x in out.splitlines() if x.strip()]
     return {n: _decoded(n, [x for x in lines if f") {n} " in x], codec) for n in paths}
+
+
+def last_setpoint(capture: Path, codec: Codec) -> AccelSetpoint | None:
+    """The last ACC_SETPOINT a capture holds, decoded by the codec (None: there is none)."""
+    sid = codec.frame_id("ACC_SETPOINT")
+    last = None
+    for msg in can.LogReader(str(capture)):
+        if msg.arbitration_id == sid:
+            last = msg
+    return None if last is None else codec.decode(sid, last.data).value
 
 
 def _decoded(name: str, lines: list[str], codec: Codec) -> dict[str, Any]:
@@ -161,9 +174,10 @@ def _checks(run: BenchRun, report: BenchReport, dumps: dict[str, Path], codec: C
         if c["undecoded"] or c["lines"] < 1000:
             problems.append(f"{n}: cantools decoded {c['lines'] - c['undecoded']} of "
                             f"{c['lines']} candump lines ({c['undecoded_examples']})")
-        last = c["last_setpoint"] or ""
-        if "Engaged: 0" not in last or "Mode: OFF" not in last:  # cantools decodes choices
-            problems.append(f"{n}: last setpoint on the bus is not the shutdown frame: {last}")
+        last = last_setpoint(dumps[n], codec)
+        if last is None or last.engaged or last.mode != Mode.OFF:
+            problems.append(f"{n}: last setpoint on the bus is not the shutdown frame: "
+                            f"{last} (cantools: {c['last_setpoint']})")
     sp = json.loads((run.out / "hil.json").read_text())["frames"][0]["setpoints"]
     seen = f" vcan1 {frame}" in dumps["vcan1"].read_text()
     if not injected or not seen:
