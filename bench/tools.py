@@ -13,10 +13,10 @@ import argparse
 import json
 import platform
 import tempfile
-import time
-from collections.abc import Callable
 from functools import partial
 from pathlib import Path
+
+from offline import best_of  # the same best-of-n timing as the other offline figures
 
 from cacc.cli.identify import read_record
 from cacc.config import load_config
@@ -25,15 +25,6 @@ from cacc.scenario import scenario_dir
 from cacc.simlog import Actuator, write_actuator_log
 from cacc.stability import assess
 from cacc.tune import tune
-
-
-def best_of(fn: Callable[[], object], repeat: int) -> float:
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return min(times)
 
 
 def main() -> None:
