@@ -124,8 +124,8 @@ def test_the_monitor_reads_this_process_and_the_machine():
     mon = load.LoadMonitor(period=0.01)
     mon.watch("me", os.getpid())
     mon.start()
-    end = time.monotonic() + 0.3
-    while time.monotonic() < end:  # 0.3 s of CPU
+    end = time.monotonic() + 0.6
+    while time.monotonic() < end:  # 0.6 s of CPU (the sampler waits for the GIL meanwhile)
         pass
     samples = mon.stop()
     assert len(samples) >= 5

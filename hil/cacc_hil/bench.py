@@ -205,7 +205,7 @@ def run_bench(name: str, out: Path, progress: IO[str] | None = sys.stderr,
     # the relay records what it carries; on vcan and the remote servers a client does
     recorder = (Recorder(chans.interface, chans.channels, chans.names, out / "logs")
                 if record and not chans.recorded else None)
-    monitor = LoadMonitor().start()
+    monitor = LoadMonitor(time_scale=time_scale).start()
     raised: list[bool] = []
     waiting: list[tuple[int, Callable[[], bool]]] = []  # raised once running (start-up done)
 
@@ -262,7 +262,8 @@ def run_bench(name: str, out: Path, progress: IO[str] | None = sys.stderr,
         run.logs = run.logs or chans.recorded
         run.relay_dropped = chans.dropped
         run.load = monitor.stop()
-        run.freezes = monitor.probe.gaps if monitor.probe.fifo else None
+        probe = monitor.probe
+        run.freezes = probe.gaps if probe is not None and probe.fifo else None
         run.wall_seconds = time.monotonic() - t_wall
     return run
 

@@ -83,14 +83,18 @@ class FreezeProbe:
     ran nothing (a frozen virtual CPU, or the kernel): no program, the bench's included,
     could have caused that."""
 
-    def __init__(self) -> None:
+    def __init__(self, time_scale: float = 1.0) -> None:
+        # a bench run K times slower (an emulated machine) probes K times less often: its
+        # daemons miss a tick only after K ticks' worth of wall time, and every wake-up of
+        # a top-priority thread costs an emulated CPU dearly
+        self.period, self.gap = PROBE_PERIOD * time_scale, PROBE_GAP * time_scale
         self.gaps: list[tuple[float, float]] = []  # wall times (start, end), any CPU
         self.fifo = False
         self._proc: subprocess.Popen[str] | None = None
 
     def start(self) -> FreezeProbe:
         self._proc = subprocess.Popen(
-            [sys.executable, "-m", "cacc_hil.probe", f"{PROBE_PERIOD}", f"{PROBE_GAP}",
+            [sys.executable, "-m", "cacc_hil.probe", f"{self.period}", f"{self.gap}",
              f"{PROBE_FIFO}"], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
         assert self._proc.stdout is not None
         ready = self._proc.stdout.readline().split()
@@ -125,7 +129,8 @@ class LoadMonitor:
     period: float = PERIOD
     samples: list[Sample] = field(default_factory=list)
     pids: dict[str, int] = field(default_factory=dict)
-    probe: FreezeProbe = field(default_factory=FreezeProbe)
+    time_scale: float = 1.0  # the bench's (see FreezeProbe)
+    probe: FreezeProbe | None = None
     _done: threading.Event = field(default_factory=threading.Event)
     _thread: threading.Thread | None = None
 
@@ -133,9 +138,11 @@ class LoadMonitor:
         self.pids[name] = pid
 
     def start(self) -> LoadMonitor:
-        self.probe.start()
         self._thread = threading.Thread(target=self._run, daemon=True, name="load-monitor")
         self._thread.start()
+        if self.probe is None:
+            self.probe = FreezeProbe(self.time_scale)
+        self.probe.start()
         return self
 
     def _run(self) -> None:
@@ -151,7 +158,8 @@ class LoadMonitor:
 
     def stop(self) -> list[Sample]:
         self._done.set()
-        self.probe.stop()
+        if self.probe is not None:
+            self.probe.stop()
         if self._thread is not None:
             self._thread.join(1.0)
         return self.samples
