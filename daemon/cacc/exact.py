@@ -56,12 +56,32 @@ def plant_response(tau: float, ts: float, delay_ticks: int, z: Complex) -> Compl
     return t * (z ** (-delay_ticks))[:, None]
 
 
-def _powers(z: Complex, coeffs: NDArray[np.float64], offset: int = 0) -> Complex:
-    """sum_j coeffs[j-1] z^-(offset + j), j = 1..len(coeffs)."""
-    if coeffs.size == 0:
-        return np.zeros(z.size, dtype=complex)
-    j = np.arange(1, coeffs.size + 1)
-    return (z[:, None] ** -(offset + j)) @ coeffs
+def history(z: Complex, coeffs: NDArray[np.float64], offset: int = 0) -> Complex:
+    """sum_j coeffs[n, j-1] z^-(offset + j), j = 1..l, for each row n of ``coeffs`` (N, l):
+    a command history's weights in z, one column per law."""
+    j = np.arange(1, coeffs.shape[1] + 1)
+    return (z[:, None] ** -(offset + j)) @ coeffs.T
+
+
+def numerator(k: NDArray[np.float64], h_sum: Complex, tp: Complex, comm_ticks: int,
+              z: Complex) -> Complex:
+    """N(z) for laws ``k`` (N, 5), their predecessor-history sums ``h_sum`` (W, N) and the
+    predecessor's plant response ``tp`` (W, 3): independent of the follower's plant."""
+    zc = (z ** (-comm_ticks))[:, None]
+    return (np.outer(tp[:, 0], k[:, 0]) + zc * (np.outer(tp[:, 1], k[:, 2])
+                                                + np.outer(tp[:, 2], k[:, 4])) + h_sum)
+
+
+def denominator(k: NDArray[np.float64], g_sum: Complex, tf: Complex) -> Complex:
+    """D(z) for laws ``k`` (N, 5) with their own-history sums ``g_sum`` (W, N) and the
+    follower's plant response ``tf`` (W, 3)."""
+    return (1.0 - g_sum + np.outer(tf[:, 0], k[:, 0]) - np.outer(tf[:, 1], k[:, 1])
+            - np.outer(tf[:, 2], k[:, 3]))
+
+
+def speed_ratio(num: Complex, den: Complex, tf: Complex, tp: Complex) -> Complex:
+    """G_i = T_i,v N / (D T_{i-1},v): (W, N)."""
+    return (tf[:, 1] / tp[:, 1])[:, None] * num / den
 
 
 @dataclass(frozen=True)
@@ -87,14 +107,12 @@ def g_exact(loop: Loop, w: NDArray[np.float64]) -> Complex:
     ts = loop.law.ts
     z = np.exp(1j * np.asarray(w, dtype=float) * ts)
     gains = predictor_gains(loop.law)
-    k = gains.K
+    k = gains.K[None, :]
     tf = plant_response(loop.tau, ts, loop.delay_ticks, z)
     tp = plant_response(loop.tau_prev, ts, loop.prev_delay_ticks, z)
-    c = loop.comm_ticks
-    zc = z ** (-c)
-    num = k[0] * tp[:, 0] + zc * (k[2] * tp[:, 1] + k[4] * tp[:, 2]) + _powers(z, gains.h, c)
-    den = 1.0 - _powers(z, gains.g) + k[0] * tf[:, 0] - k[1] * tf[:, 1] - k[3] * tf[:, 2]
-    return tf[:, 1] * num / (den * tp[:, 1])
+    num = numerator(k, history(z, gains.h[None, :], loop.comm_ticks), tp, loop.comm_ticks, z)
+    den = denominator(k, history(z, gains.g[None, :]), tf)
+    return speed_ratio(num, den, tf, tp)[:, 0]
 
 
 def closed_loop_matrix(loop: Loop) -> NDArray[np.float64]:

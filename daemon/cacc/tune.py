@@ -25,7 +25,16 @@ from numpy.typing import NDArray
 
 from .config import VehicleConfig
 from .control import law_params
-from .exact import Loop, closed_loop_matrix, plant_response, sup_exact
+from .exact import (
+    Loop,
+    closed_loop_matrix,
+    denominator,
+    history,
+    numerator,
+    plant_response,
+    speed_ratio,
+    sup_exact,
+)
 from .predictor import LawParams, b_ego, b_prev, expm_gamma, q_matrices
 from .stability import EXACT_STRING_TOLERANCE, magnitude_matrix
 
@@ -98,26 +107,16 @@ class _Grid:
         self.w = np.geomspace(1e-3, np.pi / ts, W_POINTS)
         self.z = np.exp(1j * self.w * ts)
         cticks = cfg.comm_delay_ticks
-        lg, lh = self.g.shape[1], self.h.shape[1]
-        self.zg = self.z[:, None] ** -np.arange(1, lg + 1)  # (W, l_i)
-        self.zh = self.z[:, None] ** -(cticks + np.arange(1, lh + 1))
-        self.zc = self.z ** -cticks
-        tp = plant_response(cfg.preceding.tau, ts, cfg.preceding.delay_ticks, self.z)
-        # N(z) does not depend on the follower's plant: once for the whole grid
-        self.num = (np.outer(tp[:, 0], self.K[:, 0])
-                    + (self.zc * tp[:, 1])[:, None] * self.K[:, 2]
-                    + (self.zc * tp[:, 2])[:, None] * self.K[:, 4] + self.zh @ self.h.T)
-        self.tp_v = tp[:, 1]
-        self.hist = 1.0 - self.zg @ self.g.T  # (W, N)
+        self.tp = plant_response(cfg.preceding.tau, ts, cfg.preceding.delay_ticks, self.z)
+        # N(z) and the own-history sum do not depend on the follower's plant: once for all
+        self.num = numerator(self.K, history(self.z, self.h, cticks), self.tp, cticks, self.z)
+        self.g_sum = history(self.z, self.g)  # (W, N)
 
     def sup(self, tau: float, delay_ticks: int, idx: NDArray[np.int64]) -> NDArray[np.float64]:
         """sup_w |G| of candidates ``idx`` with the follower's actuator (tau, delay)."""
         tf = plant_response(tau, self.cfg.ts, delay_ticks, self.z)
-        k = self.K[idx]
-        den = (self.hist[:, idx] + np.outer(tf[:, 0], k[:, 0]) - np.outer(tf[:, 1], k[:, 1])
-               - np.outer(tf[:, 2], k[:, 3]))
-        g = (tf[:, 1] / self.tp_v)[:, None] * self.num[:, idx] / den
-        return np.abs(g).max(axis=0)
+        den = denominator(self.K[idx], self.g_sum[:, idx], tf)
+        return np.abs(speed_ratio(self.num[:, idx], den, tf, self.tp)).max(axis=0)
 
     def spectral_radius(self) -> NDArray[np.float64]:
         """The Magnitude matrix's of every candidate: e^{A Ts} (I + int e^{-Aw} dw B k_bar)
