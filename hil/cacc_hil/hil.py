@@ -77,6 +77,7 @@ class Follower:
     radio: V2vRadio  # carries the predecessor's V2V to this follower
     radius: float  # m, wheel radius
     command: float = 0.0  # the drive-by-wire's output as last given to the plant
+    acted: float = -math.inf  # clock time up to which the drive-by-wire has run
     mode: int | None = None  # as the daemon's CACC_STATUS says
     v2v_ok: bool = False
     counters: dict[str, int] = field(default_factory=dict)
@@ -220,7 +221,7 @@ class Hil:
         f.received += 1
         name = self.codec.name_of(msg.arbitration_id)
         if name == "ACC_SETPOINT":
-            self._on_setpoint(i, bytes(msg.data), now)
+            self._on_setpoint(i, bytes(msg.data), max(self.arrival(msg, now), f.acted))
             return
         try:
             rec = self.codec.decode(msg.arbitration_id, msg.data)
@@ -235,6 +236,17 @@ class Hil:
             if mode != f.mode:
                 self.mode_changes.append((self.scenario_time(now), i + 1, Mode(mode).name))
             f.mode = mode
+
+    def arrival(self, msg: can.Message, now: float) -> float:
+        """When ``msg`` reached this bus, in this clock. An ECU acts on a frame as it comes;
+        this process may read it later, when the daemons held both CPUs. The interface's
+        timestamp (the kernel's on SocketCAN, the relay's) says when: it is wall-clock, so it
+        only moves ``now`` back by its age, and by one tick at most (a clock step, a frame
+        without a timestamp, a stall longer than that: then the reading time)."""
+        if msg.timestamp <= 0.0:
+            return now
+        age = (time.time() - msg.timestamp) / self.time_scale
+        return now - age if 0.0 <= age <= self.sc.ts else now
 
     def _on_setpoint(self, i: int, data: bytes, now: float) -> None:
         f = self.followers[i]
@@ -284,6 +296,7 @@ class Hil:
     def _actuate(self, i: int, now: float) -> None:
         """Give the plant follower i's drive-by-wire output at ``now`` if it changed."""
         f = self.followers[i]
+        f.acted = max(f.acted, now)
         t = self.scenario_time(now)
         u = f.dbw.output(now, DRIVER_BRAKE if self._driver_brake(t) else 0.0,
                          float(self.plant.state[i + 1, 1]))

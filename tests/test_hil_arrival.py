@@ -1,0 +1,64 @@
+"""The HIL's drive-by-wire acts on a setpoint at the instant it reached the bus (the
+interface's timestamp), not at the instant the HIL process got around to reading it."""
+
+from __future__ import annotations
+
+import time
+import uuid
+
+import can
+import pytest
+
+from cacc.contract import AccelSetpoint, Codec
+from cacc.scenario import load_scenario
+from cacc_hil.hil import Hil
+
+CODEC = Codec()
+SP = CODEC.frame_id("ACC_SETPOINT")
+
+
+@pytest.fixture
+def hil():  # type: ignore[no-untyped-def]
+    sc = load_scenario("experiment-2")
+    buses = [can.Bus(interface="virtual", channel=f"a-{uuid.uuid4().hex}")]
+    h = Hil(sc, buses)
+    h.t_start = h.clock() - 1.0  # running for a second: commands reach the plant
+    yield h
+    for b in buses:
+        b.shutdown()
+
+
+def setpoint(u: float, counter: int, age: float | None) -> can.Message:
+    """A setpoint whose timestamp says it reached the bus ``age`` wall seconds ago (None: an
+    interface that stamps nothing)."""
+    data = CODEC.encode("ACC_SETPOINT", AccelSetpoint(2, True, False, u), counter)
+    stamp = 0.0 if age is None else time.time() - age
+    return can.Message(arbitration_id=SP, data=data, is_extended_id=False, timestamp=stamp)
+
+
+@pytest.mark.parametrize(("age", "back"), [
+    (0.004, 0.004),  # read 4 ms late: acts 4 ms earlier than read
+    (0.0, 0.0),
+    (None, 0.0),  # no timestamp: the reading time
+    (-0.5, 0.0),  # a stamp from the future (a clock step): the reading time
+    (0.5, 0.0),  # older than a tick: not trusted, the reading time
+])
+def test_a_setpoint_acts_from_its_bus_time(hil, age, back):  # type: ignore[no-untyped-def]
+    before = hil.clock()
+    hil.on_message(0, setpoint(1.0, 0, age))
+    after = hil.clock()
+    (when, value), = hil.plant._pending[1]
+    delay = hil.plant.delay[1]
+    t0 = hil.t_start
+    assert value == pytest.approx(1.0)
+    assert before - t0 - back - 1e-3 <= when - delay <= after - t0 - back + 1e-3
+
+
+def test_bus_times_never_run_backwards(hil):  # type: ignore[no-untyped-def]
+    """A frame stamped before what the drive-by-wire has already acted on (a deadline it
+    reached first) acts at that instant, not before: the plant's inputs stay in order."""
+    hil.on_message(0, setpoint(1.0, 0, 0.0))
+    hil.on_message(0, setpoint(-1.0, 1, 0.008))  # stamped 8 ms before the first one
+    (t1, u1), (t2, u2) = hil.plant._pending[1]
+    assert (u1, u2) == (pytest.approx(1.0), pytest.approx(-1.0))
+    assert t2 >= t1
