@@ -46,6 +46,12 @@ SCENARIOS = ("paper-5", "experiment-2")
 INJECT_AT = 5.0  # s of scenario time: vehicle 1 is in CACC by then in both scenarios
 CORRUPT_SETPOINT = AccelSetpoint(mode=2, engaged=True, takeover_request=False,
                                  accel_cmd=1.5)  # would be a visible jump if applied
+# bytes of socket receive buffer for each candump (its -r; beyond net.core.rmem_max as root).
+# It runs under the default scheduler beside a bench under SCHED_FIFO and writes to a file
+# (on the VM the host's, over 9p): it can be off the CPU for seconds. The kernel's default
+# buffer (212992) holds about 250 frames, a third of a second of a channel's traffic in real
+# time; this one about 5000
+CANDUMP_RCVBUF = 4 << 20
 ATTEMPTS = 2  # runs of a scenario before a platform stall counts as a failure
 # the HIL is the plant: when the daemons load every CPU (an emulated machine), it must not
 # be the one that waits; the daemons keep the priority their configs give them
@@ -140,7 +146,8 @@ def run_scenario(name: str, out: Path, time_scale: float, short: bool = False,
         # candump records the channels (in place of the bench's Python recorder, which
         # would cost the emulated CPUs as much as the HIL)
         dumps = {n: where / "logs" / f"{n}.log" for n in names}
-        cds = [subprocess.Popen(["candump", "-L", n], stdout=open(p, "w"),  # noqa: SIM115
+        cds = [subprocess.Popen(["candump", "-L", "-r", str(CANDUMP_RCVBUF), n],
+                                stdout=open(p, "w"),  # noqa: SIM115
                                 stderr=subprocess.DEVNULL) for n, p in dumps.items()]
         time.sleep(0.5)  # candump has its socket open before the first frame
         injected.clear()
