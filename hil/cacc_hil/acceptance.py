@@ -20,7 +20,8 @@ from .report import BenchReport, load_bench
 SPACING_BOUND = 0.01  # m, bench against the offline simulation
 SPEED_BOUND = 0.01  # m/s
 # m/s^2: at the jerk-limited onset (50 m/s^3) a millisecond more actuation latency is worth
-# 0.05 m/s^2 (natively 0.013 was seen, in the 8x slow-motion VM 0.075; fixed-step HIL 0.25)
+# 0.05 m/s^2 (natively 0.013 was seen, in the 8x slow-motion VM 0.043 with the setpoints
+# timed by their kernel timestamps, 0.106-0.185 without; the fixed-step HIL 0.25)
 ACCEL_BOUND = 0.1
 METRIC_BOUND = 0.005  # on ||e_i||_2 and ||a_i|| / ||a_i-1||
 PAPER5_SPEED = 9.0  # m/s, the leader's speed in paper-5
