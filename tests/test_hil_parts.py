@@ -141,3 +141,18 @@ def test_driver_script_engages_then_brakes(hil):
                              (1.3, False, False), (3.0, False, True)]:
         d = h.driver(t)
         assert (d.engage_request, d.brake_pedal) == (engage, brake), t
+
+
+@pytest.mark.parametrize(("counters", "gap", "applied", "reordered"), [
+    ([0, 1, 2], 0.01, 2, 0),  # in sequence
+    ([0, 2, 1], 0.01, 2, 1),  # 1 came after 2: behind the newest, not applied
+    ([5, 4], 0.01, 5, 1),
+    ([5, 4], 0.06, 4, 0),  # after a timeout any counter starts a new sequence
+    ([0, 7], 0.01, 7, 0),  # 6 lost: ahead, applied
+])
+def test_a_setpoint_behind_the_newest_is_not_applied(counters, gap, applied, reordered):
+    d = dbw()
+    for n, c in enumerate(counters):
+        d.on_setpoint(SP, setpoint(float(c), c), n * gap)
+    assert d.command == pytest.approx(float(applied))
+    assert d.counts.get("reordered", 0) == reordered

@@ -1,6 +1,7 @@
 """The drive-by-wire actuator ECU, as the HIL emulates it for each follower.
 
-It checks every setpoint frame as a real actuator ECU would: CRC, alive counter, freshness.
+It checks every setpoint frame as a real actuator ECU would: CRC, alive counter (repeated,
+lost, behind the newest), freshness.
 While engaged it applies the newest valid setpoint. When setpoints stop arriving, arrive
 corrupted ``bad_limit`` times in a row, or only repeat their counter, it falls back to its
 own safe behaviour: coast (zero command) for ``coast_time``, then brake at ``fallback_decel``
@@ -77,9 +78,16 @@ class DriveByWire:
             self._count("repeated")
             return  # no new data: not fresh
         if self.counter is not None and rec.counter is not None:
-            lost = (rec.counter - self.counter) % self.codec.counter_modulo - 1
-            if lost > 0:
-                self.counts["lost"] = self.counts.get("lost", 0) + lost
+            m = self.codec.counter_modulo
+            step = (rec.counter - self.counter) % m
+            if step > m // 2 and now - self.rx_time <= self.timeout:
+                # behind the newest, not ahead (E2E profile 1's wrong sequence): an older
+                # frame delivered late (on vcan, two CPUs' backlogs can swap a sender's
+                # frames), never applied over a newer one; after a timeout, any counter
+                self._count("reordered")
+                return
+            if step > 1:
+                self.counts["lost"] = self.counts.get("lost", 0) + step - 1
         self.counter = rec.counter
         self.rx_time = now
         sp = rec.value
