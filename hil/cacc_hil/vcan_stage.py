@@ -91,23 +91,26 @@ def decode_captures(paths: dict[str, Path], codec: Codec) -> dict[str, dict[str,
 
 
 def last_setpoint(capture: Path, codec: Codec) -> AccelSetpoint | None:
-    """The last ACC_SETPOINT a capture holds, decoded by the codec (None: there is none)."""
+    """The newest ACC_SETPOINT a capture holds, decoded by the codec (None: there is none).
+
+    Newest by timestamp, not by line: vcan stamps a frame when its sender hands it over, on
+    the sender's CPU, and delivers it from that CPU's backlog; a daemon that moved to the
+    other CPU between two frames can see them reach candump (and the HIL) swapped."""
     sid = codec.frame_id("ACC_SETPOINT")
     last = None
     for msg in can.LogReader(str(capture)):
-        if msg.arbitration_id == sid:
+        if msg.arbitration_id == sid and (last is None or msg.timestamp >= last.timestamp):
             last = msg
     return None if last is None else codec.decode(sid, last.data).value
 
 
 def _decoded(name: str, lines: list[str], codec: Codec) -> dict[str, Any]:
     undecoded = [x for x in lines if " :: " not in x]
-    last_setpoint = None
     sid = f" {codec.frame_id('ACC_SETPOINT'):03X}#"
-    for x in reversed(lines):
-        if sid in x and " :: " in x:
-            last_setpoint = x.split(" :: ", 1)[1]
-            break
+    setpoints = [x for x in lines if sid in x and " :: " in x]
+    # the newest by timestamp, "(1797334963.213343) vcan4 100#...": see last_setpoint
+    newest = max(setpoints, key=lambda x: float(x[1:x.index(")")]), default=None)
+    last_setpoint = None if newest is None else newest.split(" :: ", 1)[1]
     return {"lines": len(lines), "undecoded": len(undecoded),
             "undecoded_examples": undecoded[:3], "last_setpoint": last_setpoint}
 
