@@ -49,11 +49,16 @@ def test_the_margin_holds_on_the_exact_loop(tuned):
 
 
 def test_the_margin_is_the_largest(tuned):
-    """One tick more and some plant of the spread breaks the gate (unless at the cap)."""
+    """One tick more and some plant of the spread breaks the gate. Where the margin reached
+    the search's cap (vehicles 1 and 4), the search runs again with a cap that it does not
+    reach, so that the claim is checked for every vehicle."""
     cfg, r = tuned
+    cap = EPS_MAX
+    while r.best.margin_ticks >= cap:
+        assert cap < 8 * EPS_MAX, f"no delay within {cap} ticks breaks {r.best}"
+        cap *= 2
+        r = tune(cfg, eps_max=cap)
     eps = r.best.margin_ticks + 1
-    if eps > EPS_MAX:
-        pytest.skip("the margin reached the search's cap")
     d0 = cfg.ego.delay_ticks
     worst = max(sup_exact(loop_with(cfg, r.best, float(f), d))[0]
                 for d in {max(0, d0 - eps), d0 + eps} for f in TAU_FACTORS)

@@ -136,15 +136,16 @@ def settling_radius(ts: float) -> float:
 
 
 def margins(grid: _Grid, among: NDArray[np.int64] | None = None,
-            tol: float = EXACT_STRING_TOLERANCE) -> NDArray[np.int64]:
+            tol: float = EXACT_STRING_TOLERANCE, eps_max: int = EPS_MAX) -> NDArray[np.int64]:
     """Each candidate's margin in ticks: the largest eps at which every delay within eps of
     D_i, with every lag of the spread, keeps sup |G| <= 1 + tol (-1: not even eps = 0).
-    Each eps adds only its two new delays, tried on the candidates still in."""
+    Each eps adds only its two new delays, tried on the candidates still in; the search
+    stops at ``eps_max``."""
     cfg = grid.cfg
     d0, tau0 = cfg.ego.delay_ticks, cfg.ego.tau
     alive = np.arange(grid.a.size) if among is None else among
     margin = np.full(grid.a.size, -1, dtype=np.int64)
-    for eps in range(EPS_MAX + 1):
+    for eps in range(eps_max + 1):
         for d in sorted({max(0, d0 - eps), d0 + eps}):
             for f in TAU_FACTORS:
                 if alive.size:
@@ -156,13 +157,14 @@ def margins(grid: _Grid, among: NDArray[np.int64] | None = None,
 
 
 def tune(cfg: VehicleConfig, alpha: NDArray[np.float64] = ALPHA,
-         b: NDArray[np.float64] = B, c: NDArray[np.float64] = C) -> Tuning:
+         b: NDArray[np.float64] = B, c: NDArray[np.float64] = C,
+         eps_max: int = EPS_MAX) -> Tuning:
     cc, aa, bb = (x.ravel() for x in np.meshgrid(c, alpha, b, indexing="ij"))
     grid = _Grid(cfg, aa, bb, cc)
     rho = grid.spectral_radius()
     m = np.full(aa.size, -2, dtype=np.int64)  # -2: too slow or vehicle unstable
     fast = np.nonzero(rho <= settling_radius(cfg.ts))[0]
-    m[fast] = margins(grid, fast)
+    m[fast] = margins(grid, fast, eps_max=eps_max)
     nominal = grid.sup(cfg.ego.tau, cfg.ego.delay_ticks, np.arange(aa.size))
     # the largest margin; among equals, the least amplification with the model right, then
     # the fastest settling (the smallest spectral radius): away from the region's edges
@@ -170,7 +172,7 @@ def tune(cfg: VehicleConfig, alpha: NDArray[np.float64] = ALPHA,
     n = int(order[0])
     best = _candidate(cfg, float(aa[n]), float(bb[n]), float(cc[n]), int(m[n]), float(rho[n]))
     g = cfg.gains
-    given = _candidate_of(cfg, g.alpha, g.b, g.c)
+    given = _candidate_of(cfg, g.alpha, g.b, g.c, eps_max)
     if (given.margin_ticks, -given.sup_gain) >= (best.margin_ticks, -best.sup_gain) \
             and given.spectral_radius <= settling_radius(cfg.ts):
         best = given  # nothing on the grid beats the gains the config has
@@ -203,8 +205,10 @@ def _vehicle_stable_within(loop: Loop, margin: int) -> int:
     return margin
 
 
-def _candidate_of(cfg: VehicleConfig, a: float, b: float, c: float) -> Candidate:
+def _candidate_of(cfg: VehicleConfig, a: float, b: float, c: float,
+                  eps_max: int = EPS_MAX) -> Candidate:
     grid = _Grid(cfg, np.array([a]), np.array([b]), np.array([c]))
     rho = float(grid.spectral_radius()[0])
-    m = int(margins(grid)[0]) if rho < 1.0 else -2  # the given gains: judged, however slow
+    # the given gains: judged, however slow
+    m = int(margins(grid, eps_max=eps_max)[0]) if rho < 1.0 else -2
     return _candidate(cfg, a, b, c, m, rho)
