@@ -146,7 +146,11 @@ class Service:
             self.ready = True
             self.sd.notify("READY=1", f"STATUS=mode={out.mode.name}")
             event(logging.INFO, "ready", tick=self.k, mode=out.mode.name)
-        if self._watchdog_ticks and self.k % self._watchdog_ticks == 0:
+        # every _watchdog_ticks ticks, counting the missed ones: a wake-up that skipped the
+        # multiple (an overrun) must not skip the ping, or a loop that only runs late is
+        # killed by systemd as a hung one
+        w = self._watchdog_ticks
+        if w and self.k // w != (self.k - missed - 1) // w:
             self.sd.notify("WATCHDOG=1")
         if (self.k + 1) % STATS_REFRESH == 0:  # fresh for the next tick's frames, and
             self.summary = self.stats.summary()  # off this tick's path to the setpoint
