@@ -144,6 +144,28 @@ class Received:
     counter: int | None
 
 
+@dataclass(frozen=True, slots=True)
+class CounterCheck:
+    """An alive counter against the newest one accepted (see ``check_counter``)."""
+
+    stale: str | None  # "repeated" or "reordered": no new data; None: new data
+    lost: int  # frames skipped since the newest (0 in order, or when stale)
+
+
+def check_counter(counter: int, newest: int, modulo: int, in_sequence: bool) -> CounterCheck:
+    """AUTOSAR E2E profile 1's sequence check, as every receiver here applies it. The same
+    counter is never new data, however long ago the newest came. While ``in_sequence`` (the
+    newest is within the receiver's timeout), a step of more than half the cycle is not
+    far ahead but behind the newest: an older frame delivered late. After a timeout any
+    other counter is new."""
+    step = (counter - newest) % modulo
+    if step == 0:
+        return CounterCheck("repeated", 0)
+    if in_sequence and step > modulo // 2:
+        return CounterCheck("reordered", 0)
+    return CounterCheck(None, step - 1)
+
+
 class _Spec:
     """What the codec needs of one message, read once from the DBC."""
 

@@ -27,7 +27,15 @@ from typing import Any
 import can
 
 from cacc.config import VehicleConfig
-from cacc.contract import Codec, ImuAccel, RadarTarget, Received, V2vState, WheelSpeed
+from cacc.contract import (
+    Codec,
+    ImuAccel,
+    RadarTarget,
+    Received,
+    V2vState,
+    WheelSpeed,
+    check_counter,
+)
 from cacc.control import PredecessorHistory
 from cacc.errors import FrameError
 from cacc.modes import CHANNEL_CODES, Code, Reason
@@ -74,16 +82,13 @@ class InputChannel:
         self._count("frames")
         self.consecutive_bad = 0
         if rec.counter is not None and self.counter is not None:
-            step = (rec.counter - self.counter) % self.modulo
-            if step == 0:  # never new data, however long ago the last frame was
-                self._count("repeated")
+            in_sequence = now - self.rx_time <= self.timeout
+            seq = check_counter(rec.counter, self.counter, self.modulo, in_sequence)
+            if seq.stale:
+                self._count(seq.stale)
                 return False
-            if now - self.rx_time <= self.timeout:  # in sequence; after a timeout, any step
-                if step > self.modulo // 2:  # ahead of the newest by more: behind it
-                    self._count("reordered")
-                    return False
-                if step > 1:
-                    self._count("lost", step - 1)
+            if in_sequence and seq.lost:  # after a timeout the gap is not counted as lost
+                self._count("lost", seq.lost)
         self.counter = rec.counter
         self.value = rec.value
         self.rx_time = now

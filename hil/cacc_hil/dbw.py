@@ -15,7 +15,7 @@ import math
 from dataclasses import dataclass, field
 from enum import Enum, StrEnum
 
-from cacc.contract import Codec
+from cacc.contract import Codec, check_counter
 from cacc.errors import FrameError
 
 BAD_LIMIT = 3  # consecutive invalid setpoints that count as a lost controller
@@ -74,20 +74,16 @@ class DriveByWire:
             return
         self.consecutive_bad = 0
         self._count("valid")
-        if self.counter is not None and rec.counter == self.counter:
-            self._count("repeated")
-            return  # no new data: not fresh
         if self.counter is not None and rec.counter is not None:
-            m = self.codec.counter_modulo
-            step = (rec.counter - self.counter) % m
-            if step > m // 2 and now - self.rx_time <= self.timeout:
-                # behind the newest, not ahead (E2E profile 1's wrong sequence): an older
-                # frame delivered late (on vcan, two CPUs' backlogs can swap a sender's
-                # frames), never applied over a newer one; after a timeout, any counter
-                self._count("reordered")
-                return
-            if step > 1:
-                self.counts["lost"] = self.counts.get("lost", 0) + step - 1
+            # behind the newest within the timeout: an older frame delivered late (on vcan two
+            # CPUs' backlogs can swap a sender's frames), never applied over a newer one
+            seq = check_counter(rec.counter, self.counter, self.codec.counter_modulo,
+                                now - self.rx_time <= self.timeout)
+            if seq.stale:
+                self._count(seq.stale)
+                return  # no new data: not fresh
+            if seq.lost:
+                self.counts["lost"] = self.counts.get("lost", 0) + seq.lost
         self.counter = rec.counter
         self.rx_time = now
         sp = rec.value
