@@ -22,8 +22,11 @@ from pathlib import Path
 
 # Inside the TCG guest: wall seconds per scenario second. The fixed-step HIL needed 20x
 # (at 12x it and four daemons took 170 % of the guest's 200 %); the event-driven HIL wakes
-# a tenth as often, and the daemons are the bulk of the load now.
-TIME_SCALE = 8.0
+# a tenth as often, and the daemons are the bulk of the load now. At 8x the stage passed on
+# a fast hour of this machine and failed twice on a slow one (the guest kept the CPUs 99 %
+# busy, every slip the bench's own load, the daemons missed ticks and fell back): 12x gives
+# the same load half as much again of the guest's time.
+TIME_SCALE = 12.0
 MEMORY = "2G"
 CPUS = 2
 QEMU_OPTS = "-accel tcg,thread=multi,tb-size=512"  # one host thread per vCPU, bigger JIT cache
