@@ -68,6 +68,10 @@ class NotifyListener:
     def ready(self) -> bool:
         return any("READY=1" in m.split("\n") for _, m in self.messages)
 
+    def first(self, field_: str) -> float | None:
+        """time.monotonic() at which ``field_`` (e.g. READY=1) first came; None: never."""
+        return next((t for t, m in self.messages if field_ in m.split("\n")), None)
+
     def summary(self, time_scale: float = 1.0) -> dict[str, object]:
         """READY, the largest gap between watchdog pings (wall s) and STOPPING."""
         def times(field_: str) -> list[float]:

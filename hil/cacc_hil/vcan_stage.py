@@ -40,7 +40,7 @@ from cacc.scenario import load_scenario
 from . import acceptance, dbw
 from .bench import BenchRun, run_bench
 from .buses import native_vcan
-from .report import BenchReport, build_report
+from .report import BenchReport, build_report, started_wall
 
 SCENARIOS = ("paper-5", "experiment-2")
 INJECT_AT = 5.0  # s of scenario time: vehicle 1 is in CACC by then in both scenarios
@@ -154,6 +154,7 @@ def run_scenario(name: str, out: Path, time_scale: float, short: bool = False,
                                 stderr=subprocess.DEVNULL) for n, p in dumps.items()]
         time.sleep(0.5)  # candump has its socket open before the first frame
         injected.clear()
+        t_run, wall_run = time.monotonic(), time.time()
         try:
             run = run_bench(source, where, progress=None, bus="socketcan",
                             actions={INJECT_AT: inject}, time_scale=time_scale, record=False,
@@ -163,9 +164,12 @@ def run_scenario(name: str, out: Path, time_scale: float, short: bool = False,
                 cd.send_signal(signal.SIGINT)
                 cd.wait(5)
         run.logs = list(dumps.values())
+        t_report = time.monotonic()
         report = build_report(run, plot=plot)
+        t_checks = time.monotonic()
         result = _checks(run, report, dumps, codec, injected, frame)
         result["attempt"] = attempt
+        result["phases_s"] = phases(run, t_run, wall_run, t_report, t_checks)
         runs.append(result)
         if report.valid:
             break
@@ -176,10 +180,25 @@ def run_scenario(name: str, out: Path, time_scale: float, short: bool = False,
     return final
 
 
+def phases(run: BenchRun, t_run: float, wall_run: float, t_report: float,
+           t_checks: float) -> dict[str, float | None]:
+    """Wall seconds of a run's parts, from its start: where an emulated machine's time goes."""
+    ready = [p.notify.first("READY=1") for p in run.procs if p.notify is not None]
+    started = started_wall(run)
+    now = time.monotonic()
+    return {"daemons_ready": (None if None in ready or not ready
+                              else round(max(r for r in ready if r is not None) - t_run, 1)),
+            "hil_started": None if started is None else round(started - wall_run, 1),
+            "run": round(t_report - t_run, 1), "report": round(t_checks - t_report, 1),
+            "checks": round(now - t_checks, 1)}
+
+
 def _checks(run: BenchRun, report: BenchReport, dumps: dict[str, Path], codec: Codec,
             injected: list[str], frame: str) -> dict[str, Any]:
     problems = acceptance.check(run, report)
+    t_decode = time.monotonic()
     captures = decode_captures(dumps, codec)
+    decode_s = round(time.monotonic() - t_decode, 1)
     for n, c in captures.items():
         if c["undecoded"] or c["lines"] < 1000:
             problems.append(f"{n}: cantools decoded {c['lines'] - c['undecoded']} of "
@@ -208,7 +227,7 @@ def _checks(run: BenchRun, report: BenchReport, dumps: dict[str, Path], codec: C
                  for n, d in report.daemons.items()},
         "hil_deadline": report.hil["deadline"], "captures": captures,
         "dbw_setpoints_vehicle1": sp, "corrupted_frame": frame,
-        "processes": report.processes,
+        "processes": report.processes, "decode_seconds": decode_s,
     }
 
 
