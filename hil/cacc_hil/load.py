@@ -18,7 +18,9 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-PERIOD = 0.05  # s between samples
+PERIOD = 0.05  # s of scenario time between samples (wall: times the bench's time scale)
+# s of scenario time before and after a slip that the load around it is read over
+WINDOW_BEFORE, WINDOW_AFTER = 0.2, 0.1
 TICK = os.sysconf("SC_CLK_TCK")
 CPUS = os.cpu_count() or 1
 PSI = Path("/proc/pressure/cpu")
@@ -126,10 +128,12 @@ def stopped(gaps: list[tuple[float, float]], t0: float, t1: float) -> bool:
 
 @dataclass
 class LoadMonitor:
-    period: float = PERIOD
+    period: float = PERIOD  # scenario seconds
     samples: list[Sample] = field(default_factory=list)
     pids: dict[str, int] = field(default_factory=dict)
-    time_scale: float = 1.0  # the bench's (see FreezeProbe)
+    # the bench's (see FreezeProbe): a machine too slow for real time is sampled as often in
+    # scenario time, not K times as often, which would cost it the CPU it lacks
+    time_scale: float = 1.0
     probe: FreezeProbe | None = None
     _done: threading.Event = field(default_factory=threading.Event)
     _thread: threading.Thread | None = None
@@ -154,7 +158,7 @@ class LoadMonitor:
                 if cpu is not None:
                     last[name] = cpu
             self.samples.append(Sample(time.time(), idle, steal, _waiting(), dict(last)))
-            self._done.wait(self.period)
+            self._done.wait(self.period * self.time_scale)
 
     def stop(self) -> list[Sample]:
         self._done.set()
@@ -206,8 +210,10 @@ OTHER = "other load"  # something else did
 
 
 def cause(samples: list[Sample], t_wall: float, gaps: list[tuple[float, float]] | None = None,
-          before: float = 0.2, after: float = 0.1) -> tuple[str, Window | None]:
-    """Why the bench missed a deadline around wall time ``t_wall``.
+          before: float = WINDOW_BEFORE, after: float = WINDOW_AFTER
+          ) -> tuple[str, Window | None]:
+    """Why the bench missed a deadline around wall time ``t_wall`` (the load from ``before``
+    to ``after`` wall seconds around it).
 
     With the freeze probe's ``gaps`` (it ran under SCHED_FIFO), the machine froze exactly
     when the probe saw it stop; anything else is load, the bench's or another program's.

@@ -103,7 +103,8 @@ def hiccups(run: BenchRun, daemons: dict[str, dict[str, Any]]) -> list[dict[str,
     k = run.time_scale  # wall stamps -> scenario seconds
     slips = _sensor_gaps(run, t0) + _hil_late(run) + _daemon_bursts(run, daemons, t0)
     for h in slips:
-        h["cause"], w = load.cause(run.load, t0 + h["t"] * k, run.freezes)
+        h["cause"], w = load.cause(run.load, t0 + h["t"] * k, run.freezes,
+                                   before=load.WINDOW_BEFORE * k, after=load.WINDOW_AFTER * k)
         h["load"] = None if w is None else {
             "busy": round(w.busy, 2), "pressure": None if w.pressure is None
             else round(w.pressure, 2), "bench_cores": round(w.bench, 2)}
