@@ -47,14 +47,23 @@ def _load_subparser(ep: EntryPoint, sub: argparse._SubParsersAction) -> None:
     module.add_subparser(sub)
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(only: str | None = None) -> argparse.ArgumentParser:
+    """The parser with every command, or with command ``only`` alone (what a run needs)."""
     parser = argparse.ArgumentParser(prog="cacc", description=__doc__)
     parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     parser.add_argument("--debug", action="store_true", help="show tracebacks on errors")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     for ep in commands():
-        _load_subparser(ep, sub)
+        if only is None or ep.name == only:
+            _load_subparser(ep, sub)
     return parser
+
+
+def command_named(argv: Sequence[str]) -> str | None:
+    """The command ``argv`` runs, if it names one: the first word that is not an option
+    (the top-level options take no value)."""
+    word = next((a for a in argv if not a.startswith("-")), None)
+    return word if word in {ep.name for ep in commands()} else None
 
 
 def report_error(prog: str, err: BaseException, debug: bool) -> int:
@@ -67,7 +76,11 @@ def report_error(prog: str, err: BaseException, debug: bool) -> int:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    # only the command that runs is imported: `cacc hil` does not load the identification's
+    # or the plots' dependencies (seconds of start-up on a slow or emulated machine); help
+    # and a mistyped command get the parser with all of them
+    parser = build_parser(command_named(argv))
     args = parser.parse_args(argv)
     try:
         return int(args.func(args))
