@@ -28,24 +28,14 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.linalg import expm
 
 from .config import VehicleConfig
 from .control import law_params
+from .plant import discretise
 from .predictor import LawParams, predictor_gains
 from .stability import omega_grid
 
 Complex = NDArray[np.complex128]
-
-
-def discretise(tau: float, ts: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Phi, Gamma of the lag plant [p, v, a] under a zero-order hold of length ts."""
-    a = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [0.0, 0.0, -1.0 / tau]])
-    b = np.array([0.0, 0.0, 1.0 / tau])
-    block = np.zeros((4, 4))
-    block[:3, :3], block[:3, 3] = a, b
-    e = expm(block * ts)  # Van Loan: [[Phi, Gamma], [0, 1]]
-    return e[:3, :3], e[:3, 3]
 
 
 def plant_response(tau: float, ts: float, delay_ticks: int, z: Complex) -> Complex:

@@ -14,9 +14,10 @@ from collections import deque
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.linalg import expm
 
 Array = NDArray[np.float64]
+
+SERIES_BELOW = 0.5  # dt / tau: below it the lag's remainders are summed as series
 
 
 def lag_matrices(tau: float) -> tuple[Array, Array]:
@@ -26,13 +27,36 @@ def lag_matrices(tau: float) -> tuple[Array, Array]:
 
 
 def discretise(tau: float, dt: float) -> tuple[Array, Array]:
-    """Phi = e^{A dt}, Gamma = int_0^dt e^{A s} ds B (Van Loan)."""
-    a, b = lag_matrices(tau)
-    block = np.zeros((4, 4))
-    block[:3, :3] = a
-    block[:3, 3] = b
-    e = expm(block * dt)
-    return e[:3, :3], e[:3, 3]
+    """Phi = e^{A dt}, Gamma = int_0^dt e^{A s} ds B of the lag plant [x, v, a], in closed
+    form (the tests hold it to Van Loan's ``expm`` of [[A, B], [0, 0]] dt).
+
+    With e = e^{-dt/tau}: a(dt) = e a + (1 - e) u, v(dt) = v + tau (1 - e) a + (dt - tau (1 - e)) u,
+    x(dt) = x + dt v + (tau dt - tau^2 (1 - e)) a + (dt^2/2 - tau dt + tau^2 (1 - e)) u;
+    1 - e comes from ``expm1``, so a plant step far shorter than tau keeps its digits.
+    """
+    x = dt / tau
+    one_minus_e = -math.expm1(-x)  # 1 - e^{-x}
+    r2, r3 = _lag_remainders(x)
+    phi = np.array([[1.0, dt, tau * tau * r2],
+                    [0.0, 1.0, tau * one_minus_e],
+                    [0.0, 0.0, 1.0 - one_minus_e]])
+    gam = np.array([tau * tau * r3, tau * r2, one_minus_e])
+    return phi, gam
+
+
+def _lag_remainders(x: float) -> tuple[float, float]:
+    """x - (1 - e^{-x}) and x^2/2 - x + (1 - e^{-x}): the series' tails from x^2/2 and x^3/6,
+    summed term by term for small x, where the differences would cancel to a few digits."""
+    if x > SERIES_BELOW:
+        one_minus_e = -math.expm1(-x)
+        return x - one_minus_e, x * x / 2.0 - x + one_minus_e
+    term, r2, r3 = x, 0.0, 0.0  # term = (-1)^(k+1) x^k / k!
+    for k in range(2, 24):
+        term *= -x / k
+        r2 -= term
+        if k >= 3:
+            r3 += term
+    return r2, r3
 
 
 class Platoon:

@@ -14,13 +14,15 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.linalg import expm
-from scipy.optimize import brentq, minimize_scalar
 
 from .config import VehicleConfig
+from .predictor import expm_gamma, int_expm_neg_gamma
 
 STRING_TOLERANCE = 1e-9  # sup|G| = 1 exactly at w = 0 (G(1) = 1); allow rounding above it
 OMEGA_POINTS = 2000
+REFINE_ROUNDS, REFINE_POINTS = 3, 201  # closing in on a grid peak (refine_peak)
+# Gamma_i's state is [s, v, v_{i-1}, a, a_{i-1}] (predictor.gamma): the ego's s, v, a
+EGO = [0, 1, 3]
 TS_SCAN_MAX = 10.0  # s, upper end of the Ts-limit scan
 
 
@@ -29,16 +31,15 @@ TS_SCAN_MAX = 10.0  # s, upper end of the Ts-limit scan
 def magnitude_matrix(tau: float, alpha: float, b: float, c: float, headway: float,
                      ts: NDArray[np.float64] | float) -> NDArray[np.float64]:
     """The matrix (Magnitude) for one Ts or an array of them, shape (..., 3, 3)."""
-    a_bar = np.array([[0.0, -1.0, 0.0], [0.0, 0.0, 1.0], [0.0, 0.0, -1.0 / tau]])
     b_bar = np.array([[0.0], [0.0], [1.0 / tau]])
     k_bar = np.array([[tau * alpha / headway, -tau * (alpha + b), -tau * c]])
     ts_arr = np.atleast_1d(np.asarray(ts, dtype=float))
-    # Van Loan: expm([[-A, I], [0, 0]] t) holds int_0^t e^{-A w} dw in its top-right block
-    block = np.zeros((6, 6))
-    block[:3, :3] = -a_bar
-    block[:3, 3:] = np.eye(3)
-    integ = expm(block[None] * ts_arr[:, None, None])[:, :3, 3:]
-    e_at = expm(a_bar[None] * ts_arr[:, None, None])
+    # A = [[0, -1, 0], [0, 0, 1], [0, 0, -1/tau]] on [s, v, a] is Gamma_i restricted to the
+    # ego's states, which Gamma_i maps into themselves: e^{A t} and int_0^t e^{-A w} dw are
+    # those blocks of the predictor's closed forms (the tests hold them to expm)
+    ego = np.ix_(EGO, EGO)
+    e_at = np.stack([expm_gamma(tau, tau, t)[ego] for t in ts_arr])
+    integ = np.stack([int_expm_neg_gamma(tau, tau, t)[ego] for t in ts_arr])
     m = e_at @ (np.eye(3) + integ @ (b_bar @ k_bar))
     return m if np.ndim(ts) else m[0]
 
@@ -61,6 +62,8 @@ def ts_limit(tau: float, alpha: float, b: float, c: float, headway: float,
     n = int(above[0])
     if n == 0:
         return 0.0
+
+    from scipy.optimize import brentq  # the daemon's gate leaves the Ts limit out
 
     def f(t: float) -> float:
         return float(spectral_radius(tau, alpha, b, c, headway, t)) - 1.0
@@ -184,11 +187,27 @@ def sup_gain(p: PairParams) -> tuple[float, float]:
         return best, 0.0  # the supremum is G(1) = 1 at w = 0
     lo, hi = w[n - 1], w[min(n + 1, w.size - 1)]
     if hi > lo:
-        res = minimize_scalar(lambda x: -float(g_discrete_magnitude(p, np.array([x]))[0]),
-                              bounds=(lo, hi), method="bounded", options={"xatol": 1e-10})
-        if -res.fun > best:
-            best, w_best = float(-res.fun), float(res.x)
+        w_fine, fine = refine_peak(lambda x: g_discrete_magnitude(p, x), lo, hi)
+        if fine > best:
+            best, w_best = fine, w_fine
     return best, w_best
+
+
+def refine_peak(f: Any, lo: float, hi: float, rounds: int = REFINE_ROUNDS,
+                points: int = REFINE_POINTS) -> tuple[float, float]:
+    """(x, f(x)) at the largest value of a smooth ``f`` on [lo, hi], from grids that close in
+    on the best point, each ``points - 1`` times finer than the last: after three rounds of
+    201 points the argument is within 1e-6 of the bracket and the value within ~1e-12."""
+    best_x, best = lo, -np.inf
+    for _ in range(rounds):
+        x = np.linspace(lo, hi, points)
+        y = f(x)
+        j = int(np.argmax(y))
+        if y[j] > best:
+            best_x, best = float(x[j]), float(y[j])
+        step = x[1] - x[0]
+        lo, hi = max(lo, best_x - step), min(hi, best_x + step)
+    return best_x, best
 
 
 def sup_gain_grid(p: PairParams, alpha: NDArray[np.float64], b: NDArray[np.float64],
