@@ -8,15 +8,23 @@ longest delays), and this process sending its radar, wheel-speed, IMU, V2V and H
 every 10 ms; the daemon engages after 1 s. CPU share and VmRSS are read from /proc once a
 second; input latency (radar frame arrival -> the tick that uses it) and setpoint latency
 (wake-up -> setpoint handed to the bus) come from the daemon's own summary line.
+
+Then the floor under that share on this machine: a process that is woken as often as the
+daemon (an asyncio loop on a 100 Hz timerfd, and once a cycle by a datagram, as the daemon
+is by its sensors' burst) and does nothing else. What the daemon costs above the floor is
+its own work; the floor is what waking a process 200 times a second costs here.
 """
 
 from __future__ import annotations
 
 import argparse
+import asyncio
 import json
+import multiprocessing as mp
 import os
 import platform
 import signal
+import socket
 import subprocess
 import sys
 import time
@@ -32,6 +40,7 @@ from cacc_hil.buses import bring_up
 from cacc_hil.load import process_cpu
 from cacc_hil.script import SensorScript
 from caccd.logs import parse
+from caccd.ticker import TimerFd, next_boundary
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -50,10 +59,14 @@ def main() -> None:
     ap.add_argument("--seconds", type=float, default=60.0)
     ap.add_argument("--bus", choices=("relay", "remote"), default="relay",
                     help="the bench's relay, or python-can-remote (the earlier bus)")
+    ap.add_argument("--floor-seconds", type=float, default=15.0,
+                    help="how long each floor process is measured")
     ap.add_argument("--json")
     args = ap.parse_args()
     cpu, rss, log = drive_daemon(args.seconds, args.bus)
     rows = figures(cpu, rss, parse([ln for ln in log if "event=summary" in ln][-1]))
+    rows["floor_timer_percent"] = idle_floor(args.floor_seconds, datagrams=False)
+    rows["floor_percent"] = idle_floor(args.floor_seconds, datagrams=True)
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores; caccd at 100 Hz, "
           f"{CONFIG.name}, {args.bus} bus")
     for k, v in rows.items():
@@ -105,6 +118,49 @@ def drive_daemon(seconds: float, bus: str) -> tuple[list[tuple[float, float]], l
         chans.close()
     logf.seek(0)
     return cpu, rss, logf.read().splitlines()
+
+
+def _woken_loop(sock: socket.socket, period: float, seconds: float) -> None:
+    """An asyncio loop woken by a periodic timerfd and by ``sock``, doing nothing else."""
+    async def serve() -> None:
+        loop = asyncio.get_running_loop()
+        timer = TimerFd()
+        timer.arm(next_boundary(period), period)
+        loop.add_reader(timer.fileno(), timer.read)
+        loop.add_reader(sock.fileno(), sock.recv, 64)
+        await asyncio.sleep(seconds)
+        timer.close()
+
+    asyncio.run(serve())
+
+
+def idle_floor(seconds: float, datagrams: bool, period: float = 0.01) -> float:
+    """Percent of a core that a process woken every ``period`` by its timer (and, with
+    ``datagrams``, once more a cycle by a datagram sent half a period later) spends."""
+    ours, theirs = socket.socketpair(socket.AF_UNIX, socket.SOCK_DGRAM)
+    child = mp.get_context("fork").Process(target=_woken_loop,
+                                           args=(theirs, period, seconds + 3.0))
+    child.start()
+    try:
+        time.sleep(1.0)  # started and armed
+        assert child.pid is not None
+        t_a, c_a = time.monotonic(), process_cpu(child.pid)
+        next_t = next_boundary(period) + period / 2
+        while time.monotonic() - t_a < seconds:
+            if datagrams:
+                ours.send(b"x")
+            next_t += period
+            time.sleep(max(0.0, next_t - time.monotonic()))
+        t_b, c_b = time.monotonic(), process_cpu(child.pid)
+    finally:
+        child.join(5.0)
+        if child.is_alive():
+            child.kill()
+        ours.close()
+        theirs.close()
+    if c_a is None or c_b is None:
+        raise SystemExit("the floor process exited early")
+    return 100.0 * (c_b - c_a) / (t_b - t_a)
 
 
 def figures(cpu: list[tuple[float, float]], rss: list[int],

@@ -125,6 +125,9 @@ def daemon_rows(foot: dict[str, Any], foot_remote: dict[str, Any]) -> list[Row]:
     return [
         ("Daemon CPU share of one core at 100 Hz (python-can-remote bus)",
          f"{foot_remote['cpu_share_percent']:.1f} %", "baseline"),
+        ("  floor: a loop woken as often (100 Hz timerfd + a datagram a cycle), no work",
+         f"{foot['floor_percent']:.1f} % (timerfd alone: {foot['floor_timer_percent']:.1f} %)",
+         "baseline"),
         judged("Daemon RSS, start -> end of 60 s", f"{foot['rss_first_mib']:.1f} -> "
                f"{foot['rss_last_mib']:.1f} MiB", "no growth",
                foot["rss_growth_second_half_kib"] <= 0),
