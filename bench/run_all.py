@@ -77,6 +77,19 @@ def zero_miss_sizes(scale: dict[str, Any]) -> list[int]:
             if first_bad is None or r["followers"] < first_bad["followers"]]
 
 
+def first_miss(scale: dict[str, Any]) -> str:
+    """What the first size that missed a tick saw: the machine freezing counts too (the
+    target is zero), but the reader is told."""
+    bad = next((r for r in scale["rows"] if "failed" in r or r["missed_ticks"]), None)
+    if bad is None:
+        return ""
+    if "failed" in bad:
+        return f"; {bad['followers']} failed: {bad['failed']}"
+    froze = f", {bad['platform_stalls']} slips while the machine froze" \
+        if bad["platform_stalls"] else ""
+    return f"; {bad['followers']}: {bad['missed_ticks']} missed ticks{froze}"
+
+
 def step_rows(step: dict[str, Any]) -> list[Row]:
     rows = [
         judged("Predictor step: naive eq. (8) / precomputed gains",
@@ -239,8 +252,8 @@ def headroom_rows(head: dict[str, Any], foot: dict[str, Any], foot_remote: dict[
                and head["busy_missed_ticks"] == 0),
         judged("Longest platoon at real time with zero missed ticks",
                f"{longest} followers (sizes tried: "
-               + ", ".join(str(r["followers"]) for r in scale["rows"]) + ")",
-               ">= 10 followers", longest >= 10),
+               + ", ".join(str(r["followers"]) for r in scale["rows"]) + ")"
+               + first_miss(scale), ">= 10 followers", longest >= 10),
     ]
 
 

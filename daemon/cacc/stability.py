@@ -276,9 +276,9 @@ def assess(cfg: VehicleConfig, with_ts_limit: bool = True,
     the paper's Appendix A test. The spectral radius is the Magnitude matrix's, which the
     exact loop's equals (the predictor removes the delay from the characteristic equation;
     the tests check it). The ACC fallback law must be vehicle-stable too, since the daemon
-    may switch to it. The Ts limit is informative only and costs nearly all the time (a
-    thousand batched matrix exponentials, ~2 s): the daemon leaves it out and starts in
-    ~0.1 s.
+    may switch to it. The Ts limit is informative only and costs nearly all the time (the
+    Magnitude matrix at a thousand Ts and a root search, ~0.4 s): the daemon leaves it out
+    and the rest takes ~10 ms.
     """
     g, f = cfg.gains, cfg.fallback
     rho = float(spectral_radius(cfg.ego.tau, g.alpha, g.b, g.c, g.headway, cfg.ts))
