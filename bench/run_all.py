@@ -70,17 +70,22 @@ def measure() -> dict[str, dict[str, Any]]:
     }
 
 
+def first_bad(scale: dict[str, Any]) -> dict[str, Any] | None:
+    """The scale row of the first platoon size that missed a tick (or failed), if any."""
+    return next((r for r in scale["rows"] if "failed" in r or r["missed_ticks"]), None)
+
+
 def zero_miss_sizes(scale: dict[str, Any]) -> list[int]:
     """The platoon sizes below the first one that missed a tick (or failed)."""
-    first_bad = next((r for r in scale["rows"] if "failed" in r or r["missed_ticks"]), None)
+    bad = first_bad(scale)
     return [r["followers"] for r in scale["rows"]
-            if first_bad is None or r["followers"] < first_bad["followers"]]
+            if bad is None or r["followers"] < bad["followers"]]
 
 
 def first_miss(scale: dict[str, Any]) -> str:
     """What the first size that missed a tick saw: the machine freezing counts too (the
     target is zero), but the reader is told."""
-    bad = next((r for r in scale["rows"] if "failed" in r or r["missed_ticks"]), None)
+    bad = first_bad(scale)
     if bad is None:
         return ""
     if "failed" in bad:
