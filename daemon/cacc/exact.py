@@ -33,7 +33,7 @@ from .config import VehicleConfig
 from .control import law_params
 from .plant import discretise
 from .predictor import LawParams, predictor_gains
-from .stability import omega_grid
+from .stability import omega_grid, refine_peak
 
 Complex = NDArray[np.complex128]
 
@@ -137,8 +137,6 @@ def sup_exact(loop: Loop, points: int = 4000) -> tuple[float, float]:
     mag = np.abs(g_exact(loop, w))
     n = int(np.argmax(mag))
     lo, hi = w[max(n - 1, 0)], w[min(n + 1, w.size - 1)]
-    fine = np.linspace(lo, hi, 201)
-    m2 = np.abs(g_exact(loop, fine))
-    j = int(np.argmax(m2))
-    best, at = (float(m2[j]), float(fine[j])) if m2[j] > mag[n] else (float(mag[n]), float(w[n]))
+    at_fine, fine = refine_peak(lambda x: np.abs(g_exact(loop, x)), lo, hi, rounds=1)
+    best, at = (fine, at_fine) if fine > mag[n] else (float(mag[n]), float(w[n]))
     return (best, at) if best > 1.0 else (1.0, 0.0)  # |G(1)| = 1: the sup is at least that
