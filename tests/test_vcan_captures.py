@@ -6,7 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from cacc.contract import AccelSetpoint, Codec
-from cacc_hil.vcan_stage import _decoded, decode_captures, last_setpoint, scan_capture
+from cacc_hil.vcan_stage import _decoded, decode_captures, scan_capture, setpoint_of
 
 CODEC = Codec()
 SID = CODEC.frame_id("ACC_SETPOINT")
@@ -24,8 +24,10 @@ def test_the_newest_setpoint_by_timestamp_not_by_line(tmp_path: Path):
     log = tmp_path / "vcan4.log"
     log.write_text("\n".join([line(100.104, ENGAGED, 9), line(100.213, SHUTDOWN, 11),
                               line(100.180, ENGAGED, 10)]) + "\n")
-    last = last_setpoint(log, CODEC)
-    assert last is not None and not last.engaged and last.mode == 0
+    newest = scan_capture(log, CODEC).newest_setpoint
+    assert newest is not None
+    last = setpoint_of(newest[1], CODEC)
+    assert not last.engaged and last.mode == 0
 
 
 def test_the_reported_cantools_line_is_the_same_frame():

@@ -66,7 +66,7 @@ class NotifyListener:
         self.sock.close()
 
     def ready(self) -> bool:
-        return any("READY=1" in m.split("\n") for _, m in self.messages)
+        return self.first("READY=1") is not None
 
     def first(self, field_: str) -> float | None:
         """time.monotonic() at which ``field_`` (e.g. READY=1) first came; None: never."""

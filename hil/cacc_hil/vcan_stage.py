@@ -153,13 +153,6 @@ def decode_captures(paths: dict[str, Path], codec: Codec) -> dict[str, dict[str,
     return out
 
 
-def last_setpoint(capture: Path, codec: Codec) -> AccelSetpoint | None:
-    """The newest ACC_SETPOINT a capture holds (by timestamp, see ``scan_capture``), decoded
-    by the codec (None: there is none)."""
-    newest = scan_capture(capture, codec).newest_setpoint
-    return None if newest is None else setpoint_of(newest[1], codec)
-
-
 def setpoint_of(line: str, codec: Codec) -> AccelSetpoint:
     """The setpoint a candump -L line of ACC_SETPOINT carries, as the drive-by-wire reads it."""
     frame = line.split()[2]
@@ -252,10 +245,11 @@ def phases(run: BenchRun, t_run: float, wall_run: float, t_report: float,
            t_checks: float) -> dict[str, float | None]:
     """Wall seconds of a run's parts, from its start: where an emulated machine's time goes."""
     ready = [p.notify.first("READY=1") for p in run.procs if p.notify is not None]
+    known = [r for r in ready if r is not None]
     started = started_wall(run)
     now = time.monotonic()
-    return {"daemons_ready": (None if None in ready or not ready
-                              else round(max(r for r in ready if r is not None) - t_run, 1)),
+    return {"daemons_ready": (round(max(known) - t_run, 1)
+                              if known and len(known) == len(ready) else None),
             "hil_started": None if started is None else round(started - wall_run, 1),
             "run": round(t_report - t_run, 1), "report": round(t_checks - t_report, 1),
             "checks": round(now - t_checks, 1)}
