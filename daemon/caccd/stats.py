@@ -6,6 +6,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+# np.percentile reaches np.ma (through np.unique), which numpy 2 imports on first use: here,
+# at start-up, not at the first statistics refresh mid-run (23 ms natively, ~0.6 s in the
+# test VM; scipy used to import it at start-up)
+import numpy.ma
+
 WINDOW = 1000  # ticks kept for the percentiles (10 s at 100 Hz)
 
 
