@@ -33,7 +33,7 @@ import yaml
 
 from cacc.scenario import scenario_dir
 from cacc_hil.bench import BenchRun, run_bench
-from cacc_hil.report import BenchReport, build_report, platform_stalls
+from cacc_hil.report import BenchReport, build_report
 from caccd.logs import parse
 
 SAMPLE_EVERY = 10  # s of scenario time between memory samples
@@ -131,7 +131,7 @@ def main(argv: list[str] | None = None) -> int:
 def summarise(run: BenchRun, report: BenchReport,
               samples: dict[str, list[tuple[float, int]]], duration: float) -> dict[str, Any]:
     t0 = next(float(parse(x)["wall"]) for x in run.hil_events if x.startswith("event=started"))
-    stalls = [s for s in platform_stalls(run, report.daemons) if s["t"] is not None]
+    stalls = [s for s in report.platform_stalls if s["t"] is not None]
     hil_stalls = [float(parse(x)["t"]) for x in run.hil_events if x.startswith("event=stall")]
     machine = [s["t"] for s in stalls] + hil_stalls
     daemons = {}

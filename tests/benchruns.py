@@ -19,8 +19,10 @@ import pytest
 from cacc_hil.bench import BenchRun, run_bench
 from cacc_hil.report import BenchReport, build_report
 
-ATTEMPTS = 3
-BUSY_LIMIT = 300.0  # s a busy neighbour spins at most, whatever happens to the test
+# a virtual CPU here has frozen for 35-70 ms about once a minute in a bad hour (fresh-clone
+# CI: three experiment-2 runs in a row); each discarded run costs only its own minute
+ATTEMPTS = 5
+BUSY_LIMIT = 420.0  # s a busy neighbour spins at most, whatever happens to the test
 
 
 def clean_run(name: str, make_dir: Callable[[str], Path],

@@ -11,30 +11,43 @@ from __future__ import annotations
 import os
 import signal
 import time
+from types import SimpleNamespace
 
 import can
 import pytest
 
-from cacc.contract import Codec, RadarTarget
-from cacc.modes import Code
-from cacc.scenario import load_scenario
-from cacc_hil import load
+from cacc.contract import AccelSetpoint, Codec, RadarTarget
+from cacc.modes import Code, Mode
+from cacc.scenario import load_scenario, scenario_dir
+from cacc_hil import acceptance, load
 from cacc_hil.bench import BenchRun
 from cacc_hil.report import hiccups, missed_ticks, platform_stalls
 
+FAULTS = scenario_dir() / "faults"
 T0 = 1_000_000.0  # wall time of scenario t = 0
 CODEC = Codec()
 
 
-def recording(path, gaps: dict[float, float]) -> None:
+FRAMES = {"RADAR_TARGET": RadarTarget(True, 20, 0),
+          "ACC_SETPOINT": AccelSetpoint(Mode.CACC, True, False, 0.0)}
+
+
+def recording(path, gaps: dict[float, float],
+              setpoint_gaps: dict[float, float] | None = None) -> None:
+    """10 s of the HIL's radar frames and the daemon's setpoints, every 10 ms but for
+    ``gaps`` (radar) and ``setpoint_gaps``: scenario time -> the gap that follows it."""
+    frames = []
+    for name, skip in (("RADAR_TARGET", gaps), ("ACC_SETPOINT", setpoint_gaps or {})):
+        t, k = 0.0, 0
+        while t < 10.0:
+            frames.append(can.Message(
+                timestamp=T0 + t, arbitration_id=CODEC.frame_id(name), is_extended_id=False,
+                data=CODEC.encode(name, FRAMES[name], k)))
+            t += skip.get(round(t, 2), 0.01)
+            k += 1
     w = can.CanutilsLogWriter(path, channel="vcan1")
-    t, k = 0.0, 0
-    while t < 10.0:
-        w.on_message_received(can.Message(
-            timestamp=T0 + t, arbitration_id=CODEC.frame_id("RADAR_TARGET"),
-            is_extended_id=False, data=CODEC.encode("RADAR_TARGET", RadarTarget(True, 20, 0), k)))
-        t += gaps.get(round(t, 2), 0.01)
-        k += 1
+    for m in sorted(frames, key=lambda m: m.timestamp):
+        w.on_message_received(m)
     w.stop()
 
 
@@ -58,10 +71,11 @@ def daemon(reason: str, at: float, code: Code = Code.RADAR_TIMEOUT) -> dict:
          "wall": T0 + at}]}}
 
 
-def run_with(tmp_path, gaps, hil_lines, samples=None) -> BenchRun:
+def run_with(tmp_path, gaps, hil_lines, samples=None, setpoint_gaps=None,
+             scenario="experiment-2") -> BenchRun:
     log = tmp_path / "vcan1.log"
-    recording(log, gaps)
-    return BenchRun(load_scenario("experiment-2"), tmp_path, "cacc-relay", ["vcan1"],
+    recording(log, gaps, setpoint_gaps)
+    return BenchRun(load_scenario(scenario), tmp_path, "cacc-relay", ["vcan1"],
                     logs=[log], hil_events=[f"event=started wall={T0}", *hil_lines],
                     load=machine() if samples is None else samples)
 
@@ -92,6 +106,14 @@ def test_long_sensor_gap_is_a_slip_by_itself(tmp_path):
     run = run_with(tmp_path, {3.0: 0.08}, [])
     stalls = platform_stalls(run, {"vcan1": {"overruns_at": [], "mode_changes": []}})
     assert stalls and stalls[0]["ms"] == 80.0 and stalls[0]["t"] == 3.0
+
+
+def test_a_gap_in_the_setpoints_is_a_slip_by_itself(tmp_path):
+    """The drive-by-wire's input: the daemon's setpoints, as recorded where they passed."""
+    run = run_with(tmp_path, {}, [], setpoint_gaps={6.0: 0.045})
+    stalls = platform_stalls(run, {"vcan1": {"overruns_at": [], "mode_changes": []}})
+    assert [(s["source"], s["t"], s["ms"]) for s in stalls] == [("setpoints on vcan1", 6.0,
+                                                                 45.0)]
 
 
 def test_a_burst_of_missed_ticks_is_a_slip(tmp_path):
@@ -193,3 +215,56 @@ def test_the_probe_sees_its_own_process_stopped():
     long = [(s, e) for s, e in probe.gaps if e - s >= 0.04]
     assert len(long) == len(os.sched_getaffinity(0))
     assert all(a - 0.01 <= s and e <= b + 0.01 for s, e in long)
+
+
+NO_DAEMON_EVENTS = {"vcan1": {"overruns_at": [], "mode_changes": []}}
+
+
+def fallback(at: float, code: str = "FALLBACK_STALE") -> list[dict]:
+    return [{"vehicle": 1, "t": at, "code": "ENGAGED", "event": "engaged"},
+            {"vehicle": 1, "t": at, "code": code, "event": "fallback: setpoint stale (51 ms)"}]
+
+
+@pytest.mark.parametrize(("setpoint_gaps", "at", "excused"), [
+    ({4.85: 0.028}, 4.9, True),  # the setpoints slipped (short of severe) and it fell back
+    ({}, 4.9, True),  # the HIL's publication slipped beside it
+    ({4.85: 0.028}, 8.0, False),  # no slip near it: a plain failure
+])
+def test_a_drive_by_wire_fallback_shares_the_cause_of_a_slip_beside_it(
+        tmp_path, setpoint_gaps, at, excused):
+    run = run_with(tmp_path, {}, [LATE_HIL] if not setpoint_gaps else [],
+                   setpoint_gaps=setpoint_gaps)
+    run.freezes = [(T0 + 4.84, T0 + 4.88)]
+    stalls = platform_stalls(run, NO_DAEMON_EVENTS, fallback(at))
+    sources = [s["source"] for s in stalls]
+    assert ("drive-by-wire vcan1: fallback: setpoint stale (51 ms) during a slip"
+            in sources) is excused
+    assert all(s["cause"] == load.FROZE for s in stalls)
+
+
+def test_a_fallback_the_bench_caused_is_an_overload(tmp_path):
+    samples = machine(at=(4.7, 5.0), busy_then=1.0, bench_then=1.9)
+    run = run_with(tmp_path, {}, [], samples, setpoint_gaps={4.85: 0.028})
+    slips = [h for h in hiccups(run, NO_DAEMON_EVENTS, fallback(4.9)) if h["severe"]]
+    assert [(h["source"].split(":")[0], h["cause"]) for h in slips] == [
+        ("drive-by-wire vcan1", load.BENCH)]
+
+
+def test_a_fallback_a_setpoint_fault_caused_is_not_a_slip(tmp_path):
+    """fault-setpoint-crc corrupts the setpoints on purpose: its fallback is the expected
+    reaction, whatever slipped beside it."""
+    late = "event=stall t=5.010 ms=23.0 slots=2 gc_ms=0.0"
+    run = run_with(tmp_path, {}, [late], scenario=str(FAULTS / "setpoint-crc.yaml"))
+    run.freezes = [(T0 + 5.0, T0 + 5.03)]
+    slips = hiccups(run, NO_DAEMON_EVENTS, fallback(5.03, "FALLBACK_INVALID"))
+    assert [s["source"] for s in slips] == ["HIL publication"]
+
+
+@pytest.mark.parametrize(("code", "named"), [
+    ("FALLBACK_STALE", True), ("FALLBACK_INVALID", True), ("DISENGAGED", False)])
+def test_acceptance_names_every_fallback_by_its_code(code, named):
+    report = SimpleNamespace(hil={"dbw_events": fallback(33.9, code)})
+    problems = acceptance.drive_by_wire(report)
+    assert (problems == [f"vehicle 1: drive-by-wire {code} at t = 33.900 s "
+                         "(fallback: setpoint stale (51 ms))"]) is named
+    assert named or problems == []

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import dbw
 from .bench import BenchRun
 from .report import BenchReport, load_bench
 
@@ -92,6 +93,12 @@ def engaged_in_cacc(report: BenchReport) -> list[str]:
     return out
 
 
+def drive_by_wire(report: BenchReport) -> list[str]:
+    """A reference run's actuators never fall back: each fallback is named with its code."""
+    return [f"vehicle {e['vehicle']}: drive-by-wire {e['code']} at t = {e['t']:.3f} s "
+            f"({e['event']})" for e in report.hil["dbw_events"] if e["code"] in dbw.FALLBACKS]
+
+
 def paper5(run: BenchRun, report: BenchReport) -> list[str]:
     bench = load_bench(run)
     out = []
@@ -105,7 +112,7 @@ def paper5(run: BenchRun, report: BenchReport) -> list[str]:
     for r in report.metrics["accel_ratios"]:
         if r["ratio"] >= 1.0:
             out.append(f"vehicle {r['id']}: |a_i|/|a_i-1| = {r['ratio']:.3f} (string-unstable)")
-    return out + agreement(report) + engaged_in_cacc(report)
+    return out + agreement(report) + engaged_in_cacc(report) + drive_by_wire(report)
 
 
 def experiment2(run: BenchRun, report: BenchReport) -> list[str]:
@@ -116,7 +123,7 @@ def experiment2(run: BenchRun, report: BenchReport) -> list[str]:
         out.append(f"overshoot {v1.max() - v0.max():.3f} m/s > {EXPERIMENT2_OVERSHOOT} m/s")
     if abs(v1[-1] - v0[-1]) >= FINAL_SPEED_TOL:  # 3 m/s at the end of the full scenario
         out.append(f"final speed {v1[-1]:.3f} m/s, expected the leader's {v0[-1]:.3f}")
-    return out + agreement(report) + engaged_in_cacc(report)
+    return out + agreement(report) + engaged_in_cacc(report) + drive_by_wire(report)
 
 
 SCENARIO_CHECKS = {"paper-5": paper5, "experiment-2": experiment2}

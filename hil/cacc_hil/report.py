@@ -6,6 +6,7 @@ from __future__ import annotations
 import dataclasses
 import json
 from collections import Counter
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -16,12 +17,13 @@ import numpy as np
 from cacc.contract import Codec
 from cacc.errors import MissingExtra
 from cacc.extras import load_plots
+from cacc.faults import PROCESS_KINDS
 from cacc.metrics import result_metrics
 from cacc.modes import INPUT_OF, TIMEOUTS, Code
 from cacc.sim import SimResult, simulate
 from caccd.logs import parse
 
-from . import load
+from . import dbw, load
 from .bench import BenchRun
 
 
@@ -88,59 +90,80 @@ def started_wall(run: BenchRun) -> float | None:
     return None
 
 
-def hiccups(run: BenchRun, daemons: dict[str, dict[str, Any]]) -> list[dict[str, Any]]:
+def hiccups(run: BenchRun, daemons: dict[str, dict[str, Any]],
+            dbw_events: Sequence[dict[str, Any]] = ()) -> list[dict[str, Any]]:
     """Every moment the bench's timing slipped during the scenario, each with its cause.
 
-    Slips: a gap in a channel's recorded sensor frames, an HIL publication slot sent late,
-    a burst of ticks a daemon missed, and an input timeout close to one of these. The cause
-    (``cacc_hil.load``) is "machine froze" when nothing was running (a frozen virtual CPU),
-    else "bench overload" or "other load", whoever kept the CPUs busy. ``severe`` ones
+    Slips: a gap in a channel's recorded sensor frames or setpoints, an HIL publication slot
+    sent late, a burst of ticks a daemon missed, and a timeout close to one of these: a
+    daemon's input timeout or a drive-by-wire's fallback (``dbw_events``, the HIL's). The
+    cause (``cacc_hil.load``) is "machine froze" when nothing was running (a frozen virtual
+    CPU), else "bench overload" or "other load", whoever kept the CPUs busy. ``severe`` ones
     could have timed an input out (or did): ``platform_stalls`` and ``overloads`` pick them.
     """
     t0 = started_wall(run)
     if t0 is None:
         return []
     k = run.time_scale  # wall stamps -> scenario seconds
-    slips = _sensor_gaps(run, t0) + _hil_late(run) + _daemon_bursts(run, daemons, t0)
+    slips = _frame_gaps(run, t0) + _hil_late(run) + _daemon_bursts(run, daemons, t0)
     for h in slips:
         h["cause"], w = load.cause(run.load, t0 + h["t"] * k, run.freezes,
                                    before=load.WINDOW_BEFORE * k, after=load.WINDOW_AFTER * k)
         h["load"] = None if w is None else {
             "busy": round(w.busy, 2), "pressure": None if w.pressure is None
             else round(w.pressure, 2), "bench_cores": round(w.bench, 2)}
-    return sorted(slips + _coincident_timeouts(run, daemons, t0, slips), key=lambda h: h["t"])
+    timeouts = (_coincident_timeouts(run, daemons, t0, slips)
+                + _coincident_fallbacks(run, dbw_events, slips))
+    return sorted(slips + timeouts, key=lambda h: h["t"])
 
 
-def platform_stalls(run: BenchRun, daemons: dict[str, dict[str, Any]]
-                    ) -> list[dict[str, Any]]:
+def platform_stalls(run: BenchRun, daemons: dict[str, dict[str, Any]],
+                    dbw_events: Sequence[dict[str, Any]] = ()) -> list[dict[str, Any]]:
     """Severe slips while the machine ran nothing: the daemons' inputs really went missing,
     but not through the bench, and the run no longer compares with the simulation."""
-    return froze(hiccups(run, daemons))
+    return froze(hiccups(run, daemons, dbw_events))
 
 
 def froze(slips: list[dict[str, Any]]) -> list[dict[str, Any]]:
     return [h for h in slips if h["severe"] and h["cause"] == load.FROZE]
 
 
-def _sensor_gaps(run: BenchRun, t0: float) -> list[dict[str, Any]]:
-    injected = _injected_windows(run, "radar")
+# the recorded frames whose gaps are slips: the daemon's radar input and its setpoints, the
+# drive-by-wire's input (both 10 ms cycles against 50 ms timeouts)
+_GAP_FRAMES = {"RADAR_TARGET": ("sensor frames", "radar"), "ACC_SETPOINT": ("setpoints",
+                                                                           "setpoint")}
+
+
+def _frame_gaps(run: BenchRun, t0: float) -> list[dict[str, Any]]:
     k = run.time_scale
     t1 = t0 + run.scenario.duration * k
-    radar = Codec().frame_id("RADAR_TARGET")
+    codec = Codec()
+    ids = {codec.frame_id(n): n for n in _GAP_FRAMES}
     out = []
     for path in run.logs:
-        stamps = np.array([m.timestamp for m in can.LogReader(str(path))
-                           if m.arbitration_id == radar and t0 <= m.timestamp <= t1])
-        if stamps.size < 2:
-            continue
-        gaps = np.diff(stamps) / k
-        for j in np.nonzero(gaps >= HICCUP_GAP)[0]:
-            t = float(stamps[j] - t0) / k
-            if _within(injected.get(path.stem, []), t):
-                continue  # the gap a fault made on purpose
-            out.append({"source": f"sensor frames on {path.stem}", "t": round(t, 3),
-                        "ms": round(float(gaps[j]) * 1000, 1),
-                        "severe": bool(gaps[j] >= PLATFORM_STALL)})
+        stamps: dict[str, list[float]] = {n: [] for n in _GAP_FRAMES}
+        for m in can.LogReader(str(path)):
+            name = ids.get(m.arbitration_id)
+            if name is not None and t0 <= m.timestamp <= t1:
+                stamps[name].append(m.timestamp)
+        for name, (what, starved) in _GAP_FRAMES.items():
+            injected = _injected_windows(run, starved).get(path.stem, [])
+            out += _gaps_in(np.array(stamps[name]), t0, k, f"{what} on {path.stem}", injected)
+    return out
+
+
+def _gaps_in(stamps: np.ndarray, t0: float, k: float, source: str,
+             injected: list[tuple[float, float]]) -> list[dict[str, Any]]:
+    if stamps.size < 2:
+        return []
+    gaps = np.diff(stamps) / k
+    out = []
+    for j in np.nonzero(gaps >= HICCUP_GAP)[0]:
+        t = float(stamps[j] - t0) / k
+        if _within(injected, t):
+            continue  # the gap a fault made on purpose
+        out.append({"source": source, "t": round(t, 3), "ms": round(float(gaps[j]) * 1000, 1),
+                    "severe": bool(gaps[j] >= PLATFORM_STALL)})
     return out
 
 
@@ -217,11 +240,32 @@ def _coincident_timeouts(run: BenchRun, daemons: dict[str, dict[str, Any]], t0: 
     return out
 
 
+def _coincident_fallbacks(run: BenchRun, dbw_events: Sequence[dict[str, Any]],
+                          slips: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Drive-by-wire fallbacks that no fault caused, next to a slip: the actuator ECU's own
+    timeout (its setpoints came too late or not at all), so they share the slip's cause."""
+    out = []
+    for e in dbw_events:
+        if e["code"] not in dbw.FALLBACKS:
+            continue
+        name = run.names[e["vehicle"] - 1]
+        if _within(_injected_windows(run, "setpoint").get(name, []), e["t"]):
+            continue
+        near = [h for h in slips if abs(e["t"] - h["t"]) <= COINCIDENT]
+        if near:
+            h = min(near, key=lambda h: abs(e["t"] - h["t"]))
+            out.append({"source": f"drive-by-wire {name}: {e['event']} during a slip",
+                        "t": e["t"], "ms": None, "severe": True, "cause": h["cause"],
+                        "load": h["load"]})
+    return out
+
+
 FAULT_AFTERMATH = 0.3  # s after a fault's end (plus its delay) that its gaps may last
 
 
 # which input a fault can starve: its frame, or everything the vehicle's daemon reads
 _STARVES = {"RADAR_TARGET": "radar", "WHEEL_SPEED": "wheel speed", "IMU_ACCEL": "IMU",
+            "ACC_SETPOINT": "setpoint",  # the drive-by-wire's input
             "DRIVER_HMI": "HMI", "V2V_IN": "V2V"}
 
 
@@ -234,8 +278,7 @@ def _injected_windows(run: BenchRun, what: str = "radar"
     for f in run.scenario.faults:
         starved = ({"V2V"} if f.kind in ("v2v_loss", "v2v_latency")
                    else {_STARVES.get(f.frame or "", "")} if f.frame
-                   else set(_STARVES.values()) | {"tick loop"} if f.kind in ("sigstop",
-                                                                             "sigkill")
+                   else set(_STARVES.values()) | {"tick loop"} if f.kind in PROCESS_KINDS
                    else set())
         if what in starved:
             out.setdefault(run.names[f.vehicle - 1], []).append(
@@ -318,7 +361,7 @@ def build_report(run: BenchRun, plot: bool = True) -> BenchReport:
         d["missed_unexplained"] = sum(m["missed"] for m in d["missed_ticks"]
                                       if m["cause"] != load.FROZE)
     pngs, no_plot = _plot(run, bench, sim) if plot else ([], None)
-    slips = hiccups(run, daemons)
+    slips = hiccups(run, daemons, hil["dbw_events"])
     report = BenchReport(
         scenario=run.scenario.name, interface=run.interface, sched_fifo=run.fifo,
         time_scale=run.time_scale, wall_seconds=round(run.wall_seconds, 2),

@@ -40,7 +40,7 @@ from cacc.contract import AccelSetpoint, Codec, default_dbc_path
 from cacc.modes import Mode
 from cacc.scenario import load_scenario
 
-from . import acceptance, dbw
+from . import acceptance
 from .bench import BenchRun, run_bench
 from .buses import native_vcan
 from .report import BenchReport, build_report, started_wall
@@ -280,9 +280,6 @@ def _checks(run: BenchRun, report: BenchReport, dumps: dict[str, Path], codec: C
         problems.append(f"the corrupted setpoint {frame} was not sent or not captured")
     if sp.get("crc", 0) != 1:
         problems.append(f"drive-by-wire counted {sp.get('crc', 0)} CRC errors, expected 1")
-    fallbacks = [e for e in report.hil["dbw_events"] if e["code"] in dbw.FALLBACK_EVENTS]
-    if fallbacks:
-        problems.append(f"drive-by-wire fell back: {fallbacks}")
     return {
         "scenario": run.scenario.name, "valid": report.valid, "problems": problems,
         "platform_stalls": report.platform_stalls, "wall_seconds": report.wall_seconds,
