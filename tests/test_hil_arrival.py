@@ -11,6 +11,7 @@ import pytest
 
 from cacc.contract import AccelSetpoint, Codec
 from cacc.scenario import load_scenario
+from cacc_hil.dbw import DbwEvent
 from cacc_hil.hil import Hil
 
 CODEC = Codec()
@@ -41,7 +42,8 @@ def setpoint(u: float, counter: int, age: float | None) -> can.Message:
     (0.0, 0.0),
     (None, 0.0),  # no timestamp: the reading time
     (-0.5, 0.0),  # a stamp from the future (a clock step): the reading time
-    (0.5, 0.0),  # older than a tick: not trusted, the reading time
+    (0.03, 0.03),  # this process stalled for three ticks: still the bus time
+    (0.5, 0.0),  # older than the drive-by-wire's timeout: not trusted, the reading time
 ])
 def test_a_setpoint_acts_from_its_bus_time(hil, age, back):  # type: ignore[no-untyped-def]
     before = hil.clock()
@@ -62,3 +64,25 @@ def test_bus_times_never_run_backwards(hil):  # type: ignore[no-untyped-def]
     (t1, u1), (t2, u2) = hil.plant._pending[1]
     assert (u1, u2) == (pytest.approx(1.0), pytest.approx(-1.0))
     assert t2 >= t1
+
+
+@pytest.mark.parametrize(("read_after", "age", "fell_back"), [
+    (0.055, 0.045, False),  # the HIL stalled 55 ms; the frame came 10 ms after the first
+    (0.055, 0.0, True),  # it really came 55 ms after the first: stale
+])
+def test_a_stalled_hil_judges_freshness_by_the_bus_time(read_after, age, fell_back):
+    """The emulated ECU has a CPU of its own: a setpoint that reached the bus in time is
+    fresh however late this process reads it."""
+    now = [100.0]
+    sc = load_scenario("experiment-2")
+    bus = can.Bus(interface="virtual", channel=f"a-{uuid.uuid4().hex}")
+    try:
+        h = Hil(sc, [bus], clock=lambda: now[0])
+        h.t_start = 99.0
+        h.on_message(0, setpoint(1.0, 0, 0.0))
+        now[0] += read_after
+        h.on_message(0, setpoint(1.0, 1, age))
+    finally:
+        bus.shutdown()
+    codes = [c for _, c, _ in h.followers[0].dbw.events]
+    assert (DbwEvent.FALLBACK_STALE in codes) is fell_back

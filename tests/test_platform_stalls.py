@@ -80,6 +80,7 @@ def run_with(tmp_path, gaps, hil_lines, samples=None, setpoint_gaps=None,
                     load=machine() if samples is None else samples)
 
 
+NO_DAEMON_EVENTS: dict = {"vcan1": {"overruns_at": [], "mode_changes": []}}
 LATE_HIL = "event=stall t=4.850 ms=23.0 slots=2 gc_ms=0.0"
 
 
@@ -114,6 +115,19 @@ def test_a_gap_in_the_setpoints_is_a_slip_by_itself(tmp_path):
     stalls = platform_stalls(run, {"vcan1": {"overruns_at": [], "mode_changes": []}})
     assert [(s["source"], s["t"], s["ms"]) for s in stalls] == [("setpoints on vcan1", 6.0,
                                                                  45.0)]
+
+
+def test_frames_recorded_out_of_time_order_are_no_gap(tmp_path):
+    """On vcan, candump can get a frame stamped 18.8971 before one stamped 18.8785 (two
+    CPUs' backlogs): the frames were 10 ms apart, not 37 ms (seen in the VM stage)."""
+    run = run_with(tmp_path, {}, [])
+    log = run.logs[0]
+    lines = log.read_text().splitlines()
+    sp = [j for j, line in enumerate(lines) if f" {CODEC.frame_id('ACC_SETPOINT'):03X}#" in line]
+    a, b = sp[500], sp[503]
+    lines[a], lines[b] = lines[b], lines[a]
+    log.write_text("\n".join(lines) + "\n")
+    assert hiccups(run, NO_DAEMON_EVENTS) == []
 
 
 def test_a_burst_of_missed_ticks_is_a_slip(tmp_path):
@@ -216,8 +230,6 @@ def test_the_probe_sees_its_own_process_stopped():
     assert len(long) == len(os.sched_getaffinity(0))
     assert all(a - 0.01 <= s and e <= b + 0.01 for s, e in long)
 
-
-NO_DAEMON_EVENTS = {"vcan1": {"overruns_at": [], "mode_changes": []}}
 
 
 def fallback(at: float, code: str = "FALLBACK_STALE") -> list[dict]:

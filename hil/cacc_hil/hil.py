@@ -239,14 +239,17 @@ class Hil:
 
     def arrival(self, msg: can.Message, now: float) -> float:
         """When ``msg`` reached this bus, in this clock. An ECU acts on a frame as it comes;
-        this process may read it later, when the daemons held both CPUs. The interface's
-        timestamp (the kernel's on SocketCAN, the relay's) says when: it is wall-clock, so it
-        only moves ``now`` back by its age, and by one tick at most (a clock step, a frame
-        without a timestamp, a stall longer than that: then the reading time)."""
+        this process may read it later, when the daemons held both CPUs or this process
+        stalled. The interface's timestamp (the kernel's on SocketCAN, the relay's) says when:
+        it is wall-clock, so it only moves ``now`` back by its age, and by the drive-by-wire's
+        timeout at most (a clock step, a frame without a timestamp, an older frame: then the
+        reading time). Judged by the reading time, a stall of this process longer than the
+        timeout less a cycle made the emulated ECU fall back on setpoints that had come on
+        time (the VM stage's paper-5, whose captures showed them every 10 ms)."""
         if msg.timestamp <= 0.0:
             return now
         age = (time.time() - msg.timestamp) / self.time_scale
-        return now - age if 0.0 <= age <= self.sc.ts else now
+        return now - age if 0.0 <= age <= self.sc.hil.setpoint_timeout else now
 
     def _on_setpoint(self, i: int, data: bytes, now: float) -> None:
         f = self.followers[i]

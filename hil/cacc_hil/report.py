@@ -148,7 +148,8 @@ def _frame_gaps(run: BenchRun, t0: float) -> list[dict[str, Any]]:
                 stamps[name].append(m.timestamp)
         for name, (what, starved) in _GAP_FRAMES.items():
             injected = _injected_windows(run, starved).get(path.stem, [])
-            out += _gaps_in(np.array(stamps[name]), t0, k, f"{what} on {path.stem}", injected)
+            # in time order: on vcan two CPUs' backlogs can reach candump out of it
+            out += _gaps_in(np.sort(stamps[name]), t0, k, f"{what} on {path.stem}", injected)
     return out
 
 
