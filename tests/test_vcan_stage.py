@@ -25,7 +25,10 @@ import time
 import pytest
 
 from cacc_hil import vm
+from cacc_hil.bench import BENCH_FIFO
 from cacc_hil.buses import native_vcan
+from cacc_hil.load import PROBE_FIFO
+from cacc_hil.vcan_stage import SOFTIRQ_FIFO
 
 pytestmark = [pytest.mark.processes, pytest.mark.slow, pytest.mark.vcan]
 
@@ -110,3 +113,14 @@ def test_a_raw_can_socket_needs_no_capability(stage):
     if raw["ok"] is None:
         pytest.skip(raw["why"])
     assert raw["ok"], raw["output"]
+
+
+def test_the_vm_runs_the_kernels_softirq_threads_above_the_bench(stage):
+    """In the guest the kernel's frame delivery must not wait behind the bench's SCHED_FIFO
+    processes (cacc_hil.vcan_stage.SOFTIRQ_FIFO)."""
+    mode, doc, _done = stage
+    if mode != "vm":
+        pytest.skip("natively the stage leaves the kernel's threads as the machine has them")
+    threads = doc["softirq_fifo"]
+    assert threads and set(threads.values()) == {SOFTIRQ_FIFO}, threads
+    assert BENCH_FIFO < SOFTIRQ_FIFO < PROBE_FIFO

@@ -56,6 +56,15 @@ CORRUPT_SETPOINT = AccelSetpoint(mode=2, engaged=True, takeover_request=False,
 # time; this one about 5000
 CANDUMP_RCVBUF = 4 << 20
 ATTEMPTS = 2  # runs of a scenario before a platform stall counts as a failure
+# SCHED_FIFO for the kernel's softirq threads where the stage may set it (the VM): above the
+# bench's processes (BENCH_FIFO), below the freeze probe. vcan delivers a frame from its
+# CPU's backlog in a softirq; on a loaded CPU the kernel hands those to ksoftirqd, an
+# ordinary thread that the bench's SCHED_FIFO processes then starve. In the 12x guest
+# frames reached their readers up to 20 ms (scenario time) after their stamps, out of order,
+# and four drive-by-wires fell back on setpoints that were late only inside the kernel.
+# A real-time vehicle PC gives its softirq and IRQ threads priorities above its controller
+# for the same reason.
+SOFTIRQ_FIFO = 30
 # the HIL is the plant: when the daemons load every CPU (an emulated machine), it must not
 # be the one that waits; the daemons keep the priority their configs give them
 HIL_FIFO = 10
@@ -300,6 +309,24 @@ RAW_SOCKET_PROBE = ("import socket, struct; s = socket.socket(socket.AF_CAN, soc
                     "s.send(struct.pack('<IB3x8s', 0x7F1, 8, bytes(8))); print('ok')")
 
 
+def raise_softirq_threads(priority: int) -> dict[str, int | None]:
+    """Put every ksoftirqd/N under SCHED_FIFO ``priority``; thread -> priority set (None:
+    refused)."""
+    out: dict[str, int | None] = {}
+    for d in Path("/proc").iterdir():
+        try:
+            comm = (d / "comm").read_text().strip() if d.name.isdigit() else ""
+        except OSError:
+            continue
+        if comm.startswith("ksoftirqd/"):
+            try:
+                os.sched_setscheduler(int(d.name), os.SCHED_FIFO, os.sched_param(priority))
+                out[comm] = priority
+            except OSError:
+                out[comm] = None
+    return out
+
+
 def raw_socket_without_capabilities() -> dict[str, Any]:
     """Open, bind and send on a raw CAN socket as nobody with every capability dropped: what
     the systemd unit relies on when it grants none but CAP_SYS_NICE."""
@@ -323,10 +350,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--scenario", action="append", help=f"default: {', '.join(SCENARIOS)}")
     ap.add_argument("--attempts", type=int, default=ATTEMPTS,
                     help="runs of a scenario before a platform stall fails it")
+    ap.add_argument("--softirq-fifo", type=int, metavar="PRIO",
+                    help="first put the kernel's ksoftirqd threads under SCHED_FIFO PRIO "
+                    f"(the VM: {SOFTIRQ_FIFO}); changes the machine until reboot")
     args = ap.parse_args(argv)
     for tool in ("candump", "cansend"):
         if shutil.which(tool) is None:
             raise SystemExit(f"{tool} not found: install can-utils")
+    softirq = None if args.softirq_fifo is None else raise_softirq_threads(args.softirq_fifo)
     t0 = time.monotonic()
     results = {n: run_scenario(n, args.out, args.time_scale, args.short, args.attempts,
                                plot=not args.short)
@@ -335,7 +366,8 @@ def main(argv: list[str] | None = None) -> int:
     raw = raw_socket_without_capabilities()
     doc = {"wall_seconds": round(time.monotonic() - t0, 1), "kernel": os.uname().release,
            "time_scale": args.time_scale, "short": args.short,
-           "raw_can_socket_without_capabilities": raw, "scenarios": results}
+           "raw_can_socket_without_capabilities": raw, "softirq_fifo": softirq,
+           "scenarios": results}
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "stage.json").write_text(json.dumps(doc, indent=2) + "\n")
     failed = False

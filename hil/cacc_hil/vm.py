@@ -20,6 +20,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+from .vcan_stage import SOFTIRQ_FIFO
+
 # Inside the TCG guest: wall seconds per scenario second. The fixed-step HIL needed 20x
 # (at 12x it and four daemons took 170 % of the guest's 200 %); the event-driven HIL wakes
 # a tenth as often, and the daemons are the bulk of the load now. At 8x the stage passed on
@@ -71,7 +73,7 @@ def command(out: Path, time_scale: float = TIME_SCALE) -> list[str]:
     vng = _bin("vng")
     assert vng is not None
     inner = (f"cd {REPO} && {sys.executable} -m cacc_hil.vcan_stage --out {out} "
-             f"--time-scale {time_scale:g} --short --attempts 1")
+             f"--time-scale {time_scale:g} --short --attempts 1 --softirq-fifo {SOFTIRQ_FIFO}")
     # the guest sees the host's files read-only: matplotlib's cache goes to the guest's /tmp
     inner = f"export MPLCONFIGDIR=/tmp/mpl; {inner}"
     if os.environ.get("PYTHONPATH"):  # e.g. a source tree other than the editable install
