@@ -232,32 +232,31 @@ def _coincident_timeouts(run: BenchRun, daemons: dict[str, dict[str, Any]], t0: 
             starved = INPUT_OF.get(Code(m["code"]), "")
             if _within(by_input.get(starved, {}).get(name, []), t):
                 continue
-            near = [h for h in slips if abs(t - h["t"]) <= COINCIDENT]
-            if near:
-                h = min(near, key=lambda h: abs(t - h["t"]))
-                out.append({"source": f"caccd {name}: {m['reason']} during a slip",
-                            "t": round(t, 3), "ms": None, "severe": True,
-                            "cause": h["cause"], "load": h["load"]})
+            out += _beside_slip(f"caccd {name}: {m['reason']}", round(t, 3), slips)
     return out
+
+
+def _beside_slip(source: str, t: float, slips: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """A timeout at scenario time ``t`` as a severe slip with the cause of the slip nearest
+    to it within COINCIDENT; none if no slip is that near."""
+    near = [h for h in slips if abs(t - h["t"]) <= COINCIDENT]
+    if not near:
+        return []
+    h = min(near, key=lambda h: abs(t - h["t"]))
+    return [{"source": f"{source} during a slip", "t": t, "ms": None, "severe": True,
+             "cause": h["cause"], "load": h["load"]}]
 
 
 def _coincident_fallbacks(run: BenchRun, dbw_events: Sequence[dict[str, Any]],
                           slips: list[dict[str, Any]]) -> list[dict[str, Any]]:
     """Drive-by-wire fallbacks that no fault caused, next to a slip: the actuator ECU's own
     timeout (its setpoints came too late or not at all), so they share the slip's cause."""
+    injected = _injected_windows(run, "setpoint")
     out = []
     for e in dbw_events:
-        if e["code"] not in dbw.FALLBACKS:
-            continue
         name = run.names[e["vehicle"] - 1]
-        if _within(_injected_windows(run, "setpoint").get(name, []), e["t"]):
-            continue
-        near = [h for h in slips if abs(e["t"] - h["t"]) <= COINCIDENT]
-        if near:
-            h = min(near, key=lambda h: abs(e["t"] - h["t"]))
-            out.append({"source": f"drive-by-wire {name}: {e['event']} during a slip",
-                        "t": e["t"], "ms": None, "severe": True, "cause": h["cause"],
-                        "load": h["load"]})
+        if e["code"] in dbw.FALLBACKS and not _within(injected.get(name, []), e["t"]):
+            out += _beside_slip(f"drive-by-wire {name}: {e['event']}", e["t"], slips)
     return out
 
 
