@@ -65,8 +65,9 @@ ATTEMPTS = 2  # runs of a scenario before a platform stall counts as a failure
 # A real-time vehicle PC gives its softirq and IRQ threads priorities above its controller
 # for the same reason.
 SOFTIRQ_FIFO = 30
-# the HIL is the plant: when the daemons load every CPU (an emulated machine), it must not
-# be the one that waits; the daemons keep the priority their configs give them
+# the HIL is the plant: when the daemons' start-up loads every CPU (an emulated machine),
+# it must not be the one that waits, so it runs under SCHED_FIFO from its first instruction,
+# at this priority; once it runs, run_bench raises it to BENCH_FIFO with every other process
 HIL_FIFO = 10
 
 
