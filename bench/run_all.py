@@ -90,8 +90,8 @@ def first_miss(scale: dict[str, Any]) -> str:
         return ""
     if "failed" in bad:
         return f"; {bad['followers']} failed: {bad['failed']}"
-    froze = f", {bad['platform_stalls']} slips while the machine froze" \
-        if bad["platform_stalls"] else ""
+    froze = (f", {bad['platform_stalls']} slips while the machine froze (it froze in each of "
+             f"{bad.get('attempts', 1)} runs)") if bad["platform_stalls"] else ""
     return f"; {bad['followers']}: {bad['missed_ticks']} missed ticks{froze}"
 
 

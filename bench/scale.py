@@ -7,7 +7,8 @@ behind the paper-5 leader, each follower on its own channel with its own caccd, 
 machine with the HIL and the relay. Reported per size: ticks the daemons missed during the
 scenario, the HIL's publication slots sent more than 1 ms late, the bench's CPU in cores and
 the machine's, bus load per channel (at 500 kbit/s, ~130 bits per 8-byte frame), platform
-stalls and overloads.
+stalls and overloads. A run in which the machine froze (the freeze probe saw a virtual CPU
+stop: not the bench's doing) is run again, up to three times; ``attempts`` says how many.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ import platform
 import tempfile
 import time
 from pathlib import Path
+from typing import Any
 
 import yaml
 
@@ -30,6 +32,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 BITRATE = 500_000  # bit/s
 FRAME_BITS = 130  # standard 11-bit frame, 8 bytes, with worst-case stuffing
+ATTEMPTS = 3  # runs of one size while the machine froze in each (tests/benchruns.py: 5)
 
 
 def platoon(n: int, seconds: float, where: Path) -> Path:
@@ -58,6 +61,47 @@ def cpu_times() -> tuple[float, float]:
     return sum(vals) - idle, sum(vals)
 
 
+def measure(n: int, seconds: float, where: Path, attempt: int) -> dict[str, Any]:
+    """One run of an n-follower platoon: the row of the scale table."""
+    path = platoon(n, seconds, where)
+    busy0, tot0 = cpu_times()
+    t0 = time.monotonic()
+    run = run_bench(str(path), where / f"out-{n}-{attempt}", progress=None)
+    wall = time.monotonic() - t0
+    busy1, tot1 = cpu_times()
+    rep = build_report(run, plot=False)
+    daemons = rep.daemons.values()
+    frames = max(f.recorded for f in rep.frames.values())
+    hd = rep.hil["deadline"]
+    modes = [m["to"] for d in daemons for m in d["mode_changes"]]
+    return {
+        "followers": n,
+        "missed_ticks": sum(d["missed_in_scenario"] for d in daemons),
+        "worst_daemon_late_p99_ms": max(d["late_p99_ms"] or 0 for d in daemons),
+        "hil_late_slots": hd["late_slots"],
+        "hil_slots": hd["slots"],
+        "hil_skipped_slots": hd["skipped_slots"],
+        "bench_cores": rep.load["bench_cores"],
+        "cpu_percent_of_machine": 100 * (busy1 - busy0) / (tot1 - tot0),
+        "bus_load_percent": 100 * frames * FRAME_BITS / (wall * BITRATE),
+        "left_cacc": any(m in ("SAFE_STOP", "ACC_FALLBACK") for m in modes),
+        "platform_stalls": len(rep.platform_stalls),
+        "overloads": len(rep.overloads),
+        "wall_s": wall,
+    }
+
+
+def measured(n: int, seconds: float, where: Path) -> dict[str, Any]:
+    """The row of size n: run again while the machine froze (the freeze probe saw a
+    virtual CPU stop, which says nothing of the bench), at most ATTEMPTS times; the row
+    says how many runs it took and keeps the last one's figures if every one froze."""
+    for attempt in range(1, ATTEMPTS + 1):
+        row = measure(n, seconds, where, attempt)
+        if not row["platform_stalls"]:
+            break
+    return {**row, "attempts": attempt}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--sizes", default="1,2,4,6,8,10,12")
@@ -67,37 +111,12 @@ def main() -> None:
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         for n in (int(x) for x in args.sizes.split(",")):
-            path = platoon(n, args.seconds, Path(tmp))
-            busy0, tot0 = cpu_times()
-            t0 = time.monotonic()
             try:
-                run = run_bench(str(path), Path(tmp) / f"out-{n}", progress=None)
+                rows.append(measured(n, args.seconds, Path(tmp)))
             except BenchError as err:
                 rows.append({"followers": n, "failed": str(err).split(" (see")[0]})
                 print(json.dumps(rows[-1]), flush=True)
                 break
-            wall = time.monotonic() - t0
-            busy1, tot1 = cpu_times()
-            rep = build_report(run, plot=False)
-            daemons = rep.daemons.values()
-            frames = max(f.recorded for f in rep.frames.values())
-            hd = rep.hil["deadline"]
-            modes = [m["to"] for d in daemons for m in d["mode_changes"]]
-            rows.append({
-                "followers": n,
-                "missed_ticks": sum(d["missed_in_scenario"] for d in daemons),
-                "worst_daemon_late_p99_ms": max(d["late_p99_ms"] or 0 for d in daemons),
-                "hil_late_slots": hd["late_slots"],
-                "hil_slots": hd["slots"],
-                "hil_skipped_slots": hd["skipped_slots"],
-                "bench_cores": rep.load["bench_cores"],
-                "cpu_percent_of_machine": 100 * (busy1 - busy0) / (tot1 - tot0),
-                "bus_load_percent": 100 * frames * FRAME_BITS / (wall * BITRATE),
-                "left_cacc": any(m in ("SAFE_STOP", "ACC_FALLBACK") for m in modes),
-                "platform_stalls": len(rep.platform_stalls),
-                "overloads": len(rep.overloads),
-                "wall_s": wall,
-            })
             print(json.dumps(rows[-1]), flush=True)
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores, {args.seconds:g} s runs")
     print(f"{'N':>3} {'missed':>7} {'late p99':>9} {'HIL late':>11} {'bench':>6} "
