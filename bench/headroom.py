@@ -10,22 +10,33 @@ than 1 ms late. Then ``--busy-runs`` runs on the relay with one process spinning
 them: a run is valid when the bench neither starved its daemons nor was starved (no
 overload), no daemon missed a tick during the scenario and every acceptance check passed.
 Runs in which the machine itself froze (the freeze probe) are counted apart.
+
+Beside the idle runs, the floor under the HIL's lateness in the same hour: a lone process
+under SCHED_FIFO at the bench's priority, woken by a timerfd at the HIL's slot rate (100 Hz)
+and doing nothing else; what share of its wake-ups came more than 1 ms late.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import multiprocessing as mp
+import os
+import select
 import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 from typing import Any
 
 from cacc_hil import acceptance
-from cacc_hil.bench import run_bench
+from cacc_hil.bench import BENCH_FIFO, run_bench
 from cacc_hil.report import build_report
+from caccd.ticker import TimerFd, next_boundary
 
+SLOT = 0.01  # s, the HIL's publication slot in paper-5 (the DBC's 10 ms sensor cycles)
+LATE = 0.001  # s, as the HIL counts a late slot (cacc_hil.hil.LATE)
 SPIN = "import time\nend = time.monotonic() + 600\nwhile time.monotonic() < end:\n    pass\n"
 
 
@@ -51,6 +62,42 @@ def one_run(bus: str, out: Path) -> dict[str, Any]:
     }
 
 
+def _lone_loop(seconds: float, q: Any) -> None:
+    fifo = True
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(BENCH_FIFO))
+    except OSError:
+        fifo = False
+    timer = TimerFd()
+    timer.arm(next_boundary(SLOT) + SLOT, SLOT)
+    poll = select.epoll()
+    poll.register(timer.fileno(), select.EPOLLIN)
+    k, late, wakes = -1, 0, 0
+    while wakes < round(seconds / SLOT):
+        poll.poll()
+        passed = timer.read()
+        if passed:
+            woke = time.monotonic()
+            k += passed
+            wakes += 1
+            late += woke - (timer.start + k * SLOT) > LATE
+    q.put({"wakes": wakes, "late": late, "sched_fifo": fifo})
+
+
+def wake_floor(seconds: float) -> dict[str, Any]:
+    """Wake-ups of a lone do-nothing SCHED_FIFO timerfd loop that came > 1 ms late."""
+    q: Any = mp.get_context("fork").Queue()
+    child = mp.get_context("fork").Process(target=_lone_loop, args=(seconds, q))
+    child.start()
+    try:
+        out: dict[str, Any] = q.get(timeout=seconds + 30)
+    finally:
+        child.join(5)
+        if child.is_alive():
+            child.kill()
+    return {**out, "late_percent": 100.0 * out["late"] / max(1, out["wakes"])}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--busy-runs", type=int, default=10)
@@ -61,6 +108,8 @@ def main() -> None:
         for bus in ("relay", "remote"):
             rows["idle"].append(one_run(bus, Path(tmp) / f"idle-{bus}"))
             print(json.dumps(rows["idle"][-1]), flush=True)
+        rows["wake_floor"] = wake_floor(30.0)
+        print(json.dumps(rows["wake_floor"]), flush=True)
         spin = subprocess.Popen([sys.executable, "-c", SPIN])
         try:
             for i in range(args.busy_runs):

@@ -224,6 +224,16 @@ def judged(name: str, value: str, target: str, ok: bool) -> Row:
     return name, value, target
 
 
+def wake_floor_row(head: dict[str, Any]) -> list[Row]:
+    """The floor under the HIL's lateness, in the same run (older results lack it)."""
+    floor = head.get("wake_floor")
+    if floor is None:
+        return []
+    return [("  floor: a lone SCHED_FIFO timerfd loop at 100 Hz, no work, wakes > 1 ms late",
+             f"{floor['late']} of {floor['wakes']} ({floor['late_percent']:.2f} %)"
+             + ("" if floor["sched_fifo"] else ", SCHED_FIFO refused"), "baseline")]
+
+
 def headroom_rows(head: dict[str, Any], foot: dict[str, Any], foot_remote: dict[str, Any],
                   scale: dict[str, Any], zero: list[int]) -> list[Row]:
     """The bench-headroom targets, each judged against its number."""
@@ -243,6 +253,7 @@ def headroom_rows(head: dict[str, Any], foot: dict[str, Any], foot_remote: dict[
         judged("  same, beside a busy process (all busy runs)",
                f"{head['busy_hil_late_slots']} of {head['busy_hil_slots']} ({late:.2f} %)",
                "< 0.1 %", late < 0.1),
+        *wake_floor_row(head),
         judged("One caccd at 100 Hz, CPU share of a core (relay bus)",
                f"{foot['cpu_share_percent']:.1f} % (python-can-remote: "
                f"{foot_remote['cpu_share_percent']:.1f} %)", "<= 3 %",
