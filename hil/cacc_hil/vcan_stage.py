@@ -17,7 +17,10 @@ root. For each scenario it
   must decode), and checks that the last setpoint each daemon left on the bus is its
   disengaged shutdown frame.
 
-Writes ``DIR/stage.json`` and exits 0 when every check passed.
+Writes ``DIR/stage.json`` and exits 0 when every check passed. With ``--defer-captures``
+(the VM) the last step is left to ``finish_captures(DIR)``, which the host runs on the
+same capture files once the guest is done: decoding them is pure, and on an emulated CPU it
+took a minute and a half of the stage.
 """
 
 from __future__ import annotations
@@ -194,7 +197,8 @@ SHORT = {"paper-5": 20.0, "experiment-2": 23.0}
 
 
 def run_scenario(name: str, out: Path, time_scale: float, short: bool = False,
-                 attempts: int = ATTEMPTS, plot: bool = True) -> dict[str, Any]:
+                 attempts: int = ATTEMPTS, plot: bool = True,
+                 defer_captures: bool = False) -> dict[str, Any]:
     codec = Codec()
     sc = load_scenario(name)
     source = sc.source
@@ -238,7 +242,8 @@ def run_scenario(name: str, out: Path, time_scale: float, short: bool = False,
         t_report = time.monotonic()
         report = build_report(run, plot=plot)
         t_checks = time.monotonic()
-        result = _checks(run, report, dumps, codec, injected, frame)
+        result = _checks(run, report, dumps, codec, injected, frame, defer_captures)
+        result["capture_logs"] = {n: str(p.relative_to(out)) for n, p in dumps.items()}
         result["attempt"] = attempt
         result["phases_s"] = phases(run, t_run, wall_run, t_report, t_checks)
         runs.append(result)
@@ -266,30 +271,19 @@ def phases(run: BenchRun, t_run: float, wall_run: float, t_report: float,
 
 
 def _checks(run: BenchRun, report: BenchReport, dumps: dict[str, Path], codec: Codec,
-            injected: list[str], frame: str) -> dict[str, Any]:
+            injected: list[str], frame: str, defer_captures: bool) -> dict[str, Any]:
     problems = acceptance.check(run, report)
-    t_decode = time.monotonic()
-    captures = decode_captures(dumps, codec)
-    decode_s = round(time.monotonic() - t_decode, 1)
-    for n, c in captures.items():
-        if c["undecoded"] or c["lines"] < 1000:
-            problems.append(f"{n}: the DBC decoded {c['lines'] - c['undecoded']} of "
-                            f"{c['lines']} candump lines ({c['undecoded_examples']})")
-        if c["cantools_undecoded"] or c["cantools_lines"] < c["frame_ids"]:
-            problems.append(f"{n}: `cantools decode` failed on {c['cantools_undecoded']} of "
-                            f"{c['cantools_lines']} lines, one per frame id "
-                            f"({c['cantools_undecoded_examples']})")
-        line = c["last_setpoint_line"]
-        last = None if line is None else setpoint_of(line, codec)
-        if last is None or last.engaged or last.mode != Mode.OFF:
-            problems.append(f"{n}: last setpoint on the bus is not the shutdown frame: "
-                            f"{last} (cantools: {c['last_setpoint']})")
     sp = json.loads((run.out / "hil.json").read_text())["frames"][0]["setpoints"]
-    seen = f" vcan1 {frame}" in dumps["vcan1"].read_text()
-    if not injected or not seen:
-        problems.append(f"the corrupted setpoint {frame} was not sent or not captured")
+    if not injected:
+        problems.append(f"the corrupted setpoint {frame} was not sent")
     if sp.get("crc", 0) != 1:
         problems.append(f"drive-by-wire counted {sp.get('crc', 0)} CRC errors, expected 1")
+    captures, decode_s = None, None
+    if not defer_captures:
+        t_decode = time.monotonic()
+        captures, more = capture_checks(dumps, codec, frame)
+        problems += more
+        decode_s = round(time.monotonic() - t_decode, 1)
     return {
         "scenario": run.scenario.name, "valid": report.valid, "problems": problems,
         "platform_stalls": report.platform_stalls, "wall_seconds": report.wall_seconds,
@@ -303,6 +297,63 @@ def _checks(run: BenchRun, report: BenchReport, dumps: dict[str, Path], codec: C
         "dbw_setpoints_vehicle1": sp, "corrupted_frame": frame,
         "processes": report.processes, "decode_seconds": decode_s,
     }
+
+
+def capture_checks(dumps: dict[str, Path], codec: Codec,
+                   frame: str) -> tuple[dict[str, dict[str, Any]], list[str]]:
+    """The captures decoded (``decode_captures``) and what is wrong with them: lines the DBC
+    or ``cantools decode`` did not decode, a last setpoint that is not the shutdown frame,
+    the corrupted setpoint missing from vcan1's capture."""
+    problems = []
+    captures = decode_captures(dumps, codec)
+    for n, c in captures.items():
+        if c["undecoded"] or c["lines"] < 1000:
+            problems.append(f"{n}: the DBC decoded {c['lines'] - c['undecoded']} of "
+                            f"{c['lines']} candump lines ({c['undecoded_examples']})")
+        if c["cantools_undecoded"] or c["cantools_lines"] < c["frame_ids"]:
+            problems.append(f"{n}: `cantools decode` failed on {c['cantools_undecoded']} of "
+                            f"{c['cantools_lines']} lines, one per frame id "
+                            f"({c['cantools_undecoded_examples']})")
+        line = c["last_setpoint_line"]
+        last = None if line is None else setpoint_of(line, codec)
+        if last is None or last.engaged or last.mode != Mode.OFF:
+            problems.append(f"{n}: last setpoint on the bus is not the shutdown frame: "
+                            f"{last} (cantools: {c['last_setpoint']})")
+    if f" vcan1 {frame}" not in dumps["vcan1"].read_text():
+        problems.append(f"the corrupted setpoint {frame} was not captured on vcan1")
+    return captures, problems
+
+
+def finish_captures(out: Path) -> tuple[int, str]:
+    """The capture checks a ``--defer-captures`` stage left in ``out/stage.json``, run here
+    on its capture files; the document updated with them. Returns the stage's exit code
+    and its summary lines."""
+    path = out / "stage.json"
+    doc = json.loads(path.read_text())
+    codec = Codec()
+    for r in doc["scenarios"].values():
+        if r.get("captures") is not None:
+            continue
+        t0 = time.monotonic()
+        dumps = {n: out / rel for n, rel in r["capture_logs"].items()}
+        r["captures"], more = capture_checks(dumps, codec, r["corrupted_frame"])
+        r["problems"] += more
+        r["decode_seconds"] = round(time.monotonic() - t0, 1)
+        r["captures_checked"] = "after the stage, outside it"
+    path.write_text(json.dumps(doc, indent=2) + "\n")
+    return _verdict(doc)
+
+
+def _verdict(doc: dict[str, Any]) -> tuple[int, str]:
+    lines, failed = [], False
+    for n, r in doc["scenarios"].items():
+        status = "ok" if not r["problems"] else "FAILED"
+        lines.append(f"{n}: {status} ({r['wall_seconds']:.0f} s wall)")
+        lines += [f"  - {p}" for p in r["problems"]]
+        failed |= bool(r["problems"])
+    raw = doc["raw_can_socket_without_capabilities"]
+    lines.append(f"raw CAN socket as nobody without capabilities: {raw}")
+    return (1 if failed or raw["ok"] is False else 0), "\n".join(lines)
 
 
 RAW_SOCKET_PROBE = ("import socket, struct; s = socket.socket(socket.AF_CAN, socket.SOCK_RAW, "
@@ -351,6 +402,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--scenario", action="append", help=f"default: {', '.join(SCENARIOS)}")
     ap.add_argument("--attempts", type=int, default=ATTEMPTS,
                     help="runs of a scenario before a platform stall fails it")
+    ap.add_argument("--defer-captures", action="store_true",
+                    help="leave decoding the captures to finish_captures(DIR), run "
+                    "after the stage (the VM's host: the same checks, off the emulated CPUs)")
     ap.add_argument("--softirq-fifo", type=int, metavar="PRIO",
                     help="first put the kernel's ksoftirqd threads under SCHED_FIFO PRIO "
                     f"(the VM: {SOFTIRQ_FIFO}); changes the machine until reboot")
@@ -361,7 +415,7 @@ def main(argv: list[str] | None = None) -> int:
     softirq = None if args.softirq_fifo is None else raise_softirq_threads(args.softirq_fifo)
     t0 = time.monotonic()
     results = {n: run_scenario(n, args.out, args.time_scale, args.short, args.attempts,
-                               plot=not args.short)
+                               plot=not args.short, defer_captures=args.defer_captures)
                for n in args.scenario or SCENARIOS}
     ensure_channels(["vcan1"])
     raw = raw_socket_without_capabilities()
@@ -371,15 +425,11 @@ def main(argv: list[str] | None = None) -> int:
            "scenarios": results}
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "stage.json").write_text(json.dumps(doc, indent=2) + "\n")
-    failed = False
-    for n, r in results.items():
-        status = "ok" if not r["problems"] else "FAILED"
-        print(f"{n}: {status} ({r['wall_seconds']:.0f} s wall)")
-        for p in r["problems"]:
-            print(f"  - {p}")
-        failed |= bool(r["problems"])
-    print(f"raw CAN socket as nobody without capabilities: {raw}")
-    return 1 if failed or raw["ok"] is False else 0
+    code, summary = _verdict(doc)
+    print(summary)
+    if args.defer_captures:
+        print("captures: left to finish_captures (not yet checked)")
+    return code
 
 
 if __name__ == "__main__":

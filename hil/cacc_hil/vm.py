@@ -8,6 +8,9 @@ motion (``TIME_SCALE``), which keeps the loop's discrete-time behaviour and ever
 functional check, and loosens only real-time margins.
 
     python -m cacc_hil.vm --out DIR        # boots, runs cacc_hil.vcan_stage, returns its code
+
+The guest leaves decoding the captures to the host (``--defer-captures``): the checks
+are the same, run on the files the guest wrote, at the host's speed.
 """
 
 from __future__ import annotations
@@ -20,7 +23,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from .vcan_stage import SOFTIRQ_FIFO
+from .vcan_stage import SOFTIRQ_FIFO, finish_captures
 
 # Inside the TCG guest: wall seconds per scenario second. The fixed-step HIL needed 20x
 # (at 12x it and four daemons took 170 % of the guest's 200 %); the event-driven HIL wakes
@@ -73,7 +76,8 @@ def command(out: Path, time_scale: float = TIME_SCALE) -> list[str]:
     vng = _bin("vng")
     assert vng is not None
     inner = (f"cd {REPO} && {sys.executable} -m cacc_hil.vcan_stage --out {out} "
-             f"--time-scale {time_scale:g} --short --attempts 1 --softirq-fifo {SOFTIRQ_FIFO}")
+             f"--time-scale {time_scale:g} --short --attempts 1 --softirq-fifo {SOFTIRQ_FIFO} "
+             "--defer-captures")
     # the guest sees the host's files read-only: matplotlib's cache goes to the guest's /tmp
     inner = f"export MPLCONFIGDIR=/tmp/mpl; {inner}"
     if os.environ.get("PYTHONPATH"):  # e.g. a source tree other than the editable install
@@ -90,8 +94,15 @@ def run(out: Path, time_scale: float = TIME_SCALE,
     out.mkdir(parents=True, exist_ok=True)
     # vng runs virtme-run and friends by name: the venv's bin must be on PATH
     env = dict(os.environ, PATH=f"{Path(sys.executable).parent}:{os.environ.get('PATH', '')}")
-    return subprocess.run(command(out.resolve(), time_scale), env=env, capture_output=True,
+    done = subprocess.run(command(out.resolve(), time_scale), env=env, capture_output=True,
                           text=True, timeout=timeout, stdin=subprocess.DEVNULL)
+    if not (out / "stage.json").exists():
+        return done
+    # the capture checks the guest left to us; the stage's code is the worse of the two
+    code, summary = finish_captures(out)
+    return subprocess.CompletedProcess(
+        done.args, done.returncode or code,
+        f"{done.stdout}\ncaptures checked on the host:\n{summary}\n", done.stderr)
 
 
 def main(argv: list[str] | None = None) -> int:

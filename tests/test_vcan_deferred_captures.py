@@ -1,0 +1,79 @@
+"""A VM stage leaves its capture checks to the host (``--defer-captures``):
+``finish_captures`` runs them on the files the guest wrote, adds what it finds to each
+scenario's problems and to the stage's exit code, and leaves checked scenarios alone."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from cacc.contract import AccelSetpoint, Codec
+from cacc_hil.vcan_stage import corrupted_setpoint, finish_captures
+
+CODEC = Codec()
+SID = CODEC.frame_id("ACC_SETPOINT")
+FID, BAD = corrupted_setpoint(CODEC)
+CORRUPTED = f"{FID:03X}#{BAD.hex().upper()}"
+ENGAGED = AccelSetpoint(mode=2, engaged=True, takeover_request=False, accel_cmd=0.5)
+SHUTDOWN = AccelSetpoint(mode=0, engaged=False, takeover_request=False, accel_cmd=0.0)
+LINES = 1200  # the stage wants more than 1000 lines per channel
+
+
+def capture(last: AccelSetpoint, with_corrupted: bool) -> str:
+    lines = [f"({100 + k / 100:.6f}) vcan1 {SID:03X}#"
+             f"{CODEC.encode('ACC_SETPOINT', ENGAGED, k).hex().upper()}" for k in range(LINES)]
+    if with_corrupted:
+        lines.insert(LINES // 2, f"(105.005000) vcan1 {CORRUPTED}")
+    lines.append(f"(120.000000) vcan1 {SID:03X}#"
+                 f"{CODEC.encode('ACC_SETPOINT', last, LINES).hex().upper()}")
+    return "\n".join(lines) + "\n"
+
+
+def stage(out: Path, last: AccelSetpoint, with_corrupted: bool,
+          checked: dict[str, object] | None = None) -> None:
+    logs = out / "paper-5" / "run0" / "logs"
+    logs.mkdir(parents=True)
+    (logs / "vcan1.log").write_text(capture(last, with_corrupted))
+    scenario = {"problems": [], "wall_seconds": 300.0, "corrupted_frame": CORRUPTED,
+                "captures": checked, "decode_seconds": None,
+                "capture_logs": {"vcan1": "paper-5/run0/logs/vcan1.log"}}
+    doc = {"scenarios": {"paper-5": scenario},
+           "raw_can_socket_without_capabilities": {"ok": True}}
+    (out / "stage.json").write_text(json.dumps(doc))
+
+
+CASES = [
+    # last setpoint, corrupted frame captured, exit code, problem expected (substring)
+    ("clean", SHUTDOWN, True, 0, None),
+    ("still engaged at the end", ENGAGED, True, 1, "not the shutdown frame"),
+    ("corrupted frame not captured", SHUTDOWN, False, 1, "was not captured on vcan1"),
+]
+
+
+@pytest.mark.parametrize(("last", "with_corrupted", "code", "problem"),
+                         [c[1:] for c in CASES], ids=[c[0] for c in CASES])
+def test_the_host_checks_what_the_guest_left(tmp_path: Path, last: AccelSetpoint,
+                                            with_corrupted: bool, code: int,
+                                            problem: str | None):
+    stage(tmp_path, last, with_corrupted)
+    got, summary = finish_captures(tmp_path)
+    r = json.loads((tmp_path / "stage.json").read_text())["scenarios"]["paper-5"]
+    assert got == code
+    c = r["captures"]["vcan1"]
+    assert (c["lines"], c["undecoded"]) == (LINES + 1 + with_corrupted, 0)
+    assert r["decode_seconds"] is not None
+    if problem is None:
+        assert r["problems"] == [] and "paper-5: ok" in summary
+    else:
+        assert any(problem in p for p in r["problems"]), r["problems"]
+        assert "paper-5: FAILED" in summary
+
+
+def test_a_scenario_checked_in_the_stage_is_left_alone(tmp_path: Path):
+    # an engaged last setpoint would be a problem if it were checked again
+    stage(tmp_path, ENGAGED, True, checked={"vcan1": {"lines": 7}})
+    assert finish_captures(tmp_path)[0] == 0
+    r = json.loads((tmp_path / "stage.json").read_text())["scenarios"]["paper-5"]
+    assert r["captures"] == {"vcan1": {"lines": 7}} and r["problems"] == []
