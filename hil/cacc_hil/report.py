@@ -4,6 +4,7 @@ frames per channel and mode changes, as report.json, report.md and PNGs."""
 from __future__ import annotations
 
 import dataclasses
+import functools
 import json
 from collections import Counter
 from collections.abc import Sequence
@@ -11,7 +12,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import can
 import numpy as np
 
 from cacc.contract import Codec
@@ -69,10 +69,40 @@ def daemon_log(path: Path) -> dict[str, Any]:
     }
 
 
+CAN_ERR_FLAG, CAN_ERR_BUSERROR = 0x20000000, 0x80  # linux/can.h, as python-can reads them
+
+
+def capture_index(path: Path) -> tuple[np.ndarray, np.ndarray]:
+    """Each frame's arbitration id and timestamp in a ``candump -L`` capture, in file order,
+    as ``can.LogReader`` reads them (an error frame has id 0). The report reads only these,
+    and python-can's reader, which parses every payload byte by byte, took 85 % of a paper-5
+    report (a second per pass over four captures here, half a minute in the test VM); one
+    pass per capture file, kept while the file is unchanged."""
+    st = path.stat()
+    return _capture_index(str(path), st.st_mtime_ns, st.st_size)
+
+
+@functools.lru_cache(maxsize=16)
+def _capture_index(path: str, _mtime_ns: int, _size: int) -> tuple[np.ndarray, np.ndarray]:
+    ids, stamps = [], []
+    with open(path, encoding="ascii", errors="replace") as f:
+        for line in f:
+            parts = line.split()
+            if not parts:
+                continue
+            can_id = int(parts[2].split("#", 1)[0], 16)
+            error = can_id & CAN_ERR_FLAG and can_id & CAN_ERR_BUSERROR
+            ids.append(0 if error else can_id & 0x1FFFFFFF)
+            stamps.append(float(parts[0][1:-1]))
+    return np.array(ids, dtype=np.int64), np.array(stamps)
+
+
 def channel_frames(path: Path, codec: Codec) -> dict[str, int]:
+    ids, _stamps = capture_index(path)
+    found, n = np.unique(ids, return_counts=True)
     counts: Counter[str] = Counter()
-    for msg in can.LogReader(str(path)):
-        counts[codec.name_of(msg.arbitration_id) or hex(msg.arbitration_id)] += 1
+    for fid, c in zip(found.tolist(), n.tolist(), strict=True):
+        counts[codec.name_of(fid) or hex(fid)] += c
     return dict(sorted(counts.items()))
 
 
@@ -141,15 +171,14 @@ def _frame_gaps(run: BenchRun, t0: float) -> list[dict[str, Any]]:
     ids = {codec.frame_id(n): n for n in _GAP_FRAMES}
     out = []
     for path in run.logs:
-        stamps: dict[str, list[float]] = {n: [] for n in _GAP_FRAMES}
-        for m in can.LogReader(str(path)):
-            name = ids.get(m.arbitration_id)
-            if name is not None and t0 <= m.timestamp <= t1:
-                stamps[name].append(m.timestamp)
-        for name, (what, starved) in _GAP_FRAMES.items():
+        fids, stamps = capture_index(path)
+        during = (stamps >= t0) & (stamps <= t1)
+        for fid, name in ids.items():
+            what, starved = _GAP_FRAMES[name]
             injected = _injected_windows(run, starved).get(path.stem, [])
             # in time order: on vcan two CPUs' backlogs can reach candump out of it
-            out += _gaps_in(np.sort(stamps[name]), t0, k, f"{what} on {path.stem}", injected)
+            out += _gaps_in(np.sort(stamps[during & (fids == fid)]), t0, k,
+                            f"{what} on {path.stem}", injected)
     return out
 
 
