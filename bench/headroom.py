@@ -32,11 +32,11 @@ from typing import Any
 
 from cacc_hil import acceptance
 from cacc_hil.bench import BENCH_FIFO, run_bench
+from cacc_hil.hil import LATE  # a slot later than this counts as late
 from cacc_hil.report import build_report
 from caccd.ticker import TimerFd, next_boundary
 
 SLOT = 0.01  # s, the HIL's publication slot in paper-5 (the DBC's 10 ms sensor cycles)
-LATE = 0.001  # s, as the HIL counts a late slot (cacc_hil.hil.LATE)
 SPIN = "import time\nend = time.monotonic() + 600\nwhile time.monotonic() < end:\n    pass\n"
 
 
