@@ -36,7 +36,8 @@ def stage(out: Path, last: AccelSetpoint, with_corrupted: bool,
     logs = out / "paper-5" / "run0" / "logs"
     logs.mkdir(parents=True)
     (logs / "vcan1.log").write_text(capture(last, with_corrupted))
-    scenario = {"problems": [], "wall_seconds": 300.0, "corrupted_frame": CORRUPTED,
+    scenario = {"problems": [], "wall_seconds": 300.0, "time_scale": 12.0,
+                "corrupted_frame": CORRUPTED,
                 "captures": checked, "decode_seconds": None,
                 "capture_logs": {"vcan1": "paper-5/run0/logs/vcan1.log"}}
     doc = {"scenarios": {"paper-5": scenario},

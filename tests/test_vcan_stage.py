@@ -124,3 +124,14 @@ def test_the_vm_runs_the_kernels_softirq_threads_above_the_bench(stage):
     threads = doc["softirq_fifo"]
     assert threads and set(threads.values()) == {SOFTIRQ_FIFO}, threads
     assert BENCH_FIFO < SOFTIRQ_FIFO < PROBE_FIFO
+
+
+def test_the_vm_paces_each_scenario_to_its_cpus(stage):
+    """Each scenario ran at the scale its CPUs' measured rate gave: the base or slower."""
+    mode, doc, _done = stage
+    if mode != "vm":
+        pytest.skip("natively the stage runs in real time")
+    for name, r in doc["scenarios"].items():
+        p = r["pace"]
+        assert p["rate"] > 0 and p["reference"] == vm.PACE_REFERENCE, (name, p)
+        assert r["time_scale"] == p["time_scale"] >= vm.TIME_SCALE, (name, p)

@@ -43,7 +43,7 @@ from cacc.contract import AccelSetpoint, Codec, default_dbc_path
 from cacc.modes import Mode
 from cacc.scenario import load_scenario
 
-from . import acceptance
+from . import acceptance, pace
 from .bench import BenchRun, run_bench
 from .buses import native_vcan
 from .report import BenchReport, build_report, started_wall
@@ -348,12 +348,20 @@ def _verdict(doc: dict[str, Any]) -> tuple[int, str]:
     lines, failed = [], False
     for n, r in doc["scenarios"].items():
         status = "ok" if not r["problems"] else "FAILED"
-        lines.append(f"{n}: {status} ({r['wall_seconds']:.0f} s wall)")
+        lines.append(f"{n}: {status} ({r['wall_seconds']:.0f} s wall at "
+                     f"{r['time_scale']:g}x{_paced(r.get('pace'))})")
         lines += [f"  - {p}" for p in r["problems"]]
         failed |= bool(r["problems"])
     raw = doc["raw_can_socket_without_capabilities"]
     lines.append(f"raw CAN socket as nobody without capabilities: {raw}")
     return (1 if failed or raw["ok"] is False else 0), "\n".join(lines)
+
+
+def _paced(p: dict[str, Any] | None) -> str:
+    if not p:
+        return ""
+    capped = f", capped at {p['time_scale']:g}x" if p["capped"] else ""
+    return f": CPUs at {p['rate']:g} loop rounds/s, reference {p['reference']:g}{capped}"
 
 
 RAW_SOCKET_PROBE = ("import socket, struct; s = socket.socket(socket.AF_CAN, socket.SOCK_RAW, "
@@ -391,6 +399,16 @@ def raw_socket_without_capabilities() -> dict[str, Any]:
             "output": (done.stdout + done.stderr).strip()[-500:]}
 
 
+def scenario_pace(base: float, reference: float | None, cap: float) -> pace.Pace:
+    """The time scale for the next scenario: ``base``, or with a reference rate, ``base``
+    stretched by how much slower than it this machine's CPUs run just now (``cacc_hil.pace``).
+    Measured before each scenario: a process that starts beside the machine mid-stage
+    slows the next one."""
+    if reference is None:
+        return pace.Pace(rate=0.0, reference=0.0, base=base, time_scale=base, capped=False)
+    return pace.time_scale_for(pace.cpu_rate(), reference, base, cap)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m cacc_hil.vcan_stage", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -405,6 +423,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--defer-captures", action="store_true",
                     help="leave decoding the captures to finish_captures(DIR), run "
                     "after the stage (the VM's host: the same checks, off the emulated CPUs)")
+    ap.add_argument("--pace-reference", type=float, metavar="RATE",
+                    help="before each scenario, measure the CPUs' rate (python -m "
+                    "cacc_hil.pace) and stretch --time-scale by RATE / rate when slower")
+    ap.add_argument("--max-time-scale", type=float, default=60.0, metavar="K",
+                    help="the most --pace-reference may stretch the time scale to")
     ap.add_argument("--softirq-fifo", type=int, metavar="PRIO",
                     help="first put the kernel's ksoftirqd threads under SCHED_FIFO PRIO "
                     f"(the VM: {SOFTIRQ_FIFO}); changes the machine until reboot")
@@ -414,9 +437,12 @@ def main(argv: list[str] | None = None) -> int:
             raise SystemExit(f"{tool} not found: install can-utils")
     softirq = None if args.softirq_fifo is None else raise_softirq_threads(args.softirq_fifo)
     t0 = time.monotonic()
-    results = {n: run_scenario(n, args.out, args.time_scale, args.short, args.attempts,
-                               plot=not args.short, defer_captures=args.defer_captures)
-               for n in args.scenario or SCENARIOS}
+    results = {}
+    for n in args.scenario or SCENARIOS:
+        paced = scenario_pace(args.time_scale, args.pace_reference, args.max_time_scale)
+        results[n] = run_scenario(n, args.out, paced.time_scale, args.short, args.attempts,
+                                  plot=not args.short, defer_captures=args.defer_captures)
+        results[n]["pace"] = paced.as_dict() if args.pace_reference else None
     ensure_channels(["vcan1"])
     raw = raw_socket_without_capabilities()
     doc = {"wall_seconds": round(time.monotonic() - t0, 1), "kernel": os.uname().release,

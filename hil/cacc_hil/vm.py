@@ -9,6 +9,9 @@ functional check, and loosens only real-time margins.
 
     python -m cacc_hil.vm --out DIR        # boots, runs cacc_hil.vcan_stage, returns its code
 
+Each scenario first measures the guest's CPUs (``cacc_hil.pace``) and runs slower still
+when they are slower than the reference: a busy process beside qemu slows them by half.
+
 The guest leaves decoding the captures to the host (``--defer-captures``): the checks
 are the same, run on the files the guest wrote, at the host's speed.
 """
@@ -30,8 +33,17 @@ from .vcan_stage import SOFTIRQ_FIFO, finish_captures
 # a tenth as often, and the daemons are the bulk of the load now. At 8x the stage passed on
 # a fast hour of this machine and failed twice on a slow one (the guest kept the CPUs 99 %
 # busy, every slip the bench's own load, the daemons missed ticks and fell back): 12x gives
-# the same load half as much again of the guest's time.
+# the same load half as much again of the guest's time (the guest ~60 % busy in paper-5).
 TIME_SCALE = 12.0
+# ...on an idle host. Beside one busy process the guest's CPUs ran the same work 1.5-1.6x
+# slower, the guest was overloaded and the stage failed. So each scenario measures the
+# guest's CPUs first (cacc_hil.pace: loop rounds per second per vCPU, both at once) and
+# stretches the scale by PACE_REFERENCE / rate when they are slower. Measured in this
+# machine's guest on 2026-12-16: idle host 1150-1420 (six runs of 3 s), one busy process
+# beside qemu 780-950 (three runs), one vCPU alone beside it 1290. At the reference, 12x
+# keeps the idle runs at 12x and gives 16-18x beside a busy process
+PACE_REFERENCE = 1200.0  # loop rounds/s per vCPU
+MAX_TIME_SCALE = 40.0  # both scenarios then take ~30 min: BOOT_TIMEOUT still holds
 MEMORY = "2G"
 CPUS = 2
 QEMU_OPTS = "-accel tcg,thread=multi,tb-size=512"  # one host thread per vCPU, bigger JIT cache
@@ -69,7 +81,8 @@ def unavailable() -> str | None:
     return ("missing: " + "; ".join(missing)) if missing else None
 
 
-def command(out: Path, time_scale: float = TIME_SCALE) -> list[str]:
+def command(out: Path, time_scale: float = TIME_SCALE,
+            pace_reference: float | None = PACE_REFERENCE) -> list[str]:
     image, why = kernel()
     if image is None:
         raise RuntimeError(why)
@@ -78,6 +91,8 @@ def command(out: Path, time_scale: float = TIME_SCALE) -> list[str]:
     inner = (f"cd {REPO} && {sys.executable} -m cacc_hil.vcan_stage --out {out} "
              f"--time-scale {time_scale:g} --short --attempts 1 --softirq-fifo {SOFTIRQ_FIFO} "
              "--defer-captures")
+    if pace_reference is not None:
+        inner += f" --pace-reference {pace_reference:g} --max-time-scale {MAX_TIME_SCALE:g}"
     # the guest sees the host's files read-only: matplotlib's cache goes to the guest's /tmp
     inner = f"export MPLCONFIGDIR=/tmp/mpl; {inner}"
     if os.environ.get("PYTHONPATH"):  # e.g. a source tree other than the editable install
@@ -89,13 +104,16 @@ def command(out: Path, time_scale: float = TIME_SCALE) -> list[str]:
             "--rwdir", str(out), "--exec", inner]
 
 
-def run(out: Path, time_scale: float = TIME_SCALE,
-        timeout: float = BOOT_TIMEOUT) -> subprocess.CompletedProcess[str]:
+def run(out: Path, time_scale: float = TIME_SCALE, timeout: float = BOOT_TIMEOUT,
+        pace_reference: float | None = PACE_REFERENCE) -> subprocess.CompletedProcess[str]:
     out.mkdir(parents=True, exist_ok=True)
+    # an earlier stage's verdict must not stand in for this one's if the guest writes none
+    (out / "stage.json").unlink(missing_ok=True)
     # vng runs virtme-run and friends by name: the venv's bin must be on PATH
     env = dict(os.environ, PATH=f"{Path(sys.executable).parent}:{os.environ.get('PATH', '')}")
-    done = subprocess.run(command(out.resolve(), time_scale), env=env, capture_output=True,
-                          text=True, timeout=timeout, stdin=subprocess.DEVNULL)
+    done = subprocess.run(command(out.resolve(), time_scale, pace_reference), env=env,
+                          capture_output=True, text=True, timeout=timeout,
+                          stdin=subprocess.DEVNULL)
     if not (out / "stage.json").exists():
         return done
     # the capture checks the guest left to us; the stage's code is the worse of the two
@@ -109,13 +127,17 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m cacc_hil.vm", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", required=True, type=Path)
-    ap.add_argument("--time-scale", type=float, default=TIME_SCALE)
+    ap.add_argument("--time-scale", type=float, default=TIME_SCALE,
+                    help="wall seconds per scenario second on CPUs at the reference rate")
+    ap.add_argument("--fixed-scale", action="store_true",
+                    help="run at --time-scale whatever the guest's CPUs measure")
     args = ap.parse_args(argv)
     why = unavailable()
     if why:
         print(f"cacc_hil.vm: cannot run the VM stage: {why}", file=sys.stderr)
         return 2
-    done = run(args.out, args.time_scale)
+    done = run(args.out, args.time_scale,
+               pace_reference=None if args.fixed_scale else PACE_REFERENCE)
     sys.stdout.write(done.stdout[-4000:])
     sys.stderr.write(done.stderr[-4000:])
     return done.returncode
