@@ -61,3 +61,21 @@ def test_the_stage_cli_takes_a_reference(capsys):
     with pytest.raises(SystemExit):
         stage_main(["--help"])
     assert "--pace-reference" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("bad", ["paper-5", "=12", "paper-5=x", "paper-5=0"])
+def test_a_scenario_scale_must_name_a_scenario_and_a_positive_scale(bad, capsys):
+    with pytest.raises(SystemExit):
+        stage_main(["--out", "unused", "--scale", bad])
+    assert "expected NAME=K" in capsys.readouterr().err
+
+
+def test_the_vm_gives_each_scenario_its_own_scale_and_the_reference(tmp_path):
+    from cacc_hil import vm
+    if vm.kernel()[0] is None or vm._bin("vng") is None:
+        pytest.skip("no VM tooling to build the command with")
+    inner = vm.command(tmp_path)[-1]
+    for name, k in vm.TIME_SCALES.items():
+        assert f"--scale {name}={k:g}" in inner
+    assert f"--pace-reference {vm.PACE_REFERENCE:g}" in inner
+    assert "--pace-reference" not in vm.command(tmp_path, pace_reference=None)[-1]

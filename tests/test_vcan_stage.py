@@ -4,7 +4,7 @@ Where it runs, first that applies:
 
 * natively, when this kernel speaks SocketCAN and vcan1..4 exist (or can be created: root);
 * in a VM (``cacc_hil.vm``: virtme-ng, qemu, Debian's kernel), when its tooling is installed,
-  as ``.ci/run`` does; the bench then runs in slow motion (``vm.TIME_SCALE``), since TCG
+  as ``.ci/run`` does; the bench then runs in slow motion (``vm.TIME_SCALES``), since TCG
   emulation runs Python about ten times slower than the host;
 * nowhere: the test is skipped, and the skip line says what is missing.
 
@@ -134,4 +134,4 @@ def test_the_vm_paces_each_scenario_to_its_cpus(stage):
     for name, r in doc["scenarios"].items():
         p = r["pace"]
         assert p["rate"] > 0 and p["reference"] == vm.PACE_REFERENCE, (name, p)
-        assert r["time_scale"] == p["time_scale"] >= vm.TIME_SCALE, (name, p)
+        assert r["time_scale"] == p["time_scale"] >= vm.TIME_SCALES[name], (name, p)

@@ -399,6 +399,16 @@ def raw_socket_without_capabilities() -> dict[str, Any]:
             "output": (done.stdout + done.stderr).strip()[-500:]}
 
 
+def _named_scale(text: str) -> tuple[str, float]:
+    name, _, k = text.partition("=")
+    try:
+        if name and float(k) > 0:
+            return name, float(k)
+    except ValueError:
+        pass
+    raise argparse.ArgumentTypeError(f"{text!r}: expected NAME=K with K > 0, e.g. paper-5=12")
+
+
 def scenario_pace(base: float, reference: float | None, cap: float) -> pace.Pace:
     """The time scale for the next scenario: ``base``, or with a reference rate, ``base``
     stretched by how much slower than it this machine's CPUs run just now (``cacc_hil.pace``).
@@ -414,6 +424,8 @@ def main(argv: list[str] | None = None) -> int:
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", required=True, type=Path)
     ap.add_argument("--time-scale", type=float, default=1.0, metavar="K")
+    ap.add_argument("--scale", type=_named_scale, action="append", metavar="NAME=K",
+                    help="scenario NAME's own --time-scale")
     ap.add_argument("--short", action="store_true",
                     help="shorter runs for emulated machines: " + ", ".join(
                         f"{n} up to t = {d:g} s" for n, d in SHORT.items()) + "; no plots")
@@ -438,8 +450,10 @@ def main(argv: list[str] | None = None) -> int:
     softirq = None if args.softirq_fifo is None else raise_softirq_threads(args.softirq_fifo)
     t0 = time.monotonic()
     results = {}
+    bases = dict(args.scale or [])
     for n in args.scenario or SCENARIOS:
-        paced = scenario_pace(args.time_scale, args.pace_reference, args.max_time_scale)
+        paced = scenario_pace(bases.get(n, args.time_scale), args.pace_reference,
+                              args.max_time_scale)
         results[n] = run_scenario(n, args.out, paced.time_scale, args.short, args.attempts,
                                   plot=not args.short, defer_captures=args.defer_captures)
         results[n]["pace"] = paced.as_dict() if args.pace_reference else None

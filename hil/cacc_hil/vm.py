@@ -4,7 +4,7 @@ virtme-ng boots Debian's ``linux-image-amd64`` (which ships vcan.ko) with qemu o
 host's own filesystem, read-only except the output folder, so the project and its venv run
 inside unchanged. KVM hangs on the machines this was built on; qemu's TCG emulation works
 but runs Python about ten times slower than the host, so the stage runs the bench in slow
-motion (``TIME_SCALE``), which keeps the loop's discrete-time behaviour and every
+motion (``TIME_SCALES``), which keeps the loop's discrete-time behaviour and every
 functional check, and loosens only real-time margins.
 
     python -m cacc_hil.vm --out DIR        # boots, runs cacc_hil.vcan_stage, returns its code
@@ -28,20 +28,21 @@ from pathlib import Path
 
 from .vcan_stage import SOFTIRQ_FIFO, finish_captures
 
-# Inside the TCG guest: wall seconds per scenario second. The fixed-step HIL needed 20x
-# (at 12x it and four daemons took 170 % of the guest's 200 %); the event-driven HIL wakes
-# a tenth as often, and the daemons are the bulk of the load now. At 8x the stage passed on
-# a fast hour of this machine and failed twice on a slow one (the guest kept the CPUs 99 %
-# busy, every slip the bench's own load, the daemons missed ticks and fell back): 12x gives
-# the same load half as much again of the guest's time (the guest ~60 % busy in paper-5).
-TIME_SCALE = 12.0
+# Inside the TCG guest: wall seconds per scenario second, per scenario. The fixed-step HIL
+# needed 20x (at 12x it and four daemons took 170 % of the guest's 200 %); the event-driven
+# HIL wakes a tenth as often, and the daemons are the bulk of the load now. paper-5 at 8x
+# passed on a fast hour of this machine and failed twice on a slow one (the guest kept the
+# CPUs 99 % busy, every slip the bench's own load, the daemons missed ticks and fell back);
+# at 12x the guest is 45-55 % busy. experiment-2 runs one daemon, not four: at 12x the
+# guest was 20 % busy, and 6x gives it the load paper-5 has at 12x
+TIME_SCALES = {"paper-5": 12.0, "experiment-2": 6.0}
 # ...on an idle host. Beside one busy process the guest's CPUs ran the same work 1.5-1.6x
 # slower, the guest was overloaded and the stage failed. So each scenario measures the
 # guest's CPUs first (cacc_hil.pace: loop rounds per second per vCPU, both at once) and
-# stretches the scale by PACE_REFERENCE / rate when they are slower. Measured in this
-# machine's guest on 2026-12-16: idle host 1150-1420 (six runs of 3 s), one busy process
-# beside qemu 780-950 (three runs), one vCPU alone beside it 1290. At the reference, 12x
-# keeps the idle runs at 12x and gives 16-18x beside a busy process
+# stretches its scale by PACE_REFERENCE / rate when they are slower. Measured in this
+# machine's guest on 2026-12-16: idle host 1116-1424 (eight runs), one busy process beside
+# qemu 780-950 (three runs; one vCPU alone beside it 1290). At this reference idle runs
+# stay at or within a step of their scale, and paper-5 beside a busy process gets 16-18x
 PACE_REFERENCE = 1200.0  # loop rounds/s per vCPU
 MAX_TIME_SCALE = 40.0  # both scenarios then take ~30 min: BOOT_TIMEOUT still holds
 MEMORY = "2G"
@@ -81,16 +82,16 @@ def unavailable() -> str | None:
     return ("missing: " + "; ".join(missing)) if missing else None
 
 
-def command(out: Path, time_scale: float = TIME_SCALE,
+def command(out: Path, scales: dict[str, float] | None = None,
             pace_reference: float | None = PACE_REFERENCE) -> list[str]:
     image, why = kernel()
     if image is None:
         raise RuntimeError(why)
     vng = _bin("vng")
     assert vng is not None
-    inner = (f"cd {REPO} && {sys.executable} -m cacc_hil.vcan_stage --out {out} "
-             f"--time-scale {time_scale:g} --short --attempts 1 --softirq-fifo {SOFTIRQ_FIFO} "
-             "--defer-captures")
+    each = " ".join(f"--scale {n}={k:g}" for n, k in (scales or TIME_SCALES).items())
+    inner = (f"cd {REPO} && {sys.executable} -m cacc_hil.vcan_stage --out {out} {each} "
+             f"--short --attempts 1 --softirq-fifo {SOFTIRQ_FIFO} --defer-captures")
     if pace_reference is not None:
         inner += f" --pace-reference {pace_reference:g} --max-time-scale {MAX_TIME_SCALE:g}"
     # the guest sees the host's files read-only: matplotlib's cache goes to the guest's /tmp
@@ -104,14 +105,14 @@ def command(out: Path, time_scale: float = TIME_SCALE,
             "--rwdir", str(out), "--exec", inner]
 
 
-def run(out: Path, time_scale: float = TIME_SCALE, timeout: float = BOOT_TIMEOUT,
+def run(out: Path, scales: dict[str, float] | None = None, timeout: float = BOOT_TIMEOUT,
         pace_reference: float | None = PACE_REFERENCE) -> subprocess.CompletedProcess[str]:
     out.mkdir(parents=True, exist_ok=True)
     # an earlier stage's verdict must not stand in for this one's if the guest writes none
     (out / "stage.json").unlink(missing_ok=True)
     # vng runs virtme-run and friends by name: the venv's bin must be on PATH
     env = dict(os.environ, PATH=f"{Path(sys.executable).parent}:{os.environ.get('PATH', '')}")
-    done = subprocess.run(command(out.resolve(), time_scale, pace_reference), env=env,
+    done = subprocess.run(command(out.resolve(), scales, pace_reference), env=env,
                           capture_output=True, text=True, timeout=timeout,
                           stdin=subprocess.DEVNULL)
     if not (out / "stage.json").exists():
@@ -127,8 +128,10 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m cacc_hil.vm", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", required=True, type=Path)
-    ap.add_argument("--time-scale", type=float, default=TIME_SCALE,
-                    help="wall seconds per scenario second on CPUs at the reference rate")
+    ap.add_argument("--time-scale", type=float, metavar="K",
+                    help="wall seconds per scenario second on CPUs at the reference rate, "
+                    "every scenario (default: " + ", ".join(
+                        f"{n} {k:g}" for n, k in TIME_SCALES.items()) + ")")
     ap.add_argument("--fixed-scale", action="store_true",
                     help="run at --time-scale whatever the guest's CPUs measure")
     args = ap.parse_args(argv)
@@ -136,7 +139,8 @@ def main(argv: list[str] | None = None) -> int:
     if why:
         print(f"cacc_hil.vm: cannot run the VM stage: {why}", file=sys.stderr)
         return 2
-    done = run(args.out, args.time_scale,
+    scales = None if args.time_scale is None else dict.fromkeys(TIME_SCALES, args.time_scale)
+    done = run(args.out, scales,
                pace_reference=None if args.fixed_scale else PACE_REFERENCE)
     sys.stdout.write(done.stdout[-4000:])
     sys.stderr.write(done.stderr[-4000:])
