@@ -38,7 +38,7 @@ def test_a_slower_machine_never_gets_a_smaller_scale(a, b):
 
 
 def test_the_rate_is_measured_on_every_worker_at_once():
-    rate = pace.cpu_rate(workers=2, seconds=0.3)
+    rate = pace.cpu_rate(workers=2, wakes=10)
     assert rate > 0
 
 
@@ -53,7 +53,7 @@ def test_with_a_reference_the_stage_measures_first():
 
 
 def test_the_cli_prints_the_rate(capsys):
-    assert pace.main(["--workers", "1", "--seconds", "0.2"]) == 0
+    assert pace.main(["--workers", "1", "--wakes", "5"]) == 0
     assert "loop rounds/s per CPU" in capsys.readouterr().out
 
 

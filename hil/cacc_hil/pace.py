@@ -8,12 +8,14 @@ shared machine) needs a larger time scale for the same idle share, in proportion
 
     time scale = base * max(1, reference / rate)
 
-``rate`` is measured here the way the load runs: a fixed pure-Python loop on every CPU at
-once (with one CPU of two taken by a process beside qemu, one busy vCPU still gets a whole
-host core; two do not), over the same wall window. ``reference`` is the rate at which
+``rate`` is measured the way the load runs: on every CPU at once, a worker woken every
+PERIOD does a fixed amount of pure-Python work (ROUNDS rounds of a loop), and the rate is
+that work over the time from when it was due to when it was done, averaged. A loop that
+only spins measured the same guest's throughput and missed most of what a busy host
+costs it: a woken vCPU waits for a host core too. ``reference`` is the rate at which
 ``base`` was found to leave the guest's CPUs their margin.
 
-    python -m cacc_hil.pace [--workers N] [--seconds S]   # prints the rate on this machine
+    python -m cacc_hil.pace [--workers N] [--wakes N]   # prints the rate on this machine
 """
 
 from __future__ import annotations
@@ -26,31 +28,36 @@ import sys
 import time
 from dataclasses import asdict, dataclass
 
-SECONDS = 4.0  # s of wall time measured, every worker at once
-WARMUP = 0.5  # s each worker spins first: the emulator translates the loop's code then
+PERIOD = 0.02  # s between a worker's wake-ups: a guest tick (10 ms) at a time scale of 2
+ROUNDS = 5  # rounds of the loop per wake-up: 4 ms of the guest's CPU, 0.3 ms of the host's
+WAKES = 250  # wake-ups per worker measured: 5 s
+WARMUP = 10  # wake-ups first, not counted: the emulator translates the loop's code then
 STEP = 0.5  # the time scales chosen: multiples of this
 
 # one worker, in an interpreter without site packages (it starts in a fraction of a second
-# even emulated): says it is up, waits for the shared start, spins for WARMUP, then counts
-# rounds of a fixed loop for SECONDS and prints rounds per second
+# even emulated): says it is up, waits for the shared start, then wakes every PERIOD, does
+# ROUNDS rounds, and prints ROUNDS over the mean time from due to done
 WORKER = """
 import sys, time
-def spin(until):
-    n, x = 0, 0.0
-    while True:
+def rounds(k):
+    x = 0.0
+    for _ in range(k):
         for i in range(1000):
             x = x * 0.5 + i
-        n += 1
-        if time.monotonic() >= until:
-            return n
 print("up", flush=True)
-start = float(sys.stdin.readline())
-while time.monotonic() < start:
+due = float(sys.stdin.readline())
+while time.monotonic() < due:
     pass
-spin(start + {warmup})
-t0 = time.monotonic()
-n = spin(t0 + {seconds})
-print(n / (time.monotonic() - t0), flush=True)
+took = []
+for n in range({warmup} + {wakes}):
+    due += {period}
+    now = time.monotonic()
+    if due > now:
+        time.sleep(due - now)
+    rounds({rounds})
+    if n >= {warmup}:
+        took.append(time.monotonic() - due)
+print({rounds} / (sum(took) / len(took)), flush=True)
 """
 
 
@@ -58,7 +65,7 @@ print(n / (time.monotonic() - t0), flush=True)
 class Pace:
     """A measured rate and the time scale it gives."""
 
-    rate: float  # loop rounds per second per CPU, every CPU busy at once
+    rate: float  # loop rounds per second from due to done, woken on every CPU at once
     reference: float  # the rate at which ``base`` is right
     base: float  # wall seconds per scenario second at ``reference`` or faster
     time_scale: float  # what was chosen
@@ -68,11 +75,12 @@ class Pace:
         return asdict(self)
 
 
-def cpu_rate(workers: int | None = None, seconds: float = SECONDS) -> float:
-    """Mean loop rounds per second of ``workers`` processes (default: one per CPU) spinning
-    over the same wall window."""
+def cpu_rate(workers: int | None = None, wakes: int = WAKES) -> float:
+    """Mean rate of ``workers`` processes (default: one per CPU) woken together, ``wakes``
+    times each: loop rounds per second from when each wake-up was due until its work was
+    done."""
     n = workers or os.cpu_count() or 1
-    code = WORKER.format(warmup=WARMUP, seconds=seconds)
+    code = WORKER.format(warmup=WARMUP, wakes=wakes, period=PERIOD, rounds=ROUNDS)
     procs = [subprocess.Popen([sys.executable, "-S", "-I", "-c", code], stdin=subprocess.PIPE,
                               stdout=subprocess.PIPE, text=True) for _ in range(n)]
     try:
@@ -85,7 +93,7 @@ def cpu_rate(workers: int | None = None, seconds: float = SECONDS) -> float:
             assert p.stdin is not None
             p.stdin.write(f"{start!r}\n")
             p.stdin.close()
-        rates = [float(_last_line(p, 60 + 10 * seconds)) for p in procs]
+        rates = [float(_last_line(p, 60 + 10 * wakes * PERIOD)) for p in procs]
     finally:
         for p in procs:
             if p.poll() is None:
@@ -116,9 +124,10 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m cacc_hil.pace", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--workers", type=int, help="default: one per CPU")
-    ap.add_argument("--seconds", type=float, default=SECONDS)
+    ap.add_argument("--wakes", type=int, default=WAKES,
+                    help=f"wake-ups per worker, one every {PERIOD:g} s")
     args = ap.parse_args(argv)
-    print(f"{cpu_rate(args.workers, args.seconds):.1f} loop rounds/s per CPU")
+    print(f"{cpu_rate(args.workers, args.wakes):.1f} loop rounds/s per CPU, due to done")
     return 0
 
 

@@ -361,7 +361,7 @@ def _paced(p: dict[str, Any] | None) -> str:
     if not p:
         return ""
     capped = f", capped at {p['time_scale']:g}x" if p["capped"] else ""
-    return f": CPUs at {p['rate']:g} loop rounds/s, reference {p['reference']:g}{capped}"
+    return f": CPUs at {p['rate']:g} rounds/s, reference {p['reference']:g}{capped}"
 
 
 RAW_SOCKET_PROBE = ("import socket, struct; s = socket.socket(socket.AF_CAN, socket.SOCK_RAW, "

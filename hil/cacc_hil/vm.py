@@ -36,14 +36,16 @@ from .vcan_stage import SOFTIRQ_FIFO, finish_captures
 # at 12x the guest is 45-55 % busy. experiment-2 runs one daemon, not four: at 12x the
 # guest was 20 % busy, and 6x gives it the load paper-5 has at 12x
 TIME_SCALES = {"paper-5": 12.0, "experiment-2": 6.0}
-# ...on an idle host. Beside one busy process the guest's CPUs ran the same work 1.5-1.6x
+# ...on an idle host. Beside one busy process the guest's CPUs ran the same work 1.6x
 # slower, the guest was overloaded and the stage failed. So each scenario measures the
-# guest's CPUs first (cacc_hil.pace: loop rounds per second per vCPU, both at once) and
-# stretches its scale by PACE_REFERENCE / rate when they are slower. Measured in this
-# machine's guest on 2026-12-16: idle host 1116-1424 (eight runs), one busy process beside
-# qemu 780-950 (three runs; one vCPU alone beside it 1290). At this reference idle runs
-# stay at or within a step of their scale, and paper-5 beside a busy process gets 16-18x
-PACE_REFERENCE = 1200.0  # loop rounds/s per vCPU
+# guest's CPUs first (cacc_hil.pace: loop rounds per second from due to done, a worker woken
+# every 20 ms on each vCPU) and stretches its scale by PACE_REFERENCE / rate when they are
+# slower. Measured in this machine's guest on 2026-12-16, six runs each: idle host 673-817,
+# one busy process beside qemu 336-615 (mostly 400-550), a ratio of 1.6 like the bench's
+# work. A loop that only spins saw 884-1486 idle and 784-965 busy: it missed what a busy
+# host costs a vCPU that wakes up, and paper-5 beside a busy process ran at 15x with 3-5
+# missed ticks per daemon and 6.6 % of the HIL's slots late
+PACE_REFERENCE = 700.0  # loop rounds/s per vCPU, due to done
 MAX_TIME_SCALE = 40.0  # both scenarios then take ~30 min: BOOT_TIMEOUT still holds
 MEMORY = "2G"
 CPUS = 2
