@@ -78,4 +78,5 @@ def test_the_vm_gives_each_scenario_its_own_scale_and_the_reference(tmp_path):
     for name, k in vm.TIME_SCALES.items():
         assert f"--scale {name}={k:g}" in inner
     assert f"--pace-reference {vm.PACE_REFERENCE:g}" in inner
+    assert f"--attempts {vm.ATTEMPTS}" in inner
     assert "--pace-reference" not in vm.command(tmp_path, pace_reference=None)[-1]

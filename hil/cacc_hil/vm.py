@@ -46,6 +46,10 @@ TIME_SCALES = {"paper-5": 12.0, "experiment-2": 6.0}
 # host costs a vCPU that wakes up, and paper-5 beside a busy process ran at 15x with 3-5
 # missed ticks per daemon and 6.6 % of the HIL's slots late
 PACE_REFERENCE = 700.0  # loop rounds/s per vCPU, due to done
+# runs of a scenario: a second only when the first had a platform stall, a vCPU the freeze
+# probe saw stop (the host did not run it: beside a busy process, paper-5 at 18.5x had one
+# at t = 0.45 s, 41-50 ms of setpoints missing on two channels). An overload is not re-run
+ATTEMPTS = 2
 MAX_TIME_SCALE = 40.0  # both scenarios then take ~30 min: BOOT_TIMEOUT still holds
 MEMORY = "2G"
 CPUS = 2
@@ -93,7 +97,7 @@ def command(out: Path, scales: dict[str, float] | None = None,
     assert vng is not None
     each = " ".join(f"--scale {n}={k:g}" for n, k in (scales or TIME_SCALES).items())
     inner = (f"cd {REPO} && {sys.executable} -m cacc_hil.vcan_stage --out {out} {each} "
-             f"--short --attempts 1 --softirq-fifo {SOFTIRQ_FIFO} --defer-captures")
+             f"--short --attempts {ATTEMPTS} --softirq-fifo {SOFTIRQ_FIFO} --defer-captures")
     if pace_reference is not None:
         inner += f" --pace-reference {pace_reference:g} --max-time-scale {MAX_TIME_SCALE:g}"
     # the guest sees the host's files read-only: matplotlib's cache goes to the guest's /tmp
