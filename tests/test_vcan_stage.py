@@ -69,7 +69,7 @@ def stage(tmp_path_factory):  # type: ignore[no-untyped-def]
     assert path.exists(), f"{mode} stage wrote no result:\n{done.stdout[-3000:]}\n" \
                           f"{done.stderr[-3000:]}"
     doc = json.loads(path.read_text())
-    print(f"vcan stage ({mode}, kernel {doc['kernel']}, time scale {doc['time_scale']:g}): "
+    print(f"vcan stage ({mode}, kernel {doc['kernel']}, time scales {doc['time_scales']}): "
           f"{wall:.0f} s wall\n{done.stdout}")
     return mode, doc, done
 

@@ -460,7 +460,8 @@ def main(argv: list[str] | None = None) -> int:
     ensure_channels(["vcan1"])
     raw = raw_socket_without_capabilities()
     doc = {"wall_seconds": round(time.monotonic() - t0, 1), "kernel": os.uname().release,
-           "time_scale": args.time_scale, "short": args.short,
+           "time_scales": {n: r["time_scale"] for n, r in results.items()},
+           "short": args.short,
            "raw_can_socket_without_capabilities": raw, "softirq_fifo": softirq,
            "scenarios": results}
     args.out.mkdir(parents=True, exist_ok=True)

@@ -10,7 +10,7 @@ functional check, and loosens only real-time margins.
     python -m cacc_hil.vm --out DIR        # boots, runs cacc_hil.vcan_stage, returns its code
 
 Each scenario first measures the guest's CPUs (``cacc_hil.pace``) and runs slower still
-when they are slower than the reference: a busy process beside qemu slows them by half.
+when they are slower than the reference: beside a busy process they ran 1.6x slower.
 
 The guest leaves decoding the captures to the host (``--defer-captures``): the checks
 are the same, run on the files the guest wrote, at the host's speed.
@@ -50,7 +50,7 @@ PACE_REFERENCE = 700.0  # loop rounds/s per vCPU, due to done
 # probe saw stop (the host did not run it: beside a busy process, paper-5 at 18.5x had one
 # at t = 0.45 s, 41-50 ms of setpoints missing on two channels). An overload is not re-run
 ATTEMPTS = 2
-MAX_TIME_SCALE = 40.0  # both scenarios then take ~30 min: BOOT_TIMEOUT still holds
+MAX_TIME_SCALE = 40.0  # both scenarios then take ~35 min, paper-5 twice ~50: BOOT_TIMEOUT holds
 MEMORY = "2G"
 CPUS = 2
 QEMU_OPTS = "-accel tcg,thread=multi,tb-size=512"  # one host thread per vCPU, bigger JIT cache
