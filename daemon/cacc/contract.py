@@ -12,7 +12,9 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import operator
 import re
+from collections.abc import Callable
 from dataclasses import dataclass
 from enum import IntEnum
 from functools import cache
@@ -24,6 +26,7 @@ import cantools
 from cantools.database.can import Database, Message
 from e2e.p01 import e2e_p01_check, e2e_p01_protect
 
+from .bitpack import Layout
 from .errors import ContractError, FrameError
 from .modes import Mode
 
@@ -170,7 +173,8 @@ class _Spec:
     """What the codec needs of one message, read once from the DBC."""
 
     __slots__ = ("data_id", "decoding", "encoding", "fields", "frame_id", "kind", "last",
-                 "length", "message", "name", "ranges", "signals")
+                 "length", "message", "name", "packer", "ranges", "signals", "unpacker",
+                 "values_of")
 
     def __init__(self, message: Message, kind: type) -> None:
         self.message = message
@@ -190,6 +194,10 @@ class _Spec:
             is_int = f.type in ("int", int)
             self.fields.append((f.name, sig.name, is_bool, is_int))
         self.signals = [s.name for s in message.signals]
+        # the fields' values as one tuple, in one call
+        getter = operator.attrgetter(*(f for f, _s, _b, _i in self.fields))
+        self.values_of: Callable[[Any], tuple[Any, ...]] = (
+            getter if len(self.fields) > 1 else lambda v: (getter(v),))
         self.ranges = {
             s.name: (float(s.minimum), float(s.maximum))
             for s in message.signals
@@ -212,6 +220,11 @@ class _Spec:
                 raise ContractError(f"{message.name}: E2E profile 1 needs CRC at 0|8 and "
                                     "Counter at 8|4")
         self.last: tuple[Any, bytes] | None = None  # (value, payload with counter 0)
+        # compiled shift-and-mask layouts where the DBC allows (None: cantools does it);
+        # encoding writes the E2E header's signals as 0, after the fields
+        header = [CRC_SIGNAL, COUNTER_SIGNAL] if self.data_id is not None else []
+        self.packer = Layout.of(message, [sig for _f, sig, _b, _i in self.fields] + header)
+        self.unpacker = Layout.of(message, [sig for _f, sig, _b, _i in self.fields])
 
 
 class Codec:
@@ -324,12 +337,15 @@ class Codec:
 
     @staticmethod
     def _pack(spec: _Spec, name: str, value: Any) -> bytearray:
-        signals: dict[str, float] = {}
-        for field, sig, lo, hi in spec.encoding:
-            raw = float(getattr(value, field))
+        clamped: list[float] = []
+        for (_f, sig, lo, hi), v in zip(spec.encoding, spec.values_of(value), strict=True):
+            raw = float(v)
             if not math.isfinite(raw):
                 raise FrameError(f"{name}.{sig}: value {raw} is not finite", "nonfinite")
-            signals[sig] = lo if raw < lo else hi if raw > hi else raw
+            clamped.append(lo if raw < lo else hi if raw > hi else raw)
+        if spec.packer is not None:
+            return spec.packer.pack([*clamped, 0, 0] if spec.data_id is not None else clamped)
+        signals = {sig: v for (_f, sig, _lo, _hi), v in zip(spec.encoding, clamped, strict=True)}
         if spec.data_id is not None:
             signals[CRC_SIGNAL] = 0
             signals[COUNTER_SIGNAL] = 0
@@ -386,11 +402,14 @@ class Codec:
                 raise FrameError(f"{spec.name}: invalid alive counter {counter}", "counter")
             if not e2e_p01_check(bytearray(data), spec.data_id):
                 raise FrameError(f"{spec.name}: CRC mismatch", "crc")
-        decoded: Any = spec.message.decode(bytes(data), decode_choices=False, scaling=True)
-        kwargs: dict[str, Any] = {}
-        for field, sig, is_bool, is_int, lo, hi in spec.decoding:
-            raw = decoded[sig]
+        if spec.unpacker is not None:
+            values = spec.unpacker.unpack(data)
+        else:
+            decoded: Any = spec.message.decode(bytes(data), decode_choices=False, scaling=True)
+            values = [decoded[sig] for _f, sig, *_rest in spec.decoding]
+        args: list[Any] = []
+        for (_f, sig, is_bool, is_int, lo, hi), raw in zip(spec.decoding, values, strict=True):
             if raw < lo or raw > hi:
                 raise FrameError(f"{spec.name}.{sig}: {raw} outside the DBC range", "range")
-            kwargs[field] = bool(raw) if is_bool else int(raw) if is_int else float(raw)
-        return Received(spec.name, spec.kind(**kwargs), counter)
+            args.append(bool(raw) if is_bool else int(raw) if is_int else float(raw))
+        return Received(spec.name, spec.kind(*args), counter)
