@@ -42,14 +42,13 @@ def test_the_rate_is_measured_on_every_worker_at_once():
     assert rate > 0
 
 
-def test_without_a_reference_the_stage_keeps_its_scale():
-    p = scenario_pace(12.0, None, 40.0)
-    assert (p.time_scale, p.capped) == (12.0, False)
+def test_without_a_reference_the_stage_measures_nothing():
+    assert scenario_pace(12.0, None, 40.0) is None
 
 
 def test_with_a_reference_the_stage_measures_first():
     p = scenario_pace(1.0, 1e12, 40.0)  # a reference no machine reaches
-    assert p.rate > 0 and p.time_scale == 40.0 and p.capped
+    assert p is not None and p.rate > 0 and p.time_scale == 40.0 and p.capped
 
 
 def test_the_cli_prints_the_rate(capsys):
@@ -80,3 +79,20 @@ def test_the_vm_gives_each_scenario_its_own_scale_and_the_reference(tmp_path):
     assert f"--pace-reference {vm.PACE_REFERENCE:g}" in inner
     assert f"--attempts {vm.ATTEMPTS}" in inner
     assert "--pace-reference" not in vm.command(tmp_path, pace_reference=None)[-1]
+
+
+def test_a_worker_that_hangs_is_given_up_on_within_the_timeout():
+    import subprocess
+    import sys
+    import time
+
+    proc = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"],
+                            stdout=subprocess.PIPE, text=True)
+    t0 = time.monotonic()
+    try:
+        with pytest.raises(RuntimeError, match=r"no answer in 0\.5 s"):
+            pace._last_line(proc, 0.5)
+        assert time.monotonic() - t0 < 30
+    finally:
+        proc.kill()
+        proc.wait()

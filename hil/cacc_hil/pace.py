@@ -92,7 +92,7 @@ def cpu_rate(workers: int | None = None, wakes: int = WAKES) -> float:
         for p in procs:
             assert p.stdin is not None
             p.stdin.write(f"{start!r}\n")
-            p.stdin.close()
+            p.stdin.flush()  # communicate() closes it
         rates = [float(_last_line(p, 60 + 10 * wakes * PERIOD)) for p in procs]
     finally:
         for p in procs:
@@ -103,9 +103,12 @@ def cpu_rate(workers: int | None = None, wakes: int = WAKES) -> float:
 
 
 def _last_line(proc: subprocess.Popen[str], timeout: float) -> str:
-    assert proc.stdout is not None
-    out = proc.stdout.read()
-    proc.wait(timeout)
+    """The worker's last line, within ``timeout`` seconds: a worker that hangs is killed
+    (by the caller) rather than waited for."""
+    try:
+        out, _ = proc.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        raise RuntimeError(f"a CPU-rate worker gave no answer in {timeout:g} s") from None
     if proc.returncode != 0 or not out.strip():
         raise RuntimeError(f"a CPU-rate worker failed (exit code {proc.returncode})")
     return out.strip().splitlines()[-1]

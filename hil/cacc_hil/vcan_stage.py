@@ -409,13 +409,13 @@ def _named_scale(text: str) -> tuple[str, float]:
     raise argparse.ArgumentTypeError(f"{text!r}: expected NAME=K with K > 0, e.g. paper-5=12")
 
 
-def scenario_pace(base: float, reference: float | None, cap: float) -> pace.Pace:
-    """The time scale for the next scenario: ``base``, or with a reference rate, ``base``
-    stretched by how much slower than it this machine's CPUs run just now (``cacc_hil.pace``).
-    Measured before each scenario: a process that starts beside the machine mid-stage
-    slows the next one."""
+def scenario_pace(base: float, reference: float | None, cap: float) -> pace.Pace | None:
+    """How to stretch the next scenario's time scale ``base``: by how much slower than the
+    ``reference`` rate this machine's CPUs run just now (``cacc_hil.pace``); None without a
+    reference (the scenario runs at ``base``). Measured before each scenario: a process
+    that starts beside the machine mid-stage slows the next one."""
     if reference is None:
-        return pace.Pace(rate=0.0, reference=0.0, base=base, time_scale=base, capped=False)
+        return None
     return pace.time_scale_for(pace.cpu_rate(), reference, base, cap)
 
 
@@ -452,11 +452,12 @@ def main(argv: list[str] | None = None) -> int:
     results = {}
     bases = dict(args.scale or [])
     for n in args.scenario or SCENARIOS:
-        paced = scenario_pace(bases.get(n, args.time_scale), args.pace_reference,
-                              args.max_time_scale)
-        results[n] = run_scenario(n, args.out, paced.time_scale, args.short, args.attempts,
-                                  plot=not args.short, defer_captures=args.defer_captures)
-        results[n]["pace"] = paced.as_dict() if args.pace_reference else None
+        base = bases.get(n, args.time_scale)
+        paced = scenario_pace(base, args.pace_reference, args.max_time_scale)
+        results[n] = run_scenario(n, args.out, paced.time_scale if paced else base,
+                                  args.short, args.attempts, plot=not args.short,
+                                  defer_captures=args.defer_captures)
+        results[n]["pace"] = paced.as_dict() if paced else None
     ensure_channels(["vcan1"])
     raw = raw_socket_without_capabilities()
     doc = {"wall_seconds": round(time.monotonic() - t0, 1), "kernel": os.uname().release,
