@@ -132,15 +132,18 @@ class ExactPlatoon:
         a' = u + d e,   v' = v + u h + d tau (1 - e),
         x' = x + v h + u h^2 / 2 + d tau (h - tau (1 - e)),
 
-    vectorised over the vehicles: no fixed step, and exact at any instant. A vehicle does not
-    roll backwards (as ``Platoon``): at rest, a braking command holds it with no acceleration,
-    and an interval in which a vehicle would reverse is re-run in ``hold_step`` steps with
-    ``Platoon``'s rule, so both plants stop a vehicle alike.
+    no fixed step, and exact at any instant. The vehicles are independent, so each is taken
+    from its own input change to the next in plain floats: on a handful of vehicles numpy's
+    cost per call was most of the HIL's plant time, every interval split at every vehicle's
+    change. A vehicle does not roll backwards (as ``Platoon``): at rest, a braking command
+    holds it with no acceleration, and an interval in which a vehicle would reverse is re-run
+    in ``hold_step`` steps with ``Platoon``'s rule, so both plants stop a vehicle alike.
     """
 
     def __init__(self, taus: list[float], delays: list[float], hold_step: float) -> None:
         self.n = len(taus)
         self.tau = np.array(taus, dtype=float)
+        self._taus = list(map(float, taus))
         self.delay = list(map(float, delays))
         self.hold_step = hold_step
         self.t = 0.0
@@ -166,59 +169,53 @@ class ExactPlatoon:
 
     def advance_to(self, t: float) -> None:
         """Integrate exactly to time ``t``, switching each input at its effective instant."""
-        while (change := self.next_change()) <= t:
-            self._flow(change - self.t)
-            self.t = change
-            for i, q in enumerate(self._pending):
-                while q and q[0][0] <= change:
-                    self.u[i] = q.popleft()[1]
-        self._flow(t - self.t)
+        state, inputs = self.state, self.u
+        for i, q in enumerate(self._pending):
+            x, v, a = state[i].tolist()
+            u, tau, at = float(inputs[i]), self._taus[i], self.t
+            while q and q[0][0] <= t:
+                when, value = q.popleft()
+                x, v, a = self._flow(x, v, a, u, tau, when - at)
+                at, u = when, value
+            x, v, a = self._flow(x, v, a, u, tau, t - at)
+            state[i] = (x, v, a)
+            inputs[i] = u
         self.t = max(self.t, t)
 
-    def _flow(self, h: float) -> None:
+    def _flow(self, x: float, v: float, a: float, u: float, tau: float, h: float
+              ) -> tuple[float, float, float]:
         if h <= 0.0:
-            return
-        nxt = self._closed_form(self.state, self.u, self.tau, h)
-        st = self.state
-        rest = (st[:, 1] <= 0.0) & (self.u <= 0.0)
-        nxt[rest] = np.column_stack([st[rest, 0], np.zeros(rest.sum()), np.zeros(rest.sum())])
-        reverse = ((nxt[:, 1] < 0.0) | self._dips_below_zero(st, h)) & ~rest
-        if reverse.any():
-            nxt[reverse] = self._hold_stepwise(st[reverse], self.u[reverse],
-                                               self.tau[reverse], h)
-        self.state = nxt
+            return x, v, a
+        if v <= 0.0 and u <= 0.0:  # at rest, held by a braking (or zero) command
+            return x, 0.0, 0.0
+        nxt = _closed_form(x, v, a, u, tau, h)
+        if nxt[1] < 0.0 or _dips_below_zero(x, v, a, u, tau, h):
+            return self._hold_stepwise(x, v, a, u, tau, h)
+        return nxt
 
-    def _dips_below_zero(self, st: Array, h: float) -> NDArray[np.bool_]:
-        """Whether v reaches a minimum below zero inside (0, h): where a braking vehicle's
-        acceleration turns positive (a < 0 < u) before the interval ends."""
-        a, u, tau = st[:, 2], self.u, self.tau
-        turning = (a < 0.0) & (u > 0.0)
-        if not turning.any():
-            return turning
-        with np.errstate(divide="ignore", invalid="ignore"):
-            s = tau * np.log(np.where(turning, -(a - u) / u, 1.0))
-        inside = turning & (s > 0.0) & (s < h)
-        if not inside.any():
-            return inside
-        v_min = self._closed_form(st, u, tau, np.where(inside, s, 0.0))[:, 1]
-        return inside & (v_min < 0.0)
-
-    @staticmethod
-    def _closed_form(st: Array, u: Array, tau: Array, h: float | Array) -> Array:
-        x, v, a = st[:, 0], st[:, 1], st[:, 2]
-        e = np.exp(-h / tau)
-        d = a - u
-        one_e = tau * (1.0 - e)
-        return np.column_stack([x + v * h + 0.5 * u * h * h + d * tau * (h - one_e),
-                                v + u * h + d * one_e, u + d * e])
-
-    def _hold_stepwise(self, st: Array, u: Array, tau: Array, h: float) -> Array:
+    def _hold_stepwise(self, x: float, v: float, a: float, u: float, tau: float, h: float
+                       ) -> tuple[float, float, float]:
         steps = max(1, math.ceil(h / self.hold_step - 1e-9))
         dt = h / steps
         for _ in range(steps):
-            nxt = self._closed_form(st, u, tau, dt)
-            held = nxt[:, 1] < 0.0
-            nxt[held] = np.column_stack([st[held, 0], np.zeros(held.sum()),
-                                         np.zeros(held.sum())])
-            st = nxt
-        return st
+            nx, nv, na = _closed_form(x, v, a, u, tau, dt)
+            x, v, a = (x, 0.0, 0.0) if nv < 0.0 else (nx, nv, na)
+        return x, v, a
+
+
+def _closed_form(x: float, v: float, a: float, u: float, tau: float, h: float
+                 ) -> tuple[float, float, float]:
+    e = math.exp(-h / tau)
+    d = a - u
+    one_e = tau * (1.0 - e)
+    return (x + v * h + 0.5 * u * h * h + d * tau * (h - one_e), v + u * h + d * one_e,
+            u + d * e)
+
+
+def _dips_below_zero(x: float, v: float, a: float, u: float, tau: float, h: float) -> bool:
+    """Whether v reaches a minimum below zero inside (0, h): where a braking vehicle's
+    acceleration turns positive (a < 0 < u) before the interval ends."""
+    if not (a < 0.0 < u):
+        return False
+    s = tau * math.log(-(a - u) / u)
+    return 0.0 < s < h and _closed_form(x, v, a, u, tau, s)[1] < 0.0
