@@ -92,7 +92,10 @@ def first_miss(scale: dict[str, Any]) -> str:
         return f"; {bad['followers']} failed: {bad['failed']}"
     froze = (f", {bad['platform_stalls']} slips while the machine froze (it froze in each of "
              f"{bad.get('attempts', 1)} runs)") if bad["platform_stalls"] else ""
-    return f"; {bad['followers']}: {bad['missed_ticks']} missed ticks{froze}"
+    causes = bad.get("missed_by_cause")  # older results lack it
+    why = (" (" + ", ".join(f"{c}: {m}" for c, m in sorted(causes.items())) + ")"
+           if causes else "")
+    return f"; {bad['followers']}: {bad['missed_ticks']} missed ticks{why}{froze}"
 
 
 def step_rows(step: dict[str, Any]) -> list[Row]:

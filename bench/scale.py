@@ -5,7 +5,9 @@
 Each size is a homogeneous platoon of vehicle-1 clones (Table 2: tau 0.067 s, D 0.3 s)
 behind the paper-5 leader, each follower on its own channel with its own caccd, all on this
 machine with the HIL and the relay. Reported per size: ticks the daemons missed during the
-scenario, the HIL's publication slots sent more than 1 ms late, the bench's CPU in cores and
+scenario and whose doing each was (``missed_by_cause``: the machine froze, the bench's own
+load, other load), the HIL's publication slots sent more than 1 ms late and its longest
+skip, the bench's CPU in cores and
 the machine's, bus load per channel (at 500 kbit/s, ~130 bits per 8-byte frame), platform
 stalls and overloads. A run in which the machine froze (the freeze probe saw a virtual CPU
 stop: not the bench's doing) is run again, up to three times; ``attempts`` says how many.
@@ -74,9 +76,16 @@ def measure(n: int, seconds: float, where: Path, attempt: int) -> dict[str, Any]
     frames = max(f.recorded for f in rep.frames.values())
     hd = rep.hil["deadline"]
     modes = [m["to"] for d in daemons for m in d["mode_changes"]]
+    causes: dict[str, int] = {}
+    for d in daemons:
+        for m in d["missed_ticks"]:
+            causes[m["cause"]] = causes.get(m["cause"], 0) + m["missed"]
     return {
         "followers": n,
         "missed_ticks": sum(d["missed_in_scenario"] for d in daemons),
+        # whose doing each missed tick was (cacc_hil.load): "machine froze" or the load
+        "missed_by_cause": causes,
+        "hil_longest_skip": hd["longest_skip"],
         "worst_daemon_late_p99_ms": max(d["late_p99_ms"] or 0 for d in daemons),
         "hil_late_slots": hd["late_slots"],
         "hil_slots": hd["slots"],
