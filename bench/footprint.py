@@ -9,16 +9,23 @@ every 10 ms; the daemon engages after 1 s. CPU share and VmRSS are read from /pr
 second; input latency (radar frame arrival -> the tick that uses it) and setpoint latency
 (wake-up -> setpoint handed to the bus) come from the daemon's own summary line.
 
-Then the floor under that share on this machine: a process that is woken as often as the
-daemon (an asyncio loop on a 100 Hz timerfd, and once a cycle by a datagram, as the daemon
-is by its sensors' burst) and does nothing else. What the daemon costs above the floor is
-its own work; the floor is what waking a process 200 times a second costs here.
+Then two floors under that share on this machine. The wake-up floor: a process that is
+woken as often as the daemon (an asyncio loop on a 100 Hz timerfd, and once a cycle by a
+datagram, as the daemon is by its sensors' burst) and does nothing else. The shell floor
+(``--shell-seconds``): the daemon's own asyncio shell (``caccd.loop.LoopShell``) on the same
+bus, fed the same frames, with its ``can.Notifier`` and drain, sending the same three
+frames a tick, but no decoding, no tick and no encoding: what python-can and the shell cost
+before the daemon does any of its own work. What the daemon costs above the shell floor is
+its work; the wake-up floor is what waking a process 200 times a second costs here.
+
+    python bench/footprint.py --shell-child INTERFACE CHANNEL   # the shell floor's process
 """
 
 from __future__ import annotations
 
 import argparse
 import asyncio
+import contextlib
 import json
 import multiprocessing as mp
 import os
@@ -40,6 +47,7 @@ from cacc_hil.buses import bring_up
 from cacc_hil.load import process_cpu
 from cacc_hil.script import SensorScript
 from caccd.logs import parse
+from caccd.loop import LoopShell, drain
 from caccd.ticker import TimerFd, next_boundary
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -61,12 +69,23 @@ def main() -> None:
                     help="the bench's relay, or python-can-remote (the earlier bus)")
     ap.add_argument("--floor-seconds", type=float, default=15.0,
                     help="how long each floor process is measured")
+    ap.add_argument("--shell-seconds", type=float, default=20.0,
+                    help="how long the shell floor is measured (0: not at all)")
+    ap.add_argument("--shell-child", nargs=2, metavar=("INTERFACE", "CHANNEL"),
+                    help=argparse.SUPPRESS)
     ap.add_argument("--json")
     args = ap.parse_args()
+    if args.shell_child:
+        shell_only(*args.shell_child)
+        return
     cpu, rss, log = drive_daemon(args.seconds, args.bus)
     rows = figures(cpu, rss, parse([ln for ln in log if "event=summary" in ln][-1]))
     rows["floor_timer_percent"] = idle_floor(args.floor_seconds, datagrams=False)
     rows["floor_percent"] = idle_floor(args.floor_seconds, datagrams=True)
+    if args.shell_seconds:
+        shell, _, _ = drive_daemon(args.shell_seconds, args.bus, shell=True)
+        (t_a, c_a), (t_b, c_b) = shell[0], shell[-1]
+        rows["floor_shell_percent"] = 100.0 * (c_b - c_a) / (t_b - t_a)
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores; caccd at 100 Hz, "
           f"{CONFIG.name}, {args.bus} bus")
     for k, v in rows.items():
@@ -76,17 +95,19 @@ def main() -> None:
                                                "bus": args.bus, **rows}, indent=2))
 
 
-def drive_daemon(seconds: float, bus: str) -> tuple[list[tuple[float, float]], list[int],
-                                                     list[str]]:
-    """One caccd fed 100 Hz sensor cycles for ``seconds`` (after 2 s of start-up): its CPU
-    seconds and RSS once a second, and its log lines."""
+def drive_daemon(seconds: float, bus: str, shell: bool = False
+                 ) -> tuple[list[tuple[float, float]], list[int], list[str]]:
+    """One caccd (with ``shell``, the shell floor's process instead) fed 100 Hz sensor
+    cycles for ``seconds`` (after 2 s of start-up): its CPU seconds and RSS once a second,
+    and its log lines."""
     cfg = load_config(CONFIG)
     chans = bring_up(1, bus)
     url = chans.channels[0]
     logf = open(Path("/tmp") / f"footprint-{os.getpid()}.log", "w+")  # noqa: SIM115
-    daemon = subprocess.Popen([sys.executable, "-m", "caccd.app", "--config", str(CONFIG),
-                               "--interface", chans.interface, "--channel", url],
-                              stdout=logf, stderr=subprocess.STDOUT, text=True)
+    cmd = ([sys.executable, __file__, "--shell-child", chans.interface, url] if shell else
+           [sys.executable, "-m", "caccd.app", "--config", str(CONFIG),
+            "--interface", chans.interface, "--channel", url])
+    daemon = subprocess.Popen(cmd, stdout=logf, stderr=subprocess.STDOUT, text=True)
     sender = can.Bus(interface=chans.interface, channel=url,
                      can_filters=[{"can_id": 0x7FF, "can_mask": 0x7FF}])
     script = SensorScript(cfg, Codec(), spacing=21.0)
@@ -118,6 +139,44 @@ def drive_daemon(seconds: float, bus: str) -> tuple[list[tuple[float, float]], l
         chans.close()
     logf.seek(0)
     return cpu, rss, logf.read().splitlines()
+
+
+def shell_only(interface: str, channel: str) -> None:
+    """The daemon's shell with nothing inside: its bus, filters, Notifier and drain, a
+    100 Hz timerfd on the tick grid, three frames sent a tick (payloads built once)."""
+    codec = Codec()
+    me = codec.sender("ACC_SETPOINT")
+    ids = [codec.frame_id(n) for n in codec.received_by(me)]
+    bus = can.Bus(interface=interface, channel=channel,
+                  can_filters=[{"can_id": i, "can_mask": 0x7FF, "extended": False}
+                               for i in ids])
+    sent = [(codec.frame_id(n), bytes(8)) for n in ("ACC_SETPOINT", "V2V_OUT", "CACC_STATUS")]
+    received = [0]
+    shell = LoopShell()
+    ts = load_config(CONFIG).ts
+
+    def on_message(_msg: can.Message) -> None:
+        received[0] += 1
+
+    def on_burst(msg: can.Message) -> None:
+        on_message(msg)
+        drain(bus, on_message)
+
+    def on_timer() -> None:
+        assert shell.timer is not None
+        if shell.timer.read():
+            drain(bus, on_message)
+            for fid, data in sent:
+                # as the daemon: a full queue loses the frame, not the loop
+                with contextlib.suppress(can.CanError):
+                    bus.send(can.Message(arbitration_id=fid, is_extended_id=False, data=data),
+                             timeout=0)
+
+    try:
+        asyncio.run(shell.serve(on_timer, [(bus, [on_burst])],
+                                lambda: shell.arm(next_boundary(ts, shell.clock()) + ts, ts)))
+    finally:
+        bus.shutdown()
 
 
 def _woken_loop(sock: socket.socket, period: float, seconds: float) -> None:

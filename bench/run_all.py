@@ -149,6 +149,9 @@ def daemon_rows(foot: dict[str, Any], foot_remote: dict[str, Any]) -> list[Row]:
         ("  floor: a loop woken as often (100 Hz timerfd + a datagram a cycle), no work",
          f"{foot['floor_percent']:.1f} % (timerfd alone: {foot['floor_timer_percent']:.1f} %)",
          "baseline"),
+        *([("  floor: the daemon's shell and python-can on the relay, same frames in and "
+            "out, no decode/tick/encode", f"{foot['floor_shell_percent']:.1f} %", "baseline")]
+          if "floor_shell_percent" in foot else []),
         judged("Daemon RSS, start -> end of 60 s", f"{foot['rss_first_mib']:.1f} -> "
                f"{foot['rss_last_mib']:.1f} MiB", "no growth",
                foot["rss_growth_second_half_kib"] <= 0),
