@@ -151,12 +151,11 @@ def shell_only(interface: str, channel: str) -> None:
                   can_filters=[{"can_id": i, "can_mask": 0x7FF, "extended": False}
                                for i in ids])
     sent = [(codec.frame_id(n), bytes(8)) for n in ("ACC_SETPOINT", "V2V_OUT", "CACC_STATUS")]
-    received = [0]
     shell = LoopShell()
     ts = load_config(CONFIG).ts
 
     def on_message(_msg: can.Message) -> None:
-        received[0] += 1
+        pass  # the frame was read and handed to a listener: the shell's part ends there
 
     def on_burst(msg: can.Message) -> None:
         on_message(msg)

@@ -142,8 +142,7 @@ class ExactPlatoon:
 
     def __init__(self, taus: list[float], delays: list[float], hold_step: float) -> None:
         self.n = len(taus)
-        self.tau = np.array(taus, dtype=float)
-        self._taus = list(map(float, taus))
+        self.tau = list(map(float, taus))
         self.delay = list(map(float, delays))
         self.hold_step = hold_step
         self.t = 0.0
@@ -172,7 +171,7 @@ class ExactPlatoon:
         state, inputs = self.state, self.u
         for i, q in enumerate(self._pending):
             x, v, a = state[i].tolist()
-            u, tau, at = float(inputs[i]), self._taus[i], self.t
+            u, tau, at = float(inputs[i]), self.tau[i], self.t
             while q and q[0][0] <= t:
                 when, value = q.popleft()
                 x, v, a = self._flow(x, v, a, u, tau, when - at)
