@@ -1,8 +1,9 @@
 """The fault catalogue on the bench (real processes): every fault kind has its scenario, and
 each is detected within its bound with the envelope held.
 
-About six minutes: one ~12 s bench run per fault. A run that hit a platform stall of this
-machine is repeated (up to catalogue.ATTEMPTS times).
+One ~12 s bench run per fault, two at a time on the relay (about three minutes; one at a
+time on native vcan). A run that hit a platform stall of this machine is repeated (up to
+catalogue.ATTEMPTS times).
 """
 
 from __future__ import annotations
@@ -18,6 +19,8 @@ from cacc_hil.catalogue import catalogue_files, run_catalogue, write
 from .conftest import ROOT
 
 pytestmark = [pytest.mark.processes, pytest.mark.slow]
+
+JOBS = 2  # faults run at once (one follower each: ~0.2 cores a bench)
 
 
 def test_every_fault_kind_has_a_catalogue_scenario_with_expectations():
@@ -39,7 +42,8 @@ def test_the_readme_table_lists_the_current_catalogue():
 
 @pytest.fixture(scope="module")
 def rows(tmp_path_factory):  # type: ignore[no-untyped-def]
-    return run_catalogue(tmp_path_factory.mktemp("faults"))
+    # two benches at once: each detection bound must hold beside another bench's load
+    return run_catalogue(tmp_path_factory.mktemp("faults"), jobs=JOBS)
 
 
 def test_every_emulable_fault_passes(rows):

@@ -37,13 +37,16 @@ POLL = 0.05  # s between looks at the HIL's progress and the processes' start-up
 SINGLE_THREADED = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
 
 
+_NOTIFY_NUMBERS = itertools.count()
+
+
 class NotifyListener:
     """systemd's side of sd_notify for one daemon: a datagram socket and what arrived when."""
 
     def __init__(self, name: str) -> None:
         # abstract namespace ("@name" for sd_notify): no file, so any output folder works,
-        # a 9p-shared one included
-        self.address = f"@cacc-bench-{os.getpid()}-{name}"
+        # a 9p-shared one included; numbered, as benches may run side by side in one process
+        self.address = f"@cacc-bench-{os.getpid()}-{next(_NOTIFY_NUMBERS)}-{name}"
         self.sock = socket.socket(socket.AF_UNIX, socket.SOCK_DGRAM)
         self.sock.bind("\0" + self.address[1:])
         self.sock.settimeout(0.1)

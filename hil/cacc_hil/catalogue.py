@@ -14,7 +14,9 @@ from __future__ import annotations
 
 import itertools
 import json
+import threading
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import IO, Any
@@ -30,12 +32,14 @@ from cacc.scenario import Scenario, load_scenario, scenario_dir
 
 from . import dbw
 from .bench import BenchRun, run_bench
+from .buses import native_vcan
 from .report import BenchReport, build_report, load_bench
 
 ATTEMPTS = 3  # runs of a fault before a platform stall counts against it
 JERK_SLACK = 0.0015  # m/s^2 per step: two DBC resolution steps of rounding
 # s: the bench's wall clock (process faults) against the HIL's plant-step clock (reactions)
 CLOCK_SKEW = 0.005
+_JUDGING = threading.Lock()
 
 
 def catalogue_files() -> list[Path]:
@@ -192,8 +196,11 @@ def _actual_start(run: BenchRun, fault: Fault, hil: dict[str, Any], row: Row) ->
 
 def run_catalogue(out: Path, only: list[str] | None = None, bus: str = "auto",
                   time_scale: float = 1.0, progress: IO[str] | None = None,
-                  runner: Callable[..., BenchRun] = run_bench) -> list[Row]:
-    rows = []
+                  runner: Callable[..., BenchRun] = run_bench, jobs: int = 1) -> list[Row]:
+    """One row per catalogue scenario, in file order. ``jobs`` runs that many faults at
+    once on the bench's relay (each run brings up its own relay on its own port); on native
+    vcan every run needs the same ``vcan1``, so they run one after the other."""
+    scenarios = []
     for path in catalogue_files():
         sc = load_scenario(str(path))
         short = sc.name.removeprefix("fault-")
@@ -201,28 +208,46 @@ def run_catalogue(out: Path, only: list[str] | None = None, bus: str = "auto",
             continue
         if sc.expect is None or not sc.faults:
             raise ValueError(f"{path}: a catalogue scenario needs faults: and expect:")
-        fault = sc.faults[0]
-        if fault.kind in UNSUPPORTED_KINDS:
-            rows.append(Row(name=short, fault=fault.describe(), expected=sc.expect.text,
-                            reaction="none", modes_expected=list(sc.expect.modes),
-                            supported=False, evidence=fault.reason or ""))
-            continue
-        if progress is not None:
-            progress.write(f"  {short}: {fault.describe()}\n")
-            progress.flush()
-        row = None
-        for attempt in range(ATTEMPTS):
-            run = runner(str(path), out / short / f"run{attempt}", progress=None, bus=bus,
-                         time_scale=time_scale)
+        scenarios.append((path, sc))
+    if bus in ("auto", "socketcan") and native_vcan(["vcan1"]):
+        jobs = 1
+
+    def one(item: tuple[Path, Scenario]) -> Row:
+        return _run_fault(item[0], item[1], out, bus, time_scale, progress, runner)
+
+    if jobs <= 1:
+        return [one(item) for item in scenarios]
+    with ThreadPoolExecutor(max_workers=jobs) as pool:  # each worker waits on processes
+        return list(pool.map(one, scenarios))
+
+
+def _run_fault(path: Path, sc: Scenario, out: Path, bus: str, time_scale: float,
+               progress: IO[str] | None, runner: Callable[..., BenchRun]) -> Row:
+    """A fault's row: its scenario run until a run is valid (not a frozen machine), at
+    most ATTEMPTS times."""
+    assert sc.expect is not None
+    short = sc.name.removeprefix("fault-")
+    fault = sc.faults[0]
+    if fault.kind in UNSUPPORTED_KINDS:
+        return Row(name=short, fault=fault.describe(), expected=sc.expect.text,
+                   reaction="none", modes_expected=list(sc.expect.modes),
+                   supported=False, evidence=fault.reason or "")
+    if progress is not None:
+        progress.write(f"  {short}: {fault.describe()}\n")
+        progress.flush()
+    row = None
+    for attempt in range(ATTEMPTS):
+        run = runner(str(path), out / short / f"run{attempt}", progress=None, bus=bus,
+                     time_scale=time_scale)
+        with _JUDGING:  # pyplot's figures are global: one report at a time
             report = build_report(run)
             row = evaluate(run, report, sc)
-            row.wall_seconds = round(run.wall_seconds, 1)
-            row.discarded_runs = attempt
-            if report.valid:
-                break
-        assert row is not None
-        rows.append(row)
-    return rows
+        row.wall_seconds = round(run.wall_seconds, 1)
+        row.discarded_runs = attempt
+        if report.valid:
+            break
+    assert row is not None
+    return row
 
 
 def _ms(x: float | None) -> str:

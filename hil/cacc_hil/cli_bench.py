@@ -16,6 +16,9 @@ def add_subparser(sub: argparse._SubParsersAction) -> None:
                            "named faults, and print the table")
     p.add_argument("--table", metavar="FILE",
                    help="with --faults: also write the table here (e.g. FAULTS.md)")
+    p.add_argument("--jobs", type=int, default=1, metavar="N",
+                   help="with --faults: run N faults at once, each on its own relay (native "
+                        "vcan runs them one after the other: they would share vcan1)")
     p.add_argument("--out", required=True, metavar="DIR")
     p.add_argument("--bus", choices=("auto", "socketcan", "relay", "remote"), default="auto",
                    help="auto: native vcan channels when present, else the bench's relay "
@@ -50,7 +53,8 @@ def _do_faults(args: argparse.Namespace) -> int:
 
     out = Path(args.out)
     rows = run_catalogue(out, only=args.faults or None, bus=args.bus,
-                         time_scale=args.time_scale, progress=sys.stderr)
+                         time_scale=args.time_scale, progress=sys.stderr,
+                         jobs=args.jobs)
     text = write(rows, out)
     print(text)
     if args.table:
