@@ -98,6 +98,15 @@ def first_miss(scale: dict[str, Any]) -> str:
     return f"; {bad['followers']}: {bad['missed_ticks']} missed ticks{why}{froze}"
 
 
+def discarded_runs(scale: dict[str, Any]) -> str:
+    """The runs scale.py ran again because the machine froze in them, and what they missed."""
+    gone = [(r["followers"], d) for r in scale["rows"] for d in r.get("discarded", [])]
+    if not gone:
+        return ""
+    what = ", ".join(f"{n}: {sum(d['missed_by_cause'].values())} missed" for n, d in gone)
+    return f"; {len(gone)} run(s) discarded, the machine froze in them ({what})"
+
+
 def step_rows(step: dict[str, Any]) -> list[Row]:
     rows = [
         judged("Predictor step: naive eq. (8) / precomputed gains",
@@ -275,7 +284,8 @@ def headroom_rows(head: dict[str, Any], foot: dict[str, Any], foot_remote: dict[
         judged("Longest platoon at real time with zero missed ticks",
                f"{longest} followers (sizes tried: "
                + ", ".join(str(r["followers"]) for r in scale["rows"]) + ")"
-               + first_miss(scale), ">= 10 followers", longest >= 10),
+               + first_miss(scale) + discarded_runs(scale), ">= 10 followers",
+               longest >= 10),
     ]
 
 

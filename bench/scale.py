@@ -28,12 +28,14 @@ import yaml
 
 from cacc.errors import BenchError
 from cacc_hil.bench import run_bench
+from cacc_hil.load import FROZE
 from cacc_hil.report import build_report
 
 ROOT = Path(__file__).resolve().parents[1]
 
 BITRATE = 500_000  # bit/s
 FRAME_BITS = 130  # standard 11-bit frame, 8 bytes, with worst-case stuffing
+
 ATTEMPTS = 3  # runs of one size while the machine froze in each (tests/benchruns.py: 5)
 
 
@@ -100,15 +102,25 @@ def measure(n: int, seconds: float, where: Path, attempt: int) -> dict[str, Any]
     }
 
 
+def froze(row: dict[str, Any]) -> bool:
+    """The machine froze in this run: a platform stall, or a tick missed while the freeze
+    probe saw a virtual CPU stop. A tick missed for any other cause is the bench's."""
+    return bool(row["platform_stalls"] or row["missed_by_cause"].get(FROZE))
+
+
 def measured(n: int, seconds: float, where: Path) -> dict[str, Any]:
     """The row of size n: run again while the machine froze (the freeze probe saw a
     virtual CPU stop, which says nothing of the bench), at most ATTEMPTS times; the row
-    says how many runs it took and keeps the last one's figures if every one froze."""
+    says how many runs it took, what the discarded ones missed (``discarded``), and keeps
+    the last one's figures if every one froze."""
+    discarded: list[dict[str, Any]] = []
     for attempt in range(1, ATTEMPTS + 1):
         row = measure(n, seconds, where, attempt)
-        if not row["platform_stalls"]:
+        if not froze(row):
             break
-    return {**row, "attempts": attempt}
+        discarded.append({"missed_by_cause": row["missed_by_cause"],
+                          "platform_stalls": row["platform_stalls"]})
+    return {**row, "attempts": attempt, "discarded": discarded}
 
 
 def main() -> None:
