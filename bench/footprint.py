@@ -80,6 +80,7 @@ def main() -> None:
         return
     cpu, rss, log = drive_daemon(args.seconds, args.bus)
     rows = figures(cpu, rss, parse([ln for ln in log if "event=summary" in ln][-1]))
+    rows["mode_codes"] = mode_codes(log)
     rows["floor_timer_percent"] = idle_floor(args.floor_seconds, datagrams=False)
     rows["floor_percent"] = idle_floor(args.floor_seconds, datagrams=True)
     if args.shell_seconds:
@@ -219,6 +220,13 @@ def idle_floor(seconds: float, datagrams: bool, period: float = 0.01) -> float:
     if c_a is None or c_b is None:
         raise SystemExit("the floor process exited early")
     return 100.0 * (c_b - c_a) / (t_b - t_a)
+
+
+def mode_codes(log: list[str]) -> list[str]:
+    """The reason code of each mode change the daemon logged, in order: a run measured in
+    CACC throughout reads INPUTS_VALID, DRIVER_ENGAGE (the SIGTERM at the end logs none);
+    anything after them (an input timeout) changed what was measured."""
+    return [parse(ln)["code"] for ln in log if "event=mode " in ln and "code=" in ln]
 
 
 def figures(cpu: list[tuple[float, float]], rss: list[int],

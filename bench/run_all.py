@@ -98,6 +98,19 @@ def first_miss(scale: dict[str, Any]) -> str:
     return f"; {bad['followers']}: {bad['missed_ticks']} missed ticks{why}{froze}"
 
 
+# the mode changes of a footprint run that stayed in CACC to the end (caccd.modes' codes;
+# the SIGTERM at the end logs no mode change)
+STAYED_IN_CACC = ["INPUTS_VALID", "DRIVER_ENGAGE"]
+
+
+def left_cacc(*runs: dict[str, Any]) -> str:
+    """The footprint runs whose daemon did not go straight to CACC and stay there, with
+    their mode-change codes: such a run measured a daemon in another mode for a while."""
+    left = [f"{r['bus']}: {', '.join(r['mode_codes'])}" for r in runs
+            if r.get("mode_codes", STAYED_IN_CACC) != STAYED_IN_CACC]
+    return f"; not in CACC throughout ({'; '.join(left)})" if left else ""
+
+
 def discarded_runs(scale: dict[str, Any]) -> str:
     """The runs scale.py ran again because the machine froze in them, and what they missed."""
     gone = [(r["followers"], d) for r in scale["rows"] for d in r.get("discarded", [])]
@@ -271,8 +284,8 @@ def headroom_rows(head: dict[str, Any], foot: dict[str, Any], foot_remote: dict[
         *wake_floor_row(head),
         judged("One caccd at 100 Hz, CPU share of a core (relay bus)",
                f"{foot['cpu_share_percent']:.1f} % (python-can-remote: "
-               f"{foot_remote['cpu_share_percent']:.1f} %)", "<= 3 %",
-               foot["cpu_share_percent"] <= 3.0),
+               f"{foot_remote['cpu_share_percent']:.1f} %)" + left_cacc(foot, foot_remote),
+               "<= 3 %", foot["cpu_share_percent"] <= 3.0),
         judged("paper-5 at real time beside one busy process",
                f"{head['busy_valid']} of {head['busy_runs']} valid runs "
                f"({head['busy_froze']} with a frozen machine), "
