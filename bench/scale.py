@@ -35,7 +35,6 @@ ROOT = Path(__file__).resolve().parents[1]
 
 BITRATE = 500_000  # bit/s
 FRAME_BITS = 130  # standard 11-bit frame, 8 bytes, with worst-case stuffing
-
 ATTEMPTS = 3  # runs of one size while the machine froze in each (tests/benchruns.py: 5)
 
 
