@@ -14,7 +14,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/cacc bench --scenario paper-5 --out $(OUT)/bench-paper-5
+	$(BIN)/cacc bench --scenario paper-5 --out $(OUT)/bench-paper-5 --attempts 3
 	$(BIN)/cacc analyze --plots $(OUT)/figures
 
 lint: $(STAMP)

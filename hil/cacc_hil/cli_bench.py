@@ -3,8 +3,14 @@
 from __future__ import annotations
 
 import argparse
+import shutil
 import sys
+from collections.abc import Callable
 from pathlib import Path
+from typing import IO, TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from .report import BenchReport
 
 
 def add_subparser(sub: argparse._SubParsersAction) -> None:
@@ -28,6 +34,10 @@ def add_subparser(sub: argparse._SubParsersAction) -> None:
                    help="auto: run the bench's processes under SCHED_FIFO where permitted "
                         "(root or CAP_SYS_NICE), as a vehicle PC runs its controller; normal: "
                         "the default scheduler")
+    p.add_argument("--attempts", type=int, default=1, metavar="N",
+                   help="with --scenario: run it again, up to N runs in all, while the "
+                        "machine froze in it (a platform stall: the freeze probe saw a CPU "
+                        "stop); each discarded run is kept in DIR-froze-K")
     p.add_argument("--time-scale", type=float, default=1.0, metavar="K",
                    help="run the whole bench K times slower than real time, daemons' clocks "
                         "included (for emulated machines, e.g. the VM test stage)")
@@ -37,15 +47,43 @@ def add_subparser(sub: argparse._SubParsersAction) -> None:
 def _do_bench(args: argparse.Namespace) -> int:
     if args.faults is not None:
         return _do_faults(args)
-    from .bench import run_bench
-    from .report import build_report, summary_text
+    from .report import summary_text
 
-    run = run_bench(args.scenario, Path(args.out), progress=sys.stderr, bus=args.bus,
-                    time_scale=args.time_scale, priority=args.priority)
-    report = build_report(run)
+    out = Path(args.out)
+    report = first_valid(lambda: _run_once(args, out), out, max(1, args.attempts),
+                         sys.stderr)
     print(summary_text(report))
-    print(f"report: {Path(args.out) / 'report.md'}")
+    print(f"report: {out / 'report.md'}")
     return 0 if report.all_processes_exited else 1
+
+
+def _run_once(args: argparse.Namespace, out: Path) -> BenchReport:
+    from .bench import run_bench
+    from .report import build_report
+
+    run = run_bench(args.scenario, out, progress=sys.stderr, bus=args.bus,
+                    time_scale=args.time_scale, priority=args.priority)
+    return build_report(run)
+
+
+def first_valid(run: Callable[[], BenchReport], out: Path, attempts: int,
+                say: IO[str]) -> BenchReport:
+    """``run()`` into ``out`` until a run is valid (the machine did not freeze in it), at
+    most ``attempts`` runs; each discarded run's folder moves to ``out-froze-K``. The last
+    run's report is returned whatever it says: one that froze every time still shows it."""
+    from .report import slip_text
+
+    for k in range(1, attempts + 1):
+        report = run()
+        if report.valid or k == attempts:
+            return report
+        kept = out.with_name(f"{out.name}-froze-{k}")
+        shutil.rmtree(kept, ignore_errors=True)
+        out.rename(kept)
+        say.write(f"the machine froze during run {k} ({slip_text(report.platform_stalls[0])}"
+                  f"; the freeze probe saw a CPU stop): it is kept in {kept}; running the "
+                  "scenario again\n")
+    raise AssertionError("unreachable: attempts >= 1")
 
 
 def _do_faults(args: argparse.Namespace) -> int:

@@ -504,10 +504,10 @@ def summary_text(r: BenchReport) -> str:
                      + ", ".join(f"{n} {c:.1f} s" for n, c in ld["cpu_seconds"].items())
                      + f"); machine busy {ld['machine_busy']:.0%}")
     for st in r.platform_stalls:
-        lines.append(f"PLATFORM STALL (the machine froze): {_slip(st)}; the daemons saw a "
+        lines.append(f"PLATFORM STALL (the machine froze): {slip_text(st)}; the daemons saw a "
                      "real input loss, the run does not compare with the simulation")
     for st in r.overloads:
-        lines.append(f"{st['cause'].upper()}: {_slip(st)}; a bench failure, not a "
+        lines.append(f"{st['cause'].upper()}: {slip_text(st)}; a bench failure, not a "
                      "platform stall")
     missing = sum(f.missing for f in r.frames.values())
     lines.append(f"frames missing from the recordings: {missing}; DBW events: "
@@ -518,7 +518,7 @@ def summary_text(r: BenchReport) -> str:
     return "\n".join(lines)
 
 
-def _slip(h: dict[str, Any]) -> str:
+def slip_text(h: dict[str, Any]) -> str:
     length = f" for {h['ms']:.0f} ms" if h["ms"] is not None else ""
     ld = h.get("load")
     how = (f" (CPUs {ld['busy']:.0%} busy, bench {ld['bench_cores']:.2f} cores)"
@@ -578,7 +578,7 @@ def markdown(r: BenchReport) -> str:
         out.append(f"| {n} | {f.recorded} ({detail}) | {f.missing} |")
     out += ["", "## Timing slips and their causes", ""]
     out += [f"- {'**' if h['severe'] else ''}{h['cause']}{'**' if h['severe'] else ''}: "
-            f"{_slip(h)}" for h in r.hiccups] or ["None."]
+            f"{slip_text(h)}" for h in r.hiccups] or ["None."]
     ld = r.load
     if ld:
         out += ["", "## CPU during the scenario", "", "| process | CPU s | share of a core |",

@@ -1,0 +1,57 @@
+"""``cacc bench --attempts N``: a run in which the machine froze is run again, the frozen
+run's folder kept beside the new one; a valid run, or the last one, is what is reported."""
+
+from __future__ import annotations
+
+import io
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from cacc_hil.cli_bench import first_valid
+
+STALL = {"source": "sensor frames on vcan1", "t": 19.26, "ms": 45.0,
+         "load": {"busy": 0.45, "pressure": None, "bench_cores": 0.64}}
+
+
+@dataclass
+class Verdict:  # what first_valid reads of a BenchReport
+    valid: bool
+    platform_stalls: list[dict[str, Any]] = field(default_factory=list)
+
+
+def froze() -> Verdict:
+    return Verdict(False, [STALL])
+
+
+@pytest.mark.parametrize(("verdicts", "attempts", "runs", "kept"), [
+    ([Verdict(True)], 3, 1, []),
+    ([froze(), Verdict(True)], 3, 2, [1]),
+    ([froze(), froze(), froze()], 3, 3, [1, 2]),  # the last one is reported as it is
+    ([froze()], 1, 1, []),
+])
+def test_a_frozen_run_is_run_again_and_kept(tmp_path: Path, verdicts: list[Verdict],
+                                            attempts: int, runs: int, kept: list[int]):
+    out = tmp_path / "bench-paper-5"
+    made: list[int] = []
+
+    def run() -> Verdict:
+        made.append(len(made) + 1)
+        out.mkdir()
+        (out / "run.txt").write_text(str(made[-1]))
+        return verdicts[len(made) - 1]
+
+    said = io.StringIO()
+    report = first_valid(run, out, attempts, said)  # type: ignore[arg-type]
+    assert report is verdicts[runs - 1] and len(made) == runs
+    assert (out / "run.txt").read_text() == str(runs)
+    for k in kept:
+        assert (tmp_path / f"bench-paper-5-froze-{k}" / "run.txt").read_text() == str(k)
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(
+        ["bench-paper-5"] + [f"bench-paper-5-froze-{k}" for k in kept])
+    lines = said.getvalue().splitlines()
+    assert len(lines) == len(kept)
+    assert all("the machine froze during run" in ln and "sensor frames on vcan1 for 45 ms"
+               in ln for ln in lines)
