@@ -23,10 +23,29 @@ from caccd.step import DaemonState, Sample, TickOutput
 from .conftest import CONFIG
 
 CYCLES = 120  # 1.2 s of inputs
+# a wake-up that missed this many ticks was a stall of 40+ ms, at the inputs' 50 ms
+# timeouts: this process did not run (the machines here freeze a virtual CPU for 35-130 ms
+# now and then), and the run no longer shows what the loop does; it is run again
+STALL_TICKS = 4
+ATTEMPTS = 3
 
 
 @pytest.fixture(scope="module")
 def run():
+    stalls = []
+    for _ in range(ATTEMPTS):
+        result, longest = one_run()
+        if longest < STALL_TICKS:
+            break
+        stalls.append(longest)
+    if stalls:
+        print(f"discarded {len(stalls)} run(s) with a stall of {stalls} ticks")
+    return result
+
+
+def one_run():  # type: ignore[no-untyped-def]
+    """The loop for CYCLES cycles: (config, service, frames, ticks), and the most ticks
+    one wake-up missed."""
     cfg = load_config(CONFIG / "vehicle1.yaml")
     channel = f"loop-{uuid.uuid4().hex}"
     codec = Codec()
@@ -38,8 +57,11 @@ def run():
     ticks: list[Tick] = []
     tick = svc.tick
 
+    longest = [0]
+
     def recorded(missed: int):
         """The real tick, with what it sampled and the controller state it started from."""
+        longest[0] = max(longest[0], missed)
         before, published = copy.deepcopy(svc.state), svc.summary
         sampled = []
         sample = svc.sample
@@ -73,7 +95,7 @@ def run():
             frames.append(codec.decode(m.arbitration_id, m.data))
     for b in (bus, sender, tap):
         b.shutdown()
-    return cfg, svc, frames, ticks
+    return (cfg, svc, frames, ticks), longest[0]
 
 
 @dataclass
