@@ -5,6 +5,7 @@ from __future__ import annotations
 import asyncio
 import copy
 import itertools
+import time
 import uuid
 from dataclasses import dataclass
 
@@ -15,6 +16,7 @@ from cacc.config import load_config
 from cacc.contract import Codec
 from cacc.control import Law, StepInputs, build_controller, control_step
 from cacc.modes import Mode
+from cacc_hil.load import FreezeProbe
 from cacc_hil.script import SensorScript
 from caccd.service import Service
 from caccd.stats import Summary
@@ -24,28 +26,33 @@ from .conftest import CONFIG
 
 CYCLES = 120  # 1.2 s of inputs
 # a wake-up that missed this many ticks was a stall of 40+ ms, at the inputs' 50 ms
-# timeouts: this process did not run (the machines here freeze a virtual CPU for 35-130 ms
-# now and then), and the run no longer shows what the loop does; it is run again
+# timeouts. It is run again only when the freeze probe saw a CPU stop inside it (the
+# machines here freeze a virtual CPU for 35-130 ms now and then): the loop's own stall
+# fails the tests
 STALL_TICKS = 4
 ATTEMPTS = 3
 
 
 @pytest.fixture(scope="module")
 def run():
-    stalls = []
+    discarded = []
     for _ in range(ATTEMPTS):
-        result, longest = one_run()
-        if longest < STALL_TICKS:
+        probe = FreezeProbe().start()
+        try:
+            result, stalls = one_run()
+        finally:
+            probe.stop()
+        if not stalls or not all(probe.froze(a, b) for a, b in stalls):
             break
-        stalls.append(longest)
-    if stalls:
-        print(f"discarded {len(stalls)} run(s) with a stall of {stalls} ticks")
+        discarded.append(stalls)
+    if discarded:
+        print(f"discarded {len(discarded)} run(s) stalled while the machine froze: {discarded}")
     return result
 
 
 def one_run():  # type: ignore[no-untyped-def]
-    """The loop for CYCLES cycles: (config, service, frames, ticks), and the most ticks
-    one wake-up missed."""
+    """The loop for CYCLES cycles: (config, service, frames, ticks), and the wall-time
+    windows (start, end) of each wake-up that missed STALL_TICKS or more ticks."""
     cfg = load_config(CONFIG / "vehicle1.yaml")
     channel = f"loop-{uuid.uuid4().hex}"
     codec = Codec()
@@ -57,11 +64,13 @@ def one_run():  # type: ignore[no-untyped-def]
     ticks: list[Tick] = []
     tick = svc.tick
 
-    longest = [0]
+    stalls: list[tuple[float, float]] = []
 
     def recorded(missed: int):
         """The real tick, with what it sampled and the controller state it started from."""
-        longest[0] = max(longest[0], missed)
+        if missed >= STALL_TICKS:
+            now = time.time()  # the probe's clock
+            stalls.append((now - (missed + 1) * cfg.ts, now))
         before, published = copy.deepcopy(svc.state), svc.summary
         sampled = []
         sample = svc.sample
@@ -95,7 +104,7 @@ def one_run():  # type: ignore[no-untyped-def]
             frames.append(codec.decode(m.arbitration_id, m.data))
     for b in (bus, sender, tap):
         b.shutdown()
-    return (cfg, svc, frames, ticks), longest[0]
+    return (cfg, svc, frames, ticks), stalls
 
 
 @dataclass
