@@ -135,3 +135,14 @@ def test_the_vm_paces_each_scenario_to_its_cpus(stage):
         p = r["pace"]
         assert p["rate"] > 0 and p["reference"] == vm.PACE_REFERENCE, (name, p)
         assert r["time_scale"] == p["time_scale"] >= vm.TIME_SCALES[name], (name, p)
+
+
+def test_the_emulators_code_cache_never_filled(stage):
+    """qemu never threw its translations away during the stage (cacc_hil.jitwatch): a flush
+    doubles every bench process's CPU time for a second and says nothing of the bench."""
+    mode, doc, _done = stage
+    if mode != "vm":
+        pytest.skip("natively there is no emulator")
+    cache = doc["emulator"]["code_cache"]
+    assert cache["answers"] > 0, cache
+    assert cache["flushes"] == 0, cache

@@ -20,12 +20,16 @@ from __future__ import annotations
 
 import argparse
 import glob
+import json
 import os
 import shutil
 import subprocess
 import sys
+import tempfile
 from pathlib import Path
+from typing import Any
 
+from .jitwatch import JitWatch
 from .vcan_stage import SOFTIRQ_FIFO, finish_captures
 
 # Inside the TCG guest: wall seconds per scenario second, per scenario. The fixed-step HIL
@@ -53,7 +57,14 @@ ATTEMPTS = 2
 MAX_TIME_SCALE = 40.0  # both scenarios then take ~35 min, paper-5 twice ~50: BOOT_TIMEOUT holds
 MEMORY = "2G"
 CPUS = 2
-QEMU_OPTS = "-accel tcg,thread=multi,tb-size=512"  # one host thread per vCPU, bigger JIT cache
+# MiB of translated code qemu keeps (cacc_hil.jitwatch). At 512 the buffer filled once a
+# stage, about a million translations in, as paper-5 started: qemu then throws every
+# translation away, and in one CI run the retranslation doubled the bench's CPU time 9.6 s
+# into paper-5 and failed it. With the guest's address space layout fixed (see command) a
+# stage makes about 540,000, 13 % of this buffer, which is address space reserved on the
+# host and filled only as translations are made
+TB_SIZE = 2048
+QEMU_OPTS = f"-accel tcg,thread=multi,tb-size={TB_SIZE}"  # one host thread per vCPU
 BOOT_TIMEOUT = 3600.0  # s for the whole VM run: boot, imports under TCG, both scenarios
 REPO = Path(__file__).resolve().parents[2]
 
@@ -89,7 +100,8 @@ def unavailable() -> str | None:
 
 
 def command(out: Path, scales: dict[str, float] | None = None,
-            pace_reference: float | None = PACE_REFERENCE) -> list[str]:
+            pace_reference: float | None = PACE_REFERENCE,
+            monitor: Path | None = None) -> list[str]:
     image, why = kernel()
     if image is None:
         raise RuntimeError(why)
@@ -102,12 +114,17 @@ def command(out: Path, scales: dict[str, float] | None = None,
         inner += f" --pace-reference {pace_reference:g} --max-time-scale {MAX_TIME_SCALE:g}"
     # the guest sees the host's files read-only: matplotlib's cache goes to the guest's /tmp
     inner = f"export MPLCONFIGDIR=/tmp/mpl; {inner}"
+    # TCG finds a translation by the code's virtual address: with the guest's address
+    # space layout randomised, each process maps Python and its libraries elsewhere and
+    # translates them all again, the same pages
+    inner = f"echo 0 > /proc/sys/kernel/randomize_va_space; {inner}"
     if os.environ.get("PYTHONPATH"):  # e.g. a source tree other than the editable install
         inner = f"export PYTHONPATH={os.environ['PYTHONPATH']}; {inner}"
     if os.environ.get("CACC_VM_TOP"):  # what the guest's CPUs were busy with, every 10 s
         inner = f"(top -b -d 10 > {out}/top.txt &); {inner}"
+    opts = QEMU_OPTS if monitor is None else f"{QEMU_OPTS} -monitor unix:{monitor},server,nowait"
     return [vng, "--run", image, "--disable-kvm", "--force-9p", "--user", "root",
-            "-m", MEMORY, "--cpus", str(CPUS), f"--qemu-opts={QEMU_OPTS}",
+            "-m", MEMORY, "--cpus", str(CPUS), f"--qemu-opts={opts}",
             "--rwdir", str(out), "--exec", inner]
 
 
@@ -118,16 +135,39 @@ def run(out: Path, scales: dict[str, float] | None = None, timeout: float = BOOT
     (out / "stage.json").unlink(missing_ok=True)
     # vng runs virtme-run and friends by name: the venv's bin must be on PATH
     env = dict(os.environ, PATH=f"{Path(sys.executable).parent}:{os.environ.get('PATH', '')}")
-    done = subprocess.run(command(out.resolve(), scales, pace_reference), env=env,
-                          capture_output=True, text=True, timeout=timeout,
-                          stdin=subprocess.DEVNULL)
+    # the monitor's socket in a short folder of its own: a Unix socket's path has 107 bytes
+    with tempfile.TemporaryDirectory(prefix="cacc-vm-") as sock_dir:
+        monitor = Path(sock_dir) / "monitor.sock"
+        watch = JitWatch(monitor).start()
+        try:
+            done = subprocess.run(command(out.resolve(), scales, pace_reference, monitor),
+                                  env=env, capture_output=True, text=True, timeout=timeout,
+                                  stdin=subprocess.DEVNULL)
+        finally:
+            jit = watch.stop()
     if not (out / "stage.json").exists():
         return done
     # the capture checks the guest left to us; the stage's code is the worse of the two
     code, summary = finish_captures(out)
+    record_emulator(out / "stage.json", jit)
     return subprocess.CompletedProcess(
         done.args, done.returncode or code,
-        f"{done.stdout}\ncaptures checked on the host:\n{summary}\n", done.stderr)
+        f"{done.stdout}\ncaptures checked on the host:\n{summary}\n{jit_line(jit)}\n",
+        done.stderr)
+
+
+def record_emulator(path: Path, jit: dict[str, Any]) -> None:
+    doc = json.loads(path.read_text())
+    doc["emulator"] = {"tb_size_mib": TB_SIZE, "code_cache": jit}
+    path.write_text(json.dumps(doc, indent=2) + "\n")
+
+
+def jit_line(jit: dict[str, Any]) -> str:
+    if jit["flushes"] is None:
+        return "emulator code cache: the qemu monitor never answered"
+    return (f"emulator code cache ({TB_SIZE} MiB): {jit['flushes']} flush(es), at most "
+            f"{jit['peak_translations']} translations, {jit['peak_buffer_share']:.0%} of it "
+            f"used ({jit['answers']} answers)")
 
 
 def main(argv: list[str] | None = None) -> int:
