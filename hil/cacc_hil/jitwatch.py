@@ -2,12 +2,13 @@
 
 TCG translates guest code into host code and keeps the translations in a buffer of fixed
 size (qemu's ``tb-size``). When the buffer is full, qemu throws all of it away at once and
-every guest process runs its hot code through the translator again. In the VM stage that
-doubled the CPU time of every bench process for about a second: the guest went from 60 %
-to 100 % busy, a daemon sent no setpoint for 45 ms of scenario time and the stage failed
-with a bench overload that no bench code had caused. ``cacc_hil.vm`` sizes the buffer so
-that it never fills, and this watch records that it did not: the translation count and
-the flush count, polled through the monitor's Unix socket while the guest runs.
+every guest process runs its hot code through the translator again, and for about a second
+the bench needs twice the CPU: one CI run of the VM stage failed with that signature (the
+guest from 60 % to 100 % busy at once, a daemon without a setpoint for 45 ms of scenario
+time, counted as a bench overload) while the 512 MiB buffer filled once a stage.
+``cacc_hil.vm`` sizes the buffer so that it never fills, and this watch records that it did
+not: the translation count and the flush count, polled through the monitor's Unix socket
+while the guest runs.
 """
 
 from __future__ import annotations

@@ -58,11 +58,12 @@ MAX_TIME_SCALE = 40.0  # both scenarios then take ~35 min, paper-5 twice ~50: BO
 MEMORY = "2G"
 CPUS = 2
 # MiB of translated code qemu keeps (cacc_hil.jitwatch). At 512 the buffer filled once a
-# stage, about a million translations in, as paper-5 started: qemu then throws every
-# translation away, and in one CI run the retranslation doubled the bench's CPU time 9.6 s
-# into paper-5 and failed it. With the guest's address space layout fixed (see command) a
-# stage makes about 540,000, 13 % of this buffer, which is address space reserved on the
-# host and filled only as translations are made
+# stage, about a million translations in, around paper-5's start: qemu then throws every
+# translation away and every process translates its code again, which is what one CI
+# run's failure looked like (9.6 s into paper-5 every bench process's CPU time doubled at
+# once). With the guest's address space layout fixed (see command) a stage makes about
+# 540,000, 13 % of this buffer, which is address space reserved on the host and filled
+# only as translations are made
 TB_SIZE = 2048
 QEMU_OPTS = f"-accel tcg,thread=multi,tb-size={TB_SIZE}"  # one host thread per vCPU
 BOOT_TIMEOUT = 3600.0  # s for the whole VM run: boot, imports under TCG, both scenarios
