@@ -30,6 +30,7 @@ from cacc.errors import BenchError
 from cacc_hil.bench import run_bench
 from cacc_hil.load import FROZE
 from cacc_hil.report import build_report
+from cacc_hil.retry import until_valid
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -112,14 +113,11 @@ def measured(n: int, seconds: float, where: Path) -> dict[str, Any]:
     virtual CPU stop, which says nothing of the bench), at most ATTEMPTS times; the row
     says how many runs it took, what the discarded ones missed (``discarded``), and keeps
     the last one's figures if every one froze."""
-    discarded: list[dict[str, Any]] = []
-    for attempt in range(1, ATTEMPTS + 1):
-        row = measure(n, seconds, where, attempt)
-        if not froze(row):
-            break
-        discarded.append({"missed_by_cause": row["missed_by_cause"],
-                          "platform_stalls": row["platform_stalls"]})
-    return {**row, "attempts": attempt, "discarded": discarded}
+    row, frozen = until_valid(lambda k: measure(n, seconds, where, k + 1),
+                              lambda r: not froze(r), ATTEMPTS)
+    discarded = [{"missed_by_cause": r["missed_by_cause"],
+                  "platform_stalls": r["platform_stalls"]} for r in frozen]
+    return {**row, "attempts": len(frozen) + 1, "discarded": discarded}
 
 
 def main() -> None:

@@ -18,6 +18,7 @@ import pytest
 
 from cacc_hil.bench import BenchRun, run_bench
 from cacc_hil.report import BenchReport, build_report
+from cacc_hil.retry import until_valid
 
 # a virtual CPU here has frozen for 35-70 ms about once a minute in a bad hour (fresh-clone
 # CI: three experiment-2 runs in a row); each discarded run costs only its own minute
@@ -27,18 +28,18 @@ BUSY_LIMIT = 420.0  # s a busy neighbour spins at most, whatever happens to the 
 
 def clean_run(name: str, make_dir: Callable[[str], Path],
               actions: dict[float, Any] | None = None) -> tuple[BenchRun, BenchReport]:
-    stalls = []
-    for attempt in range(ATTEMPTS):
-        run = run_bench(name, make_dir(f"{attempt}"), progress=None,
-                        actions=dict(actions or {}))
-        report = build_report(run)
-        if report.valid:
-            if stalls:
-                print(f"{name}: discarded {len(stalls)} run(s) in which the machine froze: "
-                      f"{stalls}")
-            return run, report
-        stalls.append(report.platform_stalls)
-    pytest.fail(f"{name}: the machine froze in every one of {ATTEMPTS} runs: {stalls}")
+    def attempt(k: int) -> tuple[BenchRun, BenchReport]:
+        run = run_bench(name, make_dir(f"{k}"), progress=None, actions=dict(actions or {}))
+        return run, build_report(run)
+
+    (run, report), discarded = until_valid(attempt, lambda r: r[1].valid, ATTEMPTS)
+    stalls = [r.platform_stalls for _, r in discarded]
+    if not report.valid:
+        pytest.fail(f"{name}: the machine froze in every one of {ATTEMPTS} runs: "
+                    f"{[*stalls, report.platform_stalls]}")
+    if stalls:
+        print(f"{name}: discarded {len(stalls)} run(s) in which the machine froze: {stalls}")
+    return run, report
 
 
 @contextmanager

@@ -34,6 +34,7 @@ from . import dbw
 from .bench import BenchRun, run_bench
 from .buses import native_vcan
 from .report import BenchReport, build_report, load_bench
+from .retry import until_valid
 
 ATTEMPTS = 3  # runs of a fault before a platform stall counts against it
 JERK_SLACK = 0.0015  # m/s^2 per step: two DBC resolution steps of rounding
@@ -235,18 +236,18 @@ def _run_fault(path: Path, sc: Scenario, out: Path, bus: str, time_scale: float,
     if progress is not None:
         progress.write(f"  {short}: {fault.describe()}\n")
         progress.flush()
-    row = None
-    for attempt in range(ATTEMPTS):
-        run = runner(str(path), out / short / f"run{attempt}", progress=None, bus=bus,
+
+    def attempt(k: int) -> tuple[Row, bool]:
+        run = runner(str(path), out / short / f"run{k}", progress=None, bus=bus,
                      time_scale=time_scale)
         with _JUDGING:  # pyplot's figures are global: one report at a time
             report = build_report(run)
             row = evaluate(run, report, sc)
         row.wall_seconds = round(run.wall_seconds, 1)
-        row.discarded_runs = attempt
-        if report.valid:
-            break
-    assert row is not None
+        return row, report.valid
+
+    (row, _valid), discarded = until_valid(attempt, lambda r: r[1], ATTEMPTS)
+    row.discarded_runs = len(discarded)
     return row
 
 

@@ -72,18 +72,18 @@ def first_valid(run: Callable[[], BenchReport], out: Path, attempts: int,
     most ``attempts`` runs; each discarded run's folder moves to ``out-froze-K``. The last
     run's report is returned whatever it says: one that froze every time still shows it."""
     from .report import slip_text
+    from .retry import until_valid
 
-    for k in range(1, attempts + 1):
-        report = run()
-        if report.valid or k == attempts:
-            return report
-        kept = out.with_name(f"{out.name}-froze-{k}")
+    def keep(k: int, report: BenchReport) -> None:
+        kept = out.with_name(f"{out.name}-froze-{k + 1}")
         shutil.rmtree(kept, ignore_errors=True)
         out.rename(kept)
-        say.write(f"the machine froze during run {k} ({slip_text(report.platform_stalls[0])}"
-                  f"; the freeze probe saw a CPU stop): it is kept in {kept}; running the "
-                  "scenario again\n")
-    raise AssertionError("unreachable: attempts >= 1")
+        say.write(f"the machine froze during run {k + 1} "
+                  f"({slip_text(report.platform_stalls[0])}; the freeze probe saw a CPU "
+                  f"stop): it is kept in {kept}; running the scenario again\n")
+
+    report, _discarded = until_valid(lambda _k: run(), lambda r: r.valid, attempts, keep)
+    return report
 
 
 def _do_faults(args: argparse.Namespace) -> int:

@@ -47,6 +47,7 @@ from . import acceptance, pace
 from .bench import BenchRun, run_bench
 from .buses import native_vcan
 from .report import BenchReport, build_report, started_wall
+from .retry import until_valid
 
 SCENARIOS = ("paper-5", "experiment-2")
 INJECT_AT = 5.0  # s of scenario time: vehicle 1 is in CACC by then in both scenarios
@@ -217,9 +218,8 @@ def run_scenario(name: str, out: Path, time_scale: float, short: bool = False,
         subprocess.run(["cansend", "vcan1", frame], check=True)
         injected.append(frame)
 
-    runs: list[dict[str, Any]] = []
-    for attempt in range(attempts):
-        where = out / name / f"run{attempt}"
+    def attempt(k: int) -> dict[str, Any]:
+        where = out / name / f"run{k}"
         (where / "logs").mkdir(parents=True, exist_ok=True)
         # candump records the channels (in place of the bench's Python recorder, which
         # would cost the emulated CPUs as much as the HIL)
@@ -244,13 +244,12 @@ def run_scenario(name: str, out: Path, time_scale: float, short: bool = False,
         t_checks = time.monotonic()
         result = _checks(run, report, dumps, codec, injected, frame, defer_captures)
         result["capture_logs"] = {n: str(p.relative_to(out)) for n, p in dumps.items()}
-        result["attempt"] = attempt
+        result["attempt"] = k
         result["phases_s"] = phases(run, t_run, wall_run, t_report, t_checks)
-        runs.append(result)
-        if report.valid:
-            break
-    final = runs[-1]
-    final["discarded_runs"] = [a["platform_stalls"] for a in runs[:-1]]
+        return result
+
+    final, discarded = until_valid(attempt, lambda r: bool(r["valid"]), attempts)
+    final["discarded_runs"] = [a["platform_stalls"] for a in discarded]
     if not final["valid"]:
         final["problems"].append(f"every one of {attempts} run(s) had a platform stall")
     return final
