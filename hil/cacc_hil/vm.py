@@ -14,6 +14,9 @@ when they are slower than the reference: beside a busy process they ran 1.6x slo
 
 The guest leaves decoding the captures to the host (``--defer-captures``): the checks
 are the same, run on the files the guest wrote, at the host's speed.
+
+While the guest runs, the host asks qemu's monitor what its code cache did
+(``cacc_hil.jitwatch``) and records it in ``stage.json`` (``emulator``).
 """
 
 from __future__ import annotations
