@@ -17,6 +17,7 @@ from cacc.contract import Codec
 from cacc.control import Law, StepInputs, build_controller, control_step
 from cacc.modes import Mode
 from cacc_hil.load import FreezeProbe
+from cacc_hil.retry import until_valid
 from cacc_hil.script import SensorScript
 from caccd.service import Service
 from caccd.stats import Summary
@@ -35,18 +36,19 @@ ATTEMPTS = 3
 
 @pytest.fixture(scope="module")
 def run():
-    discarded = []
-    for _ in range(ATTEMPTS):
+    def attempt(_k: int):  # type: ignore[no-untyped-def]
         probe = FreezeProbe().start()
         try:
             result, stalls = one_run()
         finally:
             probe.stop()
-        if not stalls or not all(probe.froze(a, b) for a, b in stalls):
-            break
-        discarded.append(stalls)
+        froze = bool(stalls) and all(probe.froze(a, b) for a, b in stalls)
+        return result, stalls, froze
+
+    (result, _stalls, _froze), discarded = until_valid(attempt, lambda r: not r[2], ATTEMPTS)
     if discarded:
-        print(f"discarded {len(discarded)} run(s) stalled while the machine froze: {discarded}")
+        print(f"discarded {len(discarded)} run(s) stalled while the machine froze: "
+              f"{[stalls for _, stalls, _ in discarded]}")
     return result
 
 

@@ -20,10 +20,11 @@ def until_valid(attempt: Callable[[int], T], valid: Callable[[T], bool], attempt
     """``attempt(0)``, ``attempt(1)``, ... until ``valid`` accepts a result or ``attempts``
     (at least one) were made. Before each further attempt, ``discard(k, result)`` sees the
     one it replaces. Returns the last result, whatever it is, and the discarded ones."""
+    runs = max(1, attempts)
     discarded: list[T] = []
-    for k in range(max(1, attempts)):
+    for k in range(runs):
         result = attempt(k)
-        if valid(result) or k == max(1, attempts) - 1:
+        if valid(result) or k == runs - 1:
             return result, discarded
         if discard is not None:
             discard(k, result)
