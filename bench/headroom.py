@@ -9,7 +9,10 @@ on an idle machine: the CPU every process of the bench used while the scenario r
 than 1 ms late. Then ``--busy-runs`` runs on the relay with one process spinning beside
 them: a run is valid when the bench neither starved its daemons nor was starved (no
 overload), no daemon missed a tick during the scenario and every acceptance check passed.
-Runs in which the machine itself froze (the freeze probe) are counted apart.
+A run that the machine itself spoiled (the freeze probe saw it stop, every missed tick
+fell inside a stop, no overload) is made again, ``--extra-runs`` times at most in all,
+and shown apart, as ``bench/scale.py`` does; the HIL's lateness beside the busy process is
+counted over every run, the repeated ones too.
 
 Beside the idle runs, the floor under the HIL's lateness in the same hour: a lone process
 under SCHED_FIFO at the bench's priority, woken by a timerfd at the HIL's slot rate (100 Hz)
@@ -34,10 +37,12 @@ from cacc_hil import acceptance
 from cacc_hil.bench import BENCH_FIFO, run_bench
 from cacc_hil.hil import LATE  # a slot later than this counts as late
 from cacc_hil.report import build_report
+from cacc_hil.retry import until_valid
 from caccd.ticker import TimerFd, next_boundary
 
 SLOT = 0.01  # s, the HIL's publication slot in paper-5 (the DBC's 10 ms sensor cycles)
-SPIN = "import time\nend = time.monotonic() + 600\nwhile time.monotonic() < end:\n    pass\n"
+# bounded, in case this process dies without killing it: longer than 15 busy runs take
+SPIN = "import time\nend = time.monotonic() + 1800\nwhile time.monotonic() < end:\n    pass\n"
 
 
 def one_run(bus: str, out: Path) -> dict[str, Any]:
@@ -51,6 +56,7 @@ def one_run(bus: str, out: Path) -> dict[str, Any]:
         "machine_busy": r.load["machine_busy"],
         "hil_late_slots": hd["late_slots"], "hil_slots": hd["slots"],
         "hil_late_percent": 100.0 * hd["late_fraction"],
+        "hil_late_in_freezes": hd.get("late_in_freezes"),
         "missed_ticks": sum(d["missed_in_scenario"] for d in r.daemons.values()),
         # of them, ticks missed while a CPU ran nothing (the freeze probe saw it stop)
         "missed_ticks_frozen": sum(d["missed_in_scenario"] - d["missed_unexplained"]
@@ -60,6 +66,35 @@ def one_run(bus: str, out: Path) -> dict[str, Any]:
         "problems": problems,
         "valid": not problems and not r.platform_stalls,
     }
+
+
+def spoiled(run: dict[str, Any]) -> bool:
+    """A run the machine spoiled: the freeze probe saw it stop, and every tick missed was
+    missed inside a stop, and the bench never starved its daemons. Such a run is run again
+    (as ``bench/scale.py`` does); a run with an overload, or a tick missed outside a
+    freeze, counts as it is."""
+    return (run["machine_froze"] and not run["overloads"]
+            and run["missed_ticks"] == run["missed_ticks_frozen"])
+
+
+def busy_runs(count: int, extra: int, out: Path) -> tuple[list[dict[str, Any]],
+                                                          list[dict[str, Any]]]:
+    """``count`` paper-5 runs on the relay (the caller keeps the busy process running),
+    each run again while the machine spoiled it, ``extra`` repeats in all at most: the
+    runs that count, and the discarded ones."""
+    counted: list[dict[str, Any]] = []
+    discarded: list[dict[str, Any]] = []
+    for i in range(count):
+        def attempt(k: int, i: int = i) -> dict[str, Any]:
+            got = one_run("relay", out / f"busy-{i}-{k}")
+            print(json.dumps(got), flush=True)
+            return got
+
+        run, gone = until_valid(attempt, lambda r: not spoiled(r),
+                                1 + extra - len(discarded))
+        counted.append(run)
+        discarded += gone
+    return counted, discarded
 
 
 def _lone_loop(seconds: float, q: Any) -> None:
@@ -101,6 +136,8 @@ def wake_floor(seconds: float) -> dict[str, Any]:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--busy-runs", type=int, default=10)
+    ap.add_argument("--extra-runs", type=int, default=5,
+                    help="busy runs made again at most, in all, when the machine froze")
     ap.add_argument("--json")
     args = ap.parse_args()
     rows: dict[str, Any] = {"idle": [], "busy": []}
@@ -112,21 +149,24 @@ def main() -> None:
         print(json.dumps(rows["wake_floor"]), flush=True)
         spin = subprocess.Popen([sys.executable, "-c", SPIN])
         try:
-            for i in range(args.busy_runs):
-                rows["busy"].append(one_run("relay", Path(tmp) / f"busy-{i}"))
-                print(json.dumps(rows["busy"][-1]), flush=True)
+            rows["busy"], rows["busy_discarded"] = busy_runs(args.busy_runs,
+                                                             args.extra_runs, Path(tmp))
         finally:
             spin.kill()
             spin.wait()
     busy = rows["busy"]
+    every = busy + rows["busy_discarded"]  # the HIL's lateness: over every run, spoiled too
     summary = {
         "busy_runs": len(busy),
         "busy_valid": sum(r["valid"] for r in busy),
         "busy_froze": sum(r["machine_froze"] for r in busy),
         "busy_missed_ticks": sum(r["missed_ticks"] for r in busy),
         "busy_missed_ticks_frozen": sum(r["missed_ticks_frozen"] for r in busy),
-        "busy_hil_late_slots": sum(r["hil_late_slots"] for r in busy),
-        "busy_hil_slots": sum(r["hil_slots"] for r in busy),
+        "busy_discarded": len(rows["busy_discarded"]),
+        "busy_discarded_missed_ticks": sum(r["missed_ticks"] for r in rows["busy_discarded"]),
+        "busy_hil_late_slots": sum(r["hil_late_slots"] for r in every),
+        "busy_hil_late_in_freezes": sum(r["hil_late_in_freezes"] or 0 for r in every),
+        "busy_hil_slots": sum(r["hil_slots"] for r in every),
     }
     for r in rows["idle"]:
         print(f"{r['bus']:>7}: bench {r['bench_cores']:.2f} cores, HIL slots late > 1 ms "
@@ -134,7 +174,8 @@ def main() -> None:
     print(f"beside a busy process: {summary['busy_valid']} of {summary['busy_runs']} runs "
           f"valid ({summary['busy_froze']} with a frozen machine), "
           f"{summary['busy_missed_ticks']} missed ticks "
-          f"({summary['busy_missed_ticks_frozen']} while a CPU froze)")
+          f"({summary['busy_missed_ticks_frozen']} while a CPU froze); "
+          f"{summary['busy_discarded']} more run(s) made again, the machine froze in them")
     if args.json:
         Path(args.json).write_text(json.dumps({**rows, **summary}, indent=2))
 

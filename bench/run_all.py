@@ -262,6 +262,22 @@ def wake_floor_row(head: dict[str, Any]) -> list[Row]:
              + ("" if floor["sched_fifo"] else ", SCHED_FIFO refused"), "baseline")]
 
 
+def in_freezes(n: int | None) -> str:
+    """How many of the late slots came across a stop of the freeze probe (not counted off:
+    the target is judged on every late slot)."""
+    return "" if not n else f", {n} of them across a machine freeze"
+
+
+def busy_discarded(head: dict[str, Any]) -> str:
+    """The busy runs made again because the machine froze in them (older results lack it)."""
+    n = head.get("busy_discarded")
+    if not n:
+        return ""
+    return (f"; {n} run(s) made again, the machine froze in them "
+            f"({head['busy_discarded_missed_ticks']} ticks missed there, all inside a "
+            "freeze, no overload)")
+
+
 def headroom_rows(head: dict[str, Any], foot: dict[str, Any], foot_remote: dict[str, Any],
                   scale: dict[str, Any], zero: list[int]) -> list[Row]:
     """The bench-headroom targets, each judged against its number."""
@@ -276,10 +292,12 @@ def headroom_rows(head: dict[str, Any], foot: dict[str, Any], foot_remote: dict[
                "~1.3)", "<= 0.5 cores", relay["bench_cores"] <= 0.5),
         judged("HIL publication slots sent > 1 ms late, paper-5 idle",
                f"{relay['hil_late_slots']} of {relay['hil_slots']} "
-               f"({relay['hil_late_percent']:.2f} %)", "< 0.1 %",
+               f"({relay['hil_late_percent']:.2f} %)"
+               + in_freezes(relay.get("hil_late_in_freezes")), "< 0.1 %",
                relay["hil_late_percent"] < 0.1),
         judged("  same, beside a busy process (all busy runs)",
-               f"{head['busy_hil_late_slots']} of {head['busy_hil_slots']} ({late:.2f} %)",
+               f"{head['busy_hil_late_slots']} of {head['busy_hil_slots']} ({late:.2f} %)"
+               + in_freezes(head.get("busy_hil_late_in_freezes")),
                "< 0.1 %", late < 0.1),
         *wake_floor_row(head),
         judged("One caccd at 100 Hz, CPU share of a core (relay bus)",
@@ -290,7 +308,8 @@ def headroom_rows(head: dict[str, Any], foot: dict[str, Any], foot_remote: dict[
                f"{head['busy_valid']} of {head['busy_runs']} valid runs "
                f"({head['busy_froze']} with a frozen machine), "
                f"{head['busy_missed_ticks']} missed ticks "
-               f"({head.get('busy_missed_ticks_frozen', '?')} while a CPU froze)",
+               f"({head.get('busy_missed_ticks_frozen', '?')} while a CPU froze)"
+               + busy_discarded(head),
                "10 of 10 valid, 0 missed",
                head["busy_valid"] == head["busy_runs"] >= 10
                and head["busy_missed_ticks"] == 0),

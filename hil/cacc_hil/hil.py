@@ -56,6 +56,7 @@ from .radio import V2vRadio
 
 LEAD = 0.002  # s (scenario time) a slot's frames go out before the tick they are for
 LATE = 0.001  # s: a slot published later than this counts as late
+LATE_KEPT = 1000  # late slots whose times the summary keeps
 STALL_REPORT = 0.015  # s a wake-up may be late before it is worth a line on stdout
 SENSOR_FRAMES = ("RADAR_TARGET", "WHEEL_SPEED", "IMU_ACCEL", "DRIVER_HMI")
 
@@ -112,6 +113,9 @@ class SlotTiming:
 
     stats: TickStats = field(default_factory=lambda: TickStats(window=100_000))
     late_slots: int = 0  # published more than LATE after their time
+    # the late ones' (wall time of the wake-up, lateness in ms), the first LATE_KEPT: the
+    # report lines them up with the freeze probe's stops, which are in wall time
+    late: list[tuple[float, float]] = field(default_factory=list)
     wakes: int = 0
     armed: float = math.inf  # clock time the timer is set for
     timer_start: float = 0.0  # clock time the timer started
@@ -470,7 +474,11 @@ class Hil:
             if not self.running:
                 self._check_start(slot, woke)
             lateness = self.shell.record(self.timing.stats, due, woke, skipped)
-            self.timing.late_slots += lateness > LATE
+            if lateness > LATE:
+                self.timing.late_slots += 1
+                if len(self.timing.late) < LATE_KEPT:
+                    self.timing.late.append((round(time.time(), 4),
+                                             round(lateness * 1000, 3)))
             if lateness > STALL_REPORT:
                 say("stall", t=f"{self.scenario_time(woke):.3f}", ms=f"{lateness * 1000:.1f}",
                     slots=skipped, gc_ms=f"{self.timing.gc_ms:.1f}")
@@ -538,7 +546,8 @@ class Hil:
             "deadline": {"slots": s.ticks, "late_slots": self.timing.late_slots,
                          "late_fraction": self.timing.late_slots / s.ticks if s.ticks else 0.0,
                          "skipped_slots": s.overruns, "longest_skip": s.longest_stall,
-                         "wakes": self.timing.wakes, **s.as_ms()},
+                         "wakes": self.timing.wakes, "late": self.timing.late,
+                         **s.as_ms()},
             "cpu_seconds_scenario": round(self.timing.cpu_scenario, 3),
             "plant": {"late_commands": self.plant.late_commands},
             "frames": [{"vehicle": i + 1, "sent": f.sent, "received": f.received,

@@ -396,7 +396,8 @@ def build_report(run: BenchRun, plot: bool = True) -> BenchReport:
         time_scale=run.time_scale, wall_seconds=round(run.wall_seconds, 2),
         metrics=result_metrics(bench), simulation_metrics=result_metrics(sim),
         agreement=agreement(bench, sim),
-        hil={k: hil[k] for k in ("deadline", "dbw_events", "mode_changes")},
+        hil={"deadline": hil_deadline(run, hil["deadline"]),
+             **{k: hil[k] for k in ("dbw_events", "mode_changes")}},
         daemons=daemons, frames=_frames(run, hil, daemons), processes=_processes(run),
         all_processes_exited=run.all_exited,
         sd_notify={p.name.removeprefix("caccd "): p.notify.summary(run.time_scale)
@@ -424,10 +425,36 @@ def _frames(run: BenchRun, hil: dict[str, Any], daemons: dict[str, dict[str, Any
     return out
 
 
+def _in_freezes(hd: dict[str, Any]) -> str:
+    n = hd.get("late_in_freezes")
+    return "" if n is None or not hd["late_slots"] else f" ({n} across a machine freeze)"
+
+
 def _processes(run: BenchRun) -> list[dict[str, Any]]:
     return [{"name": p.name, "exit_code": p.exit_code,
              "exit_seconds": None if p.exit_seconds is None else round(p.exit_seconds, 3),
              "killed": p.killed} for p in run.procs]
+
+
+def late_in_freezes(late: list[list[float]], gaps: list[tuple[float, float]] | None,
+                    time_scale: float = 1.0) -> int | None:
+    """How many of the HIL's late slots (wall time of the wake-up, lateness in clock ms)
+    were late across a stop of the freeze probe (None: no probe under SCHED_FIFO). A slot is
+    late from its due time to its wake-up; a stop overlapping that is a machine that ran
+    nothing, the probe included. Stops shorter than the probe's gap go unseen, so this is
+    a lower bound."""
+    if gaps is None:
+        return None
+    return sum(load.stopped(gaps, wall - ms / 1000 * time_scale, wall) for wall, ms in late)
+
+
+def hil_deadline(run: BenchRun, deadline: dict[str, Any]) -> dict[str, Any]:
+    """The HIL's slot timing as the report keeps it: the counts, and of the late slots
+    how many the machine's freezes explain (their times stay in hil.json)."""
+    out = {k: v for k, v in deadline.items() if k != "late"}
+    out["late_in_freezes"] = late_in_freezes(deadline.get("late", []), run.freezes,
+                                             run.time_scale)
+    return out
 
 
 def _freezes(run: BenchRun) -> list[dict[str, Any]] | None:
@@ -496,7 +523,7 @@ def summary_text(r: BenchReport) -> str:
     hd = r.hil["deadline"]
     lines.append(f"HIL publication slots: lateness p50 {hd['lateness_p50']:.3f} ms, "
                  f"p99 {hd['lateness_p99']:.3f} ms, max {hd['lateness_max']:.2f} ms, "
-                 f"late > 1 ms {hd['late_slots']} of {hd['slots']}, "
+                 f"late > 1 ms {hd['late_slots']} of {hd['slots']}{_in_freezes(hd)}, "
                  f"skipped {hd['skipped_slots']}")
     ld = r.load
     if ld:

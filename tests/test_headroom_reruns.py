@@ -1,0 +1,54 @@
+"""``bench/headroom.py``'s busy runs: a run is made again only when the machine spoiled
+it (the freeze probe saw a stop, every missed tick inside one, no overload), and at most
+``--extra-runs`` times in all; an overload or a tick missed outside a freeze counts."""
+
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture
+def headroom(monkeypatch):
+    spec = importlib.util.spec_from_file_location("headroom", ROOT / "bench" / "headroom.py")
+    assert spec is not None and spec.loader is not None
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def run(kind: str) -> dict:
+    """A run's judgement as one_run gives it: ok, frozen (spoiled by the machine),
+    overload (frozen too, but the bench starved its daemons), missed (frozen, but a tick
+    missed outside the stop)."""
+    froze = kind != "ok"
+    return {"kind": kind, "machine_froze": froze, "overloads": int(kind == "overload"),
+            "missed_ticks": 0 if kind == "ok" else 3,
+            "missed_ticks_frozen": 2 if kind == "missed" else (0 if kind == "ok" else 3),
+            "valid": kind == "ok"}
+
+
+@pytest.mark.parametrize(("script", "count", "extra", "counted", "discarded"), [
+    (["ok", "ok", "ok"], 3, 5, ["ok", "ok", "ok"], []),
+    (["frozen", "ok", "ok", "ok"], 3, 5, ["ok", "ok", "ok"], ["frozen"]),
+    (["ok", "frozen", "frozen", "ok", "ok"], 3, 5, ["ok", "ok", "ok"], ["frozen", "frozen"]),
+    # the repeats are a budget over all runs: once spent, a frozen run counts as it is
+    (["frozen", "frozen", "ok", "frozen", "ok"], 3, 2, ["ok", "frozen", "ok"],
+     ["frozen", "frozen"]),
+    # never again for what the bench did: an overload, a tick missed outside a freeze
+    (["overload", "ok"], 2, 5, ["overload", "ok"], []),
+    (["missed", "ok"], 2, 5, ["missed", "ok"], []),
+    (["frozen"], 1, 0, ["frozen"], []),
+])
+def test_only_the_machine_spoils_a_run(headroom, monkeypatch, tmp_path, script, count,
+                                       extra, counted, discarded):
+    queue = [run(k) for k in script]
+    monkeypatch.setattr(headroom, "one_run", lambda _bus, _out: queue.pop(0))
+    got, gone = headroom.busy_runs(count, extra, tmp_path)
+    assert [r["kind"] for r in got] == counted
+    assert [r["kind"] for r in gone] == discarded
+    assert not queue  # no run more than the rule asks for
