@@ -9,10 +9,10 @@ on an idle machine: the CPU every process of the bench used while the scenario r
 than 1 ms late. Then ``--busy-runs`` runs on the relay with one process spinning beside
 them: a run is valid when the bench neither starved its daemons nor was starved (no
 overload), no daemon missed a tick during the scenario and every acceptance check passed.
-A run that the machine itself spoiled (the freeze probe saw it stop, every missed tick
-fell inside a stop, no overload) is made again, ``--extra-runs`` times at most in all,
-and shown apart, as ``bench/scale.py`` does; the HIL's lateness beside the busy process is
-counted over every run, the repeated ones too.
+A run that the machine itself spoiled (the freeze probe saw it stop, as a platform stall
+or inside a missed tick, every missed tick fell inside a stop, no overload) is made again,
+``--extra-runs`` times at most in all, and shown apart, as ``bench/scale.py`` does; the
+HIL's lateness beside the busy process is counted over every run, the repeated ones too.
 
 Beside the idle runs, the floor under the HIL's lateness in the same hour: a lone process
 under SCHED_FIFO at the bench's priority, woken by a timerfd at the HIL's slot rate (100 Hz)
@@ -69,11 +69,12 @@ def one_run(bus: str, out: Path) -> dict[str, Any]:
 
 
 def spoiled(run: dict[str, Any]) -> bool:
-    """A run the machine spoiled: the freeze probe saw it stop, and every tick missed was
-    missed inside a stop, and the bench never starved its daemons. Such a run is run again
-    (as ``bench/scale.py`` does); a run with an overload, or a tick missed outside a
-    freeze, counts as it is."""
-    return (run["machine_froze"] and not run["overloads"]
+    """A run the machine spoiled: the freeze probe saw it stop (a platform stall, or a tick
+    missed inside a stop), every tick missed was missed inside a stop, and the bench never
+    starved its daemons. Such a run is run again (as ``bench/scale.py`` does); a run with
+    an overload, or a tick missed outside a freeze, counts as it is."""
+    froze = run["machine_froze"] or run["missed_ticks_frozen"] > 0
+    return (froze and not run["overloads"]
             and run["missed_ticks"] == run["missed_ticks_frozen"])
 
 

@@ -21,15 +21,22 @@ def headroom(monkeypatch):
     return mod
 
 
+# a run's judgement as one_run gives it: machine_froze (a platform stall), overloads,
+# missed ticks and those of them missed while the probe saw a stop
+KINDS = {
+    "ok": (False, 0, 0, 0),
+    "frozen": (True, 0, 3, 3),  # a platform stall, every missed tick inside it
+    "ticks-in-freeze": (False, 0, 4, 4),  # no stall, but ticks missed while a CPU froze
+    "overload": (True, 1, 3, 3),  # frozen too, but the bench starved its daemons
+    "missed": (True, 0, 3, 2),  # frozen, but a tick missed outside the stop
+    "missed-alone": (False, 0, 2, 0),  # ticks missed, no freeze anywhere
+}
+
+
 def run(kind: str) -> dict:
-    """A run's judgement as one_run gives it: ok, frozen (spoiled by the machine),
-    overload (frozen too, but the bench starved its daemons), missed (frozen, but a tick
-    missed outside the stop)."""
-    froze = kind != "ok"
-    return {"kind": kind, "machine_froze": froze, "overloads": int(kind == "overload"),
-            "missed_ticks": 0 if kind == "ok" else 3,
-            "missed_ticks_frozen": 2 if kind == "missed" else (0 if kind == "ok" else 3),
-            "valid": kind == "ok"}
+    froze, overloads, missed, frozen = KINDS[kind]
+    return {"kind": kind, "machine_froze": froze, "overloads": overloads,
+            "missed_ticks": missed, "missed_ticks_frozen": frozen, "valid": kind == "ok"}
 
 
 @pytest.mark.parametrize(("script", "count", "extra", "counted", "discarded"), [
@@ -42,6 +49,8 @@ def run(kind: str) -> dict:
     # never again for what the bench did: an overload, a tick missed outside a freeze
     (["overload", "ok"], 2, 5, ["overload", "ok"], []),
     (["missed", "ok"], 2, 5, ["missed", "ok"], []),
+    (["missed-alone", "ok"], 2, 5, ["missed-alone", "ok"], []),
+    (["ticks-in-freeze", "ok"], 1, 5, ["ok"], ["ticks-in-freeze"]),
     (["frozen"], 1, 0, ["frozen"], []),
 ])
 def test_only_the_machine_spoils_a_run(headroom, monkeypatch, tmp_path, script, count,
