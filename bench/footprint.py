@@ -1,4 +1,4 @@
-"""The daemon at 100 Hz as a real process: CPU share, resident memory, input latency.
+"""The daemon at 100 Hz as a real process: CPU share, resident memory, input age.
 
     python bench/footprint.py [--seconds 60] [--json FILE]
 
@@ -6,8 +6,9 @@ The bench's relay on 127.0.0.1 (``--bus remote``: a python-can-remote server, th
 bus), one ``caccd`` with vehicle 2's config (the
 longest delays), and this process sending its radar, wheel-speed, IMU, V2V and HMI frames
 every 10 ms; the daemon engages after 1 s. CPU share and VmRSS are read from /proc once a
-second; input latency (radar frame arrival -> the tick that uses it) and setpoint latency
-(wake-up -> setpoint handed to the bus) come from the daemon's own summary line.
+second; input age (radar frame arrival -> the tick that uses it; each cycle is sent 2 ms
+before a tick, the HIL's lead) and setpoint latency (wake-up -> setpoint handed to the bus)
+come from the daemon's own summary line.
 
 Then two floors under that share on this machine. The wake-up floor: a process that is
 woken as often as the daemon (an asyncio loop on a 100 Hz timerfd, and once a cycle by a
@@ -44,6 +45,7 @@ import numpy as np
 from cacc.config import load_config
 from cacc.contract import Codec
 from cacc_hil.buses import bring_up
+from cacc_hil.hil import LEAD
 from cacc_hil.load import process_cpu
 from cacc_hil.script import SensorScript
 from caccd.logs import parse
@@ -116,7 +118,10 @@ def drive_daemon(seconds: float, bus: str, shell: bool = False
     rss: list[int] = []
     try:
         t0 = time.monotonic()
-        next_t, next_s = t0, t0 + 2.0  # measure from 2 s: start-up is not the footprint
+        next_s = t0 + 2.0  # measure from 2 s: start-up is not the footprint
+        # each cycle LEAD before a tick of the daemon's grid, as the HIL sends them: at an
+        # arbitrary phase the input age would be that phase (4 ms in one run, 9.6 in the next)
+        next_t = next_boundary(cfg.ts, t0) + cfg.ts - LEAD
         while time.monotonic() - t0 < seconds + 2.0:
             script.engage = time.monotonic() - t0 > 1.0
             for m in script.cycle():

@@ -177,7 +177,7 @@ def daemon_rows(foot: dict[str, Any], foot_remote: dict[str, Any]) -> list[Row]:
         judged("Daemon RSS, start -> end of 60 s", f"{foot['rss_first_mib']:.1f} -> "
                f"{foot['rss_last_mib']:.1f} MiB", "no growth",
                foot["rss_growth_second_half_kib"] <= 0),
-        ("Input latency: radar frame -> tick using it, p50 / p99",
+        ("Input age: radar frame -> tick using it (sent 2 ms before the tick), p50 / p99",
          f"{foot['input_age_p50_ms']:.2f} / {foot['input_age_p99_ms']:.2f} ms", "-"),
         ("Tick wake-up -> setpoint handed to the bus, p50 / p99",
          f"{foot['setpoint_latency_p50_ms']:.2f} / {foot['setpoint_latency_p99_ms']:.2f} ms",
