@@ -476,9 +476,9 @@ class Hil:
             lateness = self.shell.record(self.timing.stats, due, woke, skipped)
             if lateness > LATE:
                 self.timing.late_slots += 1
-                if len(self.timing.late) < LATE_KEPT:
-                    self.timing.late.append((round(time.time(), 4),
-                                             round(lateness * 1000, 3)))
+                if len(self.timing.late) < LATE_KEPT:  # the wake-up's wall time
+                    wall = time.time() - (self.clock() - woke) * self.time_scale
+                    self.timing.late.append((round(wall, 4), round(lateness * 1000, 3)))
             if lateness > STALL_REPORT:
                 say("stall", t=f"{self.scenario_time(woke):.3f}", ms=f"{lateness * 1000:.1f}",
                     slots=skipped, gc_ms=f"{self.timing.gc_ms:.1f}")
