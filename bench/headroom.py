@@ -37,7 +37,7 @@ from cacc_hil import acceptance
 from cacc_hil.bench import BENCH_FIFO, run_bench
 from cacc_hil.hil import LATE  # a slot later than this counts as late
 from cacc_hil.report import build_report
-from cacc_hil.retry import until_valid
+from cacc_hil.retry import machine_spoiled, until_valid
 from caccd.ticker import TimerFd, next_boundary
 
 SLOT = 0.01  # s, the HIL's publication slot in paper-5 (the DBC's 10 ms sensor cycles)
@@ -69,13 +69,9 @@ def one_run(bus: str, out: Path) -> dict[str, Any]:
 
 
 def spoiled(run: dict[str, Any]) -> bool:
-    """A run the machine spoiled: the freeze probe saw it stop (a platform stall, or a tick
-    missed inside a stop), every tick missed was missed inside a stop, and the bench never
-    starved its daemons. Such a run is run again (as ``bench/scale.py`` does); a run with
-    an overload, or a tick missed outside a freeze, counts as it is."""
-    froze = run["machine_froze"] or run["missed_ticks_frozen"] > 0
-    return (froze and not run["overloads"]
-            and run["missed_ticks"] == run["missed_ticks_frozen"])
+    """A run the machine spoiled (``cacc_hil.retry.machine_spoiled``): run again."""
+    return machine_spoiled(run["machine_froze"], run["overloads"], run["missed_ticks"],
+                           run["missed_ticks_frozen"])
 
 
 def busy_runs(count: int, extra: int, out: Path) -> tuple[list[dict[str, Any]],

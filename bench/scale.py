@@ -9,8 +9,9 @@ scenario and whose doing each was (``missed_by_cause``: the machine froze, the b
 load, other load), the HIL's publication slots sent more than 1 ms late and its longest
 skip, the bench's CPU in cores and
 the machine's, bus load per channel (at 500 kbit/s, ~130 bits per 8-byte frame), platform
-stalls and overloads. A run in which the machine froze (the freeze probe saw a virtual CPU
-stop: not the bench's doing) is run again, up to three times; ``attempts`` says how many.
+stalls and overloads. A run that only the machine spoiled (the freeze probe saw a virtual
+CPU stop, every missed tick inside one, no overload: not the bench's doing) is run again, up
+to three times; ``attempts`` says how many.
 """
 
 from __future__ import annotations
@@ -30,7 +31,7 @@ from cacc.errors import BenchError
 from cacc_hil.bench import run_bench
 from cacc_hil.load import FROZE
 from cacc_hil.report import build_report
-from cacc_hil.retry import until_valid
+from cacc_hil.retry import machine_spoiled, until_valid
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -103,9 +104,12 @@ def measure(n: int, seconds: float, where: Path, attempt: int) -> dict[str, Any]
 
 
 def froze(row: dict[str, Any]) -> bool:
-    """The machine froze in this run: a platform stall, or a tick missed while the freeze
-    probe saw a virtual CPU stop. A tick missed for any other cause is the bench's."""
-    return bool(row["platform_stalls"] or row["missed_by_cause"].get(FROZE))
+    """The machine, and only the machine, spoiled this run (``cacc_hil.retry.
+    machine_spoiled``): a platform stall or a tick missed while the freeze probe saw a
+    virtual CPU stop, every missed tick inside a stop, no overload. A run that also missed
+    a tick for another cause is the bench's, and is not run again."""
+    return machine_spoiled(bool(row["platform_stalls"]), row["overloads"],
+                           row["missed_ticks"], row["missed_by_cause"].get(FROZE, 0))
 
 
 def measured(n: int, seconds: float, where: Path) -> dict[str, Any]:

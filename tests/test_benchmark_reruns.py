@@ -1,6 +1,7 @@
-"""``bench/headroom.py``'s busy runs: a run is made again only when the machine spoiled
-it (the freeze probe saw a stop, every missed tick inside one, no overload), and at most
-``--extra-runs`` times in all; an overload or a tick missed outside a freeze counts."""
+"""The benchmarks' repeats (``bench/headroom.py``'s busy runs, ``bench/scale.py``'s platoon
+sizes): a run is made again only when the machine spoiled it (the freeze probe saw a stop,
+every missed tick inside one, no overload: ``cacc_hil.retry.machine_spoiled``), headroom's at
+most ``--extra-runs`` times in all; an overload or a tick missed outside a freeze counts."""
 
 from __future__ import annotations
 
@@ -9,16 +10,22 @@ from pathlib import Path
 
 import pytest
 
+from cacc_hil import load
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
-@pytest.fixture
-def headroom(monkeypatch):
-    spec = importlib.util.spec_from_file_location("headroom", ROOT / "bench" / "headroom.py")
+def tool(name: str):  # type: ignore[no-untyped-def]
+    spec = importlib.util.spec_from_file_location(name, ROOT / "bench" / f"{name}.py")
     assert spec is not None and spec.loader is not None
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     return mod
+
+
+@pytest.fixture
+def headroom():
+    return tool("headroom")
 
 
 # a run's judgement as one_run gives it: machine_froze (a platform stall), overloads,
@@ -61,3 +68,18 @@ def test_only_the_machine_spoils_a_run(headroom, monkeypatch, tmp_path, script, 
     assert [r["kind"] for r in got] == counted
     assert [r["kind"] for r in gone] == discarded
     assert not queue  # no run more than the rule asks for
+
+
+@pytest.mark.parametrize(("kind", "again"), [
+    ("ok", False), ("frozen", True), ("ticks-in-freeze", True), ("overload", False),
+    ("missed", False), ("missed-alone", False),
+])
+def test_scale_makes_again_what_headroom_does(kind, again):
+    """scale.py's row says the same through its own fields: a stall count, and the missed
+    ticks by cause. A size whose run also missed ticks for the bench's load is not run
+    again, however much the machine froze besides."""
+    froze, overloads, missed, frozen = KINDS[kind]
+    by_cause = {k: v for k, v in ((load.FROZE, frozen), (load.BENCH, missed - frozen)) if v}
+    row = {"platform_stalls": int(froze), "overloads": overloads, "missed_ticks": missed,
+           "missed_by_cause": by_cause}
+    assert tool("scale").froze(row) is again
