@@ -1,8 +1,10 @@
 """Bench runs for the end-to-end tests: the first run the machine did not freeze in.
 
-A run is discarded only for a platform stall: a slip while the machine ran nothing at all
-(a frozen virtual CPU), which the bench cannot cause. A bench that starved its own daemons,
-or was starved by another program, fails the acceptance checks instead (``overloads``).
+A run is discarded only when the machine spoiled it (``report.machine_spoiled``): a
+platform stall, a slip while the machine ran nothing at all (a frozen virtual CPU), which
+the bench cannot cause, and no overload. A bench that starved its own daemons, or was
+starved by another program, fails the acceptance checks instead (``overloads``), in the
+same run as a stall too: a clean repeat never excuses it.
 """
 
 from __future__ import annotations
@@ -32,9 +34,10 @@ def clean_run(name: str, make_dir: Callable[[str], Path],
         run = run_bench(name, make_dir(f"{k}"), progress=None, actions=dict(actions or {}))
         return run, build_report(run)
 
-    (run, report), discarded = until_valid(attempt, lambda r: r[1].valid, ATTEMPTS)
+    (run, report), discarded = until_valid(attempt, lambda r: not r[1].machine_spoiled,
+                                           ATTEMPTS)
     stalls = [r.platform_stalls for _, r in discarded]
-    if not report.valid:
+    if report.machine_spoiled:
         pytest.fail(f"{name}: the machine froze in every one of {ATTEMPTS} runs: "
                     f"{[*stalls, report.platform_stalls]}")
     if stalls:

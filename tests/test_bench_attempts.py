@@ -1,5 +1,6 @@
-"""``cacc bench --attempts N``: a run in which the machine froze is run again, the frozen
-run's folder kept beside the new one; a valid run, or the last one, is what is reported."""
+"""``cacc bench --attempts N``: a run the machine spoiled (a platform stall, no overload) is
+run again, the frozen run's folder kept beside the new one; any other run, or the last one,
+is what is reported: a run that froze and also starved its daemons is never run again."""
 
 from __future__ import annotations
 
@@ -20,10 +21,15 @@ STALL = {"source": "sensor frames on vcan1", "t": 19.26, "ms": 45.0,
 class Verdict:  # what first_valid reads of a BenchReport
     valid: bool
     platform_stalls: list[dict[str, Any]] = field(default_factory=list)
+    machine_spoiled: bool = False
 
 
 def froze() -> Verdict:
-    return Verdict(False, [STALL])
+    return Verdict(False, [STALL], machine_spoiled=True)
+
+
+def froze_and_starved() -> Verdict:  # a stall and an overload in one run
+    return Verdict(False, [STALL], machine_spoiled=False)
 
 
 @pytest.mark.parametrize(("verdicts", "attempts", "runs", "kept"), [
@@ -31,6 +37,8 @@ def froze() -> Verdict:
     ([froze(), Verdict(True)], 3, 2, [1]),
     ([froze(), froze(), froze()], 3, 3, [1, 2]),  # the last one is reported as it is
     ([froze()], 1, 1, []),
+    ([froze_and_starved(), Verdict(True)], 3, 1, []),  # the overload is not excused
+    ([froze(), froze_and_starved(), Verdict(True)], 3, 2, [1]),
 ])
 def test_a_frozen_run_is_run_again_and_kept(tmp_path: Path, verdicts: list[Verdict],
                                             attempts: int, runs: int, kept: list[int]):

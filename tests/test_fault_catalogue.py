@@ -2,8 +2,8 @@
 each is detected within its bound with the envelope held.
 
 One ~12 s bench run per fault, two at a time on the relay (about three minutes; one at a
-time on native vcan). A run that hit a platform stall of this machine is repeated (up to
-catalogue.ATTEMPTS times).
+time on native vcan). A run that hit a platform stall of this machine, and nothing the
+bench did, is repeated (up to catalogue.ATTEMPTS times).
 """
 
 from __future__ import annotations

@@ -30,7 +30,7 @@ from cacc.errors import FrameError
 from cacc.faults import PROCESS_KINDS, UNSUPPORTED_KINDS, Fault
 from cacc.scenario import Scenario, load_scenario, scenario_dir
 
-from . import dbw
+from . import acceptance, dbw
 from .bench import BenchRun, run_bench
 from .buses import native_vcan
 from .report import BenchReport, build_report, load_bench
@@ -174,9 +174,16 @@ def evaluate(run: BenchRun, report: BenchReport, sc: Scenario) -> Row:
     row.stopped = final_v == 0.0
     if ex.stopped and not row.stopped:
         row.problems.append(f"not at standstill at the end ({final_v:.2f} m/s)")
-    if not report.valid:
-        row.problems.append(f"platform stall: {report.platform_stalls}")
+    row.problems += bench_problems(report)
     return row
+
+
+def bench_problems(report: BenchReport) -> list[str]:
+    """What the bench's timing did to a fault's run: a platform stall leaves it not
+    comparable, an overload (the bench starved its daemons, or was starved) is its failure,
+    whatever the fault did."""
+    stall = [f"platform stall: {report.platform_stalls}"] if not report.valid else []
+    return stall + acceptance.overloads(report)
 
 
 def _actual_start(run: BenchRun, fault: Fault, hil: dict[str, Any], row: Row) -> float:
@@ -224,8 +231,8 @@ def run_catalogue(out: Path, only: list[str] | None = None, bus: str = "auto",
 
 def _run_fault(path: Path, sc: Scenario, out: Path, bus: str, time_scale: float,
                progress: IO[str] | None, runner: Callable[..., BenchRun]) -> Row:
-    """A fault's row: its scenario run until a run is valid (not a frozen machine), at
-    most ATTEMPTS times."""
+    """A fault's row: its scenario run again while the machine spoiled it (a platform
+    stall and no overload, ``report.machine_spoiled``), at most ATTEMPTS times."""
     assert sc.expect is not None
     short = sc.name.removeprefix("fault-")
     fault = sc.faults[0]
@@ -244,9 +251,9 @@ def _run_fault(path: Path, sc: Scenario, out: Path, bus: str, time_scale: float,
             report = build_report(run)
             row = evaluate(run, report, sc)
         row.wall_seconds = round(run.wall_seconds, 1)
-        return row, report.valid
+        return row, report.machine_spoiled
 
-    (row, _valid), discarded = until_valid(attempt, lambda r: r[1], ATTEMPTS)
+    (row, _spoiled), discarded = until_valid(attempt, lambda r: not r[1], ATTEMPTS)
     row.discarded_runs = len(discarded)
     return row
 

@@ -37,7 +37,8 @@ def add_subparser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--attempts", type=int, default=1, metavar="N",
                    help="with --scenario: run it again, up to N runs in all, while the "
                         "machine froze in it (a platform stall: the freeze probe saw a CPU "
-                        "stop); each discarded run is kept in DIR-froze-K")
+                        "stop) and nothing overloaded; each discarded run is kept in "
+                        "DIR-froze-K")
     p.add_argument("--time-scale", type=float, default=1.0, metavar="K",
                    help="run the whole bench K times slower than real time, daemons' clocks "
                         "included (for emulated machines, e.g. the VM test stage)")
@@ -68,9 +69,11 @@ def _run_once(args: argparse.Namespace, out: Path) -> BenchReport:
 
 def first_valid(run: Callable[[], BenchReport], out: Path, attempts: int,
                 say: IO[str]) -> BenchReport:
-    """``run()`` into ``out`` until a run is valid (the machine did not freeze in it), at
-    most ``attempts`` runs; each discarded run's folder moves to ``out-froze-K``. The last
-    run's report is returned whatever it says: one that froze every time still shows it."""
+    """``run()`` into ``out`` until a run is one the machine did not spoil, at most
+    ``attempts`` runs; each discarded run's folder moves to ``out-froze-K``. A run is
+    discarded only for a platform stall with no overload (``report.machine_spoiled``): one
+    that also starved its daemons is reported as it is. The last run's report is returned
+    whatever it says: one that froze every time still shows it."""
     from .report import slip_text
     from .retry import until_valid
 
@@ -82,7 +85,8 @@ def first_valid(run: Callable[[], BenchReport], out: Path, attempts: int,
                   f"({slip_text(report.platform_stalls[0])}; the freeze probe saw a CPU "
                   f"stop): it is kept in {kept}; running the scenario again\n")
 
-    report, _discarded = until_valid(lambda _k: run(), lambda r: r.valid, attempts, keep)
+    report, _discarded = until_valid(lambda _k: run(), lambda r: not r.machine_spoiled, attempts,
+                                     keep)
     return report
 
 

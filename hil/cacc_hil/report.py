@@ -25,6 +25,7 @@ from caccd.logs import parse
 
 from . import dbw, load
 from .bench import BenchRun
+from .retry import run_spoiled
 
 
 def load_bench(run: BenchRun) -> SimResult:
@@ -371,7 +372,10 @@ class BenchReport:
     platform_stalls: list[dict[str, Any]]
     overloads: list[dict[str, Any]]
     machine_freezes: list[dict[str, Any]] | None
-    valid: bool
+    valid: bool  # no platform stall: the run compares with the simulation
+    # a platform stall and nothing the bench did (``retry.run_spoiled``): the one kind of
+    # run made again; one with a stall and an overload fails as it is
+    machine_spoiled: bool
 
     def as_json(self) -> dict[str, Any]:
         return dataclasses.asdict(self)
@@ -391,6 +395,8 @@ def build_report(run: BenchRun, plot: bool = True) -> BenchReport:
                                       if m["cause"] != load.FROZE)
     pngs, no_plot = _plot(run, bench, sim) if plot else ([], None)
     slips = hiccups(run, daemons, hil["dbw_events"])
+    stalls = froze(slips)
+    overloads = [h for h in slips if h["severe"] and h["cause"] != load.FROZE]
     report = BenchReport(
         scenario=run.scenario.name, interface=run.interface, sched_fifo=run.fifo,
         time_scale=run.time_scale, wall_seconds=round(run.wall_seconds, 2),
@@ -403,9 +409,9 @@ def build_report(run: BenchRun, plot: bool = True) -> BenchReport:
         sd_notify={p.name.removeprefix("caccd "): p.notify.summary(run.time_scale)
                    for p in run.procs if p.notify is not None},
         plots=pngs, no_plot=no_plot, started_wall=started_wall(run),
-        load=load_summary(run), hiccups=slips, platform_stalls=froze(slips),
-        overloads=[h for h in slips if h["severe"] and h["cause"] != load.FROZE],
-        machine_freezes=_freezes(run), valid=not froze(slips))
+        load=load_summary(run), hiccups=slips, platform_stalls=stalls, overloads=overloads,
+        machine_freezes=_freezes(run), valid=not stalls,
+        machine_spoiled=run_spoiled(len(stalls), len(overloads)))
     (run.out / "report.json").write_text(json.dumps(report.as_json(), indent=2) + "\n")
     (run.out / "load.json").write_text(json.dumps([dataclasses.asdict(x) for x in run.load])
                                        + "\n")

@@ -1,11 +1,12 @@
 """Run again only what the machine spoiled: one loop for every bench run that may repeat.
 
-A bench run is repeated when the freeze probe saw a virtual CPU stop during it (the report's
-``valid`` is False: a platform stall), never because the bench starved its own daemons, so
-each caller passes the judgement it trusts (``valid``) and gets every discarded result back
-to show; the benchmarks judge with ``machine_spoiled``. ``cacc bench --attempts``, the fault
-catalogue, the vcan stage, the scale benchmark and the end-to-end tests all run through
-this loop.
+A bench run is repeated when the freeze probe saw a virtual CPU stop during it and nothing
+the judge of the run counts happened besides: never because the bench starved its own
+daemons, or a clean repeat would excuse the starving. Each caller passes that judgement and
+gets every discarded result back to show. Runs judged by the acceptance checks (``cacc
+bench --attempts``, the fault catalogue, the vcan stage, the end-to-end tests) read the
+report's ``machine_spoiled`` (``run_spoiled``); the benchmarks, which count every missed
+tick, ``machine_spoiled`` here.
 """
 
 from __future__ import annotations
@@ -31,6 +32,15 @@ def until_valid(attempt: Callable[[int], T], valid: Callable[[T], bool], attempt
             discard(k, result)
         discarded.append(result)
     raise AssertionError("unreachable: at least one attempt")
+
+
+def run_spoiled(platform_stalls: int, overloads: int) -> bool:
+    """A run the machine spoiled and nothing else, as the acceptance checks judge one: a
+    platform stall (a severe slip while the machine ran nothing) and no overload (a severe
+    slip while the CPUs were busy, which ``acceptance.overloads`` fails). Single missed
+    ticks are left out: the checks do not fail them, and a fault may miss ticks on purpose
+    (the catalogue's daemon stall misses 19)."""
+    return platform_stalls > 0 and overloads == 0
 
 
 def machine_spoiled(froze: bool, overloads: int, missed: int, missed_in_freezes: int) -> bool:

@@ -248,9 +248,9 @@ def run_scenario(name: str, out: Path, time_scale: float, short: bool = False,
         result["phases_s"] = phases(run, t_run, wall_run, t_report, t_checks)
         return result
 
-    final, discarded = until_valid(attempt, lambda r: bool(r["valid"]), attempts)
+    final, discarded = until_valid(attempt, lambda r: not r["machine_spoiled"], attempts)
     final["discarded_runs"] = [a["platform_stalls"] for a in discarded]
-    if not final["valid"]:
+    if final["machine_spoiled"]:
         final["problems"].append(f"every one of {attempts} run(s) had a platform stall")
     return final
 
@@ -284,7 +284,8 @@ def _checks(run: BenchRun, report: BenchReport, dumps: dict[str, Path], codec: C
         problems += more
         decode_s = round(time.monotonic() - t_decode, 1)
     return {
-        "scenario": run.scenario.name, "valid": report.valid, "problems": problems,
+        "scenario": run.scenario.name, "valid": report.valid,
+        "machine_spoiled": report.machine_spoiled, "problems": problems,
         "platform_stalls": report.platform_stalls, "wall_seconds": report.wall_seconds,
         "time_scale": run.time_scale, "duration": run.scenario.duration,
         "metrics": report.metrics,
