@@ -57,6 +57,7 @@ from .radio import V2vRadio
 LEAD = 0.002  # s (scenario time) a slot's frames go out before the tick they are for
 LATE = 0.001  # s: a slot published later than this counts as late
 LATE_KEPT = 1000  # late slots whose times the summary keeps
+FIRST_SLOTS = 10  # slots between the HIL's start and its first publication
 STALL_REPORT = 0.015  # s a wake-up may be late before it is worth a line on stdout
 SENSOR_FRAMES = ("RADAR_TARGET", "WHEEL_SPEED", "IMU_ACCEL", "DRIVER_HMI")
 
@@ -448,6 +449,13 @@ class Hil:
                 when = min(when, self.t_start + self.injector.next_due(i, t_now))
         return min([when, *(w for w in self._driver_events() if w > self._driver_seen)])
 
+    def first_wake(self, now: float) -> float:
+        """The publication time of the first slot, FIRST_SLOTS slots or a little more after
+        ``now``: on the grid like every later one (a slot's time less the lead), or that
+        slot would go out as late as ``now`` is off the grid, up to a whole slot."""
+        n = math.ceil((now + self.lead) / self.grid.slot - 1e-9) + FIRST_SLOTS
+        return self.slot_time(n) - self.lead
+
     def _arm(self, when: float) -> None:
         self.timing.armed = when
         self.shell.arm(max(when, 1e-6))
@@ -520,7 +528,7 @@ class Hil:
             gc.freeze()
             gc.callbacks.append(self._gc_watch)
             self.timing.timer_start = self.clock()
-            self._arm(self.timing.timer_start + 10 * self.grid.slot)
+            self._arm(self.first_wake(self.timing.timer_start))
             say("waiting", vehicles=self.n - 1, slot=self.grid.slot)
 
         def last_word() -> None:
