@@ -14,9 +14,11 @@ or inside a missed tick, every missed tick fell inside a stop, no overload) is m
 ``--extra-runs`` times at most in all, and shown apart, as ``bench/scale.py`` does; the
 HIL's lateness beside the busy process is counted over every run, the repeated ones too.
 
-Beside the idle runs, the floor under the HIL's lateness in the same hour: a lone process
-under SCHED_FIFO at the bench's priority, woken by a timerfd at the HIL's slot rate (100 Hz)
-and doing nothing else; what share of its wake-ups came more than 1 ms late.
+One more idle run on the relay holds /dev/cpu_dma_latency at 0 (``cacc bench
+--cpu-dma-latency 0``), for comparison. Beside the idle runs, the floor under the HIL's
+lateness in the same hour: a lone process under SCHED_FIFO at the bench's priority, woken
+by a timerfd at the HIL's slot rate (100 Hz) and doing nothing else; what share of its
+wake-ups came more than 1 ms late, without the hold and with it.
 """
 
 from __future__ import annotations
@@ -38,6 +40,7 @@ from cacc_hil.bench import BENCH_FIFO, run_bench
 from cacc_hil.hil import LATE  # a slot later than this counts as late
 from cacc_hil.report import build_report
 from cacc_hil.retry import machine_spoiled, until_valid
+from caccd.rt import hold_dma_latency
 from caccd.ticker import TimerFd, next_boundary
 
 SLOT = 0.01  # s, the HIL's publication slot in paper-5 (the DBC's 10 ms sensor cycles)
@@ -45,13 +48,14 @@ SLOT = 0.01  # s, the HIL's publication slot in paper-5 (the DBC's 10 ms sensor 
 SPIN = "import time\nend = time.monotonic() + 1800\nwhile time.monotonic() < end:\n    pass\n"
 
 
-def one_run(bus: str, out: Path) -> dict[str, Any]:
-    run = run_bench("paper-5", out, progress=None, bus=bus)
+def one_run(bus: str, out: Path, dma_latency: int | None = None) -> dict[str, Any]:
+    run = run_bench("paper-5", out, progress=None, bus=bus, dma_latency=dma_latency)
     r = build_report(run, plot=False)
     hd = r.hil["deadline"]
     problems = acceptance.check(run, r)
     return {
-        "bus": bus, "sched_fifo": r.sched_fifo,
+        "bus": bus, "sched_fifo": r.sched_fifo, "cpu_dma_latency": r.cpu_dma_latency,
+        "cpu_dma_latency_note": r.cpu_dma_latency_note,
         "bench_cores": r.load["bench_cores"], "cpu_seconds": r.load["cpu_seconds"],
         "machine_busy": r.load["machine_busy"],
         "hil_late_slots": hd["late_slots"], "hil_slots": hd["slots"],
@@ -94,12 +98,19 @@ def busy_runs(count: int, extra: int, out: Path) -> tuple[list[dict[str, Any]],
     return counted, discarded
 
 
-def _lone_loop(seconds: float, q: Any) -> None:
+def _lone_loop(seconds: float, dma_latency: int | None, q: Any) -> None:
     fifo = True
     try:
         os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(BENCH_FIFO))
     except OSError:
         fifo = False
+    held = None
+    if dma_latency is not None:  # as the bench holds it (closed when this process ends)
+        try:
+            hold_dma_latency(dma_latency)
+            held = dma_latency
+        except OSError:
+            pass
     timer = TimerFd()
     timer.arm(next_boundary(SLOT) + SLOT, SLOT)
     poll = select.epoll()
@@ -113,13 +124,14 @@ def _lone_loop(seconds: float, q: Any) -> None:
             k += passed
             wakes += 1
             late += woke - (timer.start + k * SLOT) > LATE
-    q.put({"wakes": wakes, "late": late, "sched_fifo": fifo})
+    q.put({"wakes": wakes, "late": late, "sched_fifo": fifo, "cpu_dma_latency": held})
 
 
-def wake_floor(seconds: float) -> dict[str, Any]:
-    """Wake-ups of a lone do-nothing SCHED_FIFO timerfd loop that came > 1 ms late."""
+def wake_floor(seconds: float, dma_latency: int | None = None) -> dict[str, Any]:
+    """Wake-ups of a lone do-nothing SCHED_FIFO timerfd loop that came > 1 ms late, with
+    ``dma_latency`` held on /dev/cpu_dma_latency as the bench can (None: without)."""
     q: Any = mp.get_context("fork").Queue()
-    child = mp.get_context("fork").Process(target=_lone_loop, args=(seconds, q))
+    child = mp.get_context("fork").Process(target=_lone_loop, args=(seconds, dma_latency, q))
     child.start()
     try:
         out: dict[str, Any] = q.get(timeout=seconds + 30)
@@ -142,8 +154,12 @@ def main() -> None:
         for bus in ("relay", "remote"):
             rows["idle"].append(one_run(bus, Path(tmp) / f"idle-{bus}"))
             print(json.dumps(rows["idle"][-1]), flush=True)
+        # beside it: the same idle run holding cpu_dma_latency at 0 (--cpu-dma-latency 0)
+        rows["idle_held"] = one_run("relay", Path(tmp) / "idle-held", 0)
+        print(json.dumps(rows["idle_held"]), flush=True)
         rows["wake_floor"] = wake_floor(30.0)
-        print(json.dumps(rows["wake_floor"]), flush=True)
+        rows["wake_floor_held"] = wake_floor(30.0, 0)
+        print(json.dumps([rows["wake_floor"], rows["wake_floor_held"]]), flush=True)
         spin = subprocess.Popen([sys.executable, "-c", SPIN])
         try:
             rows["busy"], rows["busy_discarded"] = busy_runs(args.busy_runs,

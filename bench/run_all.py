@@ -252,14 +252,38 @@ def judged(name: str, value: str, target: str, ok: bool) -> Row:
     return name, value, target
 
 
+def held(r: dict[str, Any]) -> str:
+    """How a run or the floor left the CPUs' idle states (older results lack it)."""
+    us = r.get("cpu_dma_latency")
+    return "" if "cpu_dma_latency" not in r else (
+        f"cpu_dma_latency {us} us held" if us is not None else "no cpu_dma_latency hold")
+
+
 def wake_floor_row(head: dict[str, Any]) -> list[Row]:
     """The floor under the HIL's lateness, in the same run (older results lack it)."""
-    floor = head.get("wake_floor")
-    if floor is None:
+    rows = []
+    for key in ("wake_floor", "wake_floor_held"):
+        floor = head.get(key)
+        if floor is None:
+            continue
+        how = held(floor)
+        rows.append(("  floor: a lone SCHED_FIFO timerfd loop at 100 Hz, no work, wakes > 1 "
+                     "ms late" + (f" ({how})" if how else ""),
+                     f"{floor['late']} of {floor['wakes']} ({floor['late_percent']:.2f} %)"
+                     + ("" if floor["sched_fifo"] else ", SCHED_FIFO refused"), "baseline"))
+    return rows
+
+
+def held_row(head: dict[str, Any]) -> list[Row]:
+    """The idle run again holding cpu_dma_latency at 0, for comparison (older results lack
+    it)."""
+    r = head.get("idle_held")
+    if r is None:
         return []
-    return [("  floor: a lone SCHED_FIFO timerfd loop at 100 Hz, no work, wakes > 1 ms late",
-             f"{floor['late']} of {floor['wakes']} ({floor['late_percent']:.2f} %)"
-             + ("" if floor["sched_fifo"] else ", SCHED_FIFO refused"), "baseline")]
+    return [("  the idle run again, cpu_dma_latency 0 held (cacc bench --cpu-dma-latency 0)",
+             f"{r['hil_late_slots']} of {r['hil_slots']} ({r['hil_late_percent']:.2f} %)"
+             + in_freezes(r.get("hil_late_in_freezes"))
+             + f"; bench CPU {r['bench_cores']:.2f} cores", "baseline")]
 
 
 def in_freezes(n: int | None) -> str:
@@ -290,7 +314,8 @@ def headroom_rows(head: dict[str, Any], foot: dict[str, Any], foot_remote: dict[
                f"{relay['bench_cores']:.2f} cores (per-channel python-can-remote servers: "
                f"{remote['bench_cores']:.2f}; fixed-step HIL and remote servers at 95d4312: "
                "~1.3)", "<= 0.5 cores", relay["bench_cores"] <= 0.5),
-        judged("HIL publication slots sent > 1 ms late, paper-5 idle",
+        judged("HIL publication slots sent > 1 ms late, paper-5 idle"
+               + (f" ({held(relay)})" if held(relay) else ""),
                f"{relay['hil_late_slots']} of {relay['hil_slots']} "
                f"({relay['hil_late_percent']:.2f} %)"
                + in_freezes(relay.get("hil_late_in_freezes")), "< 0.1 %",
@@ -299,6 +324,7 @@ def headroom_rows(head: dict[str, Any], foot: dict[str, Any], foot_remote: dict[
                f"{head['busy_hil_late_slots']} of {head['busy_hil_slots']} ({late:.2f} %)"
                + in_freezes(head.get("busy_hil_late_in_freezes")),
                "< 0.1 %", late < 0.1),
+        *held_row(head),
         *wake_floor_row(head),
         judged("One caccd at 100 Hz, CPU share of a core (relay bus)",
                f"{foot['cpu_share_percent']:.1f} % (python-can-remote: "

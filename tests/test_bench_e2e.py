@@ -23,7 +23,7 @@ from cacc.contract import default_dbc_path
 from cacc.scenario import scenario_dir
 from cacc_hil import acceptance
 from cacc_hil.dbw import DbwEvent
-from cacc_hil.report import load_bench
+from cacc_hil.report import load_bench, summary_text
 
 from .benchruns import clean_run
 
@@ -81,6 +81,12 @@ def test_recorded_logs_read_with_python_can_and_cantools(paper5):
                          input=log.read_text(), capture_output=True, text=True,
                          check=True).stdout
     assert "ACC_SETPOINT(" in out and "RADAR_TARGET(" in out and "V2V_IN(" in out
+
+
+def test_paper5_left_the_cpus_idle_states_alone_and_says_so(paper5):
+    _run, report = paper5  # cacc bench --cpu-dma-latency off, the default
+    assert (report.cpu_dma_latency, report.cpu_dma_latency_note) == (None, "off")
+    assert "cpu_dma_latency off" in summary_text(report).splitlines()[0]
 
 
 def test_frames_are_accounted_for(paper5):

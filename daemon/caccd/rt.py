@@ -37,14 +37,25 @@ def apply(cfg: VehicleConfig) -> None:
 
     if cfg.cpu_dma_latency is not None:
         try:
-            fd = os.open(DMA_LATENCY, os.O_WRONLY | os.O_CLOEXEC)
-            os.write(fd, struct.pack("i", cfg.cpu_dma_latency))
-            _held.append(fd)
+            _held.append(hold_dma_latency(cfg.cpu_dma_latency))
             event(logging.INFO, "realtime", setting="cpu_dma_latency",
                   us=cfg.cpu_dma_latency, result="granted")
         except OSError as err:
             event(logging.WARNING, "realtime", setting="cpu_dma_latency", result="refused",
                   reason=err.strerror or str(err))
+
+
+def hold_dma_latency(us: int) -> int:
+    """Ask the kernel's PM QoS to wake every CPU from idle within ``us`` microseconds (0: no
+    idle state deeper than polling) for as long as the returned descriptor stays open, as
+    cyclictest does. Raises OSError where refused (it needs root or a udev rule)."""
+    fd = os.open(DMA_LATENCY, os.O_WRONLY | os.O_CLOEXEC)
+    try:
+        os.write(fd, struct.pack("i", us))
+    except OSError:
+        os.close(fd)
+        raise
+    return fd
 
 
 def freeze_gc(cfg: VehicleConfig) -> None:

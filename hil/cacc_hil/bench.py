@@ -23,6 +23,7 @@ from typing import IO
 from cacc.errors import BenchError
 from cacc.scenario import Scenario, load_scenario
 from caccd.logs import parse
+from caccd.rt import hold_dma_latency
 
 from .buses import bring_up
 from .load import LoadMonitor, Sample
@@ -118,6 +119,9 @@ class BenchRun:
     relay_dropped: dict[str, int] = field(default_factory=dict)  # frames a slow reader lost
     load: list[Sample] = field(default_factory=list)  # the machine, every LoadMonitor.period
     fifo: int | None = None  # the SCHED_FIFO priority the bench's processes ran at
+    # the cpu_dma_latency held while the bench ran (us), or why none was: "off" or refused
+    dma_latency: int | None = None
+    dma_latency_note: str = "off"
     # wall-time gaps in which the machine ran nothing (load.FreezeProbe); None: not probed
     freezes: list[tuple[float, float]] | None = None
 
@@ -191,7 +195,8 @@ def raise_priority(pid: int, priority: int = BENCH_FIFO) -> bool:
 def run_bench(name: str, out: Path, progress: IO[str] | None = sys.stderr,
               bus: str = "auto", actions: dict[float, Action] | None = None,
               time_scale: float = 1.0, record: bool = True,
-              hil_fifo: int | None = None, priority: str = "auto") -> BenchRun:
+              hil_fifo: int | None = None, priority: str = "auto",
+              dma_latency: int | None = None) -> BenchRun:
     """Run scenario ``name``; ``actions`` maps scenario times to callbacks (fault injection
     by tests, e.g. killing a daemon), each called once when the HIL reports that time.
 
@@ -199,7 +204,13 @@ def run_bench(name: str, out: Path, progress: IO[str] | None = sys.stderr,
     that (candump -L on real SocketCAN) and fills ``run.logs`` before the report.
     ``hil_fifo`` runs the HIL under SCHED_FIFO at that priority. ``priority="auto"`` runs
     every process of the bench under SCHED_FIFO (BENCH_FIFO) where permitted (``run.fifo``
-    says whether it did), ``"normal"`` leaves them under the default scheduler."""
+    says whether it did), ``"normal"`` leaves them under the default scheduler.
+    ``dma_latency`` (us, None: not) is held on /dev/cpu_dma_latency for the whole run where
+    permitted (``run.dma_latency`` says whether it was), as cyclictest does: it keeps idle
+    CPUs out of deep idle states, for the daemons too, as ``realtime.cpu_dma_latency``
+    does on a vehicle PC. It is off by default: on the two-vCPU KVM guest here a halted vCPU
+    sometimes wakes 1-4 ms late for a timer, but vCPUs that poll instead are taken by the
+    host more often (twice the steal time; as many late slots in all, README)."""
     sc = load_scenario(name)
     out.mkdir(parents=True, exist_ok=True)
     (out / "logs").mkdir(exist_ok=True)
@@ -231,6 +242,7 @@ def run_bench(name: str, out: Path, progress: IO[str] | None = sys.stderr,
     if recorder is not None:
         monitor.watch("recorder", os.getpid())
     hil: Proc | None = None
+    qos = _hold_latency(run, dma_latency)
     try:
         for f, ch, n in zip(sc.followers, chans.channels, chans.names, strict=True):
             log = out / "logs" / f"caccd-{n}.out"
@@ -272,7 +284,22 @@ def run_bench(name: str, out: Path, progress: IO[str] | None = sys.stderr,
         probe = monitor.probe
         run.freezes = probe.gaps if probe is not None and probe.fifo else None
         run.wall_seconds = time.monotonic() - t_wall
+        if qos is not None:
+            os.close(qos)
     return run
+
+
+def _hold_latency(run: BenchRun, us: int | None) -> int | None:
+    """The PM QoS request for the run, its descriptor (None: not asked or refused)."""
+    if us is None:
+        return None
+    try:
+        fd = hold_dma_latency(us)
+    except OSError as err:
+        run.dma_latency_note = f"refused ({err.strerror or err})"
+        return None
+    run.dma_latency, run.dma_latency_note = us, "held"
+    return fd
 
 
 def _follow_hil(run: BenchRun, hil: Proc, sc: Scenario, progress: IO[str] | None,

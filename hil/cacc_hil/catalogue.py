@@ -12,6 +12,7 @@ typed: ``cacc bench --faults`` writes it from the runs.
 
 from __future__ import annotations
 
+import functools
 import itertools
 import json
 import threading
@@ -204,7 +205,8 @@ def _actual_start(run: BenchRun, fault: Fault, hil: dict[str, Any], row: Row) ->
 
 def run_catalogue(out: Path, only: list[str] | None = None, bus: str = "auto",
                   time_scale: float = 1.0, progress: IO[str] | None = None,
-                  runner: Callable[..., BenchRun] = run_bench, jobs: int = 1) -> list[Row]:
+                  runner: Callable[..., BenchRun] = run_bench, jobs: int = 1,
+                  dma_latency: int | None = None) -> list[Row]:
     """One row per catalogue scenario, in file order. ``jobs`` runs that many faults at
     once on the bench's relay (each run brings up its own relay on its own port); on native
     vcan every run needs the same ``vcan1``, so they run one after the other."""
@@ -221,7 +223,8 @@ def run_catalogue(out: Path, only: list[str] | None = None, bus: str = "auto",
         jobs = 1
 
     def one(item: tuple[Path, Scenario]) -> Row:
-        return _run_fault(item[0], item[1], out, bus, time_scale, progress, runner)
+        return _run_fault(item[0], item[1], out, bus, time_scale, progress,
+                          functools.partial(runner, dma_latency=dma_latency))
 
     if jobs <= 1:
         return [one(item) for item in scenarios]

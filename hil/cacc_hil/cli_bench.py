@@ -34,6 +34,11 @@ def add_subparser(sub: argparse._SubParsersAction) -> None:
                    help="auto: run the bench's processes under SCHED_FIFO where permitted "
                         "(root or CAP_SYS_NICE), as a vehicle PC runs its controller; normal: "
                         "the default scheduler")
+    p.add_argument("--cpu-dma-latency", type=_latency, default=None, metavar="US",
+                   help="hold /dev/cpu_dma_latency at US microseconds while the bench runs, "
+                        "where permitted (0, as cyclictest: idle CPUs poll and a timer wakes "
+                        "its process at once); default off: the CPUs' idle states as they "
+                        "are")
     p.add_argument("--attempts", type=int, default=1, metavar="N",
                    help="with --scenario: run it again, up to N runs in all, while the "
                         "machine froze in it (a platform stall: the freeze probe saw a CPU "
@@ -43,6 +48,18 @@ def add_subparser(sub: argparse._SubParsersAction) -> None:
                    help="run the whole bench K times slower than real time, daemons' clocks "
                         "included (for emulated machines, e.g. the VM test stage)")
     p.set_defaults(func=_do_bench)
+
+
+def _latency(text: str) -> int | None:
+    if text == "off":
+        return None
+    try:
+        us = int(text)
+    except ValueError:
+        us = -1
+    if us < 0:
+        raise argparse.ArgumentTypeError(f"{text!r}: microseconds (0 or more) or off")
+    return us
 
 
 def _do_bench(args: argparse.Namespace) -> int:
@@ -63,7 +80,8 @@ def _run_once(args: argparse.Namespace, out: Path) -> BenchReport:
     from .report import build_report
 
     run = run_bench(args.scenario, out, progress=sys.stderr, bus=args.bus,
-                    time_scale=args.time_scale, priority=args.priority)
+                    time_scale=args.time_scale, priority=args.priority,
+                    dma_latency=args.cpu_dma_latency)
     return build_report(run)
 
 
@@ -96,7 +114,7 @@ def _do_faults(args: argparse.Namespace) -> int:
     out = Path(args.out)
     rows = run_catalogue(out, only=args.faults or None, bus=args.bus,
                          time_scale=args.time_scale, progress=sys.stderr,
-                         jobs=args.jobs)
+                         jobs=args.jobs, dma_latency=args.cpu_dma_latency)
     text = write(rows, out)
     print(text)
     if args.table:

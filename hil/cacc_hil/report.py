@@ -351,6 +351,8 @@ class BenchReport:
     scenario: str
     interface: str
     sched_fifo: int | None
+    cpu_dma_latency: int | None  # us held on /dev/cpu_dma_latency during the run, or None
+    cpu_dma_latency_note: str  # "held", "off" or "refused (...)"
     time_scale: float
     wall_seconds: float
     metrics: dict[str, Any]
@@ -399,6 +401,7 @@ def build_report(run: BenchRun, plot: bool = True) -> BenchReport:
     overloads = [h for h in slips if h["severe"] and h["cause"] != load.FROZE]
     report = BenchReport(
         scenario=run.scenario.name, interface=run.interface, sched_fifo=run.fifo,
+        cpu_dma_latency=run.dma_latency, cpu_dma_latency_note=run.dma_latency_note,
         time_scale=run.time_scale, wall_seconds=round(run.wall_seconds, 2),
         metrics=result_metrics(bench), simulation_metrics=result_metrics(sim),
         agreement=agreement(bench, sim),
@@ -504,6 +507,8 @@ def summary_text(r: BenchReport) -> str:
     fifo = r.sched_fifo
     lines = [f"{r.scenario} on the HIL bench ({r.interface} buses, "
              + (f"SCHED_FIFO {fifo}" if fifo else "default scheduling")
+             + (f", cpu_dma_latency {r.cpu_dma_latency} us" if r.cpu_dma_latency is not None
+                else f", cpu_dma_latency {r.cpu_dma_latency_note}")
              + f"), wall time {r.wall_seconds:.1f} s"]
     if r.time_scale != 1.0:
         lines[0] += (f", {r.time_scale:g}x slow motion (times below are scenario "
