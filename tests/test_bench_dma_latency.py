@@ -11,6 +11,7 @@ from pathlib import Path
 
 import pytest
 
+from cacc.cli import main as cli
 from cacc.scenario import load_scenario
 from cacc_hil.bench import BenchRun, _hold_latency
 from cacc_hil.cli_bench import _latency
@@ -47,6 +48,14 @@ def test_the_cli_reads_microseconds_or_off(text, us):
 
 
 @pytest.mark.parametrize("text", ["-1", "ten", "", "1.5"])
-def test_the_cli_refuses_anything_else_in_one_line(text):
+def test_the_cli_refuses_anything_else_in_one_line(tmp_path: Path,
+                                                   capsys: pytest.CaptureFixture[str], text):
     with pytest.raises(argparse.ArgumentTypeError, match="microseconds"):
         _latency(text)
+    with pytest.raises(SystemExit) as exit_:
+        cli.main(["bench", "--scenario", "paper-5", "--out", str(tmp_path / "out"),
+                  f"--cpu-dma-latency={text}"])
+    assert exit_.value.code == 2
+    last = capsys.readouterr().err.strip().splitlines()[-1]
+    assert "--cpu-dma-latency" in last and "microseconds (0 or more) or off" in last
+    assert not (tmp_path / "out").exists()  # refused before anything ran

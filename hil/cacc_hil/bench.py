@@ -210,7 +210,7 @@ def run_bench(name: str, out: Path, progress: IO[str] | None = sys.stderr,
     CPUs out of deep idle states, for the daemons too, as ``realtime.cpu_dma_latency``
     does on a vehicle PC. It is off by default: on the two-vCPU KVM guest here a halted vCPU
     sometimes wakes 1-4 ms late for a timer, but vCPUs that poll instead are taken by the
-    host more often (twice the steal time; as many late slots in all, README)."""
+    host more often (README, BENCHMARKS.md)."""
     sc = load_scenario(name)
     out.mkdir(parents=True, exist_ok=True)
     (out / "logs").mkdir(exist_ok=True)
