@@ -25,7 +25,7 @@ from cacc.scenario import Scenario, load_scenario
 from caccd.logs import parse
 from caccd.rt import hold_dma_latency
 
-from .buses import bring_up
+from .buses import Channels, bring_up
 from .load import LoadMonitor, Sample
 from .recorder import Recorder
 
@@ -272,21 +272,30 @@ def run_bench(name: str, out: Path, progress: IO[str] | None = sys.stderr,
         _follow_hil(run, hil, sc, progress, dict(actions or {}), raise_running)
         run.fifo = BENCH_FIFO if raised and all(raised) and not waiting else None
     finally:
-        grace = STOP_GRACE * time_scale  # writing the HIL's results is slow there too
-        _stop_all([p for p in run.procs if p is not hil], grace)
-        if hil is not None:
-            _stop(hil, grace)
-        run.logs = recorder.stop() if recorder is not None else []
-        run.server_exit_codes = chans.close()
-        run.logs = run.logs or chans.recorded
-        run.relay_dropped = chans.dropped
-        run.load = monitor.stop()
-        probe = monitor.probe
-        run.freezes = probe.gaps if probe is not None and probe.fifo else None
+        try:
+            _tear_down(run, hil, recorder, chans, monitor)
+        finally:  # a request left open would hold the CPUs for this process's lifetime
+            if qos is not None:
+                os.close(qos)
         run.wall_seconds = time.monotonic() - t_wall
-        if qos is not None:
-            os.close(qos)
     return run
+
+
+def _tear_down(run: BenchRun, hil: Proc | None, recorder: Recorder | None, chans: Channels,
+               monitor: LoadMonitor) -> None:
+    """Stop every process (the HIL last), the recorder, the buses and the monitor; keep
+    what they leave in ``run``."""
+    grace = STOP_GRACE * run.time_scale  # writing the HIL's results is slow there too
+    _stop_all([p for p in run.procs if p is not hil], grace)
+    if hil is not None:
+        _stop(hil, grace)
+    run.logs = recorder.stop() if recorder is not None else []
+    run.server_exit_codes = chans.close()
+    run.logs = run.logs or chans.recorded
+    run.relay_dropped = chans.dropped
+    run.load = monitor.stop()
+    probe = monitor.probe
+    run.freezes = probe.gaps if probe is not None and probe.fifo else None
 
 
 def _hold_latency(run: BenchRun, us: int | None) -> int | None:
