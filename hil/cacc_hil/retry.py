@@ -48,6 +48,7 @@ def machine_spoiled(froze: bool, overloads: int, missed: int, missed_in_freezes:
     again: the freeze probe saw a stop (``froze``: a platform stall; or a tick missed inside
     a stop), every tick missed (``missed``) was missed inside a stop, and the bench never
     starved its daemons (no overload). A run with an overload, or with one tick missed
-    outside a stop, is the bench's and counts as it is."""
-    return ((froze or missed_in_freezes > 0) and not overloads
-            and missed == missed_in_freezes)
+    outside a stop, is the bench's and counts as it is. It is ``run_spoiled`` with the
+    missed ticks judged too, as the benchmarks judge them."""
+    stopped = froze or missed_in_freezes > 0
+    return run_spoiled(int(stopped), overloads) and missed == missed_in_freezes
