@@ -61,6 +61,7 @@ class Code(StrEnum):
     # the daemon itself
     TICK_LOOP_STALLED = "TICK_LOOP_STALLED"
     LISTENER_ERRORS = "LISTENER_ERRORS"
+    BUS_RECEIVE_FAILED = "BUS_RECEIVE_FAILED"  # the daemon stops (no mode change is sent)
 
 
 # the input each code is about (None: the driver's doing, or not one input's)

@@ -123,6 +123,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         asyncio.run(service.run())
     finally:
         service.bus.shutdown()
+    if service.failure is not None:
+        print(f"caccd: error: {service.failure}; stopped (systemd's Restart=on-failure "
+              "starts it again)", file=sys.stderr)
+        return 1
     return 0
 
 

@@ -5,6 +5,12 @@ time), a timerfd on the running loop armed in that clock's seconds, SIGTERM/SIGI
 ``can.Notifier`` per bus on the same loop, and a teardown in a fixed order: stop the timer,
 let the owner say its last word, stop the Notifiers. The owner decides what a wake-up does
 (the daemon ticks, the HIL publishes and delivers) and reads its timing through ``record``.
+
+A bus that fails on receive (its interface went down, its relay closed the connection) makes
+the Notifier's read raise inside the loop, where the exception would only be logged, with a
+traceback, and the reader, still registered on a descriptor that stays readable, would raise
+again at every iteration: a loop spinning on one core. The shell stops reading at the first
+such error, hands it to the owner once, and stops.
 """
 
 from __future__ import annotations
@@ -14,6 +20,7 @@ import contextlib
 import signal
 import time
 from collections.abc import Callable, Sequence
+from typing import Any
 
 import can
 
@@ -23,6 +30,8 @@ from .ticker import TimerFd
 DRAIN_LIMIT = 256  # frames read at one wake-up at most
 
 Listener = Callable[[can.Message], None]
+ErrorHandler = Callable[[BaseException], None]
+RECEIVE_ERRORS = (can.CanError, OSError)  # what a bus's recv raises when the bus fails
 
 
 def scaled_clock(time_scale: float) -> Callable[[], float]:
@@ -32,17 +41,22 @@ def scaled_clock(time_scale: float) -> Callable[[], float]:
     return lambda: time.monotonic() / time_scale
 
 
-def drain(bus: can.BusABC, handle: Listener, limit: int = DRAIN_LIMIT) -> None:
+def drain(bus: can.BusABC, handle: Listener, limit: int = DRAIN_LIMIT,
+          on_error: ErrorHandler | None = None) -> None:
     """Read every frame already waiting on ``bus`` before a wake-up acts on its inputs.
 
     The Notifier takes one frame per loop iteration, so after any delay the timer and a
     backlog of frames are ready together; without this a tick would sample stale inputs
     while fresh ones sit in the socket. ``limit`` keeps a babbling bus from starving it.
+    A receive error ends the drain and goes to ``on_error``: the wake-up goes on with what
+    it has.
     """
     for _ in range(limit):
         try:
             msg = bus.recv(0)
-        except (can.CanError, OSError):
+        except RECEIVE_ERRORS as err:
+            if on_error is not None:
+                on_error(err)
             return
         if msg is None:
             return
@@ -56,6 +70,8 @@ class LoopShell:
         self.clock = clock or scaled_clock(time_scale)
         self.timer: TimerFd | None = None
         self._stop = asyncio.Event()
+        self._notifiers: list[can.Notifier] = []
+        self.receive_error: BaseException | None = None  # the first, once a bus failed
 
     def arm(self, at: float, period: float = 0.0) -> None:
         """Wake at clock time ``at``, then every ``period`` clock seconds (0: once)."""
@@ -79,17 +95,21 @@ class LoopShell:
                     buses: Sequence[tuple[can.BusABC, list[Listener]]],
                     start: Callable[[], None],
                     on_signal: Callable[[str], None] | None = None,
-                    last_word: Callable[[], None] | None = None) -> None:
-        """Run until ``stop()`` or a signal: ``start`` arms the timer, ``on_timer`` runs
-        at each expiry, ``last_word`` after the timer stopped and before the buses' readers
-        do (the daemon's shutdown frames)."""
+                    last_word: Callable[[], None] | None = None,
+                    on_receive_error: ErrorHandler | None = None) -> None:
+        """Run until ``stop()``, a signal or a bus's receive error: ``start`` arms the
+        timer, ``on_timer`` runs at each expiry, ``last_word`` after the timer stopped and
+        before the buses' readers do (the daemon's shutdown frames), ``on_receive_error``
+        once, at the first receive error of any bus."""
         loop = asyncio.get_running_loop()
+        loop.set_exception_handler(self._exception_handler(on_receive_error))
         for sig in (signal.SIGTERM, signal.SIGINT):
             # outside the main thread (in-process tests) the caller drives stop()
             with contextlib.suppress(ValueError, RuntimeError):
                 loop.add_signal_handler(sig, on_signal or (lambda _name: self.stop()),
                                         signal.Signals(sig).name)
         notifiers = [can.Notifier(bus, listeners, loop=loop) for bus, listeners in buses]
+        self._notifiers = notifiers
         self.timer = TimerFd()
         start()
         loop.add_reader(self.timer.fileno(), on_timer)
@@ -102,3 +122,24 @@ class LoopShell:
                 last_word()
             for n in notifiers:
                 n.stop(timeout=0.2)
+
+    def receive_failed(self, err: BaseException, owner: ErrorHandler | None = None) -> None:
+        """A bus failed on receive: stop reading every bus now, tell the owner (the first
+        time only), and stop the loop."""
+        for n in self._notifiers:
+            n.stop(timeout=0.0)
+        if self.receive_error is None:
+            self.receive_error = err
+            if owner is not None:
+                owner(err)
+        self.stop()
+
+    def _exception_handler(self, owner: ErrorHandler | None
+                           ) -> Callable[[asyncio.AbstractEventLoop, dict[str, Any]], None]:
+        def handle(loop: asyncio.AbstractEventLoop, context: dict[str, Any]) -> None:
+            err = context.get("exception")
+            if isinstance(err, RECEIVE_ERRORS):  # raised by a Notifier's read of its bus
+                self.receive_failed(err, owner)
+            else:
+                loop.default_exception_handler(context)
+        return handle

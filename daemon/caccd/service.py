@@ -66,6 +66,7 @@ class Service:
         self.rx_modulo = self.codec.modulo("CACC_STATUS", "RxCount")
         self.overrun_max = self.codec.modulo("CACC_STATUS", "OverrunCount") - 1  # saturates
         self._listener_errors = 0
+        self.failure: Reason | None = None  # why the daemon stopped on its own, if it did
         self._stats_ticks = max(1, round(self.codec.cycle_time("CACC_TICK_STATS") / cfg.ts))
         self._watchdog_ticks = (max(1, int(self.sd.watchdog_interval / 2 / cfg.ts / time_scale))
                                 if self.sd.watchdog_interval else 0)
@@ -83,7 +84,21 @@ class Service:
                 event(logging.ERROR, "listener_error", error=repr(err))
 
     def drain(self) -> None:
-        drain(self.bus, self.on_message)
+        drain(self.bus, self.on_message, on_error=self._receive_error)
+
+    def _receive_error(self, err: BaseException) -> None:
+        self.shell.receive_failed(err, self.receive_failed)
+
+    def receive_failed(self, err: BaseException) -> None:
+        """The bus failed on receive: no input can arrive any more, so the daemon says so
+        once and stops (its last word still goes out if sending works); under systemd,
+        Restart=on-failure starts it again, in OFF, waiting for its inputs and the driver."""
+        channel = getattr(self.bus, "channel_info", "?")
+        self.failure = Reason(Code.BUS_RECEIVE_FAILED, f"receive failed on {channel}: {err}")
+        event(logging.ERROR, "receive_failed", code=Code.BUS_RECEIVE_FAILED.value,
+              channel=channel, error=str(err), tick=self.k, mode=self.state.mode.name,
+              wall=f"{time.time():.3f}")
+        self.stop("receive failed")
 
     def on_burst(self, msg: can.Message) -> None:
         """Notifier listener: this frame, then the rest of its burst in the same loop
@@ -253,7 +268,8 @@ class Service:
 
         try:
             await self.shell.serve(on_timer, [(self.bus, [self.on_burst])], self._start,
-                                   on_signal=self.stop, last_word=self._last_word)
+                                   on_signal=self.stop, last_word=self._last_word,
+                                   on_receive_error=self.receive_failed)
         finally:
             self.log_summary()
 

@@ -41,7 +41,7 @@ import numpy as np
 
 from cacc.contract import Codec, DriverHmi, ImuAccel, RadarTarget, V2vState, WheelSpeed
 from cacc.errors import FrameError
-from cacc.modes import Mode
+from cacc.modes import Code, Mode
 from cacc.plant import ExactPlatoon
 from cacc.scenario import DRIVER_BRAKE, ENGAGE_PRESS, Scenario
 from cacc.sim import initial_positions
@@ -287,7 +287,16 @@ class Hil:
     def drain(self) -> None:
         """Read what is waiting on every bus before publishing (as the daemon's tick does)."""
         for i, f in enumerate(self.followers):
-            drain(f.bus, self._listener(i))
+            drain(f.bus, self._listener(i), on_error=self._receive_error)
+
+    def _receive_error(self, err: BaseException) -> None:
+        self.shell.receive_failed(err, self.receive_failed)
+
+    def receive_failed(self, err: BaseException) -> None:
+        """A channel failed on receive (its relay or interface is gone): the run cannot go
+        on, and a reader left on a dead descriptor would spin."""
+        say("error", code=Code.BUS_RECEIVE_FAILED.value, reason=f"receive failed: {err}")
+        self.failed = True
 
     def _listener(self, i: int) -> Callable[[can.Message], None]:
         def listen(msg: can.Message) -> None:
@@ -539,7 +548,7 @@ class Hil:
             await self.shell.serve(self.on_timer,
                                    [(f.bus, [self._listener(i)])
                                     for i, f in enumerate(self.followers)], start,
-                                   last_word=last_word)
+                                   last_word=last_word, on_receive_error=self.receive_failed)
         finally:
             if self.out is not None:
                 self.write(self.out)
