@@ -517,8 +517,10 @@ class Hil:
             # as the drive-by-wires hold now, through each powertrain's gain
             self.plant.u[1:] = [g * f.command for g, f in zip(self.gains[1:], fs, strict=True)]
             self.timing.cpu_at_start = time.process_time()
-            wall = time.time() + (self.t_start - now) * self.time_scale
-            say("started", wall=f"{wall:.3f}")
+            # both clocks read together: ``now`` is this wake-up's, some 0.1 ms ago, and the
+            # report lines the recordings' wall stamps up with the tick grid through this
+            wall = time.time() + (self.t_start - self.clock()) * self.time_scale
+            say("started", wall=f"{wall:.6f}")
         elif now - self.timing.timer_start > self.sc.hil.start_timeout:
             waiting = [i + 1 for i, f in enumerate(fs)
                        if f.mode != Mode.STANDBY or not f.v2v_ok]
