@@ -12,9 +12,11 @@ process too), and its summary metrics to 0.001; the bounds allow three times tha
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
-from . import dbw
+from . import dbw, setpoints
 from .bench import BenchRun
 from .report import BenchReport, load_bench
 
@@ -59,12 +61,25 @@ def frames(report: BenchReport) -> list[str]:
     return out
 
 
+def _late_before(report: BenchReport, a: dict[str, Any]) -> str:
+    """Where the acceleration differed most, and which of the vehicle's setpoints had
+    reached its drive-by-wire late before then (the plant took them in a delay later)."""
+    timing = report.setpoints.get(f"vcan{a['id']}")
+    where = f"; |da| largest at t = {a['accel_worst_t']:.2f} s"
+    if timing is None:
+        return where
+    late = setpoints.before_worst(timing, a["accel_worst_t"], a["input_delay_s"])
+    return where + (f", setpoints late before it: {', '.join(late)}" if late else
+                    f", no setpoint {setpoints.SETPOINT_LATE * 1000:g} ms late or more "
+                    "before it")
+
+
 def agreement(report: BenchReport) -> list[str]:
     """The trajectories and the summary metrics, bench against the offline simulation."""
     out = [f"vehicle {a['id']}: bench differs from the simulation by "
            f"{a['spacing_max_abs_m']:.4f} m / {a['speed_max_abs_mps']:.4f} m/s / "
            f"{a['accel_max_abs_mps2']:.4f} m/s^2 (bounds {SPACING_BOUND} m / {SPEED_BOUND} "
-           f"m/s / {ACCEL_BOUND} m/s^2)"
+           f"m/s / {ACCEL_BOUND} m/s^2){_late_before(report, a)}"
            for a in report.agreement
            if not (a["spacing_max_abs_m"] < SPACING_BOUND
                    and a["speed_max_abs_mps"] < SPEED_BOUND

@@ -23,7 +23,7 @@ from cacc.modes import INPUT_OF, TIMEOUTS, Code
 from cacc.sim import SimResult, simulate
 from caccd.logs import parse
 
-from . import dbw, load
+from . import dbw, load, setpoints
 from .bench import BenchRun
 from .retry import run_spoiled
 
@@ -324,11 +324,15 @@ def agreement(bench: SimResult, sim: SimResult) -> list[dict[str, Any]]:
     rows = []
     for i in range(1, bench.v.shape[1]):
         ok = np.isfinite(bench.s[:, i]) & np.isfinite(sim.s[:, i])
+        da = np.abs(bench.a[ok, i] - sim.a[ok, i])
         rows.append({
             "id": i,
             "spacing_max_abs_m": float(np.max(np.abs(bench.s[ok, i] - sim.s[ok, i]))),
             "speed_max_abs_mps": float(np.max(np.abs(bench.v[ok, i] - sim.v[ok, i]))),
-            "accel_max_abs_mps2": float(np.max(np.abs(bench.a[ok, i] - sim.a[ok, i]))),
+            "accel_max_abs_mps2": float(np.max(da)),
+            # when, and the input delay before it: the setpoints that led there
+            "accel_worst_t": round(float(bench.t[ok][np.argmax(da)]), 3),
+            "input_delay_s": sim.scenario.followers[i - 1].plant.delay_ticks * sim.scenario.ts,
         })
     return rows
 
@@ -359,6 +363,7 @@ class BenchReport:
     simulation_metrics: dict[str, Any]
     agreement: list[dict[str, Any]]
     hil: dict[str, Any]  # deadline, dbw_events, mode_changes
+    setpoints: dict[str, dict[str, Any]]  # channel -> when its setpoints reached the bus
     daemons: dict[str, dict[str, Any]]  # channel -> daemon_log() and its missed ticks
     frames: dict[str, ChannelFrames]
     processes: list[dict[str, Any]]
@@ -407,6 +412,7 @@ def build_report(run: BenchRun, plot: bool = True) -> BenchReport:
         agreement=agreement(bench, sim),
         hil={"deadline": hil_deadline(run, hil["deadline"]),
              **{k: hil[k] for k in ("dbw_events", "mode_changes")}},
+        setpoints=_setpoint_timing(run),
         daemons=daemons, frames=_frames(run, hil, daemons), processes=_processes(run),
         all_processes_exited=run.all_exited,
         sd_notify={p.name.removeprefix("caccd "): p.notify.summary(run.time_scale)
@@ -455,6 +461,23 @@ def late_in_freezes(late: list[list[float]], gaps: list[tuple[float, float]] | N
     if gaps is None:
         return None
     return sum(load.stopped(gaps, wall - ms / 1000 * time_scale, wall) for wall, ms in late)
+
+
+def _setpoint_timing(run: BenchRun) -> dict[str, dict[str, Any]]:
+    """Each channel's setpoints against their ticks (``cacc_hil.setpoints``), the late ones
+    with the cause of their lateness."""
+    t0 = started_wall(run)
+    if t0 is None:
+        return {}
+    k, ts = run.time_scale, run.scenario.ts
+
+    def cause(t: float, late: float) -> str:
+        return load.cause(run.load, t0 + t * k, run.freezes, before=(late + ts) * k,
+                          after=0.0)[0]
+
+    return setpoints.timing(setpoints.captures_of(run.logs, capture_index),
+                            Codec().frame_id("ACC_SETPOINT"), t0, k, run.scenario.duration,
+                            ts, cause)
 
 
 def hil_deadline(run: BenchRun, deadline: dict[str, Any]) -> dict[str, Any]:
@@ -564,6 +587,22 @@ def slip_text(h: dict[str, Any]) -> str:
     return f"{h['source']}{length} at t = {h['t']:.2f} s{how}"
 
 
+def _setpoint_section(r: BenchReport) -> list[str]:
+    out = ["", "## Setpoints at the drive-by-wire", "",
+           "When each setpoint reached the bus after its tick (the drive-by-wire acts then; "
+           "the simulation at the tick itself).", "",
+           f"| channel | setpoints | p50 | p99 | max | ≥ {setpoints.SETPOINT_LATE * 1000:g} ms |",
+           "| --- | --- | --- | --- | --- | --- |"]
+    for n, d in r.setpoints.items():
+        out.append(f"| {n} | {d['setpoints']} | {_ms(d['late_p50_ms'])} | "
+                   f"{_ms(d['late_p99_ms'])} | {_ms(d['late_max_ms'])} | {d['late_count']} |")
+    late = [f"- {n}: " + ", ".join(f"t = {s['t']:.2f} s {s['ms']:.1f} ms ({s['cause']})"
+                                  for s in d["late"])
+            for n, d in r.setpoints.items() if d["late"]]
+    return out + (["", f"The late ones ({setpoints.LISTED} a channel at most, the most late):",
+                   *late] if late else [])
+
+
 def _ms(x: float | None) -> str:
     return "?" if x is None else f"{x:.3f}ms"
 
@@ -592,6 +631,7 @@ def markdown(r: BenchReport) -> str:
     for a in r.agreement:
         out.append(f"| {a['id']} | {a['spacing_max_abs_m']:.4f} m | "
                    f"{a['speed_max_abs_mps']:.4f} m/s | {a['accel_max_abs_mps2']:.4f} m/s² |")
+    out += _setpoint_section(r)
     out += ["", "## Tick statistics", "",
             "| node | wake p50 | wake p99 | wake max | compute p99 | overruns |",
             "| --- | --- | --- | --- | --- | --- |"]
