@@ -7,6 +7,7 @@ with SIGTERM and checks that every process exited, then writes the report.
 
 from __future__ import annotations
 
+import contextlib
 import itertools
 import os
 import signal
@@ -184,12 +185,28 @@ def raise_priority(pid: int, priority: int = BENCH_FIFO) -> bool:
     not wait behind other programs, and a vehicle PC runs its controller so too (the unit's
     CAP_SYS_NICE, ``realtime.sched_fifo_priority``). Raised from outside once the process
     runs, so that a start-up's spinning BLAS threads stay ordinary. Needs root or
-    CAP_SYS_NICE; False without."""
+    CAP_SYS_NICE; False without.
+
+    The process's other threads (the relay's recording writer) go one priority below:
+    they share the GIL with the main thread, and one left under the default scheduler can
+    be held off its CPU by any busy program while it holds the GIL, and the main thread with
+    it (a priority inversion); one priority below, only the bench's own can hold it off, as
+    briefly as they run."""
     try:
         os.sched_setscheduler(pid, os.SCHED_FIFO, os.sched_param(priority))
+        for tid in _threads(pid) - {pid}:
+            with contextlib.suppress(ProcessLookupError):  # it ended meanwhile
+                os.sched_setscheduler(tid, os.SCHED_FIFO, os.sched_param(priority - 1))
     except OSError:
         return False
     return True
+
+
+def _threads(pid: int) -> set[int]:
+    try:
+        return {int(t) for t in os.listdir(f"/proc/{pid}/task")}
+    except OSError:
+        return set()
 
 
 def run_bench(name: str, out: Path, progress: IO[str] | None = sys.stderr,
