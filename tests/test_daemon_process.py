@@ -17,7 +17,7 @@ import pytest
 from cacc.config import load_config
 from cacc.contract import Codec
 from cacc.modes import Mode
-from cacc_hil.script import SensorScript
+from cacc_hil.script import SensorScript, feed
 
 from .conftest import CONFIG
 
@@ -64,13 +64,7 @@ def test_notify_watchdog_and_clean_sigterm(tmp_path, bus_server):
     for t in threads:
         t.start()
     try:
-        script = SensorScript(cfg, codec, spacing=21.0)
-        t0 = time.monotonic()
-        while time.monotonic() - t0 < 4.0:
-            script.engage = time.monotonic() - t0 > 2.0
-            for m in script.cycle():
-                sender.send(m)
-            time.sleep(cfg.ts)
+        feed(sender, SensorScript(cfg, codec, spacing=21.0), 4.0, engage_after=2.0)
         t_term = time.monotonic()
         proc.send_signal(signal.SIGTERM)
         rc = proc.wait(5)

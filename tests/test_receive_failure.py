@@ -12,7 +12,6 @@ import signal
 import socket
 import subprocess
 import sys
-import time
 
 import can
 import pytest
@@ -23,7 +22,7 @@ from cacc.control import build_controller
 from cacc.modes import Code, Mode
 from cacc.scenario import load_scenario
 from cacc_hil.hil import Hil
-from cacc_hil.script import SensorScript
+from cacc_hil.script import SensorScript, feed
 from caccd import logs
 from caccd.logs import parse
 from caccd.loop import LoopShell, drain
@@ -165,13 +164,7 @@ def test_caccd_exits_with_one_line_when_its_relay_goes(relay, bus_server):
     sender = can.Bus(interface="cacc-relay", channel=bus_server,
                      can_filters=[{"can_id": 0x7FF, "can_mask": 0x7FF}])
     try:
-        script = SensorScript(cfg, CODEC, spacing=21.0)
-        t0 = time.monotonic()
-        while time.monotonic() - t0 < 3.0:
-            script.engage = time.monotonic() - t0 > 1.5
-            for m in script.cycle():
-                sender.send(m)
-            time.sleep(cfg.ts)
+        feed(sender, SensorScript(cfg, CODEC, spacing=21.0), 3.0, engage_after=1.5)
         proc_relay.send_signal(signal.SIGKILL)
         out, err = proc.communicate(timeout=RUN_LIMIT)
     finally:

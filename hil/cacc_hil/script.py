@@ -3,6 +3,7 @@ benchmarks that drive one caccd without the HIL."""
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, field
 
 import can
@@ -52,3 +53,14 @@ class SensorScript:
             out.append(self._frame("DRIVER_HMI", DriverHmi(self.engage, self.disengage,
                                                            self.brake, self.gas)))
         return out
+
+
+def feed(bus: can.BusABC, script: SensorScript, seconds: float, engage_after: float) -> None:
+    """Send ``script``'s cycles on ``bus`` every tick for ``seconds`` of real time, the
+    driver's engage press held from ``engage_after`` seconds on."""
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < seconds:
+        script.engage = time.monotonic() - t0 > engage_after
+        for m in script.cycle():
+            bus.send(m)
+        time.sleep(script.cfg.ts)
