@@ -90,8 +90,7 @@ def test_the_shell_stops_reading_and_stops(error, where, caplog):
         wakes[0] += 1
         if where == "drain" and wakes[0] == 3:
             bus.good = 0  # the next read fails
-            drain(bus, lambda _m: None,
-                  on_error=lambda err: shell.receive_failed(err, heard.append))
+            drain(bus, lambda _m: None, on_error=shell.receive_failed)
 
     async def run() -> None:
         await asyncio.wait_for(shell.serve(on_timer, [(bus, [lambda _m: None])],

@@ -71,6 +71,7 @@ class LoopShell:
         self.timer: TimerFd | None = None
         self._stop = asyncio.Event()
         self._notifiers: list[can.Notifier] = []
+        self._on_receive_error: ErrorHandler | None = None  # the owner's, from serve()
         self.receive_error: BaseException | None = None  # the first, once a bus failed
 
     def arm(self, at: float, period: float = 0.0) -> None:
@@ -102,7 +103,8 @@ class LoopShell:
         before the buses' readers do (the daemon's shutdown frames), ``on_receive_error``
         once, at the first receive error of any bus."""
         loop = asyncio.get_running_loop()
-        loop.set_exception_handler(self._exception_handler(on_receive_error))
+        self._on_receive_error = on_receive_error
+        loop.set_exception_handler(self._exception_handler)
         for sig in (signal.SIGTERM, signal.SIGINT):
             # outside the main thread (in-process tests) the caller drives stop()
             with contextlib.suppress(ValueError, RuntimeError):
@@ -123,23 +125,22 @@ class LoopShell:
             for n in notifiers:
                 n.stop(timeout=0.2)
 
-    def receive_failed(self, err: BaseException, owner: ErrorHandler | None = None) -> None:
-        """A bus failed on receive: stop reading every bus now, tell the owner (the first
-        time only), and stop the loop."""
+    def receive_failed(self, err: BaseException) -> None:
+        """A bus failed on receive (a Notifier's read, or a ``drain`` given this as its
+        ``on_error``): stop reading every bus now, tell the owner (the first time only),
+        and stop the loop."""
         for n in self._notifiers:
             n.stop(timeout=0.0)
         if self.receive_error is None:
             self.receive_error = err
-            if owner is not None:
-                owner(err)
+            if self._on_receive_error is not None:
+                self._on_receive_error(err)
         self.stop()
 
-    def _exception_handler(self, owner: ErrorHandler | None
-                           ) -> Callable[[asyncio.AbstractEventLoop, dict[str, Any]], None]:
-        def handle(loop: asyncio.AbstractEventLoop, context: dict[str, Any]) -> None:
-            err = context.get("exception")
-            if isinstance(err, RECEIVE_ERRORS):  # raised by a Notifier's read of its bus
-                self.receive_failed(err, owner)
-            else:
-                loop.default_exception_handler(context)
-        return handle
+    def _exception_handler(self, loop: asyncio.AbstractEventLoop,
+                           context: dict[str, Any]) -> None:
+        err = context.get("exception")
+        if isinstance(err, RECEIVE_ERRORS):  # raised by a Notifier's read of its bus
+            self.receive_failed(err)
+        else:
+            loop.default_exception_handler(context)

@@ -84,10 +84,7 @@ class Service:
                 event(logging.ERROR, "listener_error", error=repr(err))
 
     def drain(self) -> None:
-        drain(self.bus, self.on_message, on_error=self._receive_error)
-
-    def _receive_error(self, err: BaseException) -> None:
-        self.shell.receive_failed(err, self.receive_failed)
+        drain(self.bus, self.on_message, on_error=self.shell.receive_failed)
 
     def receive_failed(self, err: BaseException) -> None:
         """The bus failed on receive: no input can arrive any more, so the daemon says so

@@ -287,10 +287,7 @@ class Hil:
     def drain(self) -> None:
         """Read what is waiting on every bus before publishing (as the daemon's tick does)."""
         for i, f in enumerate(self.followers):
-            drain(f.bus, self._listener(i), on_error=self._receive_error)
-
-    def _receive_error(self, err: BaseException) -> None:
-        self.shell.receive_failed(err, self.receive_failed)
+            drain(f.bus, self._listener(i), on_error=self.shell.receive_failed)
 
     def receive_failed(self, err: BaseException) -> None:
         """A channel failed on receive (its relay or interface is gone): the run cannot go
