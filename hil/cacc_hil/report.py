@@ -475,7 +475,7 @@ def _setpoint_timing(run: BenchRun) -> dict[str, dict[str, Any]]:
         return load.cause(run.load, t0 + t * k, run.freezes, before=(late + ts) * k,
                           after=0.0)[0]
 
-    return setpoints.timing(setpoints.captures_of(run.logs, capture_index),
+    return setpoints.timing({p.stem: capture_index(p) for p in run.logs},
                             Codec().frame_id("ACC_SETPOINT"), t0, k, run.scenario.duration,
                             ts, cause)
 
@@ -596,8 +596,7 @@ def _setpoint_section(r: BenchReport) -> list[str]:
     for n, d in r.setpoints.items():
         out.append(f"| {n} | {d['setpoints']} | {_ms(d['late_p50_ms'])} | "
                    f"{_ms(d['late_p99_ms'])} | {_ms(d['late_max_ms'])} | {d['late_count']} |")
-    late = [f"- {n}: " + ", ".join(f"t = {s['t']:.2f} s {s['ms']:.1f} ms ({s['cause']})"
-                                  for s in d["late"])
+    late = [f"- {n}: " + ", ".join(setpoints.late_text(s) for s in d["late"])
             for n, d in r.setpoints.items() if d["late"]]
     return out + (["", f"The late ones ({setpoints.LISTED} a channel at most, the most late):",
                    *late] if late else [])

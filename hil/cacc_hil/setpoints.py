@@ -15,7 +15,6 @@ and a failed agreement names those that came before its worst moment, with their
 from __future__ import annotations
 
 from collections.abc import Callable
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -23,8 +22,6 @@ import numpy as np
 SETPOINT_LATE = 0.003  # s after its tick: twice the slowest normal wake-up, tick and bus
 LISTED = 20  # late setpoints kept per channel, the most late
 BEFORE_WORST = 0.3  # s before the worst moment's input instant that a late setpoint counts
-
-
 EARLY = 0.0005  # s: a setpoint stamped this much before a tick is that tick's, on time (the
 # wall clock of the stamps and the monotonic one of the ticks are lined up at one instant)
 
@@ -69,10 +66,9 @@ def before_worst(timing_of: dict[str, Any], worst_t: float, delay: float) -> lis
     """The late setpoints that the plant's input had taken in by ``worst_t``, from
     BEFORE_WORST before then, as text."""
     last = worst_t - delay
-    return [f"t = {s['t']:.2f} s {s['ms']:.1f} ms ({s['cause']})" for s in timing_of["late"]
-            if last - BEFORE_WORST <= s["t"] <= last]
+    return [late_text(s) for s in timing_of["late"] if last - BEFORE_WORST <= s["t"] <= last]
 
 
-def captures_of(logs: list[Path], index: Callable[[Path], tuple[np.ndarray, np.ndarray]]
-                ) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-    return {p.stem: index(p) for p in logs}
+def late_text(s: dict[str, Any]) -> str:
+    """One late setpoint of ``channel_timing``'s list, as the report and the checks say it."""
+    return f"t = {s['t']:.2f} s {s['ms']:.1f} ms ({s['cause']})"
