@@ -2,16 +2,36 @@
 
 from __future__ import annotations
 
+import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
-# np.percentile reaches np.ma (through np.unique), which numpy 2 imports on first use: here,
-# at start-up, not at the first statistics refresh mid-run (23 ms natively, ~0.6 s in the
-# test VM; scipy used to import it at start-up)
-import numpy.ma
-
 WINDOW = 1000  # ticks kept for the percentiles (10 s at 100 Hz)
+
+
+def percentiles(values: np.ndarray, qs: Sequence[float]) -> list[float]:
+    """``np.percentile(values, qs)`` (its default, linear method), bit for bit, from one
+    ``np.partition`` of the order statistics it interpolates between.
+
+    np.percentile's generic machinery costs ~90 us for the two 1000-tick windows here; at a
+    refresh that ran inside a tick, it was the tick's compute p99 that the status frame
+    reports. This is about a tenth of that. ``values`` must be finite and not empty.
+    """
+    n = values.size
+    last = n - 1
+    at = [last * (q / 100.0) for q in qs]  # numpy's virtual index, the same float
+    lo = [min(math.floor(x), last) for x in at]
+    hi = [min(i + 1, last) if x < last else last for i, x in zip(lo, at, strict=True)]
+    part = np.partition(values, sorted({*lo, *hi}))
+    out: list[float] = []
+    for x, i, j in zip(at, lo, hi, strict=True):
+        a, b = float(part[i]), float(part[j])
+        t = x - i if x < last else 0.0
+        # numpy's _lerp: from the nearer end, so that t = 1 gives b exactly
+        out.append(b - (b - a) * (1.0 - t) if t >= 0.5 else a + (b - a) * t)
+    return out
 
 
 @dataclass(frozen=True)
@@ -62,10 +82,10 @@ class TickStats:
         if n == 0:
             return Summary(0, 0, 0, 0, 0, 0, 0, 0, self.overruns, self.longest_stall)
         late, comp = self._late[:n], self._comp[:n]
-        p = np.percentile(late, [50, 99, 99.9])
-        c = np.percentile(comp, [50, 99])
-        return Summary(float(p[0]), float(p[1]), float(p[2]), float(late.max()), float(c[0]),
-                       float(c[1]), float(comp.max()), self._n, self.overruns, self.longest_stall)
+        p = percentiles(late, (50, 99, 99.9))
+        c = percentiles(comp, (50, 99))
+        return Summary(p[0], p[1], p[2], float(late.max()), c[0], c[1], float(comp.max()),
+                       self._n, self.overruns, self.longest_stall)
 
 
 class Ring:
@@ -81,4 +101,4 @@ class Ring:
 
     def percentiles(self, *q: float) -> list[float]:
         n = min(self._n, self._v.size)
-        return [float(x) for x in np.percentile(self._v[:n], q)] if n else [0.0] * len(q)
+        return percentiles(self._v[:n], q) if n else [0.0] * len(q)
