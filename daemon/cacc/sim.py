@@ -85,41 +85,53 @@ def simulate(sc: Scenario, controller: str = "predictor", limited: bool = True) 
     v = np.empty((ticks, n))
     a = np.empty((ticks, n))
     u = np.zeros((ticks, n))
-    sent_u = np.zeros((ticks, n))  # the u a vehicle's V2V frame carries
     s = np.full((ticks, n), np.nan)
     applied = np.empty(n)
+    # the ticks' samples as Python floats too: the per-vehicle arithmetic below runs on
+    # floats, several times faster than on numpy scalars
+    v_rows: list[list[float]] = []
+    a_rows: list[list[float]] = []
+    sent_rows: list[list[float]] = []
+    v0_list = v0.tolist()
     for k in range(ticks):
         st = plant.state
         x[k], v[k], a[k] = st[:, 0], st[:, 1], st[:, 2]
         s[k, 1:] = x[k, :-1] - x[k, 1:] - lengths[:-1]
-        u[k, 0] = sent_u[k, 0] = sc.leader.commands[k]
+        vk, ak, sk = v[k].tolist(), a[k].tolist(), s[k].tolist()
+        uk = [0.0] * n
+        sent = [0.0] * n
+        uk[0] = sent[0] = float(sc.leader.commands[k])
+        v_rows.append(vk)
+        a_rows.append(ak)
+        sent_rows.append(sent)
         braking = brake_k is not None and k >= brake_k
         for i in range(1, n):
             j = k - comm[i - 1]
             if j >= 0:
-                pv, pa, pu = v[j, i - 1], a[j, i - 1], sent_u[j, i - 1]
+                pv, pa, pu = v_rows[j][i - 1], a_rows[j][i - 1], sent_rows[j][i - 1]
             else:  # the frames of the vehicles standing by before t = 0
-                pv, pa, pu = v0[i - 1], 0.0, 0.0
+                pv, pa, pu = v0_list[i - 1], 0.0, 0.0
             if noisy:
-                e = rng.standard_normal(6)
-                meas = (s[k, i] + noise.spacing * e[0], v[k, i] + noise.speed * e[1],
-                        pv + noise.v2v * e[2], a[k, i] + noise.accel * e[3],
+                e = rng.standard_normal(6).tolist()
+                meas = (sk[i] + noise.spacing * e[0], vk[i] + noise.speed * e[1],
+                        pv + noise.v2v * e[2], ak[i] + noise.accel * e[3],
                         pa + noise.v2v * e[4])
                 pu = pu + noise.v2v * e[5]
             else:
-                meas = (s[k, i], v[k, i], pv, a[k, i], pa)
+                meas = (sk[i], vk[i], pv, ak[i], pa)
             st_i = states[i - 1]
             st_i.pred.place(j, pu)
             if k < engage_k or braking:  # the driver drives: no command, or the brake
-                u[k, i] = DRIVER_BRAKE if braking else 0.0
-                sent_u[k, i] = meas[3]
+                uk[i] = DRIVER_BRAKE if braking else 0.0
+                sent[i] = meas[3]
                 continue
             if k == engage_k:
                 engage(st_i, meas[3], ctrls[i - 1].envelope)
-            _, u[k, i] = control_step(ctrls[i - 1], st_i, StepInputs(*meas, j, law))
-            sent_u[k, i] = u[k, i]
+            _, uk[i] = control_step(ctrls[i - 1], st_i, StepInputs(*meas, j, law))
+            sent[i] = uk[i]
+        u[k] = uk
         for i in range(n):
-            applied[i] = gains[i] * delays[i].push(u[k, i])
+            applied[i] = gains[i] * delays[i].push(uk[i])
         plant.advance(applied, m)
     return SimResult(sc, controller, np.arange(ticks) * sc.ts, x, v, a, u, s,
                      tuple(st.limited_ticks for st in states))
