@@ -87,9 +87,10 @@ class Platoon:
         A vehicle does not roll backwards: at standstill a braking command holds it, with no
         acceleration, as the drive-by-wire's brakes would.
         """
-        traj = (np.einsum("snij,nj->sni", self._phi_pow[:steps], self.state)
-                + self._gam_acc[:steps] * u[None, :, None])
-        if np.any(traj[:, :, 1] < 0.0):
+        # stacked 3x3 products: half an einsum's cost at this size
+        traj = (self._phi_pow[:steps] @ self.state[:, :, None])[..., 0]
+        traj += self._gam_acc[:steps] * u[:, None]
+        if traj[:, :, 1].min() < 0.0:
             traj = self._advance_stepwise(u, steps)
         self.state = traj[-1].copy()
         return traj
