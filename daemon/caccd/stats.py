@@ -17,7 +17,8 @@ def percentiles(values: np.ndarray, qs: Sequence[float]) -> list[float]:
 
     np.percentile's generic machinery costs ~90 us for the two 1000-tick windows here; at a
     refresh that ran inside a tick, it was the tick's compute p99 that the status frame
-    reports. This is about a tenth of that. ``values`` must be finite and not empty.
+    reports. This is about a tenth of that. ``values`` must be finite and not empty, and
+    every q in [0, 100] (np.percentile raises outside it; this does not check).
     """
     n = values.size
     last = n - 1
