@@ -23,13 +23,13 @@ def percentiles(values: np.ndarray, qs: Sequence[float]) -> list[float]:
     n = values.size
     last = n - 1
     at = [last * (q / 100.0) for q in qs]  # numpy's virtual index, the same float
-    lo = [min(math.floor(x), last) for x in at]
-    hi = [min(i + 1, last) if x < last else last for i, x in zip(lo, at, strict=True)]
+    lo = [math.floor(x) for x in at]
+    hi = [min(i + 1, last) for i in lo]  # at q = 100 both are the last, and t is 0
     part = np.partition(values, sorted({*lo, *hi}))
     out: list[float] = []
     for x, i, j in zip(at, lo, hi, strict=True):
         a, b = float(part[i]), float(part[j])
-        t = x - i if x < last else 0.0
+        t = x - i
         # numpy's _lerp: from the nearer end, so that t = 1 gives b exactly
         out.append(b - (b - a) * (1.0 - t) if t >= 0.5 else a + (b - a) * t)
     return out
