@@ -361,7 +361,7 @@ def _follow_hil(run: BenchRun, hil: Proc, sc: Scenario, progress: IO[str] | None
                 for when in sorted(w for w in actions if w <= t):
                     actions.pop(when)(run)
             elif line.startswith("event=started"):
-                _start_process_faults(run, float(parse(line)["wall"]))
+                _start_process_faults(run, float(parse(line)["mono"]))
                 if progress is not None:
                     progress.write(f"  all {len(sc.followers)} daemons in STANDBY: running "
                                    f"{sc.name} for {sc.duration:g} s\n")
@@ -382,9 +382,12 @@ def _follow_hil(run: BenchRun, hil: Proc, sc: Scenario, progress: IO[str] | None
 SIGNALS = {"sigstop": signal.SIGSTOP, "sigkill": signal.SIGKILL, "sigterm": signal.SIGTERM}
 
 
-def _start_process_faults(run: BenchRun, t0_wall: float) -> None:
+def _start_process_faults(run: BenchRun, t0_mono: float) -> None:
     """Signal the daemons as the scenario's process faults say, on the scenario clock (the
-    HIL's start stamp), from a thread: the event loop above only polls every 0.2 s."""
+    HIL's start on CLOCK_MONOTONIC), from a thread: the event loop above only polls every
+    0.2 s. The HIL stamps the reactions on that clock too; a wall-clock schedule would
+    carry the error of the wall stamp's pairing with it, and any step of the wall clock,
+    into every detection time."""
     faults = sorted((f for f in run.scenario.faults if f.kind in SIGNALS),
                     key=lambda f: f.start)
     if not faults:
@@ -392,7 +395,7 @@ def _start_process_faults(run: BenchRun, t0_wall: float) -> None:
     k = run.time_scale
 
     def at(t: float) -> None:
-        time.sleep(max(0.0, t0_wall + t * k - time.time()))
+        time.sleep(max(0.0, t0_mono + t * k - time.monotonic()))
 
     def apply() -> None:
         for f in faults:
@@ -400,14 +403,15 @@ def _start_process_faults(run: BenchRun, t0_wall: float) -> None:
             p = run.daemon(f.vehicle).popen
             if p.poll() is not None:
                 continue
-            sent = time.time()
+            sent = time.monotonic()
             p.send_signal(SIGNALS[f.kind])
             run.process_faults.append({"kind": f.kind, "vehicle": f.vehicle,
-                                       "t": round((sent - t0_wall) / k, 4)})
+                                       "t": round((sent - t0_mono) / k, 4)})
             if f.kind == "sigstop":
                 at(f.end)
                 p.send_signal(signal.SIGCONT)
                 run.process_faults.append({"kind": "sigcont", "vehicle": f.vehicle,
-                                           "t": round((time.time() - t0_wall) / k, 4)})
+                                           "t": round((time.monotonic() - t0_mono) / k,
+                                                      4)})
 
     threading.Thread(target=apply, daemon=True, name="process-faults").start()

@@ -517,7 +517,10 @@ class Hil:
             # both clocks read together: ``now`` is this wake-up's, some 0.1 ms ago, and the
             # report lines the recordings' wall stamps up with the tick grid through this
             wall = time.time() + (self.t_start - self.clock()) * self.time_scale
-            say("started", wall=f"{wall:.6f}")
+            # t = 0 on CLOCK_MONOTONIC itself, read off no other clock: the bench times its
+            # process faults on it, as this process times the reactions
+            mono = self.t_start * self.time_scale
+            say("started", wall=f"{wall:.6f}", mono=f"{mono:.6f}")
         elif now - self.timing.timer_start > self.sc.hil.start_timeout:
             waiting = [i + 1 for i, f in enumerate(fs)
                        if f.mode != Mode.STANDBY or not f.v2v_ok]
