@@ -141,6 +141,7 @@ def evaluate(run: BenchRun, report: BenchReport, sc: Scenario) -> Row:
               min_spacing_bound_m=ex.min_spacing)
     start = _actual_start(run, fault, hil, row)
     seq = _mode_sequence(hil["mode_changes"], v, sc.duration)
+    before: list[str] = []  # reactions stamped before the fault began
     row.modes = [m for _, m in seq]
     if row.modes != list(ex.modes):
         row.problems.append(f"modes {row.modes}, expected {list(ex.modes)}")
@@ -148,13 +149,16 @@ def evaluate(run: BenchRun, report: BenchReport, sc: Scenario) -> Row:
         after = [t for t, _ in seq[1:] if t >= start - CLOCK_SKEW]
         row.detection_s = round(max(0.0, after[0] - start), 4) if after else None
     elif ex.reaction == "dbw":
-        ev = [e["t"] for e in hil["dbw_events"] if e["vehicle"] == v
-              and e["t"] >= start - CLOCK_SKEW
-              and e["code"] in dbw.REACTIONS]
+        reactions = [(e["t"], e["code"]) for e in hil["dbw_events"] if e["vehicle"] == v
+                     and e["code"] in dbw.REACTIONS]
+        ev = [t for t, _ in reactions if t >= start - CLOCK_SKEW]
         row.detection_s = round(max(0.0, ev[0] - start), 4) if ev else None
+        before = [f"{c} at t = {t:.3f} s" for t, c in reactions if t < start - CLOCK_SKEW]
     if ex.reaction != "none":
         if row.detection_s is None:
-            row.problems.append(f"no {ex.reaction} reaction after the fault")
+            # a reaction stamped before its cause says the two clocks disagreed
+            early = f" ({before[-1]}, before it)" if before else ""
+            row.problems.append(f"no {ex.reaction} reaction after the fault{early}")
         elif ex.within is not None and row.detection_s > ex.within:
             row.problems.append(f"detected after {row.detection_s * 1000:.0f} ms, bound "
                                 f"{ex.within * 1000:.0f} ms")
