@@ -59,11 +59,27 @@ LATE = 0.001  # s: a slot published later than this counts as late
 LATE_KEPT = 1000  # late slots whose times the summary keeps
 FIRST_SLOTS = 10  # slots between the HIL's start and its first publication
 STALL_REPORT = 0.015  # s a wake-up may be late before it is worth a line on stdout
+WALL_READINGS = 3  # wall readings, each between two monotonic ones, for the start's stamp
 SENSOR_FRAMES = ("RADAR_TARGET", "WHEEL_SPEED", "IMU_ACCEL", "DRIVER_HMI")
 
 
 def say(event: str, **fields: Any) -> None:
     print(logs.line(event=event, **fields), flush=True)
+
+
+def wall_at(t: float, clock: Callable[[], float], time_scale: float,
+            readings: int = WALL_READINGS) -> float:
+    """The wall-clock time at ``clock`` time ``t``: of ``readings`` wall readings each taken
+    between two of ``clock``, the one in the tightest pair (a preemption between two
+    readings widens their pair, which is then passed over)."""
+    best = (math.inf, 0.0)
+    for _ in range(readings):
+        before = clock()
+        wall = time.time()
+        after = clock()
+        if after - before < best[0]:
+            best = (after - before, wall + (t - (before + after) / 2) * time_scale)
+    return best[1]
 
 
 def _ms(seconds: float) -> int:
@@ -514,9 +530,8 @@ class Hil:
             # as the drive-by-wires hold now, through each powertrain's gain
             self.plant.u[1:] = [g * f.command for g, f in zip(self.gains[1:], fs, strict=True)]
             self.timing.cpu_at_start = time.process_time()
-            # both clocks read together: ``now`` is this wake-up's, some 0.1 ms ago, and the
-            # report lines the recordings' wall stamps up with the tick grid through this
-            wall = time.time() + (self.t_start - self.clock()) * self.time_scale
+            # the report lines the recordings' wall stamps up with the tick grid through this
+            wall = wall_at(self.t_start, self.clock, self.time_scale)
             # t = 0 on CLOCK_MONOTONIC itself, read off no other clock: the bench times its
             # process faults on it, as this process times the reactions
             mono = self.t_start * self.time_scale
