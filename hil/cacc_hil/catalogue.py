@@ -39,7 +39,8 @@ from .retry import until_valid
 
 ATTEMPTS = 3  # runs of a fault before a platform stall counts against it
 JERK_SLACK = 0.0015  # m/s^2 per step: two DBC resolution steps of rounding
-# s: the bench's wall clock (process faults) against the HIL's plant-step clock (reactions)
+# s: a signal's instant (the bench's CLOCK_MONOTONIC) against its reaction's as the HIL
+# dates it (a frame's arrival: the relay's wall stamp and the frame's age)
 CLOCK_SKEW = 0.005
 _JUDGING = threading.Lock()
 

@@ -440,7 +440,11 @@ class Hil:
         second = int(k * sc.ts + 1e-9)
         if second != self._last_progress and k <= sc.ticks:
             self._last_progress = second
-            say("progress", t=second, duration=f"{sc.duration:g}")
+            # the wall clock at this scenario second: the report maps wall stamps through
+            # these pairs (``cacc_hil.clockmap``), however the wall clock was slewed meanwhile
+            assert self.t_start is not None
+            wall = wall_at(self.t_start + second, self.clock, self.time_scale)
+            say("progress", t=second, duration=f"{sc.duration:g}", wall=f"{wall:.6f}")
 
     # -- the event loop ------------------------------------------------------------------------
 

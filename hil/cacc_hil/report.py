@@ -25,6 +25,7 @@ from caccd.logs import parse
 
 from . import dbw, load, setpoints
 from .bench import BenchRun
+from .clockmap import ClockMap
 from .retry import run_spoiled
 
 
@@ -114,11 +115,15 @@ HICCUP_TICKS = 4  # daemon ticks missed at once that are worth a look
 COINCIDENT = 0.3  # s: a timeout this close to a hiccup is the hiccup's doing
 
 
+def clock_map(run: BenchRun) -> ClockMap | None:
+    """The run's scenario time against the wall clock of its stamps; None if it never
+    started."""
+    return ClockMap.of(run.hil_events, run.time_scale)
+
+
 def started_wall(run: BenchRun) -> float | None:
-    for line in run.hil_events:
-        if line.startswith("event=started"):
-            return float(parse(line)["wall"])
-    return None
+    cm = clock_map(run)
+    return None if cm is None else cm.t0
 
 
 def hiccups(run: BenchRun, daemons: dict[str, dict[str, Any]],
@@ -132,18 +137,18 @@ def hiccups(run: BenchRun, daemons: dict[str, dict[str, Any]],
     CPU), else "bench overload" or "other load", whoever kept the CPUs busy. ``severe`` ones
     could have timed an input out (or did): ``platform_stalls`` and ``overloads`` pick them.
     """
-    t0 = started_wall(run)
-    if t0 is None:
+    cm = clock_map(run)
+    if cm is None:
         return []
-    k = run.time_scale  # wall stamps -> scenario seconds
-    slips = _frame_gaps(run, t0) + _hil_late(run) + _daemon_bursts(run, daemons, t0)
+    k = run.time_scale
+    slips = _frame_gaps(run, cm) + _hil_late(run) + _daemon_bursts(run, daemons, cm)
     for h in slips:
-        h["cause"], w = load.cause(run.load, t0 + h["t"] * k, run.freezes,
+        h["cause"], w = load.cause(run.load, cm.to_wall(h["t"]), run.freezes,
                                    before=load.WINDOW_BEFORE * k, after=load.WINDOW_AFTER * k)
         h["load"] = None if w is None else {
             "busy": round(w.busy, 2), "pressure": None if w.pressure is None
             else round(w.pressure, 2), "bench_cores": round(w.bench, 2)}
-    timeouts = (_coincident_timeouts(run, daemons, t0, slips)
+    timeouts = (_coincident_timeouts(run, daemons, cm, slips)
                 + _coincident_fallbacks(run, dbw_events, slips))
     return sorted(slips + timeouts, key=lambda h: h["t"])
 
@@ -165,9 +170,8 @@ _GAP_FRAMES = {"RADAR_TARGET": ("sensor frames", "radar"), "ACC_SETPOINT": ("set
                                                                            "setpoint")}
 
 
-def _frame_gaps(run: BenchRun, t0: float) -> list[dict[str, Any]]:
-    k = run.time_scale
-    t1 = t0 + run.scenario.duration * k
+def _frame_gaps(run: BenchRun, cm: ClockMap) -> list[dict[str, Any]]:
+    t0, t1 = cm.t0, cm.to_wall(run.scenario.duration)
     codec = Codec()
     ids = {codec.frame_id(n): n for n in _GAP_FRAMES}
     out = []
@@ -178,19 +182,19 @@ def _frame_gaps(run: BenchRun, t0: float) -> list[dict[str, Any]]:
             what, starved = _GAP_FRAMES[name]
             injected = _injected_windows(run, starved).get(path.stem, [])
             # in time order: on vcan two CPUs' backlogs can reach candump out of it
-            out += _gaps_in(np.sort(stamps[during & (fids == fid)]), t0, k,
+            out += _gaps_in(np.sort(stamps[during & (fids == fid)]), cm,
                             f"{what} on {path.stem}", injected)
     return out
 
 
-def _gaps_in(stamps: np.ndarray, t0: float, k: float, source: str,
+def _gaps_in(stamps: np.ndarray, cm: ClockMap, source: str,
              injected: list[tuple[float, float]]) -> list[dict[str, Any]]:
     if stamps.size < 2:
         return []
-    gaps = np.diff(stamps) / k
+    gaps = np.diff(stamps) / cm.time_scale
     out = []
     for j in np.nonzero(gaps >= HICCUP_GAP)[0]:
-        t = float(stamps[j] - t0) / k
+        t = cm.to_scenario(float(stamps[j]))
         if _within(injected, t):
             continue  # the gap a fault made on purpose
         out.append({"source": source, "t": round(t, 3), "ms": round(float(gaps[j]) * 1000, 1),
@@ -211,17 +215,17 @@ def _hil_late(run: BenchRun) -> list[dict[str, Any]]:
 
 
 def _daemon_bursts(run: BenchRun, daemons: dict[str, dict[str, Any]],
-                   t0: float) -> list[dict[str, Any]]:
-    ts, k = run.scenario.ts, run.time_scale
+                   cm: ClockMap) -> list[dict[str, Any]]:
+    ts = run.scenario.ts
     stopped = {run.names[f.vehicle - 1] for f in run.scenario.faults if f.kind == "sigstop"}
     out = []
     for name, d in daemons.items():
         for o in d.get("overruns_at", []):
-            if name in stopped or o["missed"] < HICCUP_TICKS or o["wall"] < t0:
+            if name in stopped or o["missed"] < HICCUP_TICKS or o["wall"] < cm.t0:
                 continue
             ms = o["missed"] * ts * 1000
             out.append({"source": f"caccd {name} missed {o['missed']} ticks",
-                        "t": round((o["wall"] - t0) / k, 3), "ms": round(ms, 1),
+                        "t": round(cm.to_scenario(o["wall"]), 3), "ms": round(ms, 1),
                         "severe": ms >= PLATFORM_STALL * 1000})
     return out
 
@@ -232,33 +236,33 @@ def missed_ticks(run: BenchRun, overruns: list[dict[str, Any]]) -> list[dict[str
     The daemon logs an overrun when it wakes: it could not run from one tick before the
     first missed deadline until then. "machine froze" if a freeze probe stopped inside that
     stretch (its CPU ran nothing), else whoever kept the CPUs busy (``load.cause``)."""
-    t0 = started_wall(run)
-    if t0 is None:
+    cm = clock_map(run)
+    if cm is None:
         return []
     k, ts = run.time_scale, run.scenario.ts
     out = []
     for o in overruns:
-        if not t0 <= o["wall"] <= t0 + run.scenario.duration * k:
+        t = cm.to_scenario(o["wall"])
+        if not 0.0 <= t <= run.scenario.duration:
             continue
         why, _ = load.cause(run.load, o["wall"], run.freezes,
                             before=(o["missed"] + 2) * ts * k, after=0.0)
-        out.append({"t": round((o["wall"] - t0) / k, 3), "missed": o["missed"],
+        out.append({"t": round(t, 3), "missed": o["missed"],
                     "cause": why})
     return out
 
 
-def _coincident_timeouts(run: BenchRun, daemons: dict[str, dict[str, Any]], t0: float,
+def _coincident_timeouts(run: BenchRun, daemons: dict[str, dict[str, Any]], cm: ClockMap,
                          slips: list[dict[str, Any]]) -> list[dict[str, Any]]:
     """Input timeouts in the run that a fault did not cause, next to a slip: the slip's
     doing, so they share its cause."""
-    k = run.time_scale
     by_input = {w: _injected_windows(run, w) for w in (*_STARVES.values(), "tick loop")}
     out = []
     for name, d in daemons.items():
         for m in d["mode_changes"]:
             if m["code"] not in TIMEOUTS or m["wall"] is None:
                 continue
-            t = (m["wall"] - t0) / k
+            t = cm.to_scenario(m["wall"])
             starved = INPUT_OF.get(Code(m["code"]), "")
             if _within(by_input.get(starved, {}).get(name, []), t):
                 continue
@@ -466,18 +470,18 @@ def late_in_freezes(late: list[list[float]], gaps: list[tuple[float, float]] | N
 def _setpoint_timing(run: BenchRun) -> dict[str, dict[str, Any]]:
     """Each channel's setpoints against their ticks (``cacc_hil.setpoints``), the late ones
     with the cause of their lateness."""
-    t0 = started_wall(run)
-    if t0 is None:
+    cm = clock_map(run)
+    if cm is None:
         return {}
     k, ts = run.time_scale, run.scenario.ts
 
     def cause(t: float, late: float) -> str:
-        return load.cause(run.load, t0 + t * k, run.freezes, before=(late + ts) * k,
+        return load.cause(run.load, cm.to_wall(t), run.freezes, before=(late + ts) * k,
                           after=0.0)[0]
 
     return setpoints.timing({p.stem: capture_index(p) for p in run.logs},
-                            Codec().frame_id("ACC_SETPOINT"), t0, k, run.scenario.duration,
-                            ts, cause)
+                            Codec().frame_id("ACC_SETPOINT"), cm.scenario_of,
+                            run.scenario.duration, ts, cause)
 
 
 def hil_deadline(run: BenchRun, deadline: dict[str, Any]) -> dict[str, Any]:
@@ -490,10 +494,10 @@ def hil_deadline(run: BenchRun, deadline: dict[str, Any]) -> dict[str, Any]:
 
 
 def _freezes(run: BenchRun) -> list[dict[str, Any]] | None:
-    t0 = started_wall(run)
-    if run.freezes is None or t0 is None:
+    cm = clock_map(run)
+    if run.freezes is None or cm is None:
         return None
-    return [{"t": round((a - t0) / run.time_scale, 3), "ms": round((b - a) * 1000, 1)}
+    return [{"t": round(cm.to_scenario(a), 3), "ms": round((b - a) * 1000, 1)}
             for a, b in run.freezes]
 
 
@@ -512,10 +516,10 @@ def _plot(run: BenchRun, bench: SimResult, sim: SimResult) -> tuple[list[str], s
 
 def load_summary(run: BenchRun) -> dict[str, Any]:
     """CPU per process and of the whole bench over the scenario, and the machine's load."""
-    t0 = started_wall(run)
-    if t0 is None or not run.load:
+    cm = clock_map(run)
+    if cm is None or not run.load:
         return {}
-    t1 = t0 + run.scenario.duration * run.time_scale
+    t0, t1 = cm.t0, cm.to_wall(run.scenario.duration)
     cpu = load.cpu_seconds(run.load, t0, t1)
     w = load.window(run.load, t0, t1)
     seconds = w.seconds if w is not None else run.scenario.duration * run.time_scale

@@ -23,7 +23,7 @@ SETPOINT_LATE = 0.003  # s after its tick: twice the slowest normal wake-up, tic
 LISTED = 20  # late setpoints kept per channel, the most late
 BEFORE_WORST = 0.3  # s before the worst moment's input instant that a late setpoint counts
 EARLY = 0.0005  # s: a setpoint stamped this much before a tick is that tick's, on time (the
-# wall clock of the stamps and the monotonic one of the ticks are lined up at one instant)
+# wall clock of the stamps and the monotonic one of the ticks are lined up each second)
 
 
 def lateness(t: np.ndarray, ts: float) -> np.ndarray:
@@ -51,13 +51,13 @@ def channel_timing(t: np.ndarray, ts: float,
 
 
 def timing(captures: dict[str, tuple[np.ndarray, np.ndarray]], setpoint_id: int,
-           t0: float, time_scale: float, duration: float, ts: float,
+           scenario_of: Callable[[np.ndarray], np.ndarray], duration: float, ts: float,
            cause: Callable[[float, float], str]) -> dict[str, dict[str, Any]]:
     """Per channel, from its capture's (ids, wall stamps): the setpoints sent while the
-    scenario ran, in scenario seconds from its start at wall time ``t0``."""
+    scenario ran, in scenario seconds (``scenario_of`` maps wall stamps to them)."""
     out = {}
     for name, (fids, stamps) in captures.items():
-        t = np.sort((stamps[fids == setpoint_id] - t0) / time_scale)
+        t = np.sort(scenario_of(stamps[fids == setpoint_id]))
         out[name] = channel_timing(t[(t >= 0.0) & (t <= duration)], ts, cause)
     return out
 
