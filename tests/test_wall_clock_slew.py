@@ -104,9 +104,8 @@ def test_a_freeze_late_in_a_slewed_run_explains_the_slot_it_delayed(tmp_path, pr
                                f"event=stall t={late_at:.3f} ms=40.0 slots=4 gc_ms=0.0"],
                    load=samples())
     run.freezes = [(float(wall(late_at)) - 0.04, float(wall(late_at)) - 0.001)]
-    cm = clock_map(run)
-    assert cm is not None
-    [slip] = [h for h in hiccups(run, {"vcan1": {"overruns_at": [], "mode_changes": []}})]
+    assert clock_map(run) is not None
+    [slip] = hiccups(run, {"vcan1": {"overruns_at": [], "mode_changes": []}})
     assert slip["source"] == "HIL publication" and slip["t"] == late_at
     if progress:
         assert slip["cause"] == load.FROZE  # a platform stall: the run is made again

@@ -47,11 +47,6 @@ class ClockMap:
         wall = np.maximum.accumulate(np.array([pairs[x] for x in t]))
         return cls(t, wall, time_scale)
 
-    @classmethod
-    def linear(cls, t0_wall: float, time_scale: float) -> ClockMap:
-        """Scenario t = 0 at ``t0_wall``, and a wall clock that kept time from there."""
-        return cls(np.array([0.0]), np.array([t0_wall]), time_scale)
-
     @property
     def t0(self) -> float:
         """The wall clock at scenario t = 0."""
