@@ -511,7 +511,7 @@ class Hil:
             if lateness > LATE:
                 self.timing.late_slots += 1
                 if len(self.timing.late) < LATE_KEPT:  # the wake-up's wall time
-                    wall = time.time() - (self.clock() - woke) * self.time_scale
+                    wall = wall_at(woke, self.clock, self.time_scale)
                     self.timing.late.append((round(wall, 4), round(lateness * 1000, 3)))
             if lateness > STALL_REPORT:
                 say("stall", t=f"{self.scenario_time(woke):.3f}", ms=f"{lateness * 1000:.1f}",
