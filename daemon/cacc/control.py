@@ -18,8 +18,9 @@ History rules (the predictor is only as good as its memory of what the actuator 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from enum import IntEnum
+from typing import NamedTuple
 
 import numpy as np
 
@@ -42,9 +43,16 @@ class Envelope:
 
     def limit(self, raw: float, previous: float) -> float:
         # the jerk limit first, the range last: a previous command outside the range (the
-        # measured acceleration a bumpless engage starts from) must not drag the output out
-        u = min(max(raw, previous - self.max_step), previous + self.max_step)
-        return min(max(u, self.accel_min), self.accel_max)
+        # measured acceleration a bumpless engage starts from) must not drag the output out.
+        # Comparisons, not min/max: this runs every tick of every vehicle (a third the cost)
+        u = raw
+        if u < previous - self.max_step:
+            u = previous - self.max_step
+        elif u > previous + self.max_step:
+            u = previous + self.max_step
+        if u < self.accel_min:
+            return self.accel_min
+        return self.accel_max if u > self.accel_max else u
 
 
 UNLIMITED = Envelope(-math.inf, math.inf, math.inf)
@@ -122,6 +130,10 @@ class PredecessorHistory:
         The first sample after a reset also stands for the unknown past before it.
         """
         latest = self._latest
+        if latest is not None and seq == latest + 1:  # the usual case: the next in sequence
+            self._put(seq, value)
+            self._latest = seq
+            return
         if latest is None:
             self._buf[:] = value
         else:
@@ -218,9 +230,11 @@ def engage(state: ControllerState, accel: float, envelope: Envelope) -> None:
     state.command = start
 
 
-@dataclass(frozen=True, slots=True)
-class StepInputs:
-    """Sampled measurements of one tick; the predecessor's values are as received by V2V."""
+class StepInputs(NamedTuple):
+    """Sampled measurements of one tick; the predecessor's values are as received by V2V.
+
+    A named tuple: immutable like a frozen dataclass, and built in a third of its time (one is
+    made per vehicle per tick)."""
 
     spacing: float  # m
     speed: float  # m/s
@@ -230,7 +244,7 @@ class StepInputs:
     pred_index: int  # predecessor tick number current at this tick
     law: Law = Law.PREDICTOR
     target: float = 0.0  # m/s^2, used by Law.HOLD
-    envelope: Envelope | None = field(default=None)  # overrides the controller's when given
+    envelope: Envelope | None = None  # overrides the controller's when given
 
 
 def _dot5(k: tuple[float, ...], x: StepInputs, standstill: float, pred_accel: float) -> float:
@@ -245,13 +259,13 @@ def law_value(ctrl: Controller, state: ControllerState, x: StepInputs) -> float:
         g = ctrl.cacc
         u = _dot5(ctrl.k_cacc, x, ctrl.standstill, x.pred_accel)
         if g.ego_len:
-            u += float(g.g @ state.ego.window())
+            u += float(g.g.dot(state.ego.window()))  # ndarray.dot: half the cost of @ here
         if g.pred_len:
-            u += float(g.h @ state.pred.window(x.pred_index))
+            u += float(g.h.dot(state.pred.window(x.pred_index)))
         return u
     if x.law is Law.ACC:
         u = _dot5(ctrl.k_acc, x, ctrl.standstill, 0.0)
-        return u + float(ctrl.acc.g @ state.ego.window()) if ctrl.acc.ego_len else u
+        return u + float(ctrl.acc.g.dot(state.ego.window())) if ctrl.acc.ego_len else u
     if x.law is Law.NOMINAL:
         return _dot5(ctrl.k_nominal, x, ctrl.standstill, x.pred_accel)
     return x.target
