@@ -76,6 +76,12 @@ class Platoon:
             self._phi_pow[j], self._gam_acc[j] = p, g
             g = np.einsum("nij,nj->ni", phi, g) + gam
             p = np.einsum("nij,njk->nik", phi, p)
+        # the same maps as plain floats, for ``advance_end``: Phi^j's non-trivial entries, then
+        # the accumulated input map (Phi^j is unit upper triangular but for a' = p22 a)
+        self._end_maps = [
+            [(p[0][1], p[0][2], p[1][2], p[2][2], g[0], g[1], g[2])
+             for p, g in zip(pj, gj, strict=True)]
+            for pj, gj in zip(self._phi_pow.tolist(), self._gam_acc.tolist(), strict=True)]
         self.state = np.zeros((self.n, 3))
 
     def set_state(self, x: Array, v: Array, a: Array) -> None:
@@ -94,6 +100,27 @@ class Platoon:
             traj = self._advance_stepwise(u, steps)
         self.state = traj[-1].copy()
         return traj
+
+    def advance_end(self, u: list[float], steps: int) -> None:
+        """As ``advance``, keeping only the state after the last step (the simulator's tick).
+
+        Under the lag |a| never exceeds max(|a_0|, |u|), so v stays above v_0 minus that times
+        the interval: when no vehicle can reach standstill within it, the one power of Phi the
+        last step needs is enough, in plain floats (on a handful of vehicles numpy's cost per
+        call is most of the work); otherwise the whole trajectory is checked as ``advance``
+        does.
+        """
+        h = steps * self.dt
+        end = []
+        for (x, v, a), w, (p01, p02, p12, p22, g0, g1, g2) in zip(
+                self.state.tolist(), u, self._end_maps[steps - 1], strict=True):
+            if v <= max(abs(a), abs(w)) * h:
+                self.advance(np.array(u, dtype=float), steps)
+                return
+            # the rows of Phi^steps [x v a] + Gamma_acc u, summed in matmul's order
+            end.append([x + p01 * v + p02 * a + g0 * w, v + p12 * a + g1 * w,
+                        p22 * a + g2 * w])
+        self.state = np.array(end)
 
     def _advance_stepwise(self, u: Array, steps: int) -> Array:
         traj = np.empty((steps, self.n, 3))
