@@ -14,7 +14,16 @@ from dataclasses import dataclass
 import numpy as np
 
 from .contract import Codec
-from .control import Law, StepInputs, build_controller, control_step, engage, initial_state
+from .control import (
+    Controller,
+    ControllerState,
+    Law,
+    StepInputs,
+    build_controller,
+    control_step,
+    engage,
+    initial_state,
+)
 from .plant import DelayLine, Platoon
 from .scenario import DRIVER_BRAKE, Scenario
 
@@ -57,81 +66,103 @@ def driver_ticks(sc: Scenario) -> tuple[int, int | None]:
     return sc.seen_tick(sc.engage_tick, every), brake
 
 
+@dataclass
+class _Platoon:
+    """What one run drives: the followers' controllers and memories, the vehicles as they are
+    (a scenario's ``plant:``, which the controllers may not know), and their input delays."""
+
+    ctrls: list[Controller]
+    states: list[ControllerState]
+    comm: list[int]  # ticks, each follower's V2V delay
+    plant: Platoon
+    delays: list[DelayLine]
+    gains: list[float]
+    lengths: np.ndarray
+    v0: list[float]
+
+
+def _platoon(sc: Scenario, limited: bool) -> _Platoon:
+    cfgs = [f.config for f in sc.followers]
+    ctrls = [build_controller(c, limited=limited) for c in cfgs]
+    acts = [f.plant for f in sc.followers]
+    lengths = np.array([sc.leader.length] + [c.length for c in cfgs])
+    plant = Platoon([sc.leader.tau] + [p.tau for p in acts], sc.plant_step, sc.steps_per_tick)
+    v0 = np.array([sc.leader.speed] + [f.speed for f in sc.followers])
+    plant.set_state(initial_positions(sc), v0, np.zeros(len(v0)))
+    return _Platoon(
+        ctrls=ctrls, states=[initial_state(c) for c in ctrls],
+        comm=[c.comm_delay_ticks for c in cfgs], plant=plant,
+        delays=[DelayLine(sc.leader.delay_ticks)] + [DelayLine(p.delay_ticks) for p in acts],
+        gains=[1.0] + [p.gain for p in acts], lengths=lengths, v0=v0.tolist())
+
+
+def _noise_draws(sc: Scenario, followers: int) -> np.ndarray | None:
+    """Six standard normal draws per follower per tick (spacing, speed, the predecessor's v,
+    own a, the predecessor's a and u), in one call: the same stream as drawn one by one."""
+    if not sc.noise.enabled:
+        return None
+    return np.random.default_rng(sc.noise.seed).standard_normal((sc.ticks, followers, 6))
+
+
 def simulate(sc: Scenario, controller: str = "predictor", limited: bool = True) -> SimResult:
     """The platoon as the bench runs it: each follower is driven (zero command) until its
     daemon engages at the driver's press, starts bumplessly from its measured acceleration,
     and before t = 0 has received its predecessor's V2V frames at standstill input (u = 0)."""
-    law = LAWS[controller]
-    n = len(sc.followers) + 1
-    ticks, m = sc.ticks, sc.steps_per_tick
-    cfgs = [f.config for f in sc.followers]
-    ctrls = [build_controller(c, limited=limited) for c in cfgs]
-    states = [initial_state(c) for c in ctrls]
-    lengths = np.array([sc.leader.length] + [c.length for c in cfgs])
-    comm = [c.comm_delay_ticks for c in cfgs]
-    # the vehicles as they are (a scenario's plant:), which their controllers may not know
-    acts = [f.plant for f in sc.followers]
-    delays = [DelayLine(sc.leader.delay_ticks)] + [DelayLine(p.delay_ticks) for p in acts]
-    gains = np.array([1.0] + [p.gain for p in acts])
-    plant = Platoon([sc.leader.tau] + [p.tau for p in acts], sc.plant_step, m)
-    v0 = np.array([sc.leader.speed] + [f.speed for f in sc.followers])
-    plant.set_state(initial_positions(sc), v0, np.zeros(n))
-    rng = np.random.default_rng(sc.noise.seed)
-    noise = sc.noise
-    noisy = noise.enabled
-    engage_k, brake_k = driver_ticks(sc)
+    pl = _platoon(sc, limited)
+    samples, u = _drive(sc, pl, LAWS[controller])
+    x, v, a = (np.ascontiguousarray(samples[:, :, c]) for c in range(3))
+    s = np.full(x.shape, np.nan)
+    s[:, 1:] = x[:, :-1] - x[:, 1:] - pl.lengths[:-1]
+    return SimResult(sc, controller, np.arange(sc.ticks) * sc.ts, x, v, a, u, s,
+                     tuple(st.limited_ticks for st in pl.states))
 
-    x = np.empty((ticks, n))
-    v = np.empty((ticks, n))
-    a = np.empty((ticks, n))
-    u = np.zeros((ticks, n))
-    s = np.full((ticks, n), np.nan)
-    applied = np.empty(n)
-    # the ticks' samples as Python floats too: the per-vehicle arithmetic below runs on
-    # floats, several times faster than on numpy scalars
+
+def _drive(sc: Scenario, pl: _Platoon, law: Law) -> tuple[np.ndarray, np.ndarray]:
+    """Every tick: sample, each follower's step, the delayed commands, the plant. Returns the
+    [x, v, a] samples (K, N+1, 3) and the commands (K, N+1). The per-vehicle arithmetic runs
+    on Python floats, several times faster than on numpy scalars."""
+    n, noise = len(pl.v0), sc.noise
+    draws = _noise_draws(sc, n - 1)
+    engage_k, brake_k = driver_ticks(sc)
+    samples = np.empty((sc.ticks, n, 3))
+    # per tick, lists of floats
     v_rows: list[list[float]] = []
     a_rows: list[list[float]] = []
     sent_rows: list[list[float]] = []
-    v0_list = v0.tolist()
-    for k in range(ticks):
-        st = plant.state
-        x[k], v[k], a[k] = st[:, 0], st[:, 1], st[:, 2]
-        s[k, 1:] = x[k, :-1] - x[k, 1:] - lengths[:-1]
-        vk, ak, sk = v[k].tolist(), a[k].tolist(), s[k].tolist()
-        uk = [0.0] * n
-        sent = [0.0] * n
-        uk[0] = sent[0] = float(sc.leader.commands[k])
+    u_rows: list[list[float]] = []
+    lengths, leader = pl.lengths.tolist(), sc.leader.commands.tolist()
+    for k in range(sc.ticks):
+        samples[k] = pl.plant.state
+        xk, vk, ak = pl.plant.state.T.tolist()
+        uk, sent = [0.0] * n, [0.0] * n
+        uk[0] = sent[0] = leader[k]
         v_rows.append(vk)
         a_rows.append(ak)
         sent_rows.append(sent)
+        u_rows.append(uk)
         braking = brake_k is not None and k >= brake_k
-        for i in range(1, n):
-            j = k - comm[i - 1]
+        e_k = draws[k].tolist() if draws is not None else None
+        for i, ctrl, st, comm in zip(range(1, n), pl.ctrls, pl.states, pl.comm, strict=True):
+            j = k - comm
             if j >= 0:
                 pv, pa, pu = v_rows[j][i - 1], a_rows[j][i - 1], sent_rows[j][i - 1]
             else:  # the frames of the vehicles standing by before t = 0
-                pv, pa, pu = v0_list[i - 1], 0.0, 0.0
-            if noisy:
-                e = rng.standard_normal(6).tolist()
-                meas = (sk[i] + noise.spacing * e[0], vk[i] + noise.speed * e[1],
-                        pv + noise.v2v * e[2], ak[i] + noise.accel * e[3],
-                        pa + noise.v2v * e[4])
-                pu = pu + noise.v2v * e[5]
-            else:
-                meas = (sk[i], vk[i], pv, ak[i], pa)
-            st_i = states[i - 1]
-            st_i.pred.place(j, pu)
-            if k < engage_k or braking:  # the driver drives: no command, or the brake
+                pv, pa, pu = pl.v0[i - 1], 0.0, 0.0
+            s_i, v_i, a_i = xk[i - 1] - xk[i] - lengths[i - 1], vk[i], ak[i]
+            if e_k is not None:
+                e = e_k[i - 1]
+                s_i, v_i, a_i = (s_i + noise.spacing * e[0], v_i + noise.speed * e[1],
+                                 a_i + noise.accel * e[3])
+                pv, pa, pu = pv + noise.v2v * e[2], pa + noise.v2v * e[4], pu + noise.v2v * e[5]
+            st.pred.place(j, pu)
+            if braking or k < engage_k:  # the driver drives: the brake, or no command
                 uk[i] = DRIVER_BRAKE if braking else 0.0
-                sent[i] = meas[3]
+                sent[i] = a_i
                 continue
             if k == engage_k:
-                engage(st_i, meas[3], ctrls[i - 1].envelope)
-            _, uk[i] = control_step(ctrls[i - 1], st_i, StepInputs(*meas, j, law))
+                engage(st, a_i, ctrl.envelope)
+            _, uk[i] = control_step(ctrl, st, StepInputs(s_i, v_i, pv, a_i, pa, j, law))
             sent[i] = uk[i]
-        u[k] = uk
-        for i in range(n):
-            applied[i] = gains[i] * delays[i].push(uk[i])
-        plant.advance(applied, m)
-    return SimResult(sc, controller, np.arange(ticks) * sc.ts, x, v, a, u, s,
-                     tuple(st.limited_ticks for st in states))
+        applied = [g * d.push(c) for g, d, c in zip(pl.gains, pl.delays, uk, strict=True)]
+        pl.plant.advance_end(applied, sc.steps_per_tick)
+    return samples, np.array(u_rows)
