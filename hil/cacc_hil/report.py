@@ -147,7 +147,8 @@ def hiccups(run: BenchRun, daemons: dict[str, dict[str, Any]],
                                    before=load.WINDOW_BEFORE * k, after=load.WINDOW_AFTER * k)
         h["load"] = None if w is None else {
             "busy": round(w.busy, 2), "pressure": None if w.pressure is None
-            else round(w.pressure, 2), "bench_cores": round(w.bench, 2)}
+            else round(w.pressure, 2), "bench_cores": round(w.bench, 2),
+            "steal": round(w.steal, 2)}
     timeouts = (_coincident_timeouts(run, daemons, cm, slips)
                 + _coincident_fallbacks(run, dbw_events, slips))
     return sorted(slips + timeouts, key=lambda h: h["t"])
@@ -567,7 +568,7 @@ def summary_text(r: BenchReport) -> str:
     if ld:
         lines.append(f"bench CPU during the scenario: {ld['bench_cores']:.2f} cores ("
                      + ", ".join(f"{n} {c:.1f} s" for n, c in ld["cpu_seconds"].items())
-                     + f"); machine busy {ld['machine_busy']:.0%}")
+                     + f"); machine busy {ld['machine_busy']:.0%}{_stolen(ld)}")
     for st in r.platform_stalls:
         lines.append(f"PLATFORM STALL (the machine froze): {slip_text(st)}; the daemons saw a "
                      "real input loss, the run does not compare with the simulation")
@@ -583,10 +584,17 @@ def summary_text(r: BenchReport) -> str:
     return "\n".join(lines)
 
 
+def _stolen(ld: dict[str, Any]) -> str:
+    """The part of "busy" the hypervisor took (steal: a virtual CPU that wanted to run and
+    did not), when there was any: busy counts all time not idle, steal included."""
+    steal = ld.get("steal")
+    return f", {steal:.0%} stolen by the host" if steal is not None and steal >= 0.005 else ""
+
+
 def slip_text(h: dict[str, Any]) -> str:
     length = f" for {h['ms']:.0f} ms" if h["ms"] is not None else ""
     ld = h.get("load")
-    how = (f" (CPUs {ld['busy']:.0%} busy, bench {ld['bench_cores']:.2f} cores)"
+    how = (f" (CPUs {ld['busy']:.0%} busy{_stolen(ld)}, bench {ld['bench_cores']:.2f} cores)"
            if ld else "")
     return f"{h['source']}{length} at t = {h['t']:.2f} s{how}"
 
@@ -668,7 +676,7 @@ def markdown(r: BenchReport) -> str:
                 for n, c in ld["cpu_seconds"].items()]
         out += [f"| **bench** | {sum(ld['cpu_seconds'].values()):.2f} | "
                 f"{ld['bench_cores']:.1%} |", "",
-                f"Machine: CPUs {ld['machine_busy']:.0%} busy"
+                f"Machine: CPUs {ld['machine_busy']:.0%} busy{_stolen(ld)}"
                 + (f", CPU pressure {ld['pressure']:.0%}" if ld["pressure"] is not None
                    else "") + "."]
     out += ["", "## Mode changes", ""]
