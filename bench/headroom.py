@@ -14,8 +14,9 @@ or inside a missed tick, every missed tick fell inside a stop, no overload) is m
 ``--extra-runs`` times at most in all, and shown apart, as ``bench/scale.py`` does; the
 HIL's lateness beside the busy process is counted over every run, the repeated ones too.
 
-One more idle run on the relay holds /dev/cpu_dma_latency at 0 (``cacc bench
---cpu-dma-latency 0``), for comparison. Beside the idle runs, the floor under the HIL's
+Every run holds /dev/cpu_dma_latency at 0, as ``cacc bench`` does by default; one more
+idle run on the relay leaves the idle states alone (``cacc bench --cpu-dma-latency off``),
+for comparison. Beside the idle runs, the floor under the HIL's
 lateness in the same hour: a lone process under SCHED_FIFO at the bench's priority, woken
 by a timerfd at the HIL's slot rate (100 Hz) and doing nothing else; what share of its
 wake-ups came more than 1 ms late, without the hold and with it.
@@ -36,7 +37,7 @@ from pathlib import Path
 from typing import Any
 
 from cacc_hil import acceptance
-from cacc_hil.bench import BENCH_FIFO, run_bench
+from cacc_hil.bench import BENCH_FIFO, DMA_LATENCY_DEFAULT, run_bench
 from cacc_hil.hil import LATE  # a slot later than this counts as late
 from cacc_hil.report import build_report
 from cacc_hil.retry import machine_spoiled, until_valid
@@ -48,7 +49,8 @@ SLOT = 0.01  # s, the HIL's publication slot in paper-5 (the DBC's 10 ms sensor 
 SPIN = "import time\nend = time.monotonic() + 1800\nwhile time.monotonic() < end:\n    pass\n"
 
 
-def one_run(bus: str, out: Path, dma_latency: int | None = None) -> dict[str, Any]:
+def one_run(bus: str, out: Path,
+            dma_latency: int | None = DMA_LATENCY_DEFAULT) -> dict[str, Any]:
     run = run_bench("paper-5", out, progress=None, bus=bus, dma_latency=dma_latency)
     r = build_report(run, plot=False)
     hd = r.hil["deadline"]
@@ -154,9 +156,9 @@ def main() -> None:
         for bus in ("relay", "remote"):
             rows["idle"].append(one_run(bus, Path(tmp) / f"idle-{bus}"))
             print(json.dumps(rows["idle"][-1]), flush=True)
-        # beside it: the same idle run holding cpu_dma_latency at 0 (--cpu-dma-latency 0)
-        rows["idle_held"] = one_run("relay", Path(tmp) / "idle-held", 0)
-        print(json.dumps(rows["idle_held"]), flush=True)
+        # beside it: the same idle run without the hold (--cpu-dma-latency off)
+        rows["idle_unheld"] = one_run("relay", Path(tmp) / "idle-unheld", None)
+        print(json.dumps(rows["idle_unheld"]), flush=True)
         rows["wake_floor"] = wake_floor(30.0)
         rows["wake_floor_held"] = wake_floor(30.0, 0)
         print(json.dumps([rows["wake_floor"], rows["wake_floor_held"]]), flush=True)

@@ -275,12 +275,15 @@ def wake_floor_row(head: dict[str, Any]) -> list[Row]:
 
 
 def held_row(head: dict[str, Any]) -> list[Row]:
-    """The idle run again holding cpu_dma_latency at 0, for comparison (older results lack
-    it)."""
-    r = head.get("idle_held")
+    """The idle run again the other way round, for comparison: without the cpu_dma_latency
+    hold (results from before the hold was the default: with it; older ones lack it)."""
+    r = head.get("idle_unheld")
+    how = "no cpu_dma_latency hold (cacc bench --cpu-dma-latency off)"
+    if r is None:
+        r, how = head.get("idle_held"), "cpu_dma_latency 0 held (cacc bench --cpu-dma-latency 0)"
     if r is None:
         return []
-    return [("  the idle run again, cpu_dma_latency 0 held (cacc bench --cpu-dma-latency 0)",
+    return [(f"  the idle run again, {how}",
              f"{r['hil_late_slots']} of {r['hil_slots']} ({r['hil_late_percent']:.2f} %)"
              + in_freezes(r.get("hil_late_in_freezes"))
              + f"; bench CPU {r['bench_cores']:.2f} cores", "baseline")]

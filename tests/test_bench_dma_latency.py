@@ -1,10 +1,11 @@
-"""The bench holds /dev/cpu_dma_latency for the whole run where it may (cyclictest's
-default: idle CPUs poll, so a timer wakes its process on time), and says in the report
-whether it did; ``--cpu-dma-latency off`` leaves the idle states alone."""
+"""The bench holds /dev/cpu_dma_latency for the whole run where it may, at 0 unless told
+otherwise (cyclictest's default: idle CPUs poll, so a timer wakes its process on time), and
+says in the report whether it did; ``--cpu-dma-latency off`` leaves the idle states alone."""
 
 from __future__ import annotations
 
 import argparse
+import inspect
 import os
 import struct
 from pathlib import Path
@@ -13,7 +14,8 @@ import pytest
 
 from cacc.cli import main as cli
 from cacc.scenario import load_scenario
-from cacc_hil.bench import BenchRun, _hold_latency
+from cacc_hil.bench import DMA_LATENCY_DEFAULT, BenchRun, _hold_latency, run_bench
+from cacc_hil.catalogue import run_catalogue
 from cacc_hil.cli_bench import _latency
 from caccd import rt
 
@@ -40,6 +42,14 @@ def test_the_request_is_held_and_reported(monkeypatch: pytest.MonkeyPatch, tmp_p
     finally:
         if fd is not None:
             os.close(fd)
+
+
+def test_every_way_in_holds_the_same_default():
+    """``cacc bench`` without the option, ``run_bench`` and the fault catalogue."""
+    args = cli.build_parser().parse_args(["bench", "--scenario", "paper-5", "--out", "x"])
+    defaults = [args.cpu_dma_latency, inspect.signature(run_bench).parameters["dma_latency"]
+                .default, inspect.signature(run_catalogue).parameters["dma_latency"].default]
+    assert defaults == [DMA_LATENCY_DEFAULT] * 3 == [0] * 3
 
 
 @pytest.mark.parametrize(("text", "us"), [("0", 0), ("10", 10), ("off", None)])

@@ -24,6 +24,7 @@ from cacc.scenario import scenario_dir
 from cacc_hil import acceptance
 from cacc_hil.dbw import DbwEvent
 from cacc_hil.report import load_bench, summary_text
+from caccd import rt
 
 from .benchruns import clean_run
 
@@ -83,10 +84,16 @@ def test_recorded_logs_read_with_python_can_and_cantools(paper5):
     assert "ACC_SETPOINT(" in out and "RADAR_TARGET(" in out and "V2V_IN(" in out
 
 
-def test_paper5_left_the_cpus_idle_states_alone_and_says_so(paper5):
-    _run, report = paper5  # cacc bench --cpu-dma-latency off, the default
-    assert (report.cpu_dma_latency, report.cpu_dma_latency_note) == (None, "off")
-    assert "cpu_dma_latency off" in summary_text(report).splitlines()[0]
+def test_paper5_held_the_cpus_out_of_deep_idle_states_and_says_so(paper5):
+    _run, report = paper5  # cacc bench's default: cpu_dma_latency 0, where permitted
+    first = summary_text(report).splitlines()[0]
+    if os.access(rt.DMA_LATENCY, os.W_OK):
+        assert (report.cpu_dma_latency, report.cpu_dma_latency_note) == (0, "held")
+        assert "cpu_dma_latency 0 us" in first
+    else:
+        assert report.cpu_dma_latency is None
+        assert report.cpu_dma_latency_note.startswith("refused")
+        assert "cpu_dma_latency refused" in first
 
 
 def test_frames_are_accounted_for(paper5):

@@ -178,6 +178,11 @@ Action = Callable[["BenchRun"], None]
 
 
 BENCH_FIFO = 20  # SCHED_FIFO priority of the bench's processes, where it may raise them
+# us held on /dev/cpu_dma_latency while a bench runs, where permitted: cyclictest's default
+# (idle CPUs poll, a timer wakes its process at once). On this project's two-vCPU guests the
+# host is slow to resume a halted vCPU in its bad hours: paper-5 without the hold saw 3-19 %
+# of the CPUs' time stolen and 69-547 of 3060 HIL slots late, with it 0-1 % and 1-11 (README)
+DMA_LATENCY_DEFAULT = 0
 
 
 def raise_priority(pid: int, priority: int = BENCH_FIFO) -> bool:
@@ -213,7 +218,7 @@ def run_bench(name: str, out: Path, progress: IO[str] | None = sys.stderr,
               bus: str = "auto", actions: dict[float, Action] | None = None,
               time_scale: float = 1.0, record: bool = True,
               hil_fifo: int | None = None, priority: str = "auto",
-              dma_latency: int | None = None) -> BenchRun:
+              dma_latency: int | None = DMA_LATENCY_DEFAULT) -> BenchRun:
     """Run scenario ``name``; ``actions`` maps scenario times to callbacks (fault injection
     by tests, e.g. killing a daemon), each called once when the HIL reports that time.
 
@@ -223,11 +228,9 @@ def run_bench(name: str, out: Path, progress: IO[str] | None = sys.stderr,
     every process of the bench under SCHED_FIFO (BENCH_FIFO) where permitted (``run.fifo``
     says whether it did), ``"normal"`` leaves them under the default scheduler.
     ``dma_latency`` (us, None: not) is held on /dev/cpu_dma_latency for the whole run where
-    permitted (``run.dma_latency`` says whether it was), as cyclictest does: it keeps idle
-    CPUs out of deep idle states, for the daemons too, as ``realtime.cpu_dma_latency``
-    does on a vehicle PC. It is off by default: on the two-vCPU KVM guest here a halted vCPU
-    sometimes wakes 1-4 ms late for a timer, but vCPUs that poll instead are taken by the
-    host more often (README, BENCHMARKS.md)."""
+    permitted (``run.dma_latency`` says whether it was), as cyclictest does by default: it
+    keeps idle CPUs out of deep idle states, for the daemons too, as
+    ``realtime.cpu_dma_latency`` does on a vehicle PC (``DMA_LATENCY_DEFAULT``)."""
     sc = load_scenario(name)
     out.mkdir(parents=True, exist_ok=True)
     (out / "logs").mkdir(exist_ok=True)

@@ -32,7 +32,7 @@ from cacc.faults import PROCESS_KINDS, UNSUPPORTED_KINDS, Fault
 from cacc.scenario import Scenario, load_scenario, scenario_dir
 
 from . import acceptance, dbw
-from .bench import BenchRun, run_bench
+from .bench import DMA_LATENCY_DEFAULT, BenchRun, run_bench
 from .buses import native_vcan
 from .report import BenchReport, build_report, load_bench
 from .retry import until_valid
@@ -211,7 +211,7 @@ def _actual_start(run: BenchRun, fault: Fault, hil: dict[str, Any], row: Row) ->
 def run_catalogue(out: Path, only: list[str] | None = None, bus: str = "auto",
                   time_scale: float = 1.0, progress: IO[str] | None = None,
                   runner: Callable[..., BenchRun] = run_bench, jobs: int = 1,
-                  dma_latency: int | None = None) -> list[Row]:
+                  dma_latency: int | None = DMA_LATENCY_DEFAULT) -> list[Row]:
     """One row per catalogue scenario, in file order. ``jobs`` runs that many faults at
     once on the bench's relay (each run brings up its own relay on its own port); on native
     vcan every run needs the same ``vcan1``, so they run one after the other."""

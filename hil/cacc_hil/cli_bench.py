@@ -34,11 +34,12 @@ def add_subparser(sub: argparse._SubParsersAction) -> None:
                    help="auto: run the bench's processes under SCHED_FIFO where permitted "
                         "(root or CAP_SYS_NICE), as a vehicle PC runs its controller; normal: "
                         "the default scheduler")
-    p.add_argument("--cpu-dma-latency", type=_latency, default=None, metavar="US",
+    # bench.DMA_LATENCY_DEFAULT, not imported: the CLI loads the bench only to run it
+    p.add_argument("--cpu-dma-latency", type=_latency, default=0, metavar="US",
                    help="hold /dev/cpu_dma_latency at US microseconds while the bench runs, "
-                        "where permitted (0, as cyclictest: idle CPUs poll and a timer wakes "
-                        "its process at once); default off: the CPUs' idle states as they "
-                        "are")
+                        "where permitted; default 0, as cyclictest: idle CPUs poll and a "
+                        "timer wakes its process at once; off: the CPUs' idle states as "
+                        "they are")
     p.add_argument("--attempts", type=int, default=1, metavar="N",
                    help="with --scenario: run it again, up to N runs in all, while the "
                         "machine froze in it (a platform stall: the freeze probe saw a CPU "

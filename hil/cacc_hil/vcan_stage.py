@@ -231,9 +231,12 @@ def run_scenario(name: str, out: Path, time_scale: float, short: bool = False,
         injected.clear()
         t_run, wall_run = time.monotonic(), time.time()
         try:
+            # no cpu_dma_latency hold in the guest: an emulated CPU that polls when idle
+            # costs the emulator a host core instead of halting
             run = run_bench(source, where, progress=None, bus="socketcan",
                             actions={INJECT_AT: inject}, time_scale=time_scale, record=False,
-                            hil_fifo=HIL_FIFO if os.geteuid() == 0 else None)
+                            hil_fifo=HIL_FIFO if os.geteuid() == 0 else None,
+                            dma_latency=None)
         finally:
             for cd in cds:
                 cd.send_signal(signal.SIGINT)
