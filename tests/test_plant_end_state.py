@@ -18,7 +18,7 @@ TAUS = [0.067, 0.1, 0.5, 0.2]
 DT = 0.001  # s, the scenarios' plant step
 
 
-def pair(v: list[float], a: list[float], steps: int) -> tuple[Platoon, Platoon]:
+def pair(v: list[float], a: list[float]) -> tuple[Platoon, Platoon]:
     out = []
     for _ in range(2):
         p = Platoon(TAUS, DT, 10)
@@ -35,7 +35,7 @@ def pair(v: list[float], a: list[float], steps: int) -> tuple[Platoon, Platoon]:
     steps=st.integers(1, 10),
 )
 def test_the_end_state_is_the_trajectorys_last(v, a, u, steps):
-    ref, fast = pair(v, a, steps)
+    ref, fast = pair(v, a)
     last = ref.advance(np.array(u), steps)[-1]
     fast.advance_end(u, steps)
     np.testing.assert_allclose(fast.state, last, rtol=1e-12, atol=1e-12)
@@ -48,7 +48,7 @@ STANDSTILL = [(0.0, 0.0, -3.5), (0.001, -1.0, -3.5), (0.05, -3.0, -3.0), (0.0, 0
 
 @pytest.mark.parametrize(("v", "a", "u"), STANDSTILL)
 def test_near_standstill_it_takes_the_checked_path(v, a, u):
-    ref, fast = pair([20.0, v, 20.0, 20.0], [0.0, a, 0.0, 0.0], 10)
+    ref, fast = pair([20.0, v, 20.0, 20.0], [0.0, a, 0.0, 0.0])
     cmd = [0.0, u, 0.0, 0.0]
     for _ in range(30):
         last = ref.advance(np.array(cmd), 10)[-1]
