@@ -40,3 +40,17 @@ def test_the_first_v2v_frame_after_t0_does_not_jump_the_command():
     comm = r.scenario.followers[1].config.comm_delay_ticks
     steps = np.abs(np.diff(r.u[: 3 * comm, 2]))
     assert steps.max() < 0.05, steps
+
+
+def test_each_follower_engages_at_its_own_daemons_tick():
+    """A bench report engages each vehicle when its daemon did: vehicle 1 a tick late
+    commands from then on, and the others are as before up to what reaches them from it."""
+    sc = load_scenario("paper-5")
+    nominal, late = simulate(sc), simulate(sc, engage_ticks=[1, 0, 0, 0])
+    assert late.u[0, 1] == 0.0 and late.u[1, 1] == pytest.approx(-0.5)
+    comm = sc.followers[1].config.comm_delay_ticks  # until vehicle 1's frames reach 2
+    np.testing.assert_array_equal(late.u[:comm + 1, 2:], nominal.u[:comm + 1, 2:])
+    assert not np.array_equal(late.u[:, 2], nominal.u[:, 2])
+    assert np.array_equal(simulate(sc, engage_ticks=[0, 0, 0, 0]).u, nominal.u)
+    with pytest.raises(ValueError, match="3 engage ticks for 4 followers"):
+        simulate(sc, engage_ticks=[0, 0, 0])

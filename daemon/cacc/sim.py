@@ -9,6 +9,7 @@ the driver's engage and brake act at the ticks the bench's daemons see them.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -104,12 +105,21 @@ def _noise_draws(sc: Scenario, followers: int) -> np.ndarray | None:
     return np.random.default_rng(sc.noise.seed).standard_normal((sc.ticks, followers, 6))
 
 
-def simulate(sc: Scenario, controller: str = "predictor", limited: bool = True) -> SimResult:
+def simulate(sc: Scenario, controller: str = "predictor", limited: bool = True,
+             engage_ticks: Sequence[int] | None = None) -> SimResult:
     """The platoon as the bench runs it: each follower is driven (zero command) until its
     daemon engages at the driver's press, starts bumplessly from its measured acceleration,
-    and before t = 0 has received its predecessor's V2V frames at standstill input (u = 0)."""
+    and before t = 0 has received its predecessor's V2V frames at standstill input (u = 0).
+
+    ``engage_ticks``: the tick at which each follower engaged, where a bench run says so
+    (its daemon saw the engage frame a tick later than ``driver_ticks`` expects when the
+    frame reached the bus after that tick); by default every follower at ``driver_ticks``."""
     pl = _platoon(sc, limited)
-    samples, u = _drive(sc, pl, LAWS[controller])
+    engage_k, _ = driver_ticks(sc)
+    engaged = list(engage_ticks) if engage_ticks is not None else [engage_k] * len(sc.followers)
+    if len(engaged) != len(sc.followers):
+        raise ValueError(f"{len(engaged)} engage ticks for {len(sc.followers)} followers")
+    samples, u = _drive(sc, pl, LAWS[controller], engaged)
     x, v, a = (np.ascontiguousarray(samples[:, :, c]) for c in range(3))
     s = np.full(x.shape, np.nan)
     s[:, 1:] = x[:, :-1] - x[:, 1:] - pl.lengths[:-1]
@@ -117,13 +127,14 @@ def simulate(sc: Scenario, controller: str = "predictor", limited: bool = True) 
                      tuple(st.limited_ticks for st in pl.states))
 
 
-def _drive(sc: Scenario, pl: _Platoon, law: Law) -> tuple[np.ndarray, np.ndarray]:
+def _drive(sc: Scenario, pl: _Platoon, law: Law,
+           engaged: list[int]) -> tuple[np.ndarray, np.ndarray]:
     """Every tick: sample, each follower's step, the delayed commands, the plant. Returns the
     [x, v, a] samples (K, N+1, 3) and the commands (K, N+1). The per-vehicle arithmetic runs
     on Python floats, several times faster than on numpy scalars."""
     n, noise = len(pl.v0), sc.noise
     draws = _noise_draws(sc, n - 1)
-    engage_k, brake_k = driver_ticks(sc)
+    _, brake_k = driver_ticks(sc)
     samples = np.empty((sc.ticks, n, 3))
     # per tick, lists of floats
     v_rows: list[list[float]] = []
@@ -142,7 +153,8 @@ def _drive(sc: Scenario, pl: _Platoon, law: Law) -> tuple[np.ndarray, np.ndarray
         u_rows.append(uk)
         braking = brake_k is not None and k >= brake_k
         e_k = draws[k].tolist() if draws is not None else None
-        for i, ctrl, st, comm in zip(range(1, n), pl.ctrls, pl.states, pl.comm, strict=True):
+        for i, ctrl, st, comm, engage_k in zip(range(1, n), pl.ctrls, pl.states, pl.comm,
+                                               engaged, strict=True):
             j = k - comm
             if j >= 0:
                 pv, pa, pu = v_rows[j][i - 1], a_rows[j][i - 1], sent_rows[j][i - 1]

@@ -145,11 +145,13 @@ class Service:
             self.input_age.add(self.clock() - self.inputs.radar.rx_time)
         out = tick_in_place(self.ctx, self.state, sample)
         if out.reason:
-            # wall time too, to line the event up with a candump log's timestamps
+            # wall time too, to line the event up with a candump log's timestamps; and the
+            # tick's deadline on CLOCK_MONOTONIC, which puts the change on the bench's tick
+            # grid exactly however late this tick ran
             event(logging.INFO if out.mode is not Mode.SAFE_STOP else logging.WARNING,
                   "mode", tick=self.k, previous=before.name, mode=out.mode.name,
                   reason=out.reason.text, code=out.reason.code.value,
-                  wall=f"{time.time():.3f}")
+                  wall=f"{time.time():.3f}", **self._due_mono())
             self.sd.notify(f"STATUS=mode={out.mode.name} ({out.reason})")
         ok = self.publish(out)
         if not ok and out.engaged:
@@ -169,6 +171,12 @@ class Service:
         if self.k > 0 and self.k % self.cfg.summary_period_ticks == 0:
             self.log_summary()
         return out
+
+    def _due_mono(self) -> dict[str, str]:
+        """This tick's deadline in seconds of the unscaled clock, as a log field."""
+        if self.t0 is None:
+            return {}
+        return {"due_mono": f"{(self.t0 + self.k * self.cfg.ts) * self.time_scale:.6f}"}
 
     # -- send --------------------------------------------------------------------------------
 
