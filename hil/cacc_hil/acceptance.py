@@ -100,12 +100,14 @@ def overloads(report: BenchReport) -> list[str]:
 
 
 def engaged_in_cacc(report: BenchReport) -> list[str]:
+    """Every daemon went STANDBY then CACC and stayed there, and engaged at the expected
+    tick, or a tick later where its engage frame reached the bus too late for that one."""
     out = []
     for name, d in report.daemons.items():
         modes = [m["to"] for m in d["mode_changes"]]
         if modes[:2] != ["STANDBY", "CACC"] or {"SAFE_STOP", "ACC_FALLBACK"} & set(modes):
             out.append(f"{name}: mode sequence {modes}")
-    return out
+    return out + [e["text"] for e in report.engagements if not e["ok"]]
 
 
 def drive_by_wire(report: BenchReport) -> list[str]:

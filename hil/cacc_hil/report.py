@@ -20,10 +20,10 @@ from cacc.extras import load_plots
 from cacc.faults import PROCESS_KINDS
 from cacc.metrics import result_metrics
 from cacc.modes import INPUT_OF, TIMEOUTS, Code
-from cacc.sim import SimResult, simulate
+from cacc.sim import SimResult, driver_ticks, simulate
 from caccd.logs import parse
 
-from . import dbw, load, setpoints
+from . import dbw, engagement, load, setpoints
 from .bench import BenchRun
 from .clockmap import ClockMap
 from .retry import run_spoiled
@@ -44,7 +44,8 @@ def daemon_log(path: Path) -> dict[str, Any]:
         elif ev == "mode":
             modes.append({"tick": int(kv["tick"]), "from": kv["previous"], "to": kv["mode"],
                           "reason": kv.get("reason", ""), "code": kv.get("code"),
-                          "wall": float(kv["wall"]) if "wall" in kv else None})
+                          "wall": float(kv["wall"]) if "wall" in kv else None,
+                          "due_mono": float(kv["due_mono"]) if "due_mono" in kv else None})
         elif ev == "overrun" and "wall" in kv:
             overruns.append({"wall": float(kv["wall"]), "missed": int(kv["missed"])})
         elif kv.get("level") in ("ERROR", "CRITICAL"):
@@ -367,6 +368,9 @@ class BenchReport:
     metrics: dict[str, Any]
     simulation_metrics: dict[str, Any]
     agreement: list[dict[str, Any]]
+    # per follower, the tick its daemon engaged at against the script's (``engagement``):
+    # the simulation above engages each vehicle when its daemon did
+    engagements: list[dict[str, Any]]
     hil: dict[str, Any]  # deadline, dbw_events, mode_changes
     setpoints: dict[str, dict[str, Any]]  # channel -> when its setpoints reached the bus
     daemons: dict[str, dict[str, Any]]  # channel -> daemon_log() and its missed ticks
@@ -397,9 +401,11 @@ def build_report(run: BenchRun, plot: bool = True) -> BenchReport:
     """The report of ``run``, also written as report.json, load.json and report.md;
     ``plot=False`` leaves out the figure (an emulated machine spends a minute on matplotlib
     alone)."""
-    bench, sim = load_bench(run), simulate(run.scenario)
     hil = json.loads((run.out / "hil.json").read_text())
     daemons = {n: daemon_log(run.out / "logs" / f"caccd-{n}.out") for n in run.names}
+    engaged = engagements(run, daemons)
+    bench = load_bench(run)
+    sim = simulate(run.scenario, engage_ticks=[e.model_tick() for e in engaged])
     for d in daemons.values():  # ticks missed while the scenario ran (not at start-up or exit)
         d["missed_ticks"] = missed_ticks(run, d["overruns_at"])
         d["missed_in_scenario"] = sum(m["missed"] for m in d["missed_ticks"])
@@ -414,7 +420,7 @@ def build_report(run: BenchRun, plot: bool = True) -> BenchReport:
         cpu_dma_latency=run.dma_latency, cpu_dma_latency_note=run.dma_latency_note,
         time_scale=run.time_scale, wall_seconds=round(run.wall_seconds, 2),
         metrics=result_metrics(bench), simulation_metrics=result_metrics(sim),
-        agreement=agreement(bench, sim),
+        agreement=agreement(bench, sim), engagements=[e.as_json() for e in engaged],
         hil={"deadline": hil_deadline(run, hil["deadline"]),
              **{k: hil[k] for k in ("dbw_events", "mode_changes")}},
         setpoints=_setpoint_timing(run),
@@ -431,6 +437,29 @@ def build_report(run: BenchRun, plot: bool = True) -> BenchReport:
                                        + "\n")
     (run.out / "report.md").write_text(markdown(report) + "\n")
     return report
+
+
+def engagements(run: BenchRun, daemons: dict[str, dict[str, Any]]
+                ) -> list[engagement.Engagement]:
+    """Each follower's engagement on the scenario's tick grid (``cacc_hil.engagement``),
+    with the time its engage frame reached the bus from the channel's recording."""
+    cm = clock_map(run)
+    mono0 = next((float(parse(line)["mono"]) for line in run.hil_events
+                  if line.startswith("event=started") and " mono=" in line), None)
+    ts, expected = run.scenario.ts, driver_ticks(run.scenario)[0]
+    captures = {p.stem: p for p in run.logs}
+    hmi = Codec().frame_id("DRIVER_HMI")
+    ticks, frames = [], []
+    for n in run.names:
+        ticks.append(engagement.engage_tick(daemons[n]["mode_changes"], mono0,
+                                            None if cm is None else cm.to_scenario, ts,
+                                            run.time_scale))
+        frame = None
+        if cm is not None and n in captures:
+            ids, stamps = capture_index(captures[n])
+            frame = engagement.frame_time(cm.scenario_of(stamps[ids == hmi]), expected, ts)
+        frames.append(frame)
+    return engagement.engagements(ticks, frames, expected, ts)
 
 
 def _frames(run: BenchRun, hil: dict[str, Any], daemons: dict[str, dict[str, Any]]
@@ -618,6 +647,17 @@ def _ms(x: float | None) -> str:
     return "?" if x is None else f"{x:.3f}ms"
 
 
+def _engagement_line(r: BenchReport) -> str:
+    """The simulation engages each vehicle when its daemon did: say so where it differs."""
+    odd = [e for e in r.engagements if e["tick"] != e["expected"] or not e["ok"]]
+    if not odd:
+        ticks = sorted({e["expected"] for e in r.engagements})
+        return (f"Every daemon engaged at tick {', '.join(map(str, ticks))}, as scripted."
+                if ticks else "No follower.")
+    return "Engagement (the simulation follows the daemons): " + "; ".join(
+        ("" if e["ok"] else "**") + e["text"] + ("" if e["ok"] else "**") for e in odd) + "."
+
+
 def markdown(r: BenchReport) -> str:
     out = [f"# Bench report: {r.scenario}", "",
            f"Buses: {r.interface}. Wall time {r.wall_seconds:.1f} s. "
@@ -642,6 +682,7 @@ def markdown(r: BenchReport) -> str:
     for a in r.agreement:
         out.append(f"| {a['id']} | {a['spacing_max_abs_m']:.4f} m | "
                    f"{a['speed_max_abs_mps']:.4f} m/s | {a['accel_max_abs_mps2']:.4f} m/s² |")
+    out += ["", _engagement_line(r)]
     out += _setpoint_section(r)
     out += ["", "## Tick statistics", "",
             "| node | wake p50 | wake p99 | wake max | compute p99 | overruns |",
