@@ -43,14 +43,14 @@ def report(stalls: int, overloads: int) -> SimpleNamespace:
 @pytest.mark.parametrize(("verdicts", "runs"), [
     ([(0, 0)], 1),
     ([(1, 0), (0, 0)], 2),
-    ([(1, 0), (1, 0), (1, 0)], 3),  # ATTEMPTS, the last one kept as it is
+    ([(1, 0)] * 5, 5),  # ATTEMPTS, the last one kept as it is
     ([(1, 1), (0, 0)], 1),  # froze and starved: its row fails, no repeat
     ([(1, 0), (0, 1), (0, 0)], 2),
 ])
 def test_the_catalogue_makes_a_fault_run_again_only_when_the_machine_spoiled_it(
         monkeypatch: pytest.MonkeyPatch, tmp_path: Path, verdicts: list[tuple[int, int]],
         runs: int):
-    assert catalogue.ATTEMPTS == 3
+    assert catalogue.ATTEMPTS == 5
     path = next(p for p in catalogue_files() if "radar-dropout" in p.name)
     sc = load_scenario(str(path))
     made: list[Any] = []

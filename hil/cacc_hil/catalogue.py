@@ -37,7 +37,12 @@ from .buses import native_vcan
 from .report import BenchReport, build_report, load_bench
 from .retry import until_valid
 
-ATTEMPTS = 3  # runs of a fault before a platform stall counts against it
+# runs of a fault before a platform stall counts against it, as many as the end-to-end
+# tests make (tests/benchruns.py). In a bad hour of this host 7 of 29 catalogue runs froze;
+# at that rate 3 attempts fail one catalogue of 22 faults in four (imu-duplicate froze three
+# times in a row), 5 one in sixty. Only a run that froze and did nothing else wrong is
+# repeated (``report.machine_spoiled``).
+ATTEMPTS = 5
 JERK_SLACK = 0.0015  # m/s^2 per step: two DBC resolution steps of rounding
 # s: a signal's instant (the bench's CLOCK_MONOTONIC) against its reaction's as the HIL
 # dates it (a frame's arrival: the relay's wall stamp and the frame's age)
