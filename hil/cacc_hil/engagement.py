@@ -23,12 +23,13 @@ import numpy as np
 
 from cacc.modes import Code
 
+from .setpoints import EARLY  # a stamp this much before a tick is that tick's
+
 HOP = 0.001  # s of scenario time from a frame's bus stamp until the daemon can read it: the
 # relay forwards it after stamping (on kernel vcan the same softirq delivers it); half the
 # HIL's lead, so a frame published on time must be read on time
 BEFORE = 0.007  # s before the expected tick where the engage frame's stamp may lie: its lead
 # (2 ms) and the clock map's error; the HMI frame before it came 20 ms earlier
-EARLY = 0.0005  # s: a wall stamp this much before a tick is that tick's (ms-rounded stamps)
 
 
 @dataclass(frozen=True)
