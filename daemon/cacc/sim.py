@@ -115,11 +115,11 @@ def simulate(sc: Scenario, controller: str = "predictor", limited: bool = True,
     (its daemon saw the engage frame a tick later than ``driver_ticks`` expects when the
     frame reached the bus after that tick); by default every follower at ``driver_ticks``."""
     pl = _platoon(sc, limited)
-    engage_k, _ = driver_ticks(sc)
+    engage_k, brake_k = driver_ticks(sc)
     engaged = list(engage_ticks) if engage_ticks is not None else [engage_k] * len(sc.followers)
     if len(engaged) != len(sc.followers):
         raise ValueError(f"{len(engaged)} engage ticks for {len(sc.followers)} followers")
-    samples, u = _drive(sc, pl, LAWS[controller], engaged)
+    samples, u = _drive(sc, pl, LAWS[controller], engaged, brake_k)
     x, v, a = (np.ascontiguousarray(samples[:, :, c]) for c in range(3))
     s = np.full(x.shape, np.nan)
     s[:, 1:] = x[:, :-1] - x[:, 1:] - pl.lengths[:-1]
@@ -127,14 +127,13 @@ def simulate(sc: Scenario, controller: str = "predictor", limited: bool = True,
                      tuple(st.limited_ticks for st in pl.states))
 
 
-def _drive(sc: Scenario, pl: _Platoon, law: Law,
-           engaged: list[int]) -> tuple[np.ndarray, np.ndarray]:
+def _drive(sc: Scenario, pl: _Platoon, law: Law, engaged: list[int],
+           brake_k: int | None) -> tuple[np.ndarray, np.ndarray]:
     """Every tick: sample, each follower's step, the delayed commands, the plant. Returns the
     [x, v, a] samples (K, N+1, 3) and the commands (K, N+1). The per-vehicle arithmetic runs
     on Python floats, several times faster than on numpy scalars."""
     n, noise = len(pl.v0), sc.noise
     draws = _noise_draws(sc, n - 1)
-    _, brake_k = driver_ticks(sc)
     samples = np.empty((sc.ticks, n, 3))
     # per tick, lists of floats
     v_rows: list[list[float]] = []
