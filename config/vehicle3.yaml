@@ -42,6 +42,7 @@ realtime:
   cpu_affinity: null          # e.g. [1]
   gc_freeze: true
   cpu_dma_latency: null       # e.g. 0: keep idle CPUs out of deep sleep (root or udev rule)
+  lock_memory: true           # mlockall: no page read back from disk mid-tick (CAP_IPC_LOCK)
 logging:
   level: INFO
   summary_period: 10.0  # s

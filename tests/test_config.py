@@ -62,6 +62,7 @@ def with_change(path: str, value):
         ("vehicle.id", 1.5, "must be an integer"),
         ("timeouts.bad_frames", "3", "must be an integer"),
         ("realtime.gc_freeze", "yes please", "must be true or false"),
+        ("realtime.lock_memory", "yes please", "must be true or false"),
         ("vehicle.tau", KeyError, "is required"),
         ("controller.ts", KeyError, "is required"),
         ("limits.accel_max", -1.0, "must be > 0"),

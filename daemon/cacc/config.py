@@ -122,6 +122,8 @@ class RealtimeSection:
     gc_freeze: bool = key("bool", True)
     # us; holds /dev/cpu_dma_latency so idle CPUs wake fast (0: no deep idle states)
     cpu_dma_latency: int | None = key("int", None, non_negative, nullable=True)
+    # mlockall once started: no page of the daemon is evicted and read back from disk mid-tick
+    lock_memory: bool = key("bool", False)
 
 
 @dataclass(frozen=True)
@@ -177,6 +179,7 @@ class VehicleConfig:
     cpu_affinity: tuple[int, ...] | None
     gc_freeze: bool
     cpu_dma_latency: int | None
+    lock_memory: bool
     log_level: str
     summary_period_ticks: int
 
@@ -245,6 +248,7 @@ def _assemble(source: str, *, vehicle: VehicleSection, preceding: PrecedingSecti
         sched_fifo_priority=realtime.sched_fifo_priority,
         cpu_affinity=None if realtime.cpu_affinity is None else tuple(realtime.cpu_affinity),
         gc_freeze=realtime.gc_freeze, cpu_dma_latency=realtime.cpu_dma_latency,
+        lock_memory=realtime.lock_memory,
         log_level=logging.level,
         summary_period_ticks=max(1, round(logging.summary_period / c.ts)),
     )

@@ -104,6 +104,7 @@ def start(args: argparse.Namespace) -> Service:
     rt.apply(cfg)
     service = Service(cfg, ctrl, bus, codec, time_scale=args.time_scale)
     rt.freeze_gc(cfg)
+    rt.lock_memory(cfg)
     return service
 
 

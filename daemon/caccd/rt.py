@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import ctypes
 import gc
 import logging
 import os
+import resource
 import struct
 
 from cacc.config import VehicleConfig
@@ -65,6 +67,43 @@ def freeze_gc(cfg: VehicleConfig) -> None:
         gc.freeze()
         event(logging.INFO, "realtime", setting="gc_freeze", frozen=gc.get_freeze_count(),
               result="granted")
+
+
+# mlockall(2)'s flags as Linux defines them for x86, arm and riscv (asm-generic): what is
+# mapped now, what is mapped later, and each page only once it is touched (Linux >= 4.4)
+MCL_CURRENT, MCL_FUTURE, MCL_ONFAULT = 1, 2, 4
+
+
+def lock_memory(cfg: VehicleConfig) -> None:
+    """Keep every page the daemon has touched in RAM, as cyclictest's ``-m`` does: a page the
+    kernel evicted (memory pressure, a reclaim daemon such as DAMON's pageout) is read back
+    from disk on its next use, and a tick that touches it waits milliseconds for the disk.
+    MCL_ONFAULT locks the pages as they are touched instead of reading in every mapping whole
+    (numpy's libraries alone map tens of MiB the tick never uses): the locked memory is the
+    resident set. Called once start-up is done, so its pages are the ones locked now."""
+    if not cfg.lock_memory:
+        return
+    try:
+        _mlockall(MCL_CURRENT | MCL_FUTURE | MCL_ONFAULT)
+    except OSError as err:
+        event(logging.WARNING, "realtime", setting="lock_memory", result="refused",
+              reason=err.strerror or str(err),
+              hint="needs CAP_IPC_LOCK, or LimitMEMLOCK above the process's mapped size")
+        return
+    event(logging.INFO, "realtime", setting="lock_memory", result="granted",
+          major_faults=major_faults())
+
+
+def _mlockall(flags: int) -> None:
+    libc = ctypes.CDLL(None, use_errno=True)
+    if libc.mlockall(flags) != 0:
+        err = ctypes.get_errno()
+        raise OSError(err, os.strerror(err))
+
+
+def major_faults() -> int:
+    """Page faults of this process that had to read from disk, since it started."""
+    return resource.getrusage(resource.RUSAGE_SELF).ru_majflt
 
 
 def leave_realtime() -> None:

@@ -239,7 +239,8 @@ class Service:
                       late_max_ms=s.lateness_max * 1000, compute_p99_ms=s.compute_p99 * 1000,
                       overruns=s.overruns, longest_stall=s.longest_stall, sent=self.sent,
                       send_failures=self.send_failures,
-                      v2v_filled=self.state.ctrl.pred.filled_count)
+                      v2v_filled=self.state.ctrl.pred.filled_count,
+                      major_faults=rt.major_faults())
         a50, a99 = self.input_age.percentiles(50, 99)
         l50, l99 = self.setpoint_latency.percentiles(50, 99)
         fields.update(input_age_p50_ms=a50 * 1000, input_age_p99_ms=a99 * 1000,
