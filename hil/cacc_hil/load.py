@@ -40,6 +40,8 @@ class Sample:
     steal: float  # s stolen by the hypervisor
     waiting: float | None  # s some task waited for a CPU (PSI "some"), None without PSI
     procs: dict[str, float]  # name -> CPU s used by that process since it started
+    # name -> page faults of that process that read from disk (major faults) since it started
+    faults: dict[str, int] = field(default_factory=dict)
 
 
 def _machine() -> tuple[float, float]:
@@ -62,12 +64,19 @@ def _waiting() -> float | None:
 
 def process_cpu(pid: int) -> float | None:
     """utime + stime of a process in s; None once it is gone."""
+    stat = process_stat(pid)
+    return None if stat is None else stat[0]
+
+
+def process_stat(pid: int) -> tuple[float, int] | None:
+    """(utime + stime in s, major page faults) of a process; None once it is gone."""
     try:
         with open(f"/proc/{pid}/stat", encoding="ascii") as f:
             fields = f.read().rsplit(")", 1)[1].split()
     except OSError:
         return None
-    return (int(fields[11]) + int(fields[12])) / TICK
+    # proc(5): majflt is field 12, utime 14, stime 15; the split starts at field 3
+    return (int(fields[11]) + int(fields[12])) / TICK, int(fields[9])
 
 
 PROBE_PERIOD = 0.002  # s each CPU's probe sleeps
@@ -151,13 +160,15 @@ class LoadMonitor:
 
     def _run(self) -> None:
         last: dict[str, float] = {}
+        faults: dict[str, int] = {}
         while not self._done.is_set():
             idle, steal = _machine()
             for name, pid in list(self.pids.items()):
-                cpu = process_cpu(pid)
-                if cpu is not None:
-                    last[name] = cpu
-            self.samples.append(Sample(time.time(), idle, steal, _waiting(), dict(last)))
+                stat = process_stat(pid)
+                if stat is not None:
+                    last[name], faults[name] = stat
+            self.samples.append(Sample(time.time(), idle, steal, _waiting(), dict(last),
+                                       dict(faults)))
             self._done.wait(self.period * self.time_scale)
 
     def stop(self) -> list[Sample]:
@@ -178,6 +189,7 @@ class Window:
     steal: float  # of all CPUs
     pressure: float | None
     bench: float  # CPU the bench's processes used, in cores
+    faults: int = 0  # page faults of the bench's processes that read from disk
 
     @property
     def overloaded(self) -> bool:
@@ -200,8 +212,9 @@ def window(samples: list[Sample], t0: float, t1: float) -> Window | None:
     pressure = (b.waiting - a.waiting) / dt if a.waiting is not None and \
         b.waiting is not None else None
     busy = 1.0 - (b.idle - a.idle) / dt / CPUS
+    faults = sum(n - a.faults.get(p, n) for p, n in b.faults.items())
     return Window(dt, min(max(busy, 0.0), 1.0), (b.steal - a.steal) / dt / CPUS, pressure,
-                  bench / dt)
+                  bench / dt, faults)
 
 
 FROZE = "machine froze"  # nothing ran: the only cause the bench cannot make
@@ -227,6 +240,17 @@ def cause(samples: list[Sample], t_wall: float, gaps: list[tuple[float, float]] 
     if w is None:
         return OTHER, w
     return (BENCH if w.bench >= BENCH_SHARE * w.busy * CPUS else OTHER), w
+
+
+def major_faults(samples: list[Sample], t0: float, t1: float) -> dict[str, int]:
+    """Page faults read from disk by each process between wall times t0 and t1 (the
+    nearest samples), for the processes that took any."""
+    if not samples:
+        return {}
+    a = min(samples, key=lambda s: abs(s.wall - t0))
+    b = min(samples, key=lambda s: abs(s.wall - t1))
+    out = {n: k - a.faults.get(n, 0) for n, k in b.faults.items()}
+    return {n: k for n, k in out.items() if k}
 
 
 def cpu_seconds(samples: list[Sample], t0: float, t1: float) -> dict[str, float]:

@@ -149,7 +149,7 @@ def hiccups(run: BenchRun, daemons: dict[str, dict[str, Any]],
         h["load"] = None if w is None else {
             "busy": round(w.busy, 2), "pressure": None if w.pressure is None
             else round(w.pressure, 2), "bench_cores": round(w.bench, 2),
-            "steal": round(w.steal, 2)}
+            "steal": round(w.steal, 2), "major_faults": w.faults}
     timeouts = (_coincident_timeouts(run, daemons, cm, slips)
                 + _coincident_fallbacks(run, dbw_events, slips))
     return sorted(slips + timeouts, key=lambda h: h["t"])
@@ -557,7 +557,8 @@ def load_summary(run: BenchRun) -> dict[str, Any]:
             "bench_cores": round(sum(cpu.values()) / seconds, 3),
             "machine_busy": None if w is None else round(w.busy, 3),
             "pressure": None if w is None or w.pressure is None else round(w.pressure, 3),
-            "steal": None if w is None else round(w.steal, 4)}
+            "steal": None if w is None else round(w.steal, 4),
+            "major_faults": load.major_faults(run.load, t0, t1)}
 
 
 def summary_text(r: BenchReport) -> str:
@@ -597,7 +598,8 @@ def summary_text(r: BenchReport) -> str:
     if ld:
         lines.append(f"bench CPU during the scenario: {ld['bench_cores']:.2f} cores ("
                      + ", ".join(f"{n} {c:.1f} s" for n, c in ld["cpu_seconds"].items())
-                     + f"); machine busy {ld['machine_busy']:.0%}{_stolen(ld)}")
+                     + f"); machine busy {ld['machine_busy']:.0%}{_stolen(ld)}"
+                     + _faults_text(ld.get("major_faults") or {}))
     for st in r.platform_stalls:
         lines.append(f"PLATFORM STALL (the machine froze): {slip_text(st)}; the daemons saw a "
                      "real input loss, the run does not compare with the simulation")
@@ -620,11 +622,22 @@ def _stolen(ld: dict[str, Any]) -> str:
     return f", {steal:.0%} stolen by the host" if steal is not None and steal >= 0.005 else ""
 
 
+def _faults_text(faults: dict[str, int]) -> str:
+    """The bench's page faults that read from disk, by process, when there were any: each
+    stopped its process for the disk's time."""
+    if not faults:
+        return ""
+    return (f"; {sum(faults.values())} page faults read from disk ("
+            + ", ".join(f"{n} {k}" for n, k in faults.items()) + ")")
+
+
 def slip_text(h: dict[str, Any]) -> str:
     length = f" for {h['ms']:.0f} ms" if h["ms"] is not None else ""
     ld = h.get("load")
-    how = (f" (CPUs {ld['busy']:.0%} busy{_stolen(ld)}, bench {ld['bench_cores']:.2f} cores)"
-           if ld else "")
+    faults = f", {ld['major_faults']} page faults read from disk" if ld and ld.get(
+        "major_faults") else ""
+    how = (f" (CPUs {ld['busy']:.0%} busy{_stolen(ld)}, bench {ld['bench_cores']:.2f} cores"
+           f"{faults})" if ld else "")
     return f"{h['source']}{length} at t = {h['t']:.2f} s{how}"
 
 
