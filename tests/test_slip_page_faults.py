@@ -80,6 +80,7 @@ def test_the_monitor_samples_a_process_reading_from_disk(tmp_path):
         mon.start()
         time.sleep(0.3)
         t0 = time.time()
+        time.sleep(0.1)  # the sample nearest t0 comes before the read
         assert child.stdin is not None and child.stdout is not None
         child.stdin.write("go\n")
         child.stdin.flush()
