@@ -242,13 +242,18 @@ def cause(samples: list[Sample], t_wall: float, gaps: list[tuple[float, float]] 
     return (BENCH if w.bench >= BENCH_SHARE * w.busy * CPUS else OTHER), w
 
 
+def _nearest(samples: list[Sample], t0: float, t1: float) -> tuple[Sample, Sample]:
+    """The samples nearest wall times t0 and t1."""
+    return (min(samples, key=lambda s: abs(s.wall - t0)),
+            min(samples, key=lambda s: abs(s.wall - t1)))
+
+
 def major_faults(samples: list[Sample], t0: float, t1: float) -> dict[str, int]:
     """Page faults read from disk by each process between wall times t0 and t1 (the
     nearest samples), for the processes that took any."""
     if not samples:
         return {}
-    a = min(samples, key=lambda s: abs(s.wall - t0))
-    b = min(samples, key=lambda s: abs(s.wall - t1))
+    a, b = _nearest(samples, t0, t1)
     out = {n: k - a.faults.get(n, 0) for n, k in b.faults.items()}
     return {n: k for n, k in out.items() if k}
 
@@ -257,6 +262,5 @@ def cpu_seconds(samples: list[Sample], t0: float, t1: float) -> dict[str, float]
     """CPU s each process used between wall times t0 and t1 (the nearest samples)."""
     if not samples:
         return {}
-    a = min(samples, key=lambda s: abs(s.wall - t0))
-    b = min(samples, key=lambda s: abs(s.wall - t1))
+    a, b = _nearest(samples, t0, t1)
     return {n: round(b.procs[n] - a.procs.get(n, 0.0), 3) for n in b.procs}
