@@ -36,7 +36,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from cacc_hil import acceptance
+from cacc_hil import acceptance, settle
 from cacc_hil.bench import BENCH_FIFO, DMA_LATENCY_DEFAULT, run_bench
 from cacc_hil.hil import LATE  # a slot later than this counts as late
 from cacc_hil.report import build_report
@@ -80,6 +80,11 @@ def spoiled(run: dict[str, Any]) -> bool:
                            run["missed_ticks_frozen"])
 
 
+def calm_first() -> None:
+    """Before a repeat: the machine calm again (``cacc_hil.settle``), said on stderr."""
+    print(settle.wait_for_calm().text(), file=sys.stderr, flush=True)
+
+
 def busy_runs(count: int, extra: int, out: Path) -> tuple[list[dict[str, Any]],
                                                           list[dict[str, Any]]]:
     """``count`` paper-5 runs on the relay (the caller keeps the busy process running),
@@ -94,7 +99,7 @@ def busy_runs(count: int, extra: int, out: Path) -> tuple[list[dict[str, Any]],
             return got
 
         run, gone = until_valid(attempt, lambda r: not spoiled(r),
-                                1 + extra - len(discarded))
+                                1 + extra - len(discarded), settle=calm_first)
         counted.append(run)
         discarded += gone
     return counted, discarded

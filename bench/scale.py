@@ -20,6 +20,7 @@ import argparse
 import json
 import os
 import platform
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -28,6 +29,7 @@ from typing import Any
 import yaml
 
 from cacc.errors import BenchError
+from cacc_hil import settle
 from cacc_hil.bench import run_bench
 from cacc_hil.load import FROZE
 from cacc_hil.report import build_report
@@ -118,7 +120,9 @@ def measured(n: int, seconds: float, where: Path) -> dict[str, Any]:
     says how many runs it took, what the discarded ones missed (``discarded``), and keeps
     the last one's figures if every one froze."""
     row, frozen = until_valid(lambda k: measure(n, seconds, where, k + 1),
-                              lambda r: not froze(r), ATTEMPTS)
+                              lambda r: not froze(r), ATTEMPTS,
+                              settle=lambda: print(settle.wait_for_calm().text(),
+                                                   file=sys.stderr))
     discarded = [{"missed_by_cause": r["missed_by_cause"],
                   "platform_stalls": r["platform_stalls"]} for r in frozen]
     return {**row, "attempts": len(frozen) + 1, "discarded": discarded}

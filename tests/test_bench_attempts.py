@@ -11,7 +11,11 @@ from typing import Any
 
 import pytest
 
+from cacc_hil import settle
 from cacc_hil.cli_bench import first_valid
+from cacc_hil.settle import Settled
+
+CALM = Settled(15.0, 3, 2, 0.03, calm=True)
 
 STALL = {"source": "sensor frames on vcan1", "t": 19.26, "ms": 45.0,
          "load": {"busy": 0.45, "pressure": None, "bench_cores": 0.64}}
@@ -40,10 +44,14 @@ def froze_and_starved() -> Verdict:  # a stall and an overload in one run
     ([froze_and_starved(), Verdict(True)], 3, 1, []),  # the overload is not excused
     ([froze(), froze_and_starved(), Verdict(True)], 3, 2, [1]),
 ])
-def test_a_frozen_run_is_run_again_and_kept(tmp_path: Path, verdicts: list[Verdict],
-                                            attempts: int, runs: int, kept: list[int]):
+def test_a_frozen_run_is_run_again_and_kept(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                            verdicts: list[Verdict], attempts: int, runs: int,
+                                            kept: list[int]):
     out = tmp_path / "bench-paper-5"
     made: list[int] = []
+    waits: list[int] = []
+    # before each repeat the machine must be calm again: once per kept run
+    monkeypatch.setattr(settle, "wait_for_calm", lambda: waits.append(len(made)) or CALM)
 
     def run() -> Verdict:
         made.append(len(made) + 1)
@@ -59,7 +67,9 @@ def test_a_frozen_run_is_run_again_and_kept(tmp_path: Path, verdicts: list[Verdi
         assert (tmp_path / f"bench-paper-5-froze-{k}" / "run.txt").read_text() == str(k)
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted(
         ["bench-paper-5"] + [f"bench-paper-5-froze-{k}" for k in kept])
+    assert waits == kept  # after run k was kept, before run k + 1
     lines = said.getvalue().splitlines()
-    assert len(lines) == len(kept)
+    assert len(lines) == 2 * len(kept)
     assert all("the machine froze during run" in ln and "sensor frames on vcan1 for 45 ms"
-               in ln for ln in lines)
+               in ln for ln in lines[::2])
+    assert all(ln == CALM.text() for ln in lines[1::2])

@@ -10,7 +10,10 @@ from pathlib import Path
 
 import pytest
 
-from cacc_hil import load
+from cacc_hil import load, settle
+from cacc_hil.settle import Settled
+
+CALM = Settled(5.0, 1, 0, 0.0, calm=True)
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -64,10 +67,13 @@ def test_only_the_machine_spoils_a_run(headroom, monkeypatch, tmp_path, script, 
                                        extra, counted, discarded):
     queue = [run(k) for k in script]
     monkeypatch.setattr(headroom, "one_run", lambda _bus, _out: queue.pop(0))
+    waits: list[int] = []
+    monkeypatch.setattr(settle, "wait_for_calm", lambda: waits.append(len(queue)) or CALM)
     got, gone = headroom.busy_runs(count, extra, tmp_path)
     assert [r["kind"] for r in got] == counted
     assert [r["kind"] for r in gone] == discarded
     assert not queue  # no run more than the rule asks for
+    assert len(waits) == len(discarded)  # calm again before each repeat
 
 
 @pytest.mark.parametrize(("kind", "again"), [

@@ -29,3 +29,20 @@ def test_runs_until_valid_or_out_of_attempts(verdicts, attempts, runs, last_vali
     assert last == (runs - 1, last_valid)
     assert discarded == [(k, False) for k in range(runs - 1)]
     assert seen == list(enumerate(discarded))  # each discarded one seen before the next run
+
+
+@pytest.mark.parametrize(("verdicts", "attempts", "order"), [
+    ([True], 3, ["run 0"]),  # valid at once: nothing to settle
+    ([False, True], 3, ["run 0", "discard 0", "settle", "run 1"]),
+    ([False, False], 2, ["run 0", "discard 0", "settle", "run 1"]),  # not after the last
+])
+def test_settle_runs_between_a_discard_and_the_repeat(verdicts, attempts, order):
+    events: list[str] = []
+
+    def attempt(k: int) -> bool:
+        events.append(f"run {k}")
+        return verdicts[k]
+
+    until_valid(attempt, lambda r: r, attempts, lambda k, _r: events.append(f"discard {k}"),
+                lambda: events.append("settle"))
+    assert events == order

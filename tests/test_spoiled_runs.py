@@ -12,7 +12,7 @@ from typing import Any
 import pytest
 
 from cacc.scenario import load_scenario
-from cacc_hil import catalogue
+from cacc_hil import catalogue, settle
 from cacc_hil.catalogue import Row, bench_problems, catalogue_files
 from cacc_hil.retry import run_spoiled
 
@@ -59,12 +59,15 @@ def test_the_catalogue_makes_a_fault_run_again_only_when_the_machine_spoiled_it(
         made.append(report(*verdicts[len(made)]))
         return SimpleNamespace(wall_seconds=12.0, report=made[-1])
 
+    waits: list[float] = []
+    monkeypatch.setattr(settle, "wait_for_calm", lambda time_scale: waits.append(time_scale))
     monkeypatch.setattr(catalogue, "build_report", lambda run: run.report)
     monkeypatch.setattr(catalogue, "evaluate", lambda run, rep, sc: Row(
         name="radar-dropout", fault="", expected="", reaction="mode", modes_expected=[],
         problems=bench_problems(rep)))
     row = catalogue._run_fault(path, sc, tmp_path, "relay", 1.0, None, runner)
     assert len(made) == runs and row.discarded_runs == runs - 1
+    assert waits == [1.0] * (runs - 1)  # calm again before each repeat, at the runs' scale
     stalls, overloads = verdicts[runs - 1]
     assert row.passed is (not stalls and not overloads)
 

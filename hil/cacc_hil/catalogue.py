@@ -31,7 +31,7 @@ from cacc.errors import FrameError
 from cacc.faults import PROCESS_KINDS, UNSUPPORTED_KINDS, Fault
 from cacc.scenario import Scenario, load_scenario, scenario_dir
 
-from . import acceptance, dbw
+from . import acceptance, dbw, settle
 from .bench import DMA_LATENCY_DEFAULT, BenchRun, run_bench
 from .buses import native_vcan
 from .report import BenchReport, build_report, load_bench
@@ -266,7 +266,11 @@ def _run_fault(path: Path, sc: Scenario, out: Path, bus: str, time_scale: float,
         row.wall_seconds = round(run.wall_seconds, 1)
         return row, report.machine_spoiled
 
-    (row, _spoiled), discarded = until_valid(attempt, lambda r: not r[1], ATTEMPTS)
+    def calm_first() -> None:  # the repeat does not start inside the same bad spell
+        settle.wait_for_calm(time_scale=time_scale)
+
+    (row, _spoiled), discarded = until_valid(attempt, lambda r: not r[1], ATTEMPTS,
+                                             settle=calm_first)
     row.discarded_runs = len(discarded)
     return row
 

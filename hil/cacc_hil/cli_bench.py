@@ -93,6 +93,7 @@ def first_valid(run: Callable[[], BenchReport], out: Path, attempts: int,
     discarded only for a platform stall with no overload (``report.machine_spoiled``): one
     that also starved its daemons is reported as it is. The last run's report is returned
     whatever it says: one that froze every time still shows it."""
+    from . import settle
     from .report import slip_text
     from .retry import until_valid
 
@@ -104,8 +105,11 @@ def first_valid(run: Callable[[], BenchReport], out: Path, attempts: int,
                   f"({slip_text(report.platform_stalls[0])}; the freeze probe saw a CPU "
                   f"stop): it is kept in {kept}; running the scenario again\n")
 
+    def wait() -> None:
+        say.write(settle.wait_for_calm().text() + "\n")
+
     report, _discarded = until_valid(lambda _k: run(), lambda r: not r.machine_spoiled, attempts,
-                                     keep)
+                                     keep, wait)
     return report
 
 

@@ -18,10 +18,13 @@ T = TypeVar("T")
 
 
 def until_valid(attempt: Callable[[int], T], valid: Callable[[T], bool], attempts: int,
-                discard: Callable[[int, T], None] | None = None) -> tuple[T, list[T]]:
+                discard: Callable[[int, T], None] | None = None,
+                settle: Callable[[], object] | None = None) -> tuple[T, list[T]]:
     """``attempt(0)``, ``attempt(1)``, ... until ``valid`` accepts a result or ``attempts``
     (at least one) were made. Before each further attempt, ``discard(k, result)`` sees the
-    one it replaces. Returns the last result, whatever it is, and the discarded ones."""
+    one it replaces, then ``settle()`` runs (``settle.wait_for_calm``: the repeat does not
+    start inside the bad spell that spoiled the run). Returns the last result, whatever it
+    is, and the discarded ones."""
     runs = max(1, attempts)
     discarded: list[T] = []
     for k in range(runs):
@@ -31,6 +34,8 @@ def until_valid(attempt: Callable[[int], T], valid: Callable[[T], bool], attempt
         if discard is not None:
             discard(k, result)
         discarded.append(result)
+        if settle is not None:
+            settle()
     raise AssertionError("unreachable: at least one attempt")
 
 

@@ -1,0 +1,78 @@
+"""Before a run the machine spoiled is made again: wait until the machine is calm.
+
+A host's bad spell lasts minutes (a fresh-clone CI run here: the end-to-end fixture's five
+paper-5 runs froze one after the other, three minutes in all), so a repeat started at once
+starts inside the same spell. The freeze probe (``load.FreezeProbe``: a SCHED_FIFO thread
+per CPU that only sleeps) watches the machine CALM seconds at a time; the first window in
+which it saw no stop ends the wait, LIMIT ends it anyway. Without SCHED_FIFO the probe
+proves nothing, and nothing is waited for.
+
+Waiting changes only when the repeat starts: which runs are repeated, and how each is
+judged, stay with ``retry`` and the report.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Protocol
+
+from .load import FreezeProbe
+
+CALM = 5.0  # s the probe must watch without a stop
+LIMIT = 90.0  # s waited at most before the repeat starts anyway
+
+
+class Probe(Protocol):
+    fifo: bool
+    gaps: list[tuple[float, float]]
+
+    def start(self) -> Probe: ...
+
+    def stop(self) -> None: ...
+
+
+@dataclass(frozen=True)
+class Settled:
+    waited: float  # s
+    windows: int  # windows of CALM s watched
+    stopped: int  # of them, those with a stop
+    longest: float  # s, the longest stop seen
+    calm: bool  # the wait ended on a calm window (else on LIMIT, or without SCHED_FIFO)
+    fifo: bool = True
+
+    def text(self) -> str:
+        if not self.fifo:
+            return "not waited for calm: the freeze probe could not run under SCHED_FIFO"
+        how = (f"{self.stopped} of {self.windows} windows of the freeze probe saw a stop, "
+               f"the longest {self.longest * 1000:.0f} ms")
+        if self.calm:
+            return f"waited {self.waited:.0f} s for the machine to be calm ({how})"
+        return f"the machine was not calm after {self.waited:.0f} s ({how}); running anyway"
+
+
+def wait_for_calm(calm: float = CALM, limit: float = LIMIT, time_scale: float = 1.0,
+                  probe: Callable[[], Probe] | None = None,
+                  sleep: Callable[[float], None] = time.sleep,
+                  clock: Callable[[], float] = time.monotonic) -> Settled:
+    """Watch the machine ``calm`` s at a time until a window shows no stop, or ``limit`` s
+    have gone by. ``time_scale``: the runs' (an emulated machine's probe is as slow)."""
+    if probe is None:
+        probe = lambda: FreezeProbe(time_scale)  # noqa: E731
+    t0 = clock()
+    windows = stopped = 0
+    longest = 0.0
+    while True:
+        p = probe().start()
+        sleep(calm)
+        p.stop()
+        if not p.fifo:
+            return Settled(clock() - t0, windows, stopped, longest, calm=False, fifo=False)
+        windows += 1
+        if not p.gaps:
+            return Settled(clock() - t0, windows, stopped, longest, calm=True)
+        stopped += 1
+        longest = max([longest] + [b - a for a, b in p.gaps])
+        if clock() - t0 >= limit:
+            return Settled(clock() - t0, windows, stopped, longest, calm=False)

@@ -1,0 +1,74 @@
+"""Before a spoiled run is made again, the bench waits until the freeze probe watches a
+whole window without a stop (``cacc_hil.settle``), at most LIMIT; without SCHED_FIFO the
+probe proves nothing and nothing is waited for."""
+
+from __future__ import annotations
+
+import os
+
+import pytest
+
+from cacc_hil.settle import Settled, wait_for_calm
+
+
+class ScriptedProbe:
+    """One window of the probe: the stops it saw (durations in s), SCHED_FIFO or not."""
+
+    def __init__(self, stops: list[float], fifo: bool = True) -> None:
+        self.fifo = fifo
+        self.gaps = [(0.0, d) for d in stops]
+
+    def start(self) -> ScriptedProbe:
+        return self
+
+    def stop(self) -> None:
+        pass
+
+
+class Clock:
+    def __init__(self) -> None:
+        self.now = 0.0
+
+    def sleep(self, s: float) -> None:
+        self.now += s
+
+    def __call__(self) -> float:
+        return self.now
+
+
+@pytest.mark.parametrize(("windows", "limit", "expected"), [
+    ([[]], 90.0, Settled(5.0, 1, 0, 0.0, calm=True)),  # calm at once: one window
+    ([[0.012], [0.03, 0.009], []], 90.0, Settled(15.0, 3, 2, 0.03, calm=True)),
+    ([[0.012]] * 30, 20.0, Settled(20.0, 4, 4, 0.012, calm=False)),  # stormy: the limit
+    ([[0.05]], 90.0, Settled(5.0, 0, 0, 0.0, calm=False, fifo=False)),  # no SCHED_FIFO
+])
+def test_waits_for_a_window_without_a_stop(windows, limit, expected):
+    clock = Clock()
+    fifo = expected.fifo
+    probes = iter([ScriptedProbe(w, fifo) for w in windows])
+    got = wait_for_calm(calm=5.0, limit=limit, probe=lambda: next(probes),
+                        sleep=clock.sleep, clock=clock)
+    assert got == expected
+
+
+@pytest.mark.parametrize(("s", "text"), [
+    (Settled(15.0, 3, 2, 0.03, calm=True),
+     "waited 15 s for the machine to be calm (2 of 3 windows of the freeze probe saw a "
+     "stop, the longest 30 ms)"),
+    (Settled(90.0, 18, 18, 0.061, calm=False),
+     "the machine was not calm after 90 s (18 of 18 windows of the freeze probe saw a stop, "
+     "the longest 61 ms); running anyway"),
+    (Settled(0.2, 0, 0, 0.0, calm=False, fifo=False),
+     "not waited for calm: the freeze probe could not run under SCHED_FIFO"),
+])
+def test_says_what_it_waited_for(s, text):
+    assert s.text() == text
+
+
+def test_the_real_probe_watches_a_window():
+    got = wait_for_calm(calm=0.3, limit=0.0)
+    if os.geteuid() != 0 and not got.fifo:
+        pytest.skip("no SCHED_FIFO for the freeze probe here")
+    assert got.fifo and got.windows == 1 and got.waited >= 0.3
+    assert got.calm == (got.stopped == 0)
+
