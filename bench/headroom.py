@@ -80,11 +80,6 @@ def spoiled(run: dict[str, Any]) -> bool:
                            run["missed_ticks_frozen"])
 
 
-def calm_first() -> None:
-    """Before a repeat: the machine calm again (``cacc_hil.settle``), said on stderr."""
-    print(settle.wait_for_calm().text(), file=sys.stderr, flush=True)
-
-
 def busy_runs(count: int, extra: int, out: Path) -> tuple[list[dict[str, Any]],
                                                           list[dict[str, Any]]]:
     """``count`` paper-5 runs on the relay (the caller keeps the busy process running),
@@ -99,7 +94,7 @@ def busy_runs(count: int, extra: int, out: Path) -> tuple[list[dict[str, Any]],
             return got
 
         run, gone = until_valid(attempt, lambda r: not spoiled(r),
-                                1 + extra - len(discarded), settle=calm_first)
+                                1 + extra - len(discarded), settle=settle.before_repeat(sys.stderr))
         counted.append(run)
         discarded += gone
     return counted, discarded

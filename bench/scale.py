@@ -121,8 +121,7 @@ def measured(n: int, seconds: float, where: Path) -> dict[str, Any]:
     the last one's figures if every one froze."""
     row, frozen = until_valid(lambda k: measure(n, seconds, where, k + 1),
                               lambda r: not froze(r), ATTEMPTS,
-                              settle=lambda: print(settle.wait_for_calm().text(),
-                                                   file=sys.stderr))
+                              settle=settle.before_repeat(sys.stderr))
     discarded = [{"missed_by_cause": r["missed_by_cause"],
                   "platform_stalls": r["platform_stalls"]} for r in frozen]
     return {**row, "attempts": len(frozen) + 1, "discarded": discarded}

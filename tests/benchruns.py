@@ -21,7 +21,7 @@ import pytest
 from cacc_hil.bench import BenchRun, run_bench
 from cacc_hil.report import BenchReport, build_report
 from cacc_hil.retry import until_valid
-from cacc_hil.settle import wait_for_calm
+from cacc_hil.settle import before_repeat
 
 # a virtual CPU here has frozen for 35-70 ms about once a minute in a bad hour (fresh-clone
 # CI: three experiment-2 runs in a row); each discarded run costs only its own minute
@@ -35,11 +35,9 @@ def clean_run(name: str, make_dir: Callable[[str], Path],
         run = run_bench(name, make_dir(f"{k}"), progress=None, actions=dict(actions or {}))
         return run, build_report(run)
 
-    def settle() -> None:
-        print(f"{name}: the machine froze; {wait_for_calm().text()}")
-
+    said = f"{name}: the machine froze; "
     (run, report), discarded = until_valid(attempt, lambda r: not r[1].machine_spoiled,
-                                           ATTEMPTS, settle=settle)
+                                           ATTEMPTS, settle=before_repeat(sys.stdout, prefix=said))
     stalls = [r.platform_stalls for _, r in discarded]
     if report.machine_spoiled:
         pytest.fail(f"{name}: the machine froze in every one of {ATTEMPTS} runs: "

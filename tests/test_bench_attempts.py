@@ -51,7 +51,7 @@ def test_a_frozen_run_is_run_again_and_kept(tmp_path: Path, monkeypatch: pytest.
     made: list[int] = []
     waits: list[int] = []
     # before each repeat the machine must be calm again: once per kept run
-    monkeypatch.setattr(settle, "wait_for_calm", lambda: waits.append(len(made)) or CALM)
+    monkeypatch.setattr(settle, "wait_for_calm", lambda time_scale: waits.append(len(made)) or CALM)
 
     def run() -> Verdict:
         made.append(len(made) + 1)

@@ -68,7 +68,8 @@ def test_only_the_machine_spoils_a_run(headroom, monkeypatch, tmp_path, script, 
     queue = [run(k) for k in script]
     monkeypatch.setattr(headroom, "one_run", lambda _bus, _out: queue.pop(0))
     waits: list[int] = []
-    monkeypatch.setattr(settle, "wait_for_calm", lambda: waits.append(len(queue)) or CALM)
+    monkeypatch.setattr(settle, "wait_for_calm",
+                        lambda time_scale: waits.append(len(queue)) or CALM)
     got, gone = headroom.busy_runs(count, extra, tmp_path)
     assert [r["kind"] for r in got] == counted
     assert [r["kind"] for r in gone] == discarded

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import errno
 import os
+import resource
 import signal
 import subprocess
 import sys
@@ -23,6 +24,7 @@ from caccd.logs import parse
 from .conftest import CONFIG
 
 START = 20.0  # s a daemon may take to come up
+MAPPED_MIN = 100 << 20  # B: less than the daemon maps (~160 MiB with numpy and cantools)
 
 
 def status_kib(pid: int) -> dict[str, int]:
@@ -122,9 +124,14 @@ def test_the_daemon_locks_what_it_touched(tmp_path, bus_server):
             proc.wait()
     events = realtime_events("".join(lines), "lock_memory")
     assert len(events) == 1, "".join(lines)
-    if os.geteuid() != 0:
-        pytest.skip(f"not root, lock_memory {events[0]['result']}: the unit grants "
-                    "CAP_IPC_LOCK, this test process has none")
+    soft, _hard = resource.getrlimit(resource.RLIMIT_MEMLOCK)
+    if os.geteuid() != 0 and soft != resource.RLIM_INFINITY:
+        # no CAP_IPC_LOCK (the unit grants it, this test process has none): the limit
+        # decides, and the daemon maps far more than a default limit of a few MiB
+        if soft >= MAPPED_MIN:
+            pytest.skip(f"RLIMIT_MEMLOCK {soft} B may or may not cover the daemon")
+        assert events[0]["result"] == "refused" and "CAP_IPC_LOCK" in events[0]["hint"]
+        return
     assert events[0]["result"] == "granted"
     assert int(events[0]["major_faults"]) >= 0
     assert status["VmLck"] > 0

@@ -4,10 +4,12 @@ probe proves nothing and nothing is waited for."""
 
 from __future__ import annotations
 
+import io
 import os
 
 import pytest
 
+from cacc_hil import settle
 from cacc_hil.settle import Settled, wait_for_calm
 
 
@@ -67,8 +69,28 @@ def test_says_what_it_waited_for(s, text):
 
 def test_the_real_probe_watches_a_window():
     got = wait_for_calm(calm=0.3, limit=0.0)
-    if os.geteuid() != 0 and not got.fifo:
-        pytest.skip("no SCHED_FIFO for the freeze probe here")
-    assert got.fifo and got.windows == 1 and got.waited >= 0.3
+    if not got.fifo:  # refused SCHED_FIFO: only where this process may not have it
+        assert os.geteuid() != 0
+        assert got.windows == 0 and got.text().startswith("not waited for calm")
+        return
+    assert got.windows == 1 and got.waited >= 0.3
     assert got.calm == (got.stopped == 0)
+
+
+@pytest.mark.parametrize(("say", "time_scale", "prefix"), [
+    (True, 1.0, ""),
+    (True, 20.0, "paper-5: the machine froze; "),  # the catalogue's scale reaches the probe
+    (False, 1.0, ""),  # nowhere to say it: waits all the same
+])
+def test_before_repeat_waits_and_says_so(monkeypatch, say, time_scale, prefix):
+    calls: list[float] = []
+    done = Settled(15.0, 3, 2, 0.03, calm=True)
+    monkeypatch.setattr(settle, "wait_for_calm",
+                        lambda time_scale: calls.append(time_scale) or done)
+    out = io.StringIO()
+    wait = settle.before_repeat(out if say else None, time_scale, prefix)
+    assert calls == []  # nothing before the repeat is due
+    wait()
+    assert calls == [time_scale]
+    assert out.getvalue() == (f"{prefix}{done.text()}\n" if say else "")
 

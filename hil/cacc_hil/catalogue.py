@@ -266,11 +266,8 @@ def _run_fault(path: Path, sc: Scenario, out: Path, bus: str, time_scale: float,
         row.wall_seconds = round(run.wall_seconds, 1)
         return row, report.machine_spoiled
 
-    def calm_first() -> None:  # the repeat does not start inside the same bad spell
-        settle.wait_for_calm(time_scale=time_scale)
-
-    (row, _spoiled), discarded = until_valid(attempt, lambda r: not r[1], ATTEMPTS,
-                                             settle=calm_first)
+    (row, _spoiled), discarded = until_valid(
+        attempt, lambda r: not r[1], ATTEMPTS, settle=settle.before_repeat(time_scale=time_scale))
     row.discarded_runs = len(discarded)
     return row
 

@@ -105,11 +105,8 @@ def first_valid(run: Callable[[], BenchReport], out: Path, attempts: int,
                   f"({slip_text(report.platform_stalls[0])}; the freeze probe saw a CPU "
                   f"stop): it is kept in {kept}; running the scenario again\n")
 
-    def wait() -> None:
-        say.write(settle.wait_for_calm().text() + "\n")
-
     report, _discarded = until_valid(lambda _k: run(), lambda r: not r.machine_spoiled, attempts,
-                                     keep, wait)
+                                     keep, settle.before_repeat(say))
     return report
 
 

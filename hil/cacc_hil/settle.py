@@ -16,7 +16,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Protocol
+from typing import IO, Protocol
 
 from .load import FreezeProbe
 
@@ -76,3 +76,16 @@ def wait_for_calm(calm: float = CALM, limit: float = LIMIT, time_scale: float = 
         longest = max([longest] + [b - a for a, b in p.gaps])
         if clock() - t0 >= limit:
             return Settled(clock() - t0, windows, stopped, longest, calm=False)
+
+
+def before_repeat(say: IO[str] | None = None, time_scale: float = 1.0,
+                  prefix: str = "") -> Callable[[], None]:
+    """``retry.until_valid``'s ``settle``: wait for calm at the runs' ``time_scale``, then
+    write how long it took to ``say`` (after ``prefix``), where given."""
+    def settle() -> None:
+        settled = wait_for_calm(time_scale=time_scale)
+        if say is not None:
+            say.write(f"{prefix}{settled.text()}\n")
+            say.flush()
+
+    return settle
