@@ -2,13 +2,13 @@
 
     python bench/footprint.py [--seconds 60] [--json FILE]
 
-The bench's relay on 127.0.0.1 (``--bus remote``: a python-can-remote server, the earlier
-bus), one ``caccd`` with vehicle 2's config (the
-longest delays), and this process sending its radar, wheel-speed, IMU, V2V and HMI frames
-every 10 ms; the daemon engages after 1 s. CPU share and VmRSS are read from /proc once a
-second; input age (radar frame arrival -> the tick that uses it; each cycle is sent 2 ms
-before a tick, the HIL's lead) and setpoint latency (wake-up -> setpoint handed to the bus)
-come from the daemon's own summary line.
+The bench's relay on its Unix socket (``--bus relay-tcp``: the relay on 127.0.0.1, as it
+was before; ``--bus remote``: a python-can-remote server, the earlier bus), one ``caccd``
+with vehicle 2's config (the longest delays), and this process sending its radar, wheel-
+speed, IMU, V2V and HMI frames every 10 ms; the daemon engages after 1 s. CPU share and
+VmRSS are read from /proc once a second; input age (radar frame arrival -> the tick that
+uses it; each cycle is sent 2 ms before a tick, the HIL's lead) and setpoint latency
+(wake-up -> setpoint handed to the bus) come from the daemon's own summary line.
 
 Then two floors under that share on this machine. The wake-up floor: a process that is
 woken as often as the daemon (an asyncio loop on a 100 Hz timerfd, and once a cycle by a
@@ -67,8 +67,9 @@ def proc_rss_kib(pid: int) -> int:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--seconds", type=float, default=60.0)
-    ap.add_argument("--bus", choices=("relay", "remote"), default="relay",
-                    help="the bench's relay, or python-can-remote (the earlier bus)")
+    ap.add_argument("--bus", choices=("relay", "relay-tcp", "remote"), default="relay",
+                    help="the bench's relay, the relay over TCP, or python-can-remote (the "
+                         "earlier bus)")
     ap.add_argument("--floor-seconds", type=float, default=15.0,
                     help="how long each floor process is measured")
     ap.add_argument("--shell-seconds", type=float, default=20.0,

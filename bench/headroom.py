@@ -3,7 +3,8 @@ paper-5 again and again beside one busy process.
 
     python bench/headroom.py [--busy-runs 10] [--json FILE]
 
-For each bus (the relay, then python-can-remote servers, the earlier bus) one paper-5 run
+For each bus (the relay on its Unix socket, the relay over TCP on 127.0.0.1 as it was
+before, then python-can-remote servers, the earlier bus) one paper-5 run
 on an idle machine: the CPU every process of the bench used while the scenario ran (from
 /proc, by the bench's load monitor), in cores, and the HIL's publication slots sent more
 than 1 ms late. Then ``--busy-runs`` runs on the relay with one process spinning beside
@@ -153,7 +154,7 @@ def main() -> None:
     args = ap.parse_args()
     rows: dict[str, Any] = {"idle": [], "busy": []}
     with tempfile.TemporaryDirectory() as tmp:
-        for bus in ("relay", "remote"):
+        for bus in ("relay", "relay-tcp", "remote"):
             rows["idle"].append(one_run(bus, Path(tmp) / f"idle-{bus}"))
             print(json.dumps(rows["idle"][-1]), flush=True)
         # beside it: the same idle run without the hold (--cpu-dma-latency off)

@@ -49,7 +49,7 @@ def main() -> None:
     res = measure()
     rows = (step_rows(res["step"]) + wakeup_rows(res["tick"])
             + headroom_rows(res["head"], res["foot"], res["foot_remote"], res["scale"],
-                            zero_miss_sizes(res["scale"]))
+                            zero_miss_sizes(res["scale"]), res.get("foot_tcp"))
             + daemon_rows(res["foot"], res["foot_remote"]) + offline_rows(res["off"])
             + tool_rows(res["tools"]))
     took = "" if TABLE_ONLY else f" in {(time.monotonic() - t0) / 60:.1f} minutes"
@@ -61,6 +61,8 @@ def measure() -> dict[str, dict[str, Any]]:
     return {
         "step": run("step.py"), "tick": run("tick.py"),
         "foot": run("footprint.py", "--seconds", "60"),
+        "foot_tcp": run("footprint.py", "--seconds", "30", "--bus", "relay-tcp",
+                        "--shell-seconds", "0", tag="-tcp"),
         "foot_remote": run("footprint.py", "--seconds", "30", "--bus", "remote",
                            tag="-remote"),
         "off": run("offline.py"),
@@ -305,16 +307,25 @@ def busy_discarded(head: dict[str, Any]) -> str:
             "freeze, no overload)")
 
 
+def over_tcp(text: str | None) -> str:
+    """``text``, the same figure measured on the relay over TCP (its transport before the
+    Unix socket), when this run measured it."""
+    return "" if text is None else f"relay over TCP: {text}; "
+
+
 def headroom_rows(head: dict[str, Any], foot: dict[str, Any], foot_remote: dict[str, Any],
-                  scale: dict[str, Any], zero: list[int]) -> list[Row]:
+                  scale: dict[str, Any], zero: list[int],
+                  foot_tcp: dict[str, Any] | None = None) -> list[Row]:
     """The bench-headroom targets, each judged against its number."""
     idle = {r["bus"]: r for r in head["idle"]}
-    relay, remote = idle["relay"], idle["remote"]
+    relay, remote, tcp = idle["relay"], idle["remote"], idle.get("relay-tcp")
     late = 100.0 * head["busy_hil_late_slots"] / max(1, head["busy_hil_slots"])
     longest = max(zero) if zero else 0
     return [
         judged("Whole bench CPU during paper-5 (relay, event-driven HIL)",
-               f"{relay['bench_cores']:.2f} cores (per-channel python-can-remote servers: "
+               f"{relay['bench_cores']:.2f} cores ("
+               + over_tcp(f"{tcp['bench_cores']:.2f}" if tcp else None)
+               + "per-channel python-can-remote servers: "
                f"{remote['bench_cores']:.2f}; fixed-step HIL and remote servers at 95d4312: "
                "~1.3)", "<= 0.5 cores", relay["bench_cores"] <= 0.5),
         judged("HIL publication slots sent > 1 ms late, paper-5 idle"
@@ -330,8 +341,10 @@ def headroom_rows(head: dict[str, Any], foot: dict[str, Any], foot_remote: dict[
         *held_row(head),
         *wake_floor_row(head),
         judged("One caccd at 100 Hz, CPU share of a core (relay bus)",
-               f"{foot['cpu_share_percent']:.1f} % (python-can-remote: "
-               f"{foot_remote['cpu_share_percent']:.1f} %)" + left_cacc(foot, foot_remote),
+               f"{foot['cpu_share_percent']:.1f} % ("
+               + over_tcp(f"{foot_tcp['cpu_share_percent']:.1f} %" if foot_tcp else None)
+               + f"python-can-remote: {foot_remote['cpu_share_percent']:.1f} %)"
+               + left_cacc(foot, foot_remote),
                "<= 3 %", foot["cpu_share_percent"] <= 3.0),
         judged("paper-5 at real time beside one busy process",
                f"{head['busy_valid']} of {head['busy_runs']} valid runs "

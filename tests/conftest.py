@@ -13,20 +13,21 @@ def vehicle_configs() -> list[Path]:
     return [CONFIG / f"vehicle{i}.yaml" for i in range(1, 5)]
 
 
-@pytest.fixture
-def relay(tmp_path):
-    """The bench's relay on 127.0.0.1 with channels "test" and "other", recording into
-    tmp_path/rec; yields (process, address). Stopped with SIGTERM (it flushes then)."""
+def start_relay(tmp_path, tcp: bool = False):  # type: ignore[no-untyped-def]
+    """The bench's relay with channels "test" and "other", recording into tmp_path/rec, on
+    its abstract Unix socket (with ``tcp``, on 127.0.0.1); yields (process, address).
+    Stopped with SIGTERM (it flushes then)."""
     import subprocess
     import sys
 
     proc = subprocess.Popen([sys.executable, "-m", "cacc_hil.relay", "--channel", "test",
-                             "--channel", "other", "--record", str(tmp_path / "rec")],
+                             "--channel", "other", "--record", str(tmp_path / "rec")]
+                            + (["--tcp"] if tcp else []),
                             stdout=subprocess.PIPE, text=True)
     try:
         assert proc.stdout is not None
         address = proc.stdout.readline().strip()
-        assert address.startswith("127.0.0.1:"), address
+        assert address.startswith("127.0.0.1:" if tcp else "@cacc-relay-"), address
         yield proc, address
     finally:
         proc.terminate()
@@ -35,6 +36,12 @@ def relay(tmp_path):
         except subprocess.TimeoutExpired:
             proc.kill()
             proc.wait()
+
+
+@pytest.fixture
+def relay(tmp_path):
+    """The relay as the bench starts it (its Unix socket): (process, address)."""
+    yield from start_relay(tmp_path)
 
 
 @pytest.fixture

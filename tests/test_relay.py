@@ -1,4 +1,5 @@
-"""The bench's relay and its python-can interface, as real processes on 127.0.0.1.
+"""The bench's relay and its python-can interface, as real processes, on both of its
+transports (its abstract Unix socket, and 127.0.0.1 with ``--tcp``).
 
 A frame reaches every other client of its channel and no one else, filters work as on any
 python-can bus, a reader that stops reading loses its own frames without delaying anyone,
@@ -15,10 +16,18 @@ import time
 import can
 import pytest
 
-from cacc_hil import wire
+from cacc_hil import buses, cli_bench, wire
 from cacc_hil.relay import QUEUE_LIMIT
+from cacc_hil.relaybus import parse_channel
+from tests.conftest import start_relay
 
 pytestmark = pytest.mark.processes
+
+
+@pytest.fixture(params=["unix", "tcp"])
+def relay(request, tmp_path):  # type: ignore[no-untyped-def]
+    """This module's relay: every test runs on each transport."""
+    yield from start_relay(tmp_path, tcp=request.param == "tcp")
 
 
 def bus(address: str, name: str = "test", **kw) -> can.BusABC:  # type: ignore[no-untyped-def]
@@ -113,10 +122,30 @@ def test_unknown_channel_and_unreachable_relay_are_one_clear_line(relay):
     _, address = relay
     with pytest.raises(can.CanInitializationError, match=r"refused nope.*have test, other"):
         bus(address, "nope")
-    with pytest.raises(can.CanInitializationError, match="cannot reach the bench relay"):
-        can.Bus(interface="cacc-relay", channel="127.0.0.1:1/test")
-    with pytest.raises(can.CanInitializationError, match="not HOST:PORT/NAME"):
-        can.Bus(interface="cacc-relay", channel="vcan1")
+    for gone in ("127.0.0.1:1/test", "@cacc-relay-0-0/test"):
+        with pytest.raises(can.CanInitializationError,
+                           match=f"cannot reach the bench relay at {gone.split('/')[0]} "):
+            can.Bus(interface="cacc-relay", channel=gone)
+    for bad in ("vcan1", "@/vcan1", "@name", "127.0.0.1:x/vcan1", "127.0.0.1:1/"):
+        with pytest.raises(can.CanInitializationError,
+                           match="is not @NAME/CHANNEL or HOST:PORT/CHANNEL"):
+            can.Bus(interface="cacc-relay", channel=bad)
+
+
+@pytest.mark.parametrize(("channel", "address", "name"), [
+    ("@cacc-relay-4242-1/vcan1", "\0cacc-relay-4242-1", "vcan1"),
+    ("127.0.0.1:40123/vcan2", ("127.0.0.1", 40123), "vcan2"),
+])
+def test_channel_names_the_relay_and_the_channel(channel, address, name):
+    assert parse_channel(channel)[1:] == (address, name)
+
+
+def test_the_bench_offers_every_bus():
+    ap = __import__("argparse").ArgumentParser()
+    cli_bench.add_subparser(ap.add_subparsers())
+    bench = ap._subparsers._group_actions[0].choices["bench"]  # type: ignore[union-attr]
+    bus_choices = next(a.choices for a in bench._actions if a.dest == "bus")
+    assert tuple(bus_choices) == buses.BUSES
 
 
 def test_caccd_names_a_bad_relay_channel_in_one_line():

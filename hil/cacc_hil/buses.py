@@ -1,8 +1,10 @@
 """The bench's CAN channels: native vcan when the machine has it, else the bench's relay.
 
 ``relay``: one ``cacc_hil.relay`` process serves every channel and records them (it sees
-every frame). ``remote``: one python-can-remote server per channel, the earlier design, kept
-so that the benchmarks can measure the relay against it in the same run.
+every frame), on an abstract Unix socket; ``relay-tcp``: the same relay on 127.0.0.1 (its
+earlier transport, kept so that the benchmarks can measure what TCP costs). ``remote``: one
+python-can-remote server per channel, the earlier design, kept so that the benchmarks can
+measure the relay against it in the same run.
 """
 
 from __future__ import annotations
@@ -64,7 +66,7 @@ class Channels:
         return {s["channel"]: int(s["dropped"]) for s in self.summaries}
 
 
-BUSES = ("auto", "socketcan", "relay", "remote")
+BUSES = ("auto", "socketcan", "relay", "relay-tcp", "remote")
 
 
 def bring_up(count: int, prefer: str = "auto", record: Path | None = None) -> Channels:
@@ -78,11 +80,11 @@ def bring_up(count: int, prefer: str = "auto", record: Path | None = None) -> Ch
                        "&& sudo ip link set up vcan1 (and so on)")
     if prefer == "remote":
         return _remote_servers(names)
-    return _relay(names, record)
+    return _relay(names, record, tcp=prefer == "relay-tcp")
 
 
-def _relay(names: list[str], record: Path | None) -> Channels:
-    cmd = [sys.executable, "-m", "cacc_hil.relay"]
+def _relay(names: list[str], record: Path | None, tcp: bool) -> Channels:
+    cmd = [sys.executable, "-m", "cacc_hil.relay"] + (["--tcp"] if tcp else [])
     for n in names:
         cmd += ["--channel", n]
     if record is not None:
@@ -93,7 +95,7 @@ def _relay(names: list[str], record: Path | None) -> Channels:
     address = p.stdout.readline().strip()
     chans = Channels(names, "cacc-relay", [f"{address}/{n}" for n in names], [p],
                      [record / f"{n}.log" for n in names] if record is not None else [])
-    if not address.startswith("127.0.0.1:"):
+    if not address.startswith("127.0.0.1:" if tcp else "@cacc-relay-"):
         chans.close()
         raise BusError(f"the bench relay did not start (said {address!r})")
     return chans

@@ -26,9 +26,12 @@ def add_subparser(sub: argparse._SubParsersAction) -> None:
                    help="with --faults: run N faults at once, each on its own relay (native "
                         "vcan runs them one after the other: they would share vcan1)")
     p.add_argument("--out", required=True, metavar="DIR")
-    p.add_argument("--bus", choices=("auto", "socketcan", "relay", "remote"), default="auto",
+    # the choices are cacc_hil.buses.BUSES, written out so that `cacc --help` imports no bus
+    p.add_argument("--bus", choices=("auto", "socketcan", "relay", "relay-tcp", "remote"),
+                   default="auto",
                    help="auto: native vcan channels when present, else the bench's relay "
-                        "(one process for every channel, which also records); remote: one "
+                        "(one process for every channel, which also records, on a Unix "
+                        "socket); relay-tcp: the relay on 127.0.0.1; remote: one "
                         "python-can-remote server per channel (the earlier design)")
     p.add_argument("--priority", choices=("auto", "normal"), default="auto",
                    help="auto: run the bench's processes under SCHED_FIFO where permitted "

@@ -1,11 +1,17 @@
 """The bench's cross-process CAN: every channel in one small relay process.
 
-    python -m cacc_hil.relay --channel vcan1 --channel vcan2 [--record DIR]
+    python -m cacc_hil.relay --channel vcan1 --channel vcan2 [--record DIR] [--tcp [--port N]]
 
-Binds 127.0.0.1 on a port the kernel picks and prints ``127.0.0.1:PORT`` as its first
-stdout line. Clients are python-can buses (``interface="cacc-relay"``,
-``channel="127.0.0.1:PORT/vcan1"``, see ``cacc_hil.relaybus``). Like a kernel vcan channel,
-a frame one client sends reaches every other client of that channel, not the sender.
+Listens on an abstract Unix socket of its own (``@cacc-relay-PID-N``, no file, gone with
+the process) and prints that address as its first stdout line; with ``--tcp``, on 127.0.0.1
+at a port the kernel picks (``127.0.0.1:PORT``). Clients are python-can buses
+(``interface="cacc-relay"``, ``channel="@cacc-relay-PID-N/vcan1"`` or
+``"127.0.0.1:PORT/vcan1"``, see ``cacc_hil.relaybus``). The Unix socket is the default
+because loopback TCP costs every send and receive the TCP stack, on both sides: measured by
+``bench/footprint.py --bus relay-tcp`` against ``--bus relay``. A daemon under the
+production unit may use it as it is (AF_UNIX is allowed for sd_notify); TCP needs the
+bench drop-in. Like a kernel vcan channel, a frame one client sends reaches every other
+client of that channel, not the sender.
 
 Because it sees every frame, the relay also records: with ``--record DIR`` each channel is
 written to ``DIR/<channel>.log`` in candump -L format, stamped when the frame arrived.
@@ -22,6 +28,8 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import itertools
+import os
 import queue
 import selectors
 import signal
@@ -43,6 +51,20 @@ SOCKET_BUFFER = 32 * 1024  # bytes: the kernel's share of a receiver's queue
 FLUSH_PERIOD = 1.0  # s between flushes of the recordings
 READ_SIZE = 64 * 1024
 COALESCE_ROUNDS = 4  # non-blocking looks for more input before a loop iteration sends
+_NUMBERS = itertools.count(1)  # one abstract name per relay, several in one process too
+
+
+def listen(tcp_port: int | None) -> tuple[socket.socket, str]:
+    """The listening socket and the address clients give: an abstract Unix socket
+    (``@name``), or with ``tcp_port`` 127.0.0.1 at that port (0: the kernel picks)."""
+    if tcp_port is not None:
+        sock = socket.create_server((HOST, tcp_port))
+        return sock, f"{HOST}:{sock.getsockname()[1]}"
+    name = f"cacc-relay-{os.getpid()}-{next(_NUMBERS)}"
+    sock = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+    sock.bind("\0" + name)  # Linux's abstract namespace: no file to leave behind
+    sock.listen()
+    return sock, "@" + name
 
 
 @dataclass(eq=False)
@@ -106,12 +128,11 @@ class Writer:
 
 class Relay:
     def __init__(self, channels: list[str], record: Path | None = None,
-                 port: int = 0) -> None:
+                 tcp_port: int | None = None) -> None:
         self.channels = {n: Channel(n) for n in channels}
         self.writer = Writer(record, channels) if record is not None else None
-        self.listener = socket.create_server((HOST, port))
+        self.listener, self.address = listen(tcp_port)
         self.listener.setblocking(False)
-        self.address = f"{HOST}:{self.listener.getsockname()[1]}"
         self.sel = selectors.DefaultSelector()
         self.sel.register(self.listener, selectors.EVENT_READ, None)
         self._wake_r, self._wake_w = socket.socketpair()
@@ -126,7 +147,8 @@ class Relay:
     def _accept(self) -> None:
         sock, _ = self.listener.accept()
         sock.setblocking(False)
-        sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+        if sock.family != socket.AF_UNIX:
+            sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
         sock.setsockopt(socket.SOL_SOCKET, socket.SO_SNDBUF, SOCKET_BUFFER)
         self.sel.register(sock, selectors.EVENT_READ, Client(sock))
 
@@ -282,9 +304,14 @@ def main(argv: list[str] | None = None) -> int:
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--channel", action="append", required=True, help="a channel to serve")
     ap.add_argument("--record", type=Path, help="write DIR/<channel>.log (candump -L)")
-    ap.add_argument("--port", type=int, default=0, help="TCP port (0: the kernel picks)")
+    ap.add_argument("--tcp", action="store_true",
+                    help="listen on 127.0.0.1 instead of an abstract Unix socket")
+    ap.add_argument("--port", type=int, default=0,
+                    help="with --tcp, the port (0: the kernel picks)")
     args = ap.parse_args(argv)
-    relay = Relay(args.channel, args.record, args.port)
+    if args.port and not args.tcp:
+        ap.error("--port needs --tcp (without it the relay listens on a Unix socket)")
+    relay = Relay(args.channel, args.record, args.port if args.tcp else None)
     signal.signal(signal.SIGTERM, lambda *_: relay.stop())
     signal.signal(signal.SIGINT, lambda *_: relay.stop())
     print(relay.address, flush=True)

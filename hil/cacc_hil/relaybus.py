@@ -1,9 +1,12 @@
 """python-can interface ``cacc-relay``: a bus on one channel of the bench's relay.
 
-    can.Bus(interface="cacc-relay", channel="127.0.0.1:PORT/vcan1", can_filters=[...])
+    can.Bus(interface="cacc-relay", channel="@cacc-relay-PID-N/vcan1", can_filters=[...])
+    can.Bus(interface="cacc-relay", channel="127.0.0.1:PORT/vcan1")  # a relay run with --tcp
 
 Registered through python-can's ``can.interface`` entry point, so the daemon, the HIL and
-any tool open it as any other bus (``caccd --interface cacc-relay --channel ...``). It reads
+any tool open it as any other bus (``caccd --interface cacc-relay --channel ...``). The
+channel is the address the relay printed (``@name``: its abstract Unix socket; or
+``HOST:PORT``) and the channel's name. It reads
 one record per ``recv`` (one syscall, like the socketcan interface), so the socket stays
 readable while frames wait and ``can.Notifier``'s ``add_reader`` sees every one. Filters are
 applied by python-can in the client. A full send queue raises ``CanOperationError`` at once,
@@ -25,15 +28,37 @@ from . import wire
 CONNECT_TIMEOUT = 5.0  # s
 
 
-def parse_channel(channel: str) -> tuple[str, int, str]:
-    """``HOST:PORT/NAME`` -> (host, port, name); one clear error otherwise."""
+def parse_channel(channel: str) -> tuple[int, str | tuple[str, int], str]:
+    """``@NAME/CHANNEL`` or ``HOST:PORT/CHANNEL`` -> (address family, address, channel);
+    one clear error otherwise."""
     address, sep, name = channel.partition("/")
+    if address.startswith("@") and len(address) > 1 and sep and name:
+        return socket.AF_UNIX, "\0" + address[1:], name
     host, _, port = address.rpartition(":")
     if not sep or not name or not host or not port.isdigit():
         raise can.CanInitializationError(
-            f"cacc-relay channel {channel!r} is not HOST:PORT/NAME "
-            "(e.g. 127.0.0.1:40123/vcan1, as the relay printed it)")
-    return host, int(port), name
+            f"cacc-relay channel {channel!r} is not @NAME/CHANNEL or HOST:PORT/CHANNEL "
+            "(e.g. @cacc-relay-4242-1/vcan1, as the relay printed it, and the channel)")
+    return socket.AF_INET, (host, int(port)), name
+
+
+def _connect(family: int, address: str | tuple[str, int]) -> socket.socket:
+    if isinstance(address, tuple):
+        sock = socket.create_connection(address, timeout=CONNECT_TIMEOUT)
+        sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+        return sock
+    sock = socket.socket(family, socket.SOCK_STREAM)
+    try:
+        sock.settimeout(CONNECT_TIMEOUT)
+        sock.connect(address)
+    except OSError:
+        sock.close()
+        raise
+    return sock
+
+
+def _shown(address: str | tuple[str, int]) -> str:
+    return f"{address[0]}:{address[1]}" if isinstance(address, tuple) else "@" + address[1:]
 
 
 def _line(sock: socket.socket, limit: int = 256) -> bytes:
@@ -50,26 +75,25 @@ def _line(sock: socket.socket, limit: int = 256) -> bytes:
 class RelayBus(can.BusABC):
     def __init__(self, channel: str, can_filters: can.typechecking.CanFilters | None = None,
                  **kwargs: Any) -> None:
-        host, port, name = parse_channel(str(channel))
+        family, address, name = parse_channel(str(channel))
+        where = _shown(address)
         try:
-            sock = socket.create_connection((host, port), timeout=CONNECT_TIMEOUT)
+            sock = _connect(family, address)
             sock.sendall(wire.HELLO + name.encode() + b"\n")
             answer = _line(sock)
         except OSError as err:
             raise can.CanInitializationError(
-                f"cannot reach the bench relay at {host}:{port} ({err.strerror or err}); "
+                f"cannot reach the bench relay at {where} ({err.strerror or err}); "
                 "is `cacc bench` (or `python -m cacc_hil.relay`) running?") from err
         if answer != wire.OK:
             sock.close()
             text = answer.decode(errors="replace").strip() or "connection closed"
-            raise can.CanInitializationError(f"the relay at {host}:{port} refused {name}: "
-                                             f"{text}")
-        sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+            raise can.CanInitializationError(f"the relay at {where} refused {name}: {text}")
         sock.setblocking(False)
         self._sock = sock
         self._partial = b""
         self.channel = name
-        self.channel_info = f"cacc-relay {name} at {host}:{port}"
+        self.channel_info = f"cacc-relay {name} at {where}"
         super().__init__(channel=channel, can_filters=can_filters, **kwargs)
 
     def fileno(self) -> int:
