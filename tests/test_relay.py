@@ -137,7 +137,7 @@ def test_unknown_channel_and_unreachable_relay_are_one_clear_line(relay):
     ("127.0.0.1:40123/vcan2", ("127.0.0.1", 40123), "vcan2"),
 ])
 def test_channel_names_the_relay_and_the_channel(channel, address, name):
-    assert parse_channel(channel)[1:] == (address, name)
+    assert parse_channel(channel) == (address, name)
 
 
 def test_the_bench_offers_every_bus():

@@ -28,26 +28,26 @@ from . import wire
 CONNECT_TIMEOUT = 5.0  # s
 
 
-def parse_channel(channel: str) -> tuple[int, str | tuple[str, int], str]:
-    """``@NAME/CHANNEL`` or ``HOST:PORT/CHANNEL`` -> (address family, address, channel);
-    one clear error otherwise."""
+def parse_channel(channel: str) -> tuple[str | tuple[str, int], str]:
+    """``@NAME/CHANNEL`` or ``HOST:PORT/CHANNEL`` -> (the relay's address: an abstract Unix
+    socket's name or a TCP address, the channel); one clear error otherwise."""
     address, sep, name = channel.partition("/")
     if address.startswith("@") and len(address) > 1 and sep and name:
-        return socket.AF_UNIX, "\0" + address[1:], name
+        return "\0" + address[1:], name
     host, _, port = address.rpartition(":")
     if not sep or not name or not host or not port.isdigit():
         raise can.CanInitializationError(
             f"cacc-relay channel {channel!r} is not @NAME/CHANNEL or HOST:PORT/CHANNEL "
             "(e.g. @cacc-relay-4242-1/vcan1, as the relay printed it, and the channel)")
-    return socket.AF_INET, (host, int(port)), name
+    return (host, int(port)), name
 
 
-def _connect(family: int, address: str | tuple[str, int]) -> socket.socket:
+def _connect(address: str | tuple[str, int]) -> socket.socket:
     if isinstance(address, tuple):
         sock = socket.create_connection(address, timeout=CONNECT_TIMEOUT)
         sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
         return sock
-    sock = socket.socket(family, socket.SOCK_STREAM)
+    sock = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
     try:
         sock.settimeout(CONNECT_TIMEOUT)
         sock.connect(address)
@@ -75,10 +75,10 @@ def _line(sock: socket.socket, limit: int = 256) -> bytes:
 class RelayBus(can.BusABC):
     def __init__(self, channel: str, can_filters: can.typechecking.CanFilters | None = None,
                  **kwargs: Any) -> None:
-        family, address, name = parse_channel(str(channel))
+        address, name = parse_channel(str(channel))
         where = _shown(address)
         try:
-            sock = _connect(family, address)
+            sock = _connect(address)
             sock.sendall(wire.HELLO + name.encode() + b"\n")
             answer = _line(sock)
         except OSError as err:
