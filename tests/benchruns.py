@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import subprocess
 import sys
+import warnings
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -29,6 +30,11 @@ ATTEMPTS = 5
 BUSY_LIMIT = 420.0  # s a busy neighbour spins at most, whatever happens to the test
 
 
+class FrozenRunsRepeated(UserWarning):
+    """A fixture made its bench run again because the machine froze: pytest's warnings
+    summary shows it in the CI log, where the fixture's own output is captured."""
+
+
 def clean_run(name: str, make_dir: Callable[[str], Path],
               actions: dict[float, Any] | None = None) -> tuple[BenchRun, BenchReport]:
     def attempt(k: int) -> tuple[BenchRun, BenchReport]:
@@ -38,12 +44,14 @@ def clean_run(name: str, make_dir: Callable[[str], Path],
     said = f"{name}: the machine froze; "
     (run, report), discarded = until_valid(attempt, lambda r: not r[1].machine_spoiled,
                                            ATTEMPTS, settle=before_repeat(sys.stdout, prefix=said))
-    stalls = [r.platform_stalls for _, r in discarded]
+    stalls = [len(r.platform_stalls) for _, r in discarded]
     if report.machine_spoiled:
-        pytest.fail(f"{name}: the machine froze in every one of {ATTEMPTS} runs: "
-                    f"{[*stalls, report.platform_stalls]}")
+        pytest.fail(f"{name}: the machine froze in every one of {ATTEMPTS} runs "
+                    f"(platform stalls per run: {[*stalls, len(report.platform_stalls)]})")
     if stalls:
-        print(f"{name}: discarded {len(stalls)} run(s) in which the machine froze: {stalls}")
+        warnings.warn(FrozenRunsRepeated(
+            f"{name}: discarded {len(stalls)} run(s) in which the machine froze (platform "
+            f"stalls per run: {stalls}); run {len(stalls) + 1} was judged"), stacklevel=2)
     return run, report
 
 
