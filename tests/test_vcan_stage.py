@@ -127,7 +127,8 @@ def test_the_vm_runs_the_kernels_softirq_threads_above_the_bench(stage):
 
 
 def test_the_vm_paces_each_scenario_to_its_cpus(stage):
-    """Each scenario ran at the scale its CPUs' measured rate gave: the base or slower."""
+    """Each scenario ran at the scale its CPUs' measured rate gave: the base or slower, and a
+    run made again after an overload (``pace.run_paced``) slower than the one it replaced."""
     mode, doc, _done = stage
     if mode != "vm":
         pytest.skip("natively the stage runs in real time")
@@ -135,6 +136,8 @@ def test_the_vm_paces_each_scenario_to_its_cpus(stage):
         p = r["pace"]
         assert p["rate"] > 0 and p["reference"] == vm.PACE_REFERENCE, (name, p)
         assert r["time_scale"] == p["time_scale"] >= vm.TIME_SCALES[name], (name, p)
+        old = r.get("replaced")  # made again slower after the CPUs slowed under an overload
+        assert old is None or old["time_scale"] < r["time_scale"], (name, old)
 
 
 def test_the_emulators_code_cache_never_filled(stage):

@@ -15,6 +15,12 @@ only spins measured the same guest's throughput and missed most of what a busy h
 costs it: a woken vCPU waits for a host core too. ``reference`` is the rate at which
 ``base`` was found to leave the guest's CPUs their margin.
 
+The rate is measured before a scenario, and once more after a run that failed with an
+overload (``run_paced``): a guest can slow down in the middle of a stage (in one CI run its
+CPUs measured 711 rounds/s before paper-5 and 311 after it, and paper-5, at the scale the
+first figure gave, overloaded). Only when the second figure asks for a larger scale is the
+scenario run again, at that scale, and the replaced run is reported beside the result.
+
     python -m cacc_hil.pace [--workers N] [--wakes N]   # prints the rate on this machine
 """
 
@@ -26,7 +32,9 @@ import os
 import subprocess
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
+from typing import Any
 
 PERIOD = 0.02  # s between a worker's wake-ups: a guest tick (10 ms) at a time scale of 2
 ROUNDS = 5  # rounds of the loop per wake-up: 4 ms of the guest's CPU, 0.3 ms of the host's
@@ -121,6 +129,35 @@ def time_scale_for(rate: float, reference: float, base: float, cap: float) -> Pa
     scale = cap if wanted > cap else min(cap, math.ceil(wanted / STEP - 1e-9) * STEP)
     return Pace(rate=round(rate, 1), reference=reference, base=base, time_scale=scale,
                 capped=wanted > cap)
+
+
+# what the result of a run replaced by a slower one keeps (``run_paced``)
+REPLACED_KEYS = ("attempt", "time_scale", "pace", "pace_after", "problems", "overloads",
+                 "wall_seconds")
+
+
+def run_paced(measure: Callable[[], Pace | None], run: Callable[[float, int], dict[str, Any]],
+              base: float) -> dict[str, Any]:
+    """``run(scale, first_attempt)`` at the scale ``measure()`` gives (``base`` when it gives
+    None), its ``pace`` added. A run that failed (``problems``) with an overload
+    (``overloads``) is measured again (``pace_after``); when that asks for a larger scale,
+    the CPUs slowed down under the run and its scale was too small for them, so it is run
+    once more, at the larger scale, and that result is returned with the replaced one's
+    summary as ``replaced``. Any other run, passed or failed, is returned as it is."""
+    paced = measure()
+    scale = paced.time_scale if paced else base
+    result = run(scale, 0)
+    result["pace"] = paced.as_dict() if paced else None
+    if paced is None or not (result["problems"] and result["overloads"]):
+        return result
+    after = measure()
+    result["pace_after"] = after.as_dict() if after else None
+    if after is None or after.time_scale <= scale:
+        return result
+    again = run(after.time_scale, result["attempt"] + 1)
+    again["pace"] = after.as_dict()
+    again["replaced"] = {k: result.get(k) for k in REPLACED_KEYS}
+    return again
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -17,6 +17,10 @@ root. For each scenario it
   must decode), and checks that the last setpoint each daemon left on the bus is its
   disengaged shutdown frame.
 
+With ``--pace-reference`` each scenario's time scale follows the CPUs' measured speed, and
+a run that failed with an overload after the CPUs slowed under it is made again slower
+(``cacc_hil.pace.run_paced``); ``stage.json`` keeps the replaced run's summary.
+
 Writes ``DIR/stage.json`` and exits 0 when every check passed. With ``--defer-captures``
 (the VM) the last step is left to ``finish_captures(DIR)``, which the host runs on the
 same capture files once the guest is done: decoding them is pure, and on an emulated CPU it
@@ -34,6 +38,7 @@ import subprocess
 import sys
 import time
 from dataclasses import dataclass, field
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -199,7 +204,9 @@ SHORT = {"paper-5": 20.0, "experiment-2": 23.0}
 
 def run_scenario(name: str, out: Path, time_scale: float, short: bool = False,
                  attempts: int = ATTEMPTS, plot: bool = True,
-                 defer_captures: bool = False) -> dict[str, Any]:
+                 defer_captures: bool = False, first_attempt: int = 0) -> dict[str, Any]:
+    """``name`` at ``time_scale`` into ``out/name/runK`` (K from ``first_attempt``), made
+    again only after a platform stall, up to ``attempts`` runs: the last run's checks."""
     codec = Codec()
     sc = load_scenario(name)
     source = sc.source
@@ -251,7 +258,8 @@ def run_scenario(name: str, out: Path, time_scale: float, short: bool = False,
         result["phases_s"] = phases(run, t_run, wall_run, t_report, t_checks)
         return result
 
-    final, discarded = until_valid(attempt, lambda r: not r["machine_spoiled"], attempts)
+    final, discarded = until_valid(lambda k: attempt(first_attempt + k),
+                                   lambda r: not r["machine_spoiled"], attempts)
     final["discarded_runs"] = [a["platform_stalls"] for a in discarded]
     if final["machine_spoiled"]:
         final["problems"].append(f"every one of {attempts} run(s) had a platform stall")
@@ -289,7 +297,8 @@ def _checks(run: BenchRun, report: BenchReport, dumps: dict[str, Path], codec: C
     return {
         "scenario": run.scenario.name, "valid": report.valid,
         "machine_spoiled": report.machine_spoiled, "problems": problems,
-        "platform_stalls": report.platform_stalls, "wall_seconds": report.wall_seconds,
+        "platform_stalls": report.platform_stalls, "overloads": report.overloads,
+        "wall_seconds": report.wall_seconds,
         "time_scale": run.time_scale, "duration": run.scenario.duration,
         "metrics": report.metrics,
         "agreement": report.agreement, "sd_notify": report.sd_notify,
@@ -353,7 +362,7 @@ def _verdict(doc: dict[str, Any]) -> tuple[int, str]:
         status = "ok" if not r["problems"] else "FAILED"
         lines.append(f"{n}: {status} ({r['wall_seconds']:.0f} s wall at "
                      f"{r['time_scale']:g}x{_paced(r.get('pace'))})")
-        lines += [f"  - {p}" for p in r["problems"]]
+        lines += [f"  - {p}" for p in r["problems"]] + _repaced(r)
         failed |= bool(r["problems"])
     raw = doc["raw_can_socket_without_capabilities"]
     lines.append(f"raw CAN socket as nobody without capabilities: {raw}")
@@ -365,6 +374,21 @@ def _paced(p: dict[str, Any] | None) -> str:
         return ""
     capped = f", capped at {p['time_scale']:g}x" if p["capped"] else ""
     return f": CPUs at {p['rate']:g} rounds/s, reference {p['reference']:g}{capped}"
+
+
+def _repaced(r: dict[str, Any]) -> list[str]:
+    """What a second measurement of the CPUs after an overloaded run did (``run_paced``)."""
+    old, after = r.get("replaced"), r.get("pace_after")
+    if old is not None:
+        was = old["pace"]
+        return [f"  made again: the run at {old['time_scale']:g}x had "
+                f"{len(old['overloads'])} overload(s), its CPUs at {was['rate']:g} rounds/s "
+                f"before it and {r['pace']['rate']:g} after ({old['problems'][0]}; "
+                f"run{old['attempt']})"]
+    if after is not None:
+        return [f"  CPUs at {after['rate']:g} rounds/s after the run: no larger scale to "
+                "run it again at"]
+    return []
 
 
 RAW_SOCKET_PROBE = ("import socket, struct; s = socket.socket(socket.AF_CAN, socket.SOCK_RAW, "
@@ -422,6 +446,13 @@ def scenario_pace(base: float, reference: float | None, cap: float) -> pace.Pace
     return pace.time_scale_for(pace.cpu_rate(), reference, base, cap)
 
 
+def _run_at(name: str, args: argparse.Namespace, time_scale: float,
+            first_attempt: int) -> dict[str, Any]:
+    return run_scenario(name, args.out, time_scale, args.short, args.attempts,
+                        plot=not args.short, defer_captures=args.defer_captures,
+                        first_attempt=first_attempt)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m cacc_hil.vcan_stage", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -456,11 +487,9 @@ def main(argv: list[str] | None = None) -> int:
     bases = dict(args.scale or [])
     for n in args.scenario or SCENARIOS:
         base = bases.get(n, args.time_scale)
-        paced = scenario_pace(base, args.pace_reference, args.max_time_scale)
-        results[n] = run_scenario(n, args.out, paced.time_scale if paced else base,
-                                  args.short, args.attempts, plot=not args.short,
-                                  defer_captures=args.defer_captures)
-        results[n]["pace"] = paced.as_dict() if paced else None
+        results[n] = pace.run_paced(
+            partial(scenario_pace, base, args.pace_reference, args.max_time_scale),
+            partial(_run_at, n, args), base)
     ensure_channels(["vcan1"])
     raw = raw_socket_without_capabilities()
     doc = {"wall_seconds": round(time.monotonic() - t0, 1), "kernel": os.uname().release,
