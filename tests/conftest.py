@@ -4,6 +4,8 @@ from pathlib import Path
 
 import pytest
 
+from cacc_hil.wire import is_relay_address
+
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / "config"
 
@@ -27,7 +29,7 @@ def start_relay(tmp_path, tcp: bool = False):  # type: ignore[no-untyped-def]
     try:
         assert proc.stdout is not None
         address = proc.stdout.readline().strip()
-        assert address.startswith("127.0.0.1:" if tcp else "@cacc-relay-"), address
+        assert is_relay_address(address, tcp), address
         yield proc, address
     finally:
         proc.terminate()

@@ -20,6 +20,8 @@ from cacc.errors import BusError
 from cacc.extras import missing_extra
 from caccd.logs import parse
 
+from . import wire
+
 SERVER_START_TIMEOUT = 10.0  # s
 
 
@@ -95,7 +97,7 @@ def _relay(names: list[str], record: Path | None, tcp: bool) -> Channels:
     address = p.stdout.readline().strip()
     chans = Channels(names, "cacc-relay", [f"{address}/{n}" for n in names], [p],
                      [record / f"{n}.log" for n in names] if record is not None else [])
-    if not address.startswith("127.0.0.1:" if tcp else "@cacc-relay-"):
+    if not wire.is_relay_address(address, tcp):
         chans.close()
         raise BusError(f"the bench relay did not start (said {address!r})")
     return chans

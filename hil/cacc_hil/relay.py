@@ -45,7 +45,6 @@ from caccd import logs
 
 from . import wire
 
-HOST = "127.0.0.1"  # loopback only
 QUEUE_LIMIT = 1024 * wire.SIZE  # bytes a receiver may lag behind before frames drop
 SOCKET_BUFFER = 32 * 1024  # bytes: the kernel's share of a receiver's queue
 FLUSH_PERIOD = 1.0  # s between flushes of the recordings
@@ -58,13 +57,13 @@ def listen(tcp_port: int | None) -> tuple[socket.socket, str]:
     """The listening socket and the address clients give: an abstract Unix socket
     (``@name``), or with ``tcp_port`` 127.0.0.1 at that port (0: the kernel picks)."""
     if tcp_port is not None:
-        sock = socket.create_server((HOST, tcp_port))
-        return sock, f"{HOST}:{sock.getsockname()[1]}"
-    name = f"cacc-relay-{os.getpid()}-{next(_NUMBERS)}"
+        sock = socket.create_server((wire.HOST, tcp_port))
+        return sock, f"{wire.HOST}:{sock.getsockname()[1]}"
+    name = wire.written(f"{wire.NAME_PREFIX}{os.getpid()}-{next(_NUMBERS)}")
     sock = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
-    sock.bind("\0" + name)  # Linux's abstract namespace: no file to leave behind
+    sock.bind(wire.bound(name))
     sock.listen()
-    return sock, "@" + name
+    return sock, name
 
 
 @dataclass(eq=False)

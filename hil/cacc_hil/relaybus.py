@@ -32,8 +32,8 @@ def parse_channel(channel: str) -> tuple[str | tuple[str, int], str]:
     """``@NAME/CHANNEL`` or ``HOST:PORT/CHANNEL`` -> (the relay's address: an abstract Unix
     socket's name or a TCP address, the channel); one clear error otherwise."""
     address, sep, name = channel.partition("/")
-    if address.startswith("@") and len(address) > 1 and sep and name:
-        return "\0" + address[1:], name
+    if address.startswith(wire.ABSTRACT) and len(address) > 1 and sep and name:
+        return wire.bound(address), name
     host, _, port = address.rpartition(":")
     if not sep or not name or not host or not port.isdigit():
         raise can.CanInitializationError(
@@ -58,7 +58,7 @@ def _connect(address: str | tuple[str, int]) -> socket.socket:
 
 
 def _shown(address: str | tuple[str, int]) -> str:
-    return f"{address[0]}:{address[1]}" if isinstance(address, tuple) else "@" + address[1:]
+    return f"{address[0]}:{address[1]}" if isinstance(address, tuple) else wire.written(address)
 
 
 def _line(sock: socket.socket, limit: int = 256) -> bytes:

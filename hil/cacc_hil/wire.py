@@ -22,6 +22,28 @@ REMOTE = 0x02
 ERROR = 0x04
 
 CAN_ERR_FLAG = 0x20000000  # linux/can.h, as candump writes an error frame
+
+# Where the relay listens. By default an abstract Unix socket (Linux's abstract namespace: no
+# file, gone with the relay), named cacc-relay-PID-N, which is written "@NAME" wherever an
+# address is printed or given and bound as "\0NAME"; with --tcp, loopback only.
+HOST = "127.0.0.1"
+ABSTRACT = "@"
+NAME_PREFIX = "cacc-relay-"
+
+
+def bound(written: str) -> str:
+    """The abstract socket's address as the kernel takes it: ``@NAME`` -> ``\0NAME``."""
+    return "\0" + written.removeprefix(ABSTRACT)
+
+
+def written(address: str) -> str:
+    """The abstract socket's address as it is printed and given: ``\0NAME`` -> ``@NAME``."""
+    return ABSTRACT + address.removeprefix("\0")
+
+
+def is_relay_address(address: str, tcp: bool) -> bool:
+    """What a relay prints when it has started: ``HOST:PORT`` with ``tcp``, else ``@NAME``."""
+    return address.startswith(f"{HOST}:" if tcp else ABSTRACT + NAME_PREFIX)
 CAN_ERR_BUSERROR = 0x00000080
 
 
