@@ -96,6 +96,18 @@ def test_paper5_held_the_cpus_out_of_deep_idle_states_and_says_so(paper5):
         assert "cpu_dma_latency refused" in first
 
 
+def test_paper5_every_process_locked_its_memory_and_the_report_says_so(paper5):
+    """The daemons, the HIL and the relay each lock what they touch (mlockall) once started,
+    and log it; as root every lock is granted."""
+    run, report = paper5
+    names = [p.name for p in run.procs] + (["relay"] if run.interface == "cacc-relay" else [])
+    assert sorted(report.memory_locked) == sorted(names) and "hil" in names
+    assert None not in report.memory_locked.values(), report.memory_locked
+    if os.geteuid() == 0:
+        assert set(report.memory_locked.values()) == {"granted"}, report.memory_locked
+        assert "Memory locked: granted in every process." in (run.out / "report.md").read_text()
+
+
 def test_frames_are_accounted_for(paper5):
     _run, report = paper5
     assert acceptance.frames(report) == []

@@ -78,20 +78,28 @@ def lock_memory(cfg: VehicleConfig) -> None:
     """Keep every page the daemon has touched in RAM, as cyclictest's ``-m`` does: a page the
     kernel evicted (memory pressure, a reclaim daemon such as DAMON's pageout) is read back
     from disk on its next use, and a tick that touches it waits milliseconds for the disk.
-    MCL_ONFAULT locks the pages as they are touched instead of reading in every mapping whole
-    (numpy's libraries alone map tens of MiB the tick never uses): the locked memory is the
-    resident set. Called once start-up is done, so its pages are the ones locked now."""
+    Called once start-up is done, so its pages are the ones locked now (``lock_touched``)."""
     if not cfg.lock_memory:
         return
+    fields = lock_touched()
+    event(logging.INFO if fields["result"] == "granted" else logging.WARNING, "realtime",
+          setting="lock_memory", **fields)
+
+
+def lock_touched() -> dict[str, str | int]:
+    """mlockall(2) of this process's pages as they are touched, now and later; the fields of
+    its ``realtime setting=lock_memory`` line: ``result`` granted (with the page faults
+    that read from disk so far) or refused (why, and what would grant it). The daemon
+    (``lock_memory``) and the bench's emulated hardware (the HIL, the relay) call it.
+    MCL_ONFAULT locks the pages as they are touched instead of reading in every mapping whole
+    (numpy's libraries alone map tens of MiB the process never uses): the locked memory is
+    the resident set."""
     try:
         _mlockall(MCL_CURRENT | MCL_FUTURE | MCL_ONFAULT)
     except OSError as err:
-        event(logging.WARNING, "realtime", setting="lock_memory", result="refused",
-              reason=err.strerror or str(err),
-              hint="needs CAP_IPC_LOCK, or LimitMEMLOCK above the process's mapped size")
-        return
-    event(logging.INFO, "realtime", setting="lock_memory", result="granted",
-          major_faults=major_faults())
+        return {"result": "refused", "reason": err.strerror or str(err),
+                "hint": "needs CAP_IPC_LOCK, or LimitMEMLOCK above the process's mapped size"}
+    return {"result": "granted", "major_faults": major_faults()}
 
 
 def _mlockall(flags: int) -> None:

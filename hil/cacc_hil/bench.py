@@ -118,6 +118,7 @@ class BenchRun:
     time_scale: float = 1.0  # wall seconds per scenario second
     process_faults: list[dict[str, object]] = field(default_factory=list)  # as applied
     relay_dropped: dict[str, int] = field(default_factory=dict)  # frames a slow reader lost
+    relay_realtime: list[dict[str, str]] = field(default_factory=list)  # its realtime lines
     load: list[Sample] = field(default_factory=list)  # the machine, every LoadMonitor.period
     fifo: int | None = None  # the SCHED_FIFO priority the bench's processes ran at
     # the cpu_dma_latency held while the bench ran (us), or why none was: "off" or refused
@@ -313,6 +314,7 @@ def _tear_down(run: BenchRun, hil: Proc | None, recorder: Recorder | None, chans
     run.server_exit_codes = chans.close()
     run.logs = run.logs or chans.recorded
     run.relay_dropped = chans.dropped
+    run.relay_realtime = chans.realtime
     run.load = monitor.stop()
     probe = monitor.probe
     run.freezes = probe.gaps if probe is not None and probe.fifo else None

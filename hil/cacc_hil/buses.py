@@ -46,6 +46,7 @@ class Channels:
     servers: list[subprocess.Popen[str]] = field(default_factory=list)
     recorded: list[Path] = field(default_factory=list)  # logs the transport itself writes
     summaries: list[dict[str, str]] = field(default_factory=list)  # the relay's, at close
+    realtime: list[dict[str, str]] = field(default_factory=list)  # its realtime lines too
 
     def close(self) -> list[int | None]:
         codes: list[int | None] = []
@@ -58,8 +59,9 @@ class Channels:
                 p.kill()
                 out, _ = p.communicate()
             codes.append(p.returncode)
-            self.summaries += [parse(line) for line in (out or "").splitlines()
-                               if line.startswith("event=relay_summary")]
+            lines = (out or "").splitlines()
+            self.summaries += [parse(ln) for ln in lines if ln.startswith("event=relay_summary")]
+            self.realtime += [parse(ln) for ln in lines if ln.startswith("event=realtime")]
         return codes
 
     @property

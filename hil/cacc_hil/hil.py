@@ -47,7 +47,7 @@ from cacc.scenario import DRIVER_BRAKE, ENGAGE_PRESS, Scenario
 from cacc.sim import initial_positions
 from caccd import logs
 from caccd.loop import LoopShell, drain
-from caccd.rt import leave_realtime
+from caccd.rt import leave_realtime, lock_touched
 from caccd.stats import TickStats
 
 from .dbw import DriveByWire
@@ -557,6 +557,9 @@ class Hil:
             gc.collect()
             gc.freeze()
             gc.callbacks.append(self._gc_watch)
+            # the plant is real-time as the daemons are: none of its pages read back from
+            # disk mid-run (a refusal is logged and the run goes on)
+            say("realtime", setting="lock_memory", **lock_touched())
             self.timing.timer_start = self.clock()
             self._arm(self.first_wake(self.timing.timer_start))
             say("waiting", vehicles=self.n - 1, slot=self.grid.slot)

@@ -20,8 +20,9 @@ A slow reader never holds up the others: every client has its own bounded queue 
 SocketCAN socket's receive queue), and a frame that does not fit is dropped for that client
 alone and counted. One thread, one epoll loop, and a burst of frames from one sender is
 forwarded with one ``send`` per receiver; the recordings are written by a thread of their own.
-On SIGTERM/SIGINT it flushes the recordings and
-prints one ``event=relay_summary`` line per channel.
+Once listening it locks its memory (``caccd.rt.lock_touched``) and prints the result as an
+``event=realtime setting=lock_memory`` line. On SIGTERM/SIGINT it flushes the recordings
+and prints one ``event=relay_summary`` line per channel.
 """
 
 from __future__ import annotations
@@ -42,6 +43,7 @@ from pathlib import Path
 from typing import IO
 
 from caccd import logs
+from caccd.rt import lock_touched
 
 from . import wire
 
@@ -314,6 +316,8 @@ def main(argv: list[str] | None = None) -> int:
     signal.signal(signal.SIGTERM, lambda *_: relay.stop())
     signal.signal(signal.SIGINT, lambda *_: relay.stop())
     print(relay.address, flush=True)
+    # it carries every frame of the bench: none of its pages read back from disk mid-run
+    print(logs.line(event="realtime", setting="lock_memory", **lock_touched()), flush=True)
     try:
         relay.serve()
     finally:

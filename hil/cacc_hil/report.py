@@ -7,7 +7,7 @@ import dataclasses
 import functools
 import json
 from collections import Counter
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -24,7 +24,7 @@ from cacc.sim import SimResult, driver_ticks, simulate
 from caccd.logs import parse
 
 from . import dbw, engagement, load, setpoints
-from .bench import BenchRun
+from .bench import BenchRun, Proc
 from .clockmap import ClockMap
 from .retry import run_spoiled
 
@@ -376,6 +376,8 @@ class BenchReport:
     daemons: dict[str, dict[str, Any]]  # channel -> daemon_log() and its missed ticks
     frames: dict[str, ChannelFrames]
     processes: list[dict[str, Any]]
+    # process -> its lock_memory result as it logged it: granted, refused, None (none logged)
+    memory_locked: dict[str, str | None]
     all_processes_exited: bool
     sd_notify: dict[str, dict[str, Any]]
     plots: list[str]
@@ -425,6 +427,7 @@ def build_report(run: BenchRun, plot: bool = True) -> BenchReport:
              **{k: hil[k] for k in ("dbw_events", "mode_changes")}},
         setpoints=_setpoint_timing(run),
         daemons=daemons, frames=_frames(run, hil, daemons), processes=_processes(run),
+        memory_locked=memory_locked(run),
         all_processes_exited=run.all_exited,
         sd_notify={p.name.removeprefix("caccd "): p.notify.summary(run.time_scale)
                    for p in run.procs if p.notify is not None},
@@ -483,6 +486,26 @@ def _processes(run: BenchRun) -> list[dict[str, Any]]:
     return [{"name": p.name, "exit_code": p.exit_code,
              "exit_seconds": None if p.exit_seconds is None else round(p.exit_seconds, 3),
              "killed": p.killed} for p in run.procs]
+
+
+def memory_locked(run: BenchRun) -> dict[str, str | None]:
+    """Each process's ``realtime setting=lock_memory`` result (``caccd.rt.lock_touched``):
+    the daemons' from their logs, the HIL's from its events, the relay's from its output."""
+    def lines(p: Proc) -> list[str]:
+        if p.name == "hil":
+            return run.hil_events
+        return p.log.read_text(errors="replace").splitlines() if p.log.exists() else []
+
+    out = {p.name: _lock_result(parse(x) for x in lines(p) if "setting=lock_memory" in x)
+           for p in run.procs}
+    if run.interface == "cacc-relay":
+        out["relay"] = _lock_result(run.relay_realtime)
+    return out
+
+
+def _lock_result(events: Iterable[dict[str, str]]) -> str | None:
+    return next((kv.get("result") for kv in events
+                 if kv.get("event") == "realtime" and kv.get("setting") == "lock_memory"), None)
 
 
 def late_in_freezes(late: list[list[float]], gaps: list[tuple[float, float]] | None,
@@ -671,10 +694,18 @@ def _engagement_line(r: BenchReport) -> str:
         ("" if e["ok"] else "**") + e["text"] + ("" if e["ok"] else "**") for e in odd) + "."
 
 
+def _locked_line(locked: dict[str, str | None]) -> str:
+    results = set(locked.values())
+    if len(results) == 1:
+        return f"{next(iter(results)) or 'not logged'} in every process"
+    return ", ".join(f"{n} {v or 'not logged'}" for n, v in locked.items())
+
+
 def markdown(r: BenchReport) -> str:
     out = [f"# Bench report: {r.scenario}", "",
            f"Buses: {r.interface}. Wall time {r.wall_seconds:.1f} s. "
-           f"All processes exited: {'yes' if r.all_processes_exited else 'NO'}."
+           f"All processes exited: {'yes' if r.all_processes_exited else 'NO'}. "
+           f"Memory locked: {_locked_line(r.memory_locked)}."
            + (f" Run {r.time_scale:g}x slower than real time (timings below are "
               "scenario seconds)." if r.time_scale != 1.0 else ""), "",
            *([f"![platoon]({r.plots[0]})", ""] if r.plots else []),
