@@ -87,10 +87,21 @@ def agreement(report: BenchReport) -> list[str]:
     bench, sim = report.metrics, report.simulation_metrics
     pairs = [(f"||e_{b['id']}||_2", b["speed_error_l2"], s["speed_error_l2"])
              for b, s in zip(bench["vehicles"][1:], sim["vehicles"][1:], strict=True)]
-    pairs += [(f"||a_{b['id']}||/||a_{b['id'] - 1}||", b["ratio"], s["ratio"])
-              for b, s in zip(bench["accel_ratios"], sim["accel_ratios"], strict=True)]
+    # by vehicle: a ratio exists only where the predecessor moved (a follower that never
+    # engaged stands still on the bench and leaves its successor's ratio out)
+    ratios = {r["id"]: r["ratio"] for r in bench["accel_ratios"]}
+    sims = {r["id"]: r["ratio"] for r in sim["accel_ratios"]}
+    out += [f"||a_{i}||/||a_{i - 1}||: bench {_ratio(ratios.get(i))}, simulation "
+            f"{_ratio(sims.get(i))} (its predecessor stood still in one of them)"
+            for i in sorted(ratios.keys() ^ sims.keys())]
+    pairs += [(f"||a_{i}||/||a_{i - 1}||", ratios[i], sims[i])
+              for i in sorted(ratios.keys() & sims.keys())]
     return out + [f"{name}: bench {b:.4f}, simulation {s:.4f} (bound {METRIC_BOUND})"
                   for name, b, s in pairs if abs(b - s) >= METRIC_BOUND]
+
+
+def _ratio(x: float | None) -> str:
+    return "none" if x is None else f"{x:.4f}"
 
 
 def overloads(report: BenchReport) -> list[str]:
