@@ -37,6 +37,7 @@ import signal
 import subprocess
 import sys
 import time
+import traceback
 from dataclasses import dataclass, field
 from functools import partial
 from pathlib import Path
@@ -249,10 +250,13 @@ def run_scenario(name: str, out: Path, time_scale: float, short: bool = False,
                 cd.send_signal(signal.SIGINT)
                 cd.wait(5)
         run.logs = list(dumps.values())
-        t_report = time.monotonic()
-        report = build_report(run, plot=plot)
-        t_checks = time.monotonic()
-        result = _checks(run, report, dumps, codec, injected, frame, defer_captures)
+        t_report = t_checks = time.monotonic()
+        try:
+            report = build_report(run, plot=plot)
+            t_checks = time.monotonic()
+            result = _checks(run, report, dumps, codec, injected, frame, defer_captures)
+        except Exception as err:  # a fault of the checks fails this scenario, not the stage
+            result = unjudged(run, err)
         result["capture_logs"] = {n: str(p.relative_to(out)) for n, p in dumps.items()}
         result["attempt"] = k
         result["phases_s"] = phases(run, t_run, wall_run, t_report, t_checks)
@@ -264,6 +268,19 @@ def run_scenario(name: str, out: Path, time_scale: float, short: bool = False,
     if final["machine_spoiled"]:
         final["problems"].append(f"every one of {attempts} run(s) had a platform stall")
     return final
+
+
+def unjudged(run: BenchRun, err: Exception) -> dict[str, Any]:
+    """The result of a run whose report or checks raised: a failure that names the error,
+    its traceback on stderr, so that the stage goes on with its other scenarios and writes
+    ``stage.json``. Never made again: neither a platform stall nor an overload."""
+    traceback.print_exception(err)
+    return {"scenario": run.scenario.name, "valid": False, "machine_spoiled": False,
+            "problems": [f"the stage's report or checks raised {type(err).__name__}: {err} "
+                         "(its traceback is on stderr)"],
+            "platform_stalls": [], "overloads": [], "wall_seconds": round(run.wall_seconds, 2),
+            "time_scale": run.time_scale, "duration": run.scenario.duration,
+            "captures": {}}  # nothing left for finish_captures
 
 
 def phases(run: BenchRun, t_run: float, wall_run: float, t_report: float,
