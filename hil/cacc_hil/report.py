@@ -24,7 +24,7 @@ from cacc.sim import SimResult, driver_ticks, simulate
 from caccd.logs import parse
 
 from . import dbw, engagement, load, setpoints
-from .bench import BenchRun, Proc
+from .bench import BenchRun
 from .clockmap import ClockMap
 from .retry import run_spoiled
 
@@ -36,6 +36,7 @@ def load_bench(run: BenchRun) -> SimResult:
 
 def daemon_log(path: Path) -> dict[str, Any]:
     summaries, modes, errors, overruns = [], [], [], []
+    locked: str | None = None  # its lock_memory result (caccd.rt.lock_memory)
     for line in path.read_text(encoding="utf-8", errors="replace").splitlines():
         kv = parse(line)
         ev = kv.get("event")
@@ -46,6 +47,8 @@ def daemon_log(path: Path) -> dict[str, Any]:
                           "reason": kv.get("reason", ""), "code": kv.get("code"),
                           "wall": float(kv["wall"]) if "wall" in kv else None,
                           "due_mono": float(kv["due_mono"]) if "due_mono" in kv else None})
+        elif ev == "realtime" and kv.get("setting") == "lock_memory":
+            locked = kv.get("result")
         elif ev == "overrun" and "wall" in kv:
             overruns.append({"wall": float(kv["wall"]), "missed": int(kv["missed"])})
         elif kv.get("level") in ("ERROR", "CRITICAL"):
@@ -69,6 +72,7 @@ def daemon_log(path: Path) -> dict[str, Any]:
         "mode_changes": modes,
         "overruns_at": overruns,
         "errors": errors,
+        "lock_memory": locked,
     }
 
 
@@ -427,7 +431,7 @@ def build_report(run: BenchRun, plot: bool = True) -> BenchReport:
              **{k: hil[k] for k in ("dbw_events", "mode_changes")}},
         setpoints=_setpoint_timing(run),
         daemons=daemons, frames=_frames(run, hil, daemons), processes=_processes(run),
-        memory_locked=memory_locked(run),
+        memory_locked=memory_locked(run, daemons),
         all_processes_exited=run.all_exited,
         sd_notify={p.name.removeprefix("caccd "): p.notify.summary(run.time_scale)
                    for p in run.procs if p.notify is not None},
@@ -488,16 +492,15 @@ def _processes(run: BenchRun) -> list[dict[str, Any]]:
              "killed": p.killed} for p in run.procs]
 
 
-def memory_locked(run: BenchRun) -> dict[str, str | None]:
+def memory_locked(run: BenchRun, daemons: dict[str, dict[str, Any]]
+                  ) -> dict[str, str | None]:
     """Each process's ``realtime setting=lock_memory`` result (``caccd.rt.lock_touched``):
-    the daemons' from their logs, the HIL's from its events, the relay's from its output."""
-    def lines(p: Proc) -> list[str]:
-        if p.name == "hil":
-            return run.hil_events
-        return p.log.read_text(errors="replace").splitlines() if p.log.exists() else []
-
-    out = {p.name: _lock_result(parse(x) for x in lines(p) if "setting=lock_memory" in x)
-           for p in run.procs}
+    the daemons' as ``daemon_log`` read it, the HIL's from its events, the relay's from its
+    output."""
+    out = {f"caccd {n}": d["lock_memory"] for n, d in daemons.items()}
+    if any(p.name == "hil" for p in run.procs):
+        out["hil"] = _lock_result(parse(x) for x in run.hil_events
+                                  if x.startswith("event=realtime"))
     if run.interface == "cacc-relay":
         out["relay"] = _lock_result(run.relay_realtime)
     return out
