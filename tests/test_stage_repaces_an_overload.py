@@ -47,6 +47,11 @@ def scripted(rates: list[float], outcomes: list[str]) -> tuple[Any, Any, list[An
     ([710.9, 705.0], ["overload"], [(12.0, 0)], 12.0, None),
     # overloaded, CPUs slower but still at the reference: the base scale was right for them
     ([710.9, 700.0], ["overload"], [(12.0, 0)], 12.0, None),
+    # a larger scale asked for (14x), but a drop of 13 %, within the idle guest's spread:
+    # the measurement, not a slower machine, and the overload stands
+    ([710.9, 620.0], ["overload"], [(12.0, 0)], 12.0, None),
+    # just past the bound (below 80 % of the first rate): made again, at 15x
+    ([710.9, 565.0], ["overload", "pass"], [(12.0, 0), (15.0, 1)], 15.0, 12.0),
     # ci13: 710.9 before paper-5, 310.7 after it; run again at 27.5x, and it passed
     ([710.9, 310.7], ["overload", "pass"], [(12.0, 0), (27.5, 1)], 27.5, 12.0),
     # the repeat overloads too: it fails, and there is no third run
@@ -104,8 +109,9 @@ def test_the_verdict_names_the_replaced_run(outcomes, code, says):
     assert "made again" in text
 
 
-def test_the_verdict_says_when_there_was_no_larger_scale():
+def test_the_verdict_says_when_it_was_not_made_again():
     measure, run, _ = scripted([710.9, 705.0], ["overload"])
     got, text = _verdict(_doc(pace.run_paced(measure, run, BASE)))
     assert got == 1
-    assert "CPUs at 705 rounds/s after the run: no larger scale to run it again at" in text
+    assert ("CPUs at 705 rounds/s after the run, 710.9 before it: not slower by enough for "
+            "a larger scale (pace.SLOWED), not made again") in text

@@ -18,8 +18,9 @@ costs it: a woken vCPU waits for a host core too. ``reference`` is the rate at w
 The rate is measured before a scenario, and once more after a run that failed with an
 overload (``run_paced``): a guest can slow down in the middle of a stage (in one CI run its
 CPUs measured 711 rounds/s before paper-5 and 311 after it, and paper-5, at the scale the
-first figure gave, overloaded). Only when the second figure asks for a larger scale is the
-scenario run again, at that scale, and the replaced run is reported beside the result.
+first figure gave, overloaded). Only when the second figure is well below the first (SLOWED)
+and asks for a larger scale is the scenario run again, at that scale, and the replaced run
+is reported beside the result.
 
     python -m cacc_hil.pace [--workers N] [--wakes N]   # prints the rate on this machine
 """
@@ -131,6 +132,10 @@ def time_scale_for(rate: float, reference: float, base: float, cap: float) -> Pa
                 capped=wanted > cap)
 
 
+# the rate after an overloaded run must be below this share of the rate before it for the
+# run to be made again: the idle guest's own measurements spread over 673-817 rounds/s, and a
+# drop within that spread is the measurement, not a slower machine (ci13's was to 0.44)
+SLOWED = 0.8
 # what the result of a run replaced by a slower one keeps (``run_paced``)
 REPLACED_KEYS = ("attempt", "time_scale", "pace", "pace_after", "problems", "overloads",
                  "wall_seconds")
@@ -140,8 +145,9 @@ def run_paced(measure: Callable[[], Pace | None], run: Callable[[float, int], di
               base: float) -> dict[str, Any]:
     """``run(scale, first_attempt)`` at the scale ``measure()`` gives (``base`` when it gives
     None), its ``pace`` added. A run that failed (``problems``) with an overload
-    (``overloads``) is measured again (``pace_after``); when that asks for a larger scale,
-    the CPUs slowed down under the run and its scale was too small for them, so it is run
+    (``overloads``) is measured again (``pace_after``); when the rate fell below SLOWED of
+    the first and asks for a larger scale, the CPUs slowed down under the run and its scale
+    was too small for them, so it is run
     once more, at the larger scale, and that result is returned with the replaced one's
     summary as ``replaced``. Any other run, passed or failed, is returned as it is."""
     paced = measure()
@@ -152,7 +158,7 @@ def run_paced(measure: Callable[[], Pace | None], run: Callable[[float, int], di
         return result
     after = measure()
     result["pace_after"] = after.as_dict() if after else None
-    if after is None or after.time_scale <= scale:
+    if after is None or after.rate >= SLOWED * paced.rate or after.time_scale <= scale:
         return result
     again = run(after.time_scale, result["attempt"] + 1)
     again["pace"] = after.as_dict()

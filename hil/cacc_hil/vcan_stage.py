@@ -403,8 +403,9 @@ def _repaced(r: dict[str, Any]) -> list[str]:
                 f"before it and {r['pace']['rate']:g} after ({old['problems'][0]}; "
                 f"run{old['attempt']})"]
     if after is not None:
-        return [f"  CPUs at {after['rate']:g} rounds/s after the run: no larger scale to "
-                "run it again at"]
+        return [f"  CPUs at {after['rate']:g} rounds/s after the run, {r['pace']['rate']:g} "
+                "before it: not slower by enough for a larger scale (pace.SLOWED), not made "
+                "again"]
     return []
 
 

@@ -56,8 +56,8 @@ PACE_REFERENCE = 700.0  # loop rounds/s per vCPU, due to done
 # runs of a scenario: a second only when the first had a platform stall, a vCPU the freeze
 # probe saw stop (the host did not run it: beside a busy process, paper-5 at 18.5x had one
 # at t = 0.45 s, 41-50 ms of setpoints missing on two channels). An overload is run again
-# only when the guest's CPUs measure slower after it than before, enough for a larger scale
-# (cacc_hil.pace.run_paced), once, at that scale; else it fails the stage
+# only when the guest's CPUs measure well slower after it than before (pace.SLOWED) and ask
+# for a larger scale (cacc_hil.pace.run_paced), once, at that scale; else it fails the stage
 ATTEMPTS = 2
 MAX_TIME_SCALE = 40.0  # both scenarios then take ~35 min, paper-5 twice ~50: BOOT_TIMEOUT holds
 MEMORY = "2G"
