@@ -31,7 +31,7 @@ import yaml
 from cacc.errors import BenchError
 from cacc_hil import settle
 from cacc_hil.bench import run_bench
-from cacc_hil.load import FROZE
+from cacc_hil.load import PLATFORM
 from cacc_hil.report import build_report
 from cacc_hil.retry import machine_spoiled, until_valid
 
@@ -108,10 +108,12 @@ def measure(n: int, seconds: float, where: Path, attempt: int) -> dict[str, Any]
 def froze(row: dict[str, Any]) -> bool:
     """The machine, and only the machine, spoiled this run (``cacc_hil.retry.
     machine_spoiled``): a platform stall or a tick missed while the freeze probe saw a
-    virtual CPU stop, every missed tick inside a stop, no overload. A run that also missed
+    virtual CPU stop or the host took the CPUs (``load.PLATFORM``), every missed tick
+    missed so, no overload. A run that also missed
     a tick for another cause is the bench's, and is not run again."""
     return machine_spoiled(bool(row["platform_stalls"]), row["overloads"],
-                           row["missed_ticks"], row["missed_by_cause"].get(FROZE, 0))
+                           row["missed_ticks"],
+                           sum(row["missed_by_cause"].get(c, 0) for c in PLATFORM))
 
 
 def measured(n: int, seconds: float, where: Path) -> dict[str, Any]:

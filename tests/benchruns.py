@@ -31,7 +31,7 @@ BUSY_LIMIT = 420.0  # s a busy neighbour spins at most, whatever happens to the 
 
 
 class FrozenRunsRepeated(UserWarning):
-    """A fixture made its bench run again because the machine froze: pytest's warnings
+    """A fixture made its bench run again for a platform stall: pytest's warnings
     summary shows it in the CI log, where the fixture's own output is captured."""
 
 
@@ -41,17 +41,18 @@ def clean_run(name: str, make_dir: Callable[[str], Path],
         run = run_bench(name, make_dir(f"{k}"), progress=None, actions=dict(actions or {}))
         return run, build_report(run)
 
-    said = f"{name}: the machine froze; "
+    said = f"{name}: a platform stall; "
     (run, report), discarded = until_valid(attempt, lambda r: not r[1].machine_spoiled,
                                            ATTEMPTS, settle=before_repeat(sys.stdout, prefix=said))
     stalls = [len(r.platform_stalls) for _, r in discarded]
     if report.machine_spoiled:
-        pytest.fail(f"{name}: the machine froze in every one of {ATTEMPTS} runs "
+        pytest.fail(f"{name}: a platform stall in every one of {ATTEMPTS} runs "
                     f"(platform stalls per run: {[*stalls, len(report.platform_stalls)]})")
     if stalls:
         warnings.warn(FrozenRunsRepeated(
-            f"{name}: discarded {len(stalls)} run(s) in which the machine froze (platform "
-            f"stalls per run: {stalls}); run {len(stalls) + 1} was judged"), stacklevel=2)
+            f"{name}: discarded {len(stalls)} run(s) with a platform stall (the machine froze "
+            f"or the host took the CPUs; platform stalls per run: {stalls}); run "
+            f"{len(stalls) + 1} was judged"), stacklevel=2)
     return run, report
 
 

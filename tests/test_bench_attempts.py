@@ -17,7 +17,7 @@ from cacc_hil.settle import Settled
 
 CALM = Settled(15.0, 3, 2, 0.03, calm=True)
 
-STALL = {"source": "sensor frames on vcan1", "t": 19.26, "ms": 45.0,
+STALL = {"source": "sensor frames on vcan1", "t": 19.26, "ms": 45.0, "cause": "machine froze",
          "load": {"busy": 0.45, "pressure": None, "bench_cores": 0.64}}
 
 

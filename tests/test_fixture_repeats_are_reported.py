@@ -30,8 +30,9 @@ def _script(monkeypatch: pytest.MonkeyPatch, spoiled: list[bool]) -> list[str]:
 
 @pytest.mark.parametrize(("spoiled", "runs", "warned"), [
     ([False], 1, None),
-    ([True, False], 2, r"paper-5: discarded 1 run\(s\) in which the machine froze "
-                       r"\(platform stalls per run: \[2\]\); run 2 was judged"),
+    ([True, False], 2, r"paper-5: discarded 1 run\(s\) with a platform stall \(the machine "
+                       r"froze or the host took the CPUs; platform stalls per run: \[2\]\); "
+                       r"run 2 was judged"),
     ([True, True, True, False], 4, r"discarded 3 run\(s\).*\[2, 2, 2\]\); run 4"),
 ])
 def test_a_repeat_is_a_warning(monkeypatch, tmp_path, spoiled, runs, warned):
@@ -49,6 +50,6 @@ def test_a_repeat_is_a_warning(monkeypatch, tmp_path, spoiled, runs, warned):
 def test_every_run_frozen_fails(monkeypatch, tmp_path):
     _script(monkeypatch, [True] * benchruns.ATTEMPTS)
     with pytest.raises(pytest.fail.Exception,
-                       match=r"froze in every one of 5 runs \(platform stalls per run: "
+                       match=r"a platform stall in every one of 5 runs \(platform stalls per run: "
                              r"\[2, 2, 2, 2, 2\]\)"):
         benchruns.clean_run("paper-5", lambda a: tmp_path / a)

@@ -79,7 +79,7 @@ def test_the_real_probe_watches_a_window():
 
 @pytest.mark.parametrize(("say", "time_scale", "prefix"), [
     (True, 1.0, ""),
-    (True, 20.0, "paper-5: the machine froze; "),  # the catalogue's scale reaches the probe
+    (True, 20.0, "paper-5: a platform stall; "),  # the catalogue's scale reaches the probe
     (False, 1.0, ""),  # nowhere to say it: waits all the same
 ])
 def test_before_repeat_waits_and_says_so(monkeypatch, say, time_scale, prefix):

@@ -45,9 +45,9 @@ def add_subparser(sub: argparse._SubParsersAction) -> None:
                         "they are")
     p.add_argument("--attempts", type=int, default=1, metavar="N",
                    help="with --scenario: run it again, up to N runs in all, while the "
-                        "machine froze in it (a platform stall: the freeze probe saw a CPU "
-                        "stop) and nothing overloaded; each discarded run is kept in "
-                        "DIR-froze-K")
+                        "machine stalled in it (a platform stall: the freeze probe saw a CPU "
+                        "stop, or the host took the CPUs) and nothing overloaded; each "
+                        "discarded run is kept in DIR-froze-K")
     p.add_argument("--time-scale", type=float, default=1.0, metavar="K",
                    help="run the whole bench K times slower than real time, daemons' clocks "
                         "included (for emulated machines, e.g. the VM test stage)")
@@ -96,7 +96,7 @@ def first_valid(run: Callable[[], BenchReport], out: Path, attempts: int,
     discarded only for a platform stall with no overload (``report.machine_spoiled``): one
     that also starved its daemons is reported as it is. The last run's report is returned
     whatever it says: one that froze every time still shows it."""
-    from . import settle
+    from . import load, settle
     from .report import slip_text
     from .retry import until_valid
 
@@ -104,9 +104,10 @@ def first_valid(run: Callable[[], BenchReport], out: Path, attempts: int,
         kept = out.with_name(f"{out.name}-froze-{k + 1}")
         shutil.rmtree(kept, ignore_errors=True)
         out.rename(kept)
-        say.write(f"the machine froze during run {k + 1} "
-                  f"({slip_text(report.platform_stalls[0])}; the freeze probe saw a CPU "
-                  f"stop): it is kept in {kept}; running the scenario again\n")
+        stall = report.platform_stalls[0]
+        what, evidence = load.STALLED[stall["cause"]]
+        say.write(f"{what} during run {k + 1} ({slip_text(stall)}; {evidence}): it is kept "
+                  f"in {kept}; running the scenario again\n")
 
     report, _discarded = until_valid(lambda _k: run(), lambda r: not r.machine_spoiled, attempts,
                                      keep, settle.before_repeat(say))

@@ -31,6 +31,13 @@ PSI = Path("/proc/pressure/cpu")
 OVERLOAD_BUSY = 0.5  # fraction of all CPUs busy
 OVERLOAD_PRESSURE = 0.2  # fraction of the time some runnable task waited for a CPU
 BENCH_SHARE = 0.5  # of the busy CPU time: above it, the bench starved itself
+# The host can take the CPUs in slices shorter than the probe's gap: no probe sees a stop,
+# yet a process waits for its CPU slice after slice. Seen here (a bad spell, 2026-12-20): a
+# window 11 % busy, the bench at 0.14 cores, 25 % of the CPUs stolen, and an HIL slot 62 ms
+# late. The bench cannot starve itself on CPUs it leaves idle, so where the host took a
+# tenth of the CPUs or more, and more CPU time than the bench used, while the machine's own
+# work (busy less steal, at least the bench's) stayed under OVERLOAD_BUSY, the host took it
+HOST_STEAL = 0.1  # fraction of all CPUs stolen by the hypervisor
 
 
 @dataclass(frozen=True)
@@ -195,6 +202,16 @@ class Window:
     def overloaded(self) -> bool:
         return self.busy >= OVERLOAD_BUSY or (self.pressure or 0.0) >= OVERLOAD_PRESSURE
 
+    @property
+    def stolen(self) -> bool:
+        """Whether the host, not a program here, took the CPUs (HOST_STEAL). "busy" is all
+        time not idle, steal included, but a tickless kernel can count a stolen wake-up as
+        idle (busy 0.11 beside steal 0.25): the bench's own cores bound the work from
+        below."""
+        own = max(self.busy - self.steal, self.bench / CPUS)
+        return (self.steal >= HOST_STEAL and self.steal * CPUS >= self.bench
+                and own < OVERLOAD_BUSY)
+
 
 def window(samples: list[Sample], t0: float, t1: float) -> Window | None:
     """The load between the samples around wall times t0 .. t1; None without two."""
@@ -217,9 +234,14 @@ def window(samples: list[Sample], t0: float, t1: float) -> Window | None:
                   bench / dt, faults)
 
 
-FROZE = "machine froze"  # nothing ran: the only cause the bench cannot make
+FROZE = "machine froze"  # nothing ran (the probe saw a CPU stop)
+STOLEN = "host took the CPUs"  # the hypervisor ran something else (Window.stolen)
 BENCH = "bench overload"  # the bench's own processes kept the CPUs busy
 OTHER = "other load"  # something else did
+PLATFORM = frozenset({FROZE, STOLEN})  # the causes the bench cannot make: platform stalls
+# what a platform stall's cause says of the machine, and how the bench knows it
+STALLED = {FROZE: ("the machine froze", "the freeze probe saw a CPU stop"),
+           STOLEN: ("the host took the CPUs", "it stole more CPU time than the bench used")}
 
 
 def cause(samples: list[Sample], t_wall: float, gaps: list[tuple[float, float]] | None = None,
@@ -229,7 +251,8 @@ def cause(samples: list[Sample], t_wall: float, gaps: list[tuple[float, float]] 
     to ``after`` wall seconds around it).
 
     With the freeze probe's ``gaps`` (it ran under SCHED_FIFO), the machine froze exactly
-    when the probe saw it stop; anything else is load, the bench's or another program's.
+    when the probe saw it stop; otherwise the host took the CPUs where the window says so
+    (``Window.stolen``), and anything else is load, the bench's or another program's.
     Without them, a slip while the CPUs were not overloaded is put down to a freeze."""
     w = window(samples, t_wall - before, t_wall + after)
     if gaps is not None:
@@ -239,6 +262,8 @@ def cause(samples: list[Sample], t_wall: float, gaps: list[tuple[float, float]] 
         return FROZE, w
     if w is None:
         return OTHER, w
+    if w.stolen:
+        return STOLEN, w
     return (BENCH if w.bench >= BENCH_SHARE * w.busy * CPUS else OTHER), w
 
 

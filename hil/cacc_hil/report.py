@@ -139,7 +139,8 @@ def hiccups(run: BenchRun, daemons: dict[str, dict[str, Any]],
     sent late, a burst of ticks a daemon missed, and a timeout close to one of these: a
     daemon's input timeout or a drive-by-wire's fallback (``dbw_events``, the HIL's). The
     cause (``cacc_hil.load``) is "machine froze" when nothing was running (a frozen virtual
-    CPU), else "bench overload" or "other load", whoever kept the CPUs busy. ``severe`` ones
+    CPU), "host took the CPUs" when the hypervisor stole more than the bench used of CPUs
+    it left idle, else "bench overload" or "other load", whoever kept the CPUs busy. ``severe`` ones
     could have timed an input out (or did): ``platform_stalls`` and ``overloads`` pick them.
     """
     cm = clock_map(run)
@@ -167,7 +168,7 @@ def platform_stalls(run: BenchRun, daemons: dict[str, dict[str, Any]],
 
 
 def froze(slips: list[dict[str, Any]]) -> list[dict[str, Any]]:
-    return [h for h in slips if h["severe"] and h["cause"] == load.FROZE]
+    return [h for h in slips if h["severe"] and h["cause"] in load.PLATFORM]
 
 
 # the recorded frames whose gaps are slips: the daemon's radar input and its setpoints, the
@@ -416,11 +417,11 @@ def build_report(run: BenchRun, plot: bool = True) -> BenchReport:
         d["missed_ticks"] = missed_ticks(run, d["overruns_at"])
         d["missed_in_scenario"] = sum(m["missed"] for m in d["missed_ticks"])
         d["missed_unexplained"] = sum(m["missed"] for m in d["missed_ticks"]
-                                      if m["cause"] != load.FROZE)
+                                      if m["cause"] not in load.PLATFORM)
     pngs, no_plot = _plot(run, bench, sim) if plot else ([], None)
     slips = hiccups(run, daemons, hil["dbw_events"])
     stalls = froze(slips)
-    overloads = [h for h in slips if h["severe"] and h["cause"] != load.FROZE]
+    overloads = [h for h in slips if h["severe"] and h["cause"] not in load.PLATFORM]
     report = BenchReport(
         scenario=run.scenario.name, interface=run.interface, sched_fifo=run.fifo,
         cpu_dma_latency=run.dma_latency, cpu_dma_latency_note=run.dma_latency_note,
@@ -626,12 +627,7 @@ def summary_text(r: BenchReport) -> str:
                      + ", ".join(f"{n} {c:.1f} s" for n, c in ld["cpu_seconds"].items())
                      + f"); machine busy {ld['machine_busy']:.0%}{_stolen(ld)}"
                      + _faults_text(ld.get("major_faults") or {}))
-    for st in r.platform_stalls:
-        lines.append(f"PLATFORM STALL (the machine froze): {slip_text(st)}; the daemons saw a "
-                     "real input loss, the run does not compare with the simulation")
-    for st in r.overloads:
-        lines.append(f"{st['cause'].upper()}: {slip_text(st)}; a bench failure, not a "
-                     "platform stall")
+    lines += [stall_line(st) for st in (*r.platform_stalls, *r.overloads)]
     missing = sum(f.missing for f in r.frames.values())
     lines.append(f"frames missing from the recordings: {missing}; DBW events: "
                  f"{len(r.hil['dbw_events'])}; processes all exited: "
@@ -655,6 +651,15 @@ def _faults_text(faults: dict[str, int]) -> str:
         return ""
     return (f"; {sum(faults.values())} page faults read from disk ("
             + ", ".join(f"{n} {k}" for n, k in faults.items()) + ")")
+
+
+def stall_line(h: dict[str, Any]) -> str:
+    """A severe slip's line in the summary: a platform stall names what the machine did
+    (``load.PLATFORM``), any other is a bench failure."""
+    if h["cause"] in load.PLATFORM:
+        return (f"PLATFORM STALL ({h['cause']}): {slip_text(h)}; the daemons saw a real "
+                "input loss, the run does not compare with the simulation")
+    return f"{h['cause'].upper()}: {slip_text(h)}; a bench failure, not a platform stall"
 
 
 def slip_text(h: dict[str, Any]) -> str:

@@ -1,7 +1,8 @@
 """Run again only what the machine spoiled: one loop for every bench run that may repeat.
 
-A bench run is repeated when the freeze probe saw a virtual CPU stop during it and nothing
-the judge of the run counts happened besides: never because the bench starved its own
+A bench run is repeated when the machine stalled during it (a platform stall: the freeze
+probe saw a virtual CPU stop, or the host took the CPUs, ``load.PLATFORM``) and nothing the
+judge of the run counts happened besides: never because the bench starved its own
 daemons, or a clean repeat would excuse the starving. Each caller passes that judgement and
 gets every discarded result back to show. Runs judged by the acceptance checks (``cacc
 bench --attempts``, the fault catalogue, the vcan stage, the end-to-end tests) read the
