@@ -9,7 +9,7 @@ import os
 
 import pytest
 
-from cacc_hil import settle
+from cacc_hil import load, settle
 from cacc_hil.settle import Settled, wait_for_calm
 
 
@@ -49,7 +49,33 @@ def test_waits_for_a_window_without_a_stop(windows, limit, expected):
     fifo = expected.fifo
     probes = iter([ScriptedProbe(w, fifo) for w in windows])
     got = wait_for_calm(calm=5.0, limit=limit, probe=lambda: next(probes),
-                        sleep=clock.sleep, clock=clock)
+                        sleep=clock.sleep, clock=clock, steal=lambda: 0.0)
+    assert got == expected
+
+
+class Steal:
+    """The host's stolen CPU s, growing by ``shares[k]`` of all CPUs in window k."""
+
+    def __init__(self, clock: Clock, shares: list[float]) -> None:
+        self.clock, self.shares, self.total, self.reads = clock, shares, 0.0, 0
+
+    def __call__(self) -> float:
+        if self.reads % 2:  # the read after a window's sleep
+            self.total += self.shares[self.reads // 2] * 5.0 * load.CPUS
+        self.reads += 1
+        return self.total
+
+
+@pytest.mark.parametrize(("shares", "limit", "expected"), [
+    ([0.05], 90.0, Settled(5.0, 1, 0, 0.0, calm=True)),  # a little steal is calm
+    ([0.25, 0.3, 0.02], 90.0, Settled(15.0, 3, 0, 0.0, calm=True, stolen=2, most_stolen=0.3)),
+    ([0.2] * 30, 10.0, Settled(10.0, 2, 0, 0.0, calm=False, stolen=2, most_stolen=0.2)),
+])
+def test_a_window_the_host_stole_from_is_not_calm(shares, limit, expected):
+    clock = Clock()
+    probes = iter([ScriptedProbe([]) for _ in shares])
+    got = wait_for_calm(calm=5.0, limit=limit, probe=lambda: next(probes),
+                        sleep=clock.sleep, clock=clock, steal=Steal(clock, shares))
     assert got == expected
 
 
@@ -60,6 +86,9 @@ def test_waits_for_a_window_without_a_stop(windows, limit, expected):
     (Settled(90.0, 18, 18, 0.061, calm=False),
      "the machine was not calm after 90 s (18 of 18 windows of the freeze probe saw a stop, "
      "the longest 61 ms); running anyway"),
+    (Settled(15.0, 3, 0, 0.0, calm=True, stolen=2, most_stolen=0.3),
+     "waited 15 s for the machine to be calm (0 of 3 windows of the freeze probe saw a "
+     "stop, the longest 0 ms; in 2 the host stole 10% of the CPUs or more, at most 30%)"),
     (Settled(0.2, 0, 0, 0.0, calm=False, fifo=False),
      "not waited for calm: the freeze probe could not run under SCHED_FIFO"),
 ])
@@ -74,7 +103,7 @@ def test_the_real_probe_watches_a_window():
         assert got.windows == 0 and got.text().startswith("not waited for calm")
         return
     assert got.windows == 1 and got.waited >= 0.3
-    assert got.calm == (got.stopped == 0)
+    assert got.calm == (got.stopped == 0 and got.stolen == 0)
 
 
 @pytest.mark.parametrize(("say", "time_scale", "prefix"), [

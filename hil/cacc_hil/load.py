@@ -51,6 +51,11 @@ class Sample:
     faults: dict[str, int] = field(default_factory=dict)
 
 
+def stolen_seconds() -> float:
+    """CPU s the hypervisor stole since boot, all CPUs."""
+    return _machine()[1]
+
+
 def _machine() -> tuple[float, float]:
     """(idle, stolen) CPU s since boot, all CPUs. Busy time is what is not idle: the busy
     counters of /proc/stat are sampled at the timer tick and miss a bench's short wake-ups,
