@@ -65,7 +65,7 @@ def one_run(bus: str, out: Path,
         "hil_late_percent": 100.0 * hd["late_fraction"],
         "hil_late_in_freezes": hd.get("late_in_freezes"),
         "missed_ticks": sum(d["missed_in_scenario"] for d in r.daemons.values()),
-        # of them, ticks missed while a CPU ran nothing (the freeze probe saw it stop)
+        # of them, ticks missed in a platform stall (a CPU ran nothing, or the host took it)
         "missed_ticks_frozen": sum(d["missed_in_scenario"] - d["missed_unexplained"]
                                    for d in r.daemons.values()),
         "machine_froze": bool(r.platform_stalls),
@@ -188,10 +188,10 @@ def main() -> None:
         print(f"{r['bus']:>7}: bench {r['bench_cores']:.2f} cores, HIL slots late > 1 ms "
               f"{r['hil_late_slots']} of {r['hil_slots']}, missed ticks {r['missed_ticks']}")
     print(f"beside a busy process: {summary['busy_valid']} of {summary['busy_runs']} runs "
-          f"valid ({summary['busy_froze']} with a frozen machine), "
+          f"valid ({summary['busy_froze']} with a platform stall), "
           f"{summary['busy_missed_ticks']} missed ticks "
-          f"({summary['busy_missed_ticks_frozen']} while a CPU froze); "
-          f"{summary['busy_discarded']} more run(s) made again, the machine froze in them")
+          f"({summary['busy_missed_ticks_frozen']} in a platform stall); "
+          f"{summary['busy_discarded']} more run(s) made again, the machine stalled in them")
     if args.json:
         Path(args.json).write_text(json.dumps({**rows, **summary}, indent=2))
 

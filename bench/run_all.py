@@ -92,7 +92,7 @@ def first_miss(scale: dict[str, Any]) -> str:
         return ""
     if "failed" in bad:
         return f"; {bad['followers']} failed: {bad['failed']}"
-    froze = (f", {bad['platform_stalls']} slips while the machine froze (it froze in each of "
+    froze = (f", {bad['platform_stalls']} platform stalls (the machine stalled in each of "
              f"{bad.get('attempts', 1)} runs)") if bad["platform_stalls"] else ""
     causes = bad.get("missed_by_cause")  # older results lack it
     why = (" (" + ", ".join(f"{c}: {m}" for c, m in sorted(causes.items())) + ")"
@@ -114,12 +114,12 @@ def left_cacc(*runs: dict[str, Any]) -> str:
 
 
 def discarded_runs(scale: dict[str, Any]) -> str:
-    """The runs scale.py ran again because the machine froze in them, and what they missed."""
+    """The runs scale.py ran again for a platform stall, and what they missed."""
     gone = [(r["followers"], d) for r in scale["rows"] for d in r.get("discarded", [])]
     if not gone:
         return ""
     what = ", ".join(f"{n}: {sum(d['missed_by_cause'].values())} missed" for n, d in gone)
-    return f"; {len(gone)} run(s) discarded, the machine froze in them ({what})"
+    return f"; {len(gone)} run(s) discarded, the machine stalled in them ({what})"
 
 
 def step_rows(step: dict[str, Any]) -> list[Row]:
@@ -298,13 +298,13 @@ def in_freezes(n: int | None) -> str:
 
 
 def busy_discarded(head: dict[str, Any]) -> str:
-    """The busy runs made again because the machine froze in them (older results lack it)."""
+    """The busy runs made again for a platform stall (older results lack it)."""
     n = head.get("busy_discarded")
     if not n:
         return ""
-    return (f"; {n} run(s) made again, the machine froze in them "
-            f"({head['busy_discarded_missed_ticks']} ticks missed there, all inside a "
-            "freeze, no overload)")
+    return (f"; {n} run(s) made again, the machine stalled in them "
+            f"({head['busy_discarded_missed_ticks']} ticks missed there, all in a platform "
+            "stall, no overload)")
 
 
 def over_tcp(text: str | None) -> str:
@@ -348,9 +348,9 @@ def headroom_rows(head: dict[str, Any], foot: dict[str, Any], foot_remote: dict[
                "<= 3 %", foot["cpu_share_percent"] <= 3.0),
         judged("paper-5 at real time beside one busy process",
                f"{head['busy_valid']} of {head['busy_runs']} valid runs "
-               f"({head['busy_froze']} with a frozen machine), "
+               f"({head['busy_froze']} with a platform stall), "
                f"{head['busy_missed_ticks']} missed ticks "
-               f"({head.get('busy_missed_ticks_frozen', '?')} while a CPU froze)"
+               f"({head.get('busy_missed_ticks_frozen', '?')} in a platform stall)"
                + busy_discarded(head),
                "10 of 10 valid, 0 missed",
                head["busy_valid"] == head["busy_runs"] >= 10
