@@ -27,6 +27,7 @@ from caccd.logs import parse
 from caccd.rt import hold_dma_latency
 
 from .buses import Channels, bring_up
+from .clockmap import started_mono
 from .load import LoadMonitor, Sample
 from .recorder import Recorder
 
@@ -365,8 +366,8 @@ def _follow_hil(run: BenchRun, hil: Proc, sc: Scenario, progress: IO[str] | None
                     _progress(t, sc.duration, progress)
                 for when in sorted(w for w in actions if w <= t):
                     actions.pop(when)(run)
-            elif line.startswith("event=started"):
-                _start_process_faults(run, float(parse(line)["mono"]))
+            elif (mono0 := started_mono(line)) is not None:
+                _start_process_faults(run, mono0)
                 if progress is not None:
                     progress.write(f"  all {len(sc.followers)} daemons in STANDBY: running "
                                    f"{sc.name} for {sc.duration:g} s\n")

@@ -24,6 +24,19 @@ import numpy as np
 from caccd.logs import parse
 
 
+def started_mono(line: str) -> float | None:
+    """CLOCK_MONOTONIC at scenario t = 0 from the HIL's ``started`` line; None for any
+    other line (or one from before the HIL printed it)."""
+    if not line.startswith("event=started") or " mono=" not in line:
+        return None
+    return float(parse(line)["mono"])
+
+
+def first_started_mono(hil_events: Sequence[str]) -> float | None:
+    """``started_mono`` of the first ``started`` line among the HIL's events."""
+    return next((m for m in map(started_mono, hil_events) if m is not None), None)
+
+
 @dataclass(frozen=True)
 class ClockMap:
     t: np.ndarray  # scenario seconds, increasing

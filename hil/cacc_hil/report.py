@@ -25,7 +25,7 @@ from caccd.logs import parse
 
 from . import dbw, engagement, load, setpoints
 from .bench import BenchRun
-from .clockmap import ClockMap
+from .clockmap import ClockMap, first_started_mono
 from .retry import run_spoiled
 
 
@@ -452,8 +452,7 @@ def engagements(run: BenchRun, daemons: dict[str, dict[str, Any]]
     """Each follower's engagement on the scenario's tick grid (``cacc_hil.engagement``),
     with the time its engage frame reached the bus from the channel's recording."""
     cm = clock_map(run)
-    mono0 = next((float(parse(line)["mono"]) for line in run.hil_events
-                  if line.startswith("event=started") and " mono=" in line), None)
+    mono0 = first_started_mono(run.hil_events)
     ts, expected = run.scenario.ts, driver_ticks(run.scenario)[0]
     captures = {p.stem: p for p in run.logs}
     hmi = Codec().frame_id("DRIVER_HMI")
