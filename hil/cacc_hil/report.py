@@ -162,13 +162,18 @@ def hiccups(run: BenchRun, daemons: dict[str, dict[str, Any]],
 
 def platform_stalls(run: BenchRun, daemons: dict[str, dict[str, Any]],
                     dbw_events: Sequence[dict[str, Any]] = ()) -> list[dict[str, Any]]:
-    """Severe slips while the machine ran nothing: the daemons' inputs really went missing,
-    but not through the bench, and the run no longer compares with the simulation."""
-    return froze(hiccups(run, daemons, dbw_events))
+    """Severe slips the bench cannot cause (the machine ran nothing, or the host took the
+    CPUs): the daemons' inputs really went missing, but not through the bench, and the run
+    no longer compares with the simulation."""
+    return severe(hiccups(run, daemons, dbw_events))[0]
 
 
-def froze(slips: list[dict[str, Any]]) -> list[dict[str, Any]]:
-    return [h for h in slips if h["severe"] and h["cause"] in load.PLATFORM]
+def severe(slips: list[dict[str, Any]]) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
+    """The severe slips, as (platform stalls, overloads): a cause in ``load.PLATFORM``, or
+    any other."""
+    bad = [h for h in slips if h["severe"]]
+    return ([h for h in bad if h["cause"] in load.PLATFORM],
+            [h for h in bad if h["cause"] not in load.PLATFORM])
 
 
 # the recorded frames whose gaps are slips: the daemon's radar input and its setpoints, the
@@ -420,8 +425,7 @@ def build_report(run: BenchRun, plot: bool = True) -> BenchReport:
                                       if m["cause"] not in load.PLATFORM)
     pngs, no_plot = _plot(run, bench, sim) if plot else ([], None)
     slips = hiccups(run, daemons, hil["dbw_events"])
-    stalls = froze(slips)
-    overloads = [h for h in slips if h["severe"] and h["cause"] not in load.PLATFORM]
+    stalls, overloads = severe(slips)
     report = BenchReport(
         scenario=run.scenario.name, interface=run.interface, sched_fifo=run.fifo,
         cpu_dma_latency=run.dma_latency, cpu_dma_latency_note=run.dma_latency_note,
