@@ -26,6 +26,7 @@ import cantools
 from cantools.database.can import Database, Message
 from e2e.p01 import e2e_p01_check, e2e_p01_protect
 
+from . import compiled
 from .bitpack import Layout
 from .errors import ContractError, FrameError
 from .modes import Mode
@@ -172,9 +173,9 @@ def check_counter(counter: int, newest: int, modulo: int, in_sequence: bool) -> 
 class _Spec:
     """What the codec needs of one message, read once from the DBC."""
 
-    __slots__ = ("data_id", "decoding", "encoding", "fields", "frame_id", "kind", "last",
-                 "length", "message", "name", "packer", "ranges", "signals", "unpacker",
-                 "values_of")
+    __slots__ = ("data_id", "decoding", "encoding", "fast_decode", "fast_pack", "fields",
+                 "frame_id", "kind", "last", "length", "message", "name", "packer", "ranges",
+                 "signals", "unpacker", "values_of")
 
     def __init__(self, message: Message, kind: type) -> None:
         self.message = message
@@ -225,6 +226,19 @@ class _Spec:
         header = [CRC_SIGNAL, COUNTER_SIGNAL] if self.data_id is not None else []
         self.packer = Layout.of(message, [sig for _f, sig, _b, _i in self.fields] + header)
         self.unpacker = Layout.of(message, [sig for _f, sig, _b, _i in self.fields])
+        self.fast_decode: Callable[[bytes | bytearray], Received | None] | None = None
+        self.fast_pack: Callable[[Any], bytearray | None] | None = None
+
+    def compile(self, counter_modulo: int) -> None:
+        """The straight-line fast paths (``cacc.compiled``) where the layouts allow."""
+        if self.unpacker is not None:
+            self.fast_decode = compiled.decoder(self.name, self.unpacker, self.decoding,
+                                                self.data_id, counter_modulo, self.kind,
+                                                Received)
+        if self.packer is not None:
+            self.fast_pack = compiled.packer(self.packer, self.encoding,
+                                             len(self.packer.bits) - len(self.encoding),
+                                             self.values_of)
 
 
 class Codec:
@@ -242,6 +256,8 @@ class Codec:
                 self._by_name[name] = _Spec(message, kind)
         self._by_id = {s.frame_id: s for s in self._by_name.values()}
         self.counter_modulo = self._counter_modulo()
+        for spec in self._by_name.values():
+            spec.compile(self.counter_modulo)
         self._check_value_table(Mode, "Mode", ("ACC_SETPOINT", "CACC_STATUS"))
 
     def _counter_modulo(self) -> int:
@@ -328,7 +344,8 @@ class Codec:
         if spec.last is not None and spec.last[0] == value:
             data = bytearray(spec.last[1])  # same content: only counter and CRC change
         else:
-            data = self._pack(spec, name, value)
+            fast = spec.fast_pack(value) if spec.fast_pack is not None else None
+            data = fast if fast is not None else self._pack(spec, name, value)
             spec.last = (value, bytes(data))
         if spec.data_id is not None:
             data[1] = (data[1] & 0xF0) | (counter % self.counter_modulo)
@@ -391,6 +408,14 @@ class Codec:
         spec = self._by_id.get(frame_id)
         if spec is None:
             raise FrameError(f"frame 0x{frame_id:X} is not in the bus contract", "unknown")
+        if spec.fast_decode is not None:
+            rec = spec.fast_decode(data)
+            if rec is not None:
+                return rec
+        return self._decode_checked(spec, data)
+
+    def _decode_checked(self, spec: _Spec, data: bytes | bytearray) -> Received:
+        """The general path: every check in turn, raising at the first that fails."""
         if len(data) != spec.length:
             raise FrameError(
                 f"{spec.name}: {len(data)} bytes, the contract says {spec.length}", "length"
