@@ -19,6 +19,13 @@ frames a tick, but no decoding, no tick and no encoding: what python-can and the
 before the daemon does any of its own work. What the daemon costs above the shell floor is
 its work; the wake-up floor is what waking a process 200 times a second costs here.
 
+With ``--cpu-dma-latency US`` this process holds /dev/cpu_dma_latency at US microseconds
+through the daemon's run and both floors, as ``cacc bench`` holds it for its daemons by
+default and as ``realtime.cpu_dma_latency`` in a vehicle's config does: an idle CPU then
+polls instead of halting, and a process woken every few milliseconds finds its caches
+warmer (here the same tick costs about a third less CPU; ``bench/step.py``'s paced rows).
+Without it the idle states are left alone.
+
     python bench/footprint.py --shell-child INTERFACE CHANNEL   # the shell floor's process
 """
 
@@ -50,6 +57,7 @@ from cacc_hil.load import process_cpu
 from cacc_hil.script import SensorScript
 from caccd.logs import parse
 from caccd.loop import LoopShell, drain
+from caccd.rt import hold_dma_latency
 from caccd.ticker import TimerFd, next_boundary
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -76,14 +84,19 @@ def main() -> None:
                     help="how long the shell floor is measured (0: not at all)")
     ap.add_argument("--shell-child", nargs=2, metavar=("INTERFACE", "CHANNEL"),
                     help=argparse.SUPPRESS)
+    ap.add_argument("--cpu-dma-latency", type=int, metavar="US",
+                    help="hold /dev/cpu_dma_latency at US microseconds for the whole run, as "
+                         "cacc bench does (default: leave the CPUs' idle states alone)")
     ap.add_argument("--json")
     args = ap.parse_args()
     if args.shell_child:
         shell_only(*args.shell_child)
         return
+    held = hold(args.cpu_dma_latency)
     cpu, rss, log = drive_daemon(args.seconds, args.bus)
     rows = figures(cpu, rss, parse([ln for ln in log if "event=summary" in ln][-1]))
     rows["mode_codes"] = mode_codes(log)
+    rows["cpu_dma_latency"] = held
     rows["floor_timer_percent"] = idle_floor(args.floor_seconds, datagrams=False)
     rows["floor_percent"] = idle_floor(args.floor_seconds, datagrams=True)
     if args.shell_seconds:
@@ -91,12 +104,27 @@ def main() -> None:
         (t_a, c_a), (t_b, c_b) = shell[0], shell[-1]
         rows["floor_shell_percent"] = 100.0 * (c_b - c_a) / (t_b - t_a)
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores; caccd at 100 Hz, "
-          f"{CONFIG.name}, {args.bus} bus")
+          f"{CONFIG.name}, {args.bus} bus, "
+          + (f"cpu_dma_latency {held} us held" if held is not None else
+             "no cpu_dma_latency hold" + (" (refused here)"
+                                          if args.cpu_dma_latency is not None else "")))
     for k, v in rows.items():
         print(f"{k:<32} {v:>12.3f}" if isinstance(v, float) else f"{k:<32} {v!s:>12}")
     if args.json:
         Path(args.json).write_text(json.dumps({"machine": platform.platform(),
                                                "bus": args.bus, **rows}, indent=2))
+
+
+def hold(us: int | None) -> int | None:
+    """``us`` held on /dev/cpu_dma_latency until this process exits; None if not asked for
+    or refused (it needs root or a udev rule), and the run then measures without it."""
+    if us is None:
+        return None
+    try:
+        hold_dma_latency(us)  # the descriptor stays open: the hold ends with this process
+    except OSError:
+        return None
+    return us
 
 
 def drive_daemon(seconds: float, bus: str, shell: bool = False

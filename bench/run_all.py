@@ -24,11 +24,13 @@ RESULTS = HERE / "results"
 TABLE_ONLY = "--table-only" in sys.argv  # rebuild the table from bench/results/*.json
 
 
-def run(script: str, *args: str, tag: str = "") -> dict[str, Any]:
+def run(script: str, *args: str, tag: str = "", optional: bool = False) -> dict[str, Any]:
+    """One benchmark's JSON; with ``optional``, {} where --table-only finds none (a result
+    that older runs did not make: its rows are left out, not guessed)."""
     RESULTS.mkdir(exist_ok=True)
     out = RESULTS / f"{Path(script).stem}{tag}.json"
     if TABLE_ONLY:
-        return json.loads(out.read_text())
+        return {} if optional and not out.exists() else json.loads(out.read_text())
     print(f"== {script} {' '.join(args)}", flush=True)
     subprocess.run([sys.executable, str(HERE / script), *args, "--json", str(out)], check=True)
     return json.loads(out.read_text())
@@ -49,7 +51,8 @@ def main() -> None:
     res = measure()
     rows = (step_rows(res["step"]) + wakeup_rows(res["tick"])
             + headroom_rows(res["head"], res["foot"], res["foot_remote"], res["scale"],
-                            zero_miss_sizes(res["scale"]), res.get("foot_tcp"))
+                            zero_miss_sizes(res["scale"]), res.get("foot_tcp"),
+                            res.get("foot_held"))
             + daemon_rows(res["foot"], res["foot_remote"]) + offline_rows(res["off"])
             + tool_rows(res["tools"]))
     took = "" if TABLE_ONLY else f" in {(time.monotonic() - t0) / 60:.1f} minutes"
@@ -65,6 +68,8 @@ def measure() -> dict[str, dict[str, Any]]:
                         "--shell-seconds", "0", tag="-tcp"),
         "foot_remote": run("footprint.py", "--seconds", "30", "--bus", "remote",
                            tag="-remote"),
+        "foot_held": run("footprint.py", "--seconds", "30", "--cpu-dma-latency", "0",
+                         tag="-held", optional=True),
         "off": run("offline.py"),
         "tools": run("tools.py"),
         "scale": run("scale.py", "--sizes", "1,2,4,6,8,10,12", "--seconds", "15"),
@@ -313,9 +318,23 @@ def over_tcp(text: str | None) -> str:
     return "" if text is None else f"relay over TCP: {text}; "
 
 
+def daemon_held_row(foot: dict[str, Any] | None) -> list[Row]:
+    """The one-caccd figure again with the idle states held as the bench holds them for its
+    daemons (older results lack it). Judged on its own: the row above stays the figure
+    without the hold."""
+    if not foot:
+        return []
+    how = held(foot) if foot.get("cpu_dma_latency") is not None else "hold refused here"
+    return [judged(f"  same, {how} (as cacc bench runs its daemons)",
+                   f"{foot['cpu_share_percent']:.1f} % (floors under the same hold: wake-up "
+                   f"{foot['floor_percent']:.1f} %, shell {foot['floor_shell_percent']:.1f} %)"
+                   + left_cacc(foot), "<= 3 %", foot["cpu_share_percent"] <= 3.0)]
+
+
 def headroom_rows(head: dict[str, Any], foot: dict[str, Any], foot_remote: dict[str, Any],
                   scale: dict[str, Any], zero: list[int],
-                  foot_tcp: dict[str, Any] | None = None) -> list[Row]:
+                  foot_tcp: dict[str, Any] | None = None,
+                  foot_held: dict[str, Any] | None = None) -> list[Row]:
     """The bench-headroom targets, each judged against its number."""
     idle = {r["bus"]: r for r in head["idle"]}
     relay, remote, tcp = idle["relay"], idle["remote"], idle.get("relay-tcp")
@@ -346,6 +365,7 @@ def headroom_rows(head: dict[str, Any], foot: dict[str, Any], foot_remote: dict[
                + f"python-can-remote: {foot_remote['cpu_share_percent']:.1f} %)"
                + left_cacc(foot, foot_remote),
                "<= 3 %", foot["cpu_share_percent"] <= 3.0),
+        *daemon_held_row(foot_held),
         judged("paper-5 at real time beside one busy process",
                f"{head['busy_valid']} of {head['busy_runs']} valid runs "
                f"({head['busy_froze']} with a platform stall), "
