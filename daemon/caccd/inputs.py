@@ -159,6 +159,8 @@ class Inputs:
         self.hmi = InputChannel("HMI", t.hmi * ts, t.bad_frames, m)
         self.by_message = {"RADAR_TARGET": self.radar, "WHEEL_SPEED": self.wheel,
                            "IMU_ACCEL": self.imu, "V2V_IN": self.v2v, "DRIVER_HMI": self.hmi}
+        # a received frame's ID straight to its input: one lookup a frame
+        self.by_id = {codec.frame_id(n): ch for n, ch in self.by_message.items()}
         self.align = V2vAlignment(codec.modulo("V2V_IN", "SeqNr"))
         self.foreign = 0  # frames on the bus that are not ours to read
         self.tick = 0  # the receiver tick the next sample belongs to
@@ -168,8 +170,7 @@ class Inputs:
         return list(self.by_message.values())
 
     def on_frame(self, arbitration_id: int, data: bytes | bytearray, now: float) -> None:
-        name = self.codec.name_of(arbitration_id)
-        channel = self.by_message.get(name) if name else None
+        channel = self.by_id.get(arbitration_id)
         if channel is None:
             self.foreign += 1
             return
