@@ -46,8 +46,9 @@ from typing import Any
 import cantools
 
 from cacc.contract import AccelSetpoint, Codec, default_dbc_path
+from cacc.errors import BenchError
 from cacc.modes import Mode
-from cacc.scenario import load_scenario
+from cacc.scenario import Scenario, load_scenario
 
 from . import acceptance, pace
 from .bench import BenchRun, run_bench
@@ -245,6 +246,11 @@ def run_scenario(name: str, out: Path, time_scale: float, short: bool = False,
                             actions={INJECT_AT: inject}, time_scale=time_scale, record=False,
                             hil_fifo=HIL_FIFO if os.geteuid() == 0 else None,
                             dma_latency=None)
+        except BenchError as err:  # fails this scenario, not the stage
+            result = not_run(sc, time_scale, time.monotonic() - t_run, err)
+            result.update(capture_logs={n: str(p.relative_to(out)) for n, p in dumps.items()},
+                          attempt=k)
+            return result
         finally:
             for cd in cds:
                 cd.send_signal(signal.SIGINT)
@@ -275,11 +281,25 @@ def unjudged(run: BenchRun, err: Exception) -> dict[str, Any]:
     its traceback on stderr, so that the stage goes on with its other scenarios and writes
     ``stage.json``. Never made again: neither a platform stall nor an overload."""
     traceback.print_exception(err)
-    return {"scenario": run.scenario.name, "valid": False, "machine_spoiled": False,
-            "problems": [f"the stage's report or checks raised {type(err).__name__}: {err} "
-                         "(its traceback is on stderr)"],
-            "platform_stalls": [], "overloads": [], "wall_seconds": round(run.wall_seconds, 2),
-            "time_scale": run.time_scale, "duration": run.scenario.duration,
+    return failed(run.scenario.name, run.scenario.duration, run.wall_seconds, run.time_scale,
+                  f"the stage's report or checks raised {type(err).__name__}: {err} "
+                  "(its traceback is on stderr)")
+
+
+def not_run(sc: Scenario, time_scale: float, wall_seconds: float,
+            err: BenchError) -> dict[str, Any]:
+    """The result of a run that the bench could not finish (its HIL exited early or ran
+    out of time): this scenario fails with the bench's line, which names the log to read,
+    and the stage goes on. Never made again: nothing was measured to call a stall."""
+    return failed(sc.name, sc.duration, wall_seconds, time_scale,
+                  f"the bench could not run it: {err}")
+
+
+def failed(name: str, duration: float, wall_seconds: float, time_scale: float,
+           problem: str) -> dict[str, Any]:
+    return {"scenario": name, "valid": False, "machine_spoiled": False, "problems": [problem],
+            "platform_stalls": [], "overloads": [], "wall_seconds": round(wall_seconds, 2),
+            "time_scale": time_scale, "duration": duration,
             "captures": {}}  # nothing left for finish_captures
 
 
