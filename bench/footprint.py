@@ -22,9 +22,9 @@ its work; the wake-up floor is what waking a process 200 times a second costs he
 With ``--cpu-dma-latency US`` this process holds /dev/cpu_dma_latency at US microseconds
 through the daemon's run and both floors, as ``cacc bench`` holds it for its daemons by
 default and as ``realtime.cpu_dma_latency`` in a vehicle's config does: an idle CPU then
-polls instead of halting, and a process woken every few milliseconds finds its caches
-warmer (here the same tick costs about a third less CPU; ``bench/step.py``'s paced rows).
-Without it the idle states are left alone.
+polls instead of halting, and a process woken every few milliseconds may find its caches
+warmer (how much depends on the host's hour: ``bench/step.py``'s paced rows, with and
+without the hold). Without it the idle states are left alone.
 
     python bench/footprint.py --shell-child INTERFACE CHANNEL   # the shell floor's process
 """
@@ -57,7 +57,7 @@ from cacc_hil.load import process_cpu
 from cacc_hil.script import SensorScript
 from caccd.logs import parse
 from caccd.loop import LoopShell, drain
-from caccd.rt import hold_dma_latency
+from caccd.rt import try_hold_dma_latency
 from caccd.ticker import TimerFd, next_boundary
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -92,7 +92,9 @@ def main() -> None:
     if args.shell_child:
         shell_only(*args.shell_child)
         return
-    held = hold(args.cpu_dma_latency)
+    # the descriptor stays open: the hold ends with this process
+    held = (args.cpu_dma_latency if try_hold_dma_latency(args.cpu_dma_latency) is not None
+            else None)
     cpu, rss, log = drive_daemon(args.seconds, args.bus)
     rows = figures(cpu, rss, parse([ln for ln in log if "event=summary" in ln][-1]))
     rows["mode_codes"] = mode_codes(log)
@@ -113,18 +115,6 @@ def main() -> None:
     if args.json:
         Path(args.json).write_text(json.dumps({"machine": platform.platform(),
                                                "bus": args.bus, **rows}, indent=2))
-
-
-def hold(us: int | None) -> int | None:
-    """``us`` held on /dev/cpu_dma_latency until this process exits; None if not asked for
-    or refused (it needs root or a udev rule), and the run then measures without it."""
-    if us is None:
-        return None
-    try:
-        hold_dma_latency(us)  # the descriptor stays open: the hold ends with this process
-    except OSError:
-        return None
-    return us
 
 
 def drive_daemon(seconds: float, bus: str, shell: bool = False

@@ -42,7 +42,7 @@ from cacc_hil.bench import BENCH_FIFO, DMA_LATENCY_DEFAULT, run_bench
 from cacc_hil.hil import LATE  # a slot later than this counts as late
 from cacc_hil.report import build_report
 from cacc_hil.retry import machine_spoiled, until_valid
-from caccd.rt import hold_dma_latency
+from caccd.rt import try_hold_dma_latency
 from caccd.ticker import TimerFd, next_boundary
 
 SLOT = 0.01  # s, the HIL's publication slot in paper-5 (the DBC's 10 ms sensor cycles)
@@ -107,13 +107,8 @@ def _lone_loop(seconds: float, dma_latency: int | None, q: Any) -> None:
         os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(BENCH_FIFO))
     except OSError:
         fifo = False
-    held = None
-    if dma_latency is not None:  # as the bench holds it (closed when this process ends)
-        try:
-            hold_dma_latency(dma_latency)
-            held = dma_latency
-        except OSError:
-            pass
+    # as the bench holds it (closed when this process ends)
+    held = dma_latency if try_hold_dma_latency(dma_latency) is not None else None
     timer = TimerFd()
     timer.arm(next_boundary(SLOT) + SLOT, SLOT)
     poll = select.epoll()

@@ -16,7 +16,6 @@ import argparse
 import json
 import os
 import platform
-import struct
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -27,6 +26,7 @@ from cacc.config import load_config
 from cacc.control import build_controller, law_params
 from cacc.predictor import naive_command, predictor_gains
 from cacc.scenario import scenario_dir
+from caccd.rt import try_hold_dma_latency
 
 VEHICLE = "vehicle2.yaml"  # the longest delays of Table 2: 60 ego and 30 predecessor terms
 
@@ -60,16 +60,6 @@ def tick_times(paced: bool, n: int) -> np.ndarray:
     return out
 
 
-def hold_dma_latency() -> int | None:
-    """/dev/cpu_dma_latency = 0, as caccd's realtime.cpu_dma_latency does; None if refused."""
-    try:
-        fd = os.open("/dev/cpu_dma_latency", os.O_WRONLY)
-        os.write(fd, struct.pack("i", 0))
-        return fd
-    except OSError:
-        return None
-
-
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--json")
@@ -98,7 +88,8 @@ def main() -> None:
     }
     for key, paced, dma in (("tick_back_to_back", False, False), ("tick_100hz", True, False),
                             ("tick_100hz_dma0", True, True)):
-        held = hold_dma_latency() if dma else None
+        # /dev/cpu_dma_latency = 0, as caccd's realtime.cpu_dma_latency: 0 does
+        held = try_hold_dma_latency(0) if dma else None
         if dma and held is None:
             continue  # not permitted here: the 100 Hz row stands alone
         t = tick_times(paced, args.ticks) * 1e6

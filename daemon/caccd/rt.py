@@ -60,6 +60,17 @@ def hold_dma_latency(us: int) -> int:
     return fd
 
 
+def try_hold_dma_latency(us: int | None) -> int | None:
+    """``hold_dma_latency(us)``'s descriptor, or None where not asked for (``us`` None) or
+    refused: for a measurement that then runs without the hold and says so."""
+    if us is None:
+        return None
+    try:
+        return hold_dma_latency(us)
+    except OSError:
+        return None
+
+
 def freeze_gc(cfg: VehicleConfig) -> None:
     """Move everything allocated at start-up out of the collector's reach."""
     if cfg.gc_freeze:
