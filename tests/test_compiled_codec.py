@@ -18,8 +18,6 @@ from .test_bitpack import MESSAGES
 
 CODEC = Codec()
 SPECS = list(CODEC._by_name.values())
-RECEIVED = [s for s in SPECS if s.name in ("RADAR_TARGET", "WHEEL_SPEED", "IMU_ACCEL",
-                                           "V2V_IN", "DRIVER_HMI")]
 
 
 def general_decode(spec, data):
@@ -87,7 +85,7 @@ def test_every_scaling_decodes_and_packs_as_the_layout(message, names, layout, d
     sigs = {s.name: s for s in message.signals}
     values = tuple(data.draw(st.floats(sigs[n].minimum, sigs[n].maximum)) for n in names)
     encoding = [(n, n, float(sigs[n].minimum), float(sigs[n].maximum)) for n in names]
-    pack = compiled.packer(layout, encoding, 0, lambda v: v)
+    pack = compiled.packer(layout, encoding, lambda v: v)
     assert pack(values) == layout.pack(values)
 
 

@@ -70,11 +70,11 @@ def decoder(message: str, layout: Layout, decoding: Decoding, data_id: int | Non
     return _build("decode", lines, ns)
 
 
-def packer(layout: Layout, encoding: Encoding, header: int,
+def packer(layout: Layout, encoding: Encoding,
            values_of: Callable[[Any], tuple[Any, ...]]) -> Callable[[Any], bytearray | None]:
     """``f(value)``: the payload of ``value`` with every field clamped to its DBC range and
-    the ``header`` signals after the fields (the E2E CRC and counter) written as 0; None if
-    a field is not finite."""
+    the layout's signals after the fields (the E2E CRC and counter) written as 0; None if a
+    field is not finite."""
     ns: dict[str, Any] = {"_values_of": values_of, "_finite": math.isfinite}
     n = len(encoding)
     lines = ["def pack(value):", f"    ({''.join(f'v{i}, ' for i in range(n))}) = "
@@ -87,8 +87,7 @@ def packer(layout: Layout, encoding: Encoding, header: int,
                   f"    v{i} = {low} if v{i} < {low} else {high} if v{i} > {high} else v{i}"]
         lines.append(f"    r{i} = " + _raw(b, i, ns))
         words.append(f"((r{i} & {b.mask}) << {b.start})")
-    for j in range(n, n + header):  # header signals: raw value of 0
-        b = layout.bits[j]
+    for j, b in enumerate(layout.bits[n:], start=n):  # header signals: raw value of 0
         lines.append(f"    r{j} = " + _raw(b, j, ns, value="0"))
         words.append(f"((r{j} & {b.mask}) << {b.start})")
     lines.append(f"    return bytearray(({' | '.join(words) or '0'}).to_bytes({layout.length}, "

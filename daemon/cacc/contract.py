@@ -236,9 +236,7 @@ class _Spec:
                                                 self.data_id, counter_modulo, self.kind,
                                                 Received)
         if self.packer is not None:
-            self.fast_pack = compiled.packer(self.packer, self.encoding,
-                                             len(self.packer.bits) - len(self.encoding),
-                                             self.values_of)
+            self.fast_pack = compiled.packer(self.packer, self.encoding, self.values_of)
 
 
 class Codec:
