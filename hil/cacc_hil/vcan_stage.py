@@ -233,6 +233,7 @@ def run_scenario(name: str, out: Path, time_scale: float, short: bool = False,
         # candump records the channels (in place of the bench's Python recorder, which
         # would cost the emulated CPUs as much as the HIL)
         dumps = {n: where / "logs" / f"{n}.log" for n in names}
+        capture_logs = {n: str(p.relative_to(out)) for n, p in dumps.items()}
         cds = [subprocess.Popen(["candump", "-L", "-r", str(CANDUMP_RCVBUF), n],
                                 stdout=open(p, "w"),  # noqa: SIM115
                                 stderr=subprocess.DEVNULL) for n, p in dumps.items()]
@@ -248,8 +249,7 @@ def run_scenario(name: str, out: Path, time_scale: float, short: bool = False,
                             dma_latency=None)
         except BenchError as err:  # fails this scenario, not the stage
             result = not_run(sc, time_scale, time.monotonic() - t_run, err)
-            result.update(capture_logs={n: str(p.relative_to(out)) for n, p in dumps.items()},
-                          attempt=k)
+            result.update(capture_logs=capture_logs, attempt=k)
             return result
         finally:
             for cd in cds:
@@ -263,8 +263,7 @@ def run_scenario(name: str, out: Path, time_scale: float, short: bool = False,
             result = _checks(run, report, dumps, codec, injected, frame, defer_captures)
         except Exception as err:  # a fault of the checks fails this scenario, not the stage
             result = unjudged(run, err)
-        result["capture_logs"] = {n: str(p.relative_to(out)) for n, p in dumps.items()}
-        result["attempt"] = k
+        result.update(capture_logs=capture_logs, attempt=k)
         result["phases_s"] = phases(run, t_run, wall_run, t_report, t_checks)
         return result
 
