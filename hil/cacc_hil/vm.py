@@ -16,7 +16,9 @@ The guest leaves decoding the captures to the host (``--defer-captures``): the c
 are the same, run on the files the guest wrote, at the host's speed.
 
 While the guest runs, the host asks qemu's monitor what its code cache did
-(``cacc_hil.jitwatch``) and records it in ``stage.json`` (``emulator``).
+(``cacc_hil.jitwatch``) and records it in ``stage.json`` (``emulator``), with the folders
+the guest read through a cached mount of the host's files (``host_files``, see
+``cached_dirs``).
 """
 
 from __future__ import annotations
@@ -25,12 +27,16 @@ import argparse
 import glob
 import json
 import os
+import shlex
 import shutil
 import subprocess
 import sys
 import tempfile
 from pathlib import Path
 from typing import Any
+
+import cacc
+import caccd
 
 from .jitwatch import JitWatch
 from .vcan_stage import SOFTIRQ_FIFO, finish_captures
@@ -71,6 +77,15 @@ CPUS = 2
 # only as translations are made
 TB_SIZE = 2048
 QEMU_OPTS = f"-accel tcg,thread=multi,tb-size={TB_SIZE}"  # one host thread per vCPU
+# virtme-ng's root is the host's over 9p without a cache: every stat, open and read of an
+# import is a round trip to qemu, and one `import caccd.app` took 21-25 s of the guest's
+# wall time, 8 s of it on its CPUs (431 modules). A second read-only export of the host's
+# root under this tag, mounted with cache=loose and bound over the Python runtime and the
+# project's sources, lets the guest keep their metadata and pages: 7.7 s. Nothing there
+# changes while the stage runs; the output folder stays on its own mount
+HOST_CACHE_TAG = "hostcache"
+HOST_CACHE_MOUNT = "/run/hostcache"  # in the guest
+HOST_FILES = "host_files.txt"  # in the output folder: what the guest bound, or why not
 BOOT_TIMEOUT = 3600.0  # s for the whole VM run: boot, imports under TCG, both scenarios
 REPO = Path(__file__).resolve().parents[2]
 
@@ -105,6 +120,31 @@ def unavailable() -> str | None:
     return ("missing: " + "; ".join(missing)) if missing else None
 
 
+def cached_dirs(out: Path) -> list[Path]:
+    """The folders the guest reads through the cached mount: the interpreter's prefix, the
+    venv's, and the project's source roots, less any that holds the output folder (a bind
+    over it would hide that folder's own mount) or lies inside another."""
+    roots = sorted({d.resolve() for d in (Path(sys.base_prefix), Path(sys.prefix),
+                                          Path(cacc.__file__).parents[1],
+                                          Path(caccd.__file__).parents[1],
+                                          Path(__file__).parents[1])})
+    out = out.resolve()
+    keep = [d for d in roots if d != out and d not in out.parents]
+    return [d for d in keep if not any(o in d.parents for o in keep)]
+
+
+def host_cache_script(out: Path) -> str:
+    """Guest shell: mount the cached export and bind it over ``cached_dirs``; either way a
+    line in ``out/HOST_FILES`` says what was done, and the stage runs on."""
+    dirs = " ".join(shlex.quote(str(d)) for d in cached_dirs(out))
+    note = shlex.quote(str(out / HOST_FILES))
+    return (f"if mkdir -p {HOST_CACHE_MOUNT} && mount -t 9p -o ro,trans=virtio,"
+            f"version=9p2000.L,cache=loose,msize=524288 {HOST_CACHE_TAG} {HOST_CACHE_MOUNT}"
+            f"; then for d in {dirs}; do mount --bind {HOST_CACHE_MOUNT}$d $d "
+            f"&& echo \"bound $d\" >> {note} || echo \"not bound $d\" >> {note}; done; "
+            f"else echo 'not mounted' >> {note}; fi")
+
+
 def command(out: Path, scales: dict[str, float] | None = None,
             pace_reference: float | None = PACE_REFERENCE,
             monitor: Path | None = None) -> list[str]:
@@ -126,9 +166,13 @@ def command(out: Path, scales: dict[str, float] | None = None,
     inner = f"echo 0 > /proc/sys/kernel/randomize_va_space; {inner}"
     if os.environ.get("PYTHONPATH"):  # e.g. a source tree other than the editable install
         inner = f"export PYTHONPATH={os.environ['PYTHONPATH']}; {inner}"
+    inner = f"{host_cache_script(out)}; {inner}"
     if os.environ.get("CACC_VM_TOP"):  # what the guest's CPUs were busy with, every 10 s
         inner = f"(top -b -d 10 > {out}/top.txt &); {inner}"
-    opts = QEMU_OPTS if monitor is None else f"{QEMU_OPTS} -monitor unix:{monitor},server,nowait"
+    opts = (f"{QEMU_OPTS} -virtfs local,path=/,mount_tag={HOST_CACHE_TAG},"
+            "security_model=none,readonly=on,multidevs=remap")
+    if monitor is not None:
+        opts += f" -monitor unix:{monitor},server,nowait"
     return [vng, "--run", image, "--disable-kvm", "--force-9p", "--user", "root",
             "-m", MEMORY, "--cpus", str(CPUS), f"--qemu-opts={opts}",
             "--rwdir", str(out), "--exec", inner]
@@ -139,6 +183,7 @@ def run(out: Path, scales: dict[str, float] | None = None, timeout: float = BOOT
     out.mkdir(parents=True, exist_ok=True)
     # an earlier stage's verdict must not stand in for this one's if the guest writes none
     (out / "stage.json").unlink(missing_ok=True)
+    (out / HOST_FILES).unlink(missing_ok=True)
     # vng runs virtme-run and friends by name: the venv's bin must be on PATH
     env = dict(os.environ, PATH=f"{Path(sys.executable).parent}:{os.environ.get('PATH', '')}")
     # the monitor's socket in a short folder of its own: a Unix socket's path has 107 bytes
@@ -164,7 +209,10 @@ def run(out: Path, scales: dict[str, float] | None = None, timeout: float = BOOT
 
 def record_emulator(path: Path, jit: dict[str, Any]) -> None:
     doc = json.loads(path.read_text())
-    doc["emulator"] = {"tb_size_mib": TB_SIZE, "code_cache": jit}
+    note = path.parent / HOST_FILES
+    doc["emulator"] = {"tb_size_mib": TB_SIZE, "code_cache": jit,
+                       "host_files": (note.read_text().splitlines() if note.exists()
+                                      else ["no record"])}
     path.write_text(json.dumps(doc, indent=2) + "\n")
 
 

@@ -1,0 +1,65 @@
+"""The VM guest reads the Python runtime and the project's sources through a cached mount
+of the host's files (``cacc_hil.vm.cached_dirs``), and never over the output folder."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import pytest
+
+import cacc
+from cacc_hil import vm
+
+DAEMON = Path(cacc.__file__).resolve().parents[1]
+HIL = Path(vm.__file__).resolve().parents[1]
+RUNTIME = [Path(sys.base_prefix).resolve(), Path(sys.prefix).resolve()]
+
+
+@pytest.mark.parametrize(("out", "left_out"), [
+    (Path("/tmp/stage-out"), None),  # outside all of them: every folder is bound
+    (HIL / "out" / "vm", HIL),  # inside the bench's sources: a bind would hide its mount
+    (DAEMON, DAEMON),  # the folder itself
+])
+def test_every_runtime_and_source_folder_is_cached_but_the_one_holding_the_output(
+        out, left_out):
+    dirs = vm.cached_dirs(out)
+    expected = {*RUNTIME, DAEMON, HIL} - {left_out}
+    # a folder inside another bound one is bound with it (a venv inside the interpreter's)
+    assert set(dirs) == {d for d in expected if not any(o in d.parents for o in expected)}
+    assert all(d != out.resolve() and d not in out.resolve().parents for d in dirs)
+
+
+def test_the_guest_binds_each_cached_folder_and_says_what_it_did(tmp_path):
+    script = vm.host_cache_script(tmp_path)
+    assert "cache=loose" in script and f" {vm.HOST_CACHE_TAG} {vm.HOST_CACHE_MOUNT}" in script
+    for d in vm.cached_dirs(tmp_path):
+        assert f" {d}" in script
+    assert str(tmp_path / vm.HOST_FILES) in script
+    assert "not mounted" in script  # a guest without the export still runs the stage
+
+
+def test_the_stage_record_keeps_what_the_guest_bound(tmp_path):
+    stage = tmp_path / "stage.json"
+    stage.write_text(json.dumps({"scenarios": {}}))
+    (tmp_path / vm.HOST_FILES).write_text(f"bound {DAEMON}\nnot bound {HIL}\n")
+    jit = {"flushes": 0}
+    vm.record_emulator(stage, jit)
+    emulator = json.loads(stage.read_text())["emulator"]
+    assert emulator["host_files"] == [f"bound {DAEMON}", f"not bound {HIL}"]
+    assert emulator["code_cache"] == jit
+
+    (tmp_path / vm.HOST_FILES).unlink()
+    vm.record_emulator(stage, jit)
+    assert json.loads(stage.read_text())["emulator"]["host_files"] == ["no record"]
+
+
+def test_qemu_exports_the_hosts_root_read_only_under_the_tag_the_guest_mounts(tmp_path):
+    if vm.kernel()[0] is None or vm._bin("vng") is None:
+        pytest.skip("no VM tooling here: " + (vm.unavailable() or ""))
+    args = vm.command(tmp_path)
+    opts = next(a for a in args if a.startswith("--qemu-opts="))
+    assert f"-virtfs local,path=/,mount_tag={vm.HOST_CACHE_TAG}," in opts
+    assert "readonly=on" in opts
+    assert args[-1].startswith(vm.host_cache_script(tmp_path.resolve()))
