@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import sys
+import sysconfig
 from pathlib import Path
 
 import pytest
@@ -14,7 +15,9 @@ from cacc_hil import vm
 
 DAEMON = Path(cacc.__file__).resolve().parents[1]
 HIL = Path(vm.__file__).resolve().parents[1]
-RUNTIME = [Path(sys.base_prefix).resolve(), Path(sys.prefix).resolve()]
+LIBRARIES = ("stdlib", "platstdlib", "purelib", "platlib")
+RUNTIME = [Path(sys.base_prefix).resolve(), Path(sys.prefix).resolve(),
+           *(Path(sysconfig.get_paths()[k]).resolve() for k in LIBRARIES)]
 
 
 @pytest.mark.parametrize(("out", "left_out"), [
@@ -29,6 +32,22 @@ def test_every_runtime_and_source_folder_is_cached_but_the_one_holding_the_outpu
     # a folder inside another bound one is bound with it (a venv inside the interpreter's)
     assert set(dirs) == {d for d in expected if not any(o in d.parents for o in expected)}
     assert all(d != out.resolve() and d not in out.resolve().parents for d in dirs)
+
+
+def test_a_system_prefix_is_bound_only_in_its_library_folders(monkeypatch, tmp_path):
+    """The guest's init overlays /usr/lib (the kernel's modules among it): a bind over all
+    of /usr would hide that, and modprobe vcan with it."""
+    venv = tmp_path / "venv"
+    libs = {"stdlib": "/usr/lib/python3.11", "platstdlib": f"{venv}/lib/python3.11",
+            "purelib": f"{venv}/lib/python3.11/site-packages",
+            "platlib": f"{venv}/lib/python3.11/site-packages"}
+    monkeypatch.setattr(sys, "base_prefix", "/usr")
+    monkeypatch.setattr(sys, "prefix", str(venv))
+    monkeypatch.setattr(sysconfig, "get_paths", lambda: libs)
+    dirs = vm.cached_dirs(tmp_path / "out")
+    assert Path("/usr") not in dirs and Path("/") not in dirs
+    assert Path("/usr/lib/python3.11") in dirs and venv.resolve() in dirs
+    assert {DAEMON, HIL} <= set(dirs)
 
 
 def test_the_guest_binds_each_cached_folder_and_says_what_it_did(tmp_path):

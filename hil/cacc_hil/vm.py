@@ -31,6 +31,7 @@ import shlex
 import shutil
 import subprocess
 import sys
+import sysconfig
 import tempfile
 from pathlib import Path
 from typing import Any
@@ -85,6 +86,7 @@ QEMU_OPTS = f"-accel tcg,thread=multi,tb-size={TB_SIZE}"  # one host thread per 
 # changes while the stage runs; the output folder stays on its own mount
 HOST_CACHE_TAG = "hostcache"
 HOST_CACHE_MOUNT = "/run/hostcache"  # in the guest
+SYSTEM_PREFIXES = ("/", "/usr")  # bound only in part: the guest's init overlays /usr/lib...
 HOST_FILES = "host_files.txt"  # in the output folder: what the guest bound, or why not
 BOOT_TIMEOUT = 3600.0  # s for the whole VM run: boot, imports under TCG, both scenarios
 REPO = Path(__file__).resolve().parents[2]
@@ -121,13 +123,18 @@ def unavailable() -> str | None:
 
 
 def cached_dirs(out: Path) -> list[Path]:
-    """The folders the guest reads through the cached mount: the interpreter's prefix, the
-    venv's, and the project's source roots, less any that holds the output folder (a bind
-    over it would hide that folder's own mount) or lies inside another."""
-    roots = sorted({d.resolve() for d in (Path(sys.base_prefix), Path(sys.prefix),
-                                          Path(cacc.__file__).parents[1],
-                                          Path(caccd.__file__).parents[1],
-                                          Path(__file__).parents[1])})
+    """The folders the guest reads through the cached mount: the interpreter's prefix and
+    the venv's (only their library folders where a prefix is the system's own, whose
+    overlays the guest's init made), and the project's source roots; less any that holds
+    the output folder (a bind over it would hide that folder's own mount) or lies inside
+    another."""
+    paths = sysconfig.get_paths()
+    prefixes = {Path(sys.base_prefix), Path(sys.prefix)}
+    roots = sorted({d.resolve() for d in (
+        *(p for p in prefixes if str(p) not in SYSTEM_PREFIXES),
+        *(Path(paths[k]) for k in ("stdlib", "platstdlib", "purelib", "platlib")),
+        Path(cacc.__file__).parents[1], Path(caccd.__file__).parents[1],
+        Path(__file__).parents[1])})
     out = out.resolve()
     keep = [d for d in roots if d != out and d not in out.parents]
     return [d for d in keep if not any(o in d.parents for o in keep)]
