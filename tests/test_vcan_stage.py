@@ -149,3 +149,13 @@ def test_the_emulators_code_cache_never_filled(stage):
     cache = doc["emulator"]["code_cache"]
     assert cache["answers"] > 0, cache
     assert cache["flushes"] == 0, cache
+
+
+def test_the_guest_read_its_runtime_through_the_cached_mount(stage):
+    """Every folder of ``vm.cached_dirs`` was bound from the cached export: over the plain
+    uncached root each process's imports took three times as long."""
+    mode, doc, _done = stage
+    if mode != "vm":
+        pytest.skip("natively there is no guest")
+    bound = doc["emulator"]["host_files"]
+    assert bound and all(line.startswith("bound /") for line in bound), bound
