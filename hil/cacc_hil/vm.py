@@ -147,7 +147,7 @@ def host_cache_script(out: Path) -> str:
     note = shlex.quote(str(out / HOST_FILES))
     return (f"if mkdir -p {HOST_CACHE_MOUNT} && mount -t 9p -o ro,trans=virtio,"
             f"version=9p2000.L,cache=loose,msize=524288 {HOST_CACHE_TAG} {HOST_CACHE_MOUNT}"
-            f"; then for d in {dirs}; do mount --bind {HOST_CACHE_MOUNT}$d $d "
+            f"; then for d in {dirs}; do mount --bind \"{HOST_CACHE_MOUNT}$d\" \"$d\" "
             f"&& echo \"bound $d\" >> {note} || echo \"not bound $d\" >> {note}; done; "
             f"else echo 'not mounted' >> {note}; fi")
 
