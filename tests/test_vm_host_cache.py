@@ -74,9 +74,15 @@ def test_the_stage_record_keeps_what_the_guest_bound(tmp_path):
     assert json.loads(stage.read_text())["emulator"]["host_files"] == ["no record"]
 
 
-def test_qemu_exports_the_hosts_root_read_only_under_the_tag_the_guest_mounts(tmp_path):
+@pytest.mark.parametrize("top", [False, True], ids=["plain", "CACC_VM_TOP"])
+def test_qemu_exports_the_hosts_root_read_only_under_the_tag_the_guest_mounts(
+        tmp_path, monkeypatch, top):
     if vm.kernel()[0] is None or vm._bin("vng") is None:
         pytest.skip("no VM tooling here: " + (vm.unavailable() or ""))
+    if top:  # the guest's top starts too, and after the mount like everything else
+        monkeypatch.setenv("CACC_VM_TOP", "1")
+    else:
+        monkeypatch.delenv("CACC_VM_TOP", raising=False)
     args = vm.command(tmp_path)
     opts = next(a for a in args if a.startswith("--qemu-opts="))
     assert f"-virtfs local,path=/,mount_tag={vm.HOST_CACHE_TAG}," in opts

@@ -173,9 +173,10 @@ def command(out: Path, scales: dict[str, float] | None = None,
     inner = f"echo 0 > /proc/sys/kernel/randomize_va_space; {inner}"
     if os.environ.get("PYTHONPATH"):  # e.g. a source tree other than the editable install
         inner = f"export PYTHONPATH={os.environ['PYTHONPATH']}; {inner}"
-    inner = f"{host_cache_script(out)}; {inner}"
     if os.environ.get("CACC_VM_TOP"):  # what the guest's CPUs were busy with, every 10 s
         inner = f"(top -b -d 10 > {out}/top.txt &); {inner}"
+    # first of all, before anything else the guest runs reads the host's files uncached
+    inner = f"{host_cache_script(out)}; {inner}"
     opts = (f"{QEMU_OPTS} -virtfs local,path=/,mount_tag={HOST_CACHE_TAG},"
             "security_model=none,readonly=on,multidevs=remap")
     if monitor is not None:
