@@ -20,7 +20,8 @@ idle run on the relay leaves the idle states alone (``cacc bench --cpu-dma-laten
 for comparison. Beside the idle runs, the floor under the HIL's
 lateness in the same hour: a lone process under SCHED_FIFO at the bench's priority, woken
 by a timerfd at the HIL's slot rate (100 Hz) and doing nothing else; what share of its
-wake-ups came more than 1 ms late, without the hold and with it.
+wake-ups came more than 1 ms late, without the hold and with it; and once more with the
+hold, beside the busy process, before the busy runs.
 """
 
 from __future__ import annotations
@@ -160,6 +161,10 @@ def main() -> None:
         print(json.dumps([rows["wake_floor"], rows["wake_floor_held"]]), flush=True)
         spin = subprocess.Popen([sys.executable, "-c", SPIN])
         try:
+            # the same floor beside the busy process, held as the busy runs hold it: what
+            # the machine leaves a woken SCHED_FIFO process there before the bench runs
+            rows["wake_floor_busy"] = wake_floor(30.0, 0)
+            print(json.dumps(rows["wake_floor_busy"]), flush=True)
             rows["busy"], rows["busy_discarded"] = busy_runs(args.busy_runs,
                                                              args.extra_runs, Path(tmp))
         finally:

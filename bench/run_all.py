@@ -269,13 +269,14 @@ def held(r: dict[str, Any]) -> str:
 def wake_floor_row(head: dict[str, Any]) -> list[Row]:
     """The floor under the HIL's lateness, in the same run (older results lack it)."""
     rows = []
-    for key in ("wake_floor", "wake_floor_held"):
+    for key, where in (("wake_floor", ""), ("wake_floor_held", ""),
+                       ("wake_floor_busy", ", beside the busy process")):
         floor = head.get(key)
         if floor is None:
             continue
         how = held(floor)
         rows.append(("  floor: a lone SCHED_FIFO timerfd loop at 100 Hz, no work, wakes > 1 "
-                     "ms late" + (f" ({how})" if how else ""),
+                     "ms late" + where + (f" ({how})" if how else ""),
                      f"{floor['late']} of {floor['wakes']} ({floor['late_percent']:.2f} %)"
                      + ("" if floor["sched_fifo"] else ", SCHED_FIFO refused"), "baseline"))
     return rows
