@@ -62,6 +62,7 @@ def one_run(bus: str, out: Path,
         "cpu_dma_latency_note": r.cpu_dma_latency_note,
         "bench_cores": r.load["bench_cores"], "cpu_seconds": r.load["cpu_seconds"],
         "machine_busy": r.load["machine_busy"],
+        "steal": r.load.get("steal"),  # share of the CPUs' time the host took
         "hil_late_slots": hd["late_slots"], "hil_slots": hd["slots"],
         "hil_late_percent": 100.0 * hd["late_fraction"],
         "hil_late_in_freezes": hd.get("late_in_freezes"),
@@ -183,6 +184,8 @@ def main() -> None:
         "busy_hil_late_slots": sum(r["hil_late_slots"] for r in every),
         "busy_hil_late_in_freezes": sum(r["hil_late_in_freezes"] or 0 for r in every),
         "busy_hil_slots": sum(r["hil_slots"] for r in every),
+        # what the host took of the CPUs in each of those runs, beside their late slots
+        "busy_steal": [r["steal"] for r in every if r.get("steal") is not None],
     }
     for r in rows["idle"]:
         print(f"{r['bus']:>7}: bench {r['bench_cores']:.2f} cores, HIL slots late > 1 ms "

@@ -303,6 +303,19 @@ def in_freezes(n: int | None) -> str:
     return "" if not n else f", {n} of them across a machine freeze"
 
 
+def stolen(head: dict[str, Any]) -> str:
+    """The share of the CPUs the host took during the busy runs, beside their late slots
+    (context, not counted off: the target is judged on every late slot; older results
+    lack it)."""
+    steal = head.get("busy_steal")
+    if not steal:
+        return ""
+    idle = next((r.get("steal") for r in head["idle"] if r["bus"] == "relay"), None)
+    return (f"; the host stole {100 * min(steal):.0f}-{100 * max(steal):.0f} % of the CPUs "
+            f"in those runs (mean {100 * sum(steal) / len(steal):.1f} %"
+            + (f", the idle run {100 * idle:.1f} %)" if idle is not None else ")"))
+
+
 def busy_discarded(head: dict[str, Any]) -> str:
     """The busy runs made again for a platform stall (older results lack it)."""
     n = head.get("busy_discarded")
@@ -356,7 +369,7 @@ def headroom_rows(head: dict[str, Any], foot: dict[str, Any], foot_remote: dict[
                relay["hil_late_percent"] < 0.1),
         judged("  same, beside a busy process (all busy runs)",
                f"{head['busy_hil_late_slots']} of {head['busy_hil_slots']} ({late:.2f} %)"
-               + in_freezes(head.get("busy_hil_late_in_freezes")),
+               + in_freezes(head.get("busy_hil_late_in_freezes")) + stolen(head),
                "< 0.1 %", late < 0.1),
         *held_row(head),
         *wake_floor_row(head),

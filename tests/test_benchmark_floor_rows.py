@@ -1,7 +1,8 @@
 """BENCHMARKS.md's floors under the HIL's lateness (``bench/run_all.py``'s
 ``wake_floor_row``): one row per floor that ``bench/headroom.py`` measured, idle without
 and with the cpu_dma_latency hold and beside the busy process, each saying which it is;
-results from before a floor existed give no row for it."""
+results from before a floor existed give no row for it. Beside the busy runs' late slots,
+what the host stole of the CPUs in those runs (``stolen``)."""
 
 from __future__ import annotations
 
@@ -46,3 +47,14 @@ def test_one_row_per_floor_measured_saying_which(keys, expected):
                 "wake_floor_busy": floor(60, 0)}
     rows = run_all.wake_floor_row({k: measured[k] for k in keys})
     assert rows == [(FLOOR + how, value, "baseline") for how, value in expected]
+
+
+@pytest.mark.parametrize(("head", "expected"), [
+    ({"idle": [{"bus": "relay"}]}, ""),  # results from before steal was recorded
+    ({"idle": [{"bus": "relay", "steal": 0.004}], "busy_steal": [0.02, 0.12, 0.04]},
+     "; the host stole 2-12 % of the CPUs in those runs (mean 6.0 %, the idle run 0.4 %)"),
+    ({"idle": [{"bus": "remote", "steal": 0.3}], "busy_steal": [0.05]},
+     "; the host stole 5-5 % of the CPUs in those runs (mean 5.0 %)"),
+], ids=["none", "busy-and-idle", "no-idle-relay-run"])
+def test_the_busy_rows_say_what_the_host_stole_beside_the_late_slots(head, expected):
+    assert tool("run_all").stolen(head) == expected
