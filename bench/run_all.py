@@ -55,8 +55,16 @@ def main() -> None:
                             res.get("foot_held"))
             + daemon_rows(res["foot"], res["foot_remote"]) + offline_rows(res["off"])
             + tool_rows(res["tools"]))
-    took = "" if TABLE_ONLY else f" in {(time.monotonic() - t0) / 60:.1f} minutes"
+    took = (previous_took() if TABLE_ONLY
+            else f" in {(time.monotonic() - t0) / 60:.1f} minutes")
     write(rows, res["scale"], took)
+
+
+def previous_took() -> str:
+    """How long the run that measured bench/results/ took, as its table said (a rebuilt
+    table keeps it; older results lack it)."""
+    latest = RESULTS / "latest.json"
+    return json.loads(latest.read_text()).get("took", "") if latest.exists() else ""
 
 
 def measure() -> dict[str, dict[str, Any]]:
@@ -181,9 +189,12 @@ def daemon_rows(foot: dict[str, Any], foot_remote: dict[str, Any]) -> list[Row]:
         *([("  floor: the daemon's shell and python-can on the relay, same frames in and "
             "out, no decode/tick/encode", f"{foot['floor_shell_percent']:.1f} %", "baseline")]
           if "floor_shell_percent" in foot else []),
+        # judged on the second half: a leak grows in both halves, memory a path touches
+        # only the first time it runs (warm-up) in the first only
         judged("Daemon RSS, start -> end of 60 s", f"{foot['rss_first_mib']:.1f} -> "
-               f"{foot['rss_last_mib']:.1f} MiB", "no growth",
-               foot["rss_growth_second_half_kib"] <= 0),
+               f"{foot['rss_last_mib']:.1f} MiB, "
+               f"{foot['rss_growth_second_half_kib']:+.0f} KiB over the second half",
+               "no growth in the second half", foot["rss_growth_second_half_kib"] <= 0),
         ("Input age: radar frame -> tick using it (sent 2 ms before the tick), p50 / p99",
          f"{foot['input_age_p50_ms']:.2f} / {foot['input_age_p99_ms']:.2f} ms", "-"),
         ("Tick wake-up -> setpoint handed to the bus, p50 / p99",
@@ -238,7 +249,7 @@ def write(rows: list[Row], scale: dict[str, Any], took: str) -> None:
               "The scale table:", "", "```"]
     lines += [json.dumps(r) for r in scale["rows"]] + ["```", ""]
     (ROOT / "BENCHMARKS.md").write_text("\n".join(lines))
-    (RESULTS / "latest.json").write_text(json.dumps({"machine": machine, "rows": [
+    (RESULTS / "latest.json").write_text(json.dumps({"machine": machine, "took": took, "rows": [
         {"figure": n.strip(), "measured": v, "target": t, "met": ok}
         for n, v, t, ok in table]}, indent=2))
 
