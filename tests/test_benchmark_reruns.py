@@ -5,25 +5,14 @@ most ``--extra-runs`` times in all; an overload or a tick missed outside a freez
 
 from __future__ import annotations
 
-import importlib.util
-from pathlib import Path
-
 import pytest
 
 from cacc_hil import load, settle
 from cacc_hil.settle import Settled
 
+from .benchtools import tool
+
 CALM = Settled(5.0, 1, 0, 0.0, calm=True)
-
-ROOT = Path(__file__).resolve().parents[1]
-
-
-def tool(name: str):  # type: ignore[no-untyped-def]
-    spec = importlib.util.spec_from_file_location(name, ROOT / "bench" / f"{name}.py")
-    assert spec is not None and spec.loader is not None
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
 
 
 @pytest.fixture
