@@ -314,14 +314,12 @@ def in_freezes(n: int | None) -> str:
     return "" if not n else f", {n} of them across a machine freeze"
 
 
-def stolen(head: dict[str, Any]) -> str:
-    """The share of the CPUs the host took during the busy runs, beside their late slots
-    (context, not counted off: the target is judged on every late slot; older results
-    lack it)."""
-    steal = head.get("busy_steal")
+def stolen(steal: list[float] | None, idle: float | None) -> str:
+    """The share of the CPUs the host took in each busy run (``steal``) and in the idle run
+    on the relay (``idle``), beside the busy runs' late slots (context, not counted off: the
+    target is judged on every late slot; older results lack them)."""
     if not steal:
         return ""
-    idle = next((r.get("steal") for r in head["idle"] if r["bus"] == "relay"), None)
     return (f"; the host stole {100 * min(steal):.0f}-{100 * max(steal):.0f} % of the CPUs "
             f"in those runs (mean {100 * sum(steal) / len(steal):.1f} %"
             + (f", the idle run {100 * idle:.1f} %)" if idle is not None else ")"))
@@ -380,7 +378,8 @@ def headroom_rows(head: dict[str, Any], foot: dict[str, Any], foot_remote: dict[
                relay["hil_late_percent"] < 0.1),
         judged("  same, beside a busy process (all busy runs)",
                f"{head['busy_hil_late_slots']} of {head['busy_hil_slots']} ({late:.2f} %)"
-               + in_freezes(head.get("busy_hil_late_in_freezes")) + stolen(head),
+               + in_freezes(head.get("busy_hil_late_in_freezes"))
+               + stolen(head.get("busy_steal"), relay.get("steal")),
                "< 0.1 %", late < 0.1),
         *held_row(head),
         *wake_floor_row(head),

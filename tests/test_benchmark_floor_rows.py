@@ -38,12 +38,11 @@ def test_one_row_per_floor_measured_saying_which(keys, expected):
     assert rows == [(FLOOR + how, value, "baseline") for how, value in expected]
 
 
-@pytest.mark.parametrize(("head", "expected"), [
-    ({"idle": [{"bus": "relay"}]}, ""),  # results from before steal was recorded
-    ({"idle": [{"bus": "relay", "steal": 0.004}], "busy_steal": [0.02, 0.12, 0.04]},
+@pytest.mark.parametrize(("steal", "idle", "expected"), [
+    (None, None, ""),  # results from before steal was recorded
+    ([0.02, 0.12, 0.04], 0.004,
      "; the host stole 2-12 % of the CPUs in those runs (mean 6.0 %, the idle run 0.4 %)"),
-    ({"idle": [{"bus": "remote", "steal": 0.3}], "busy_steal": [0.05]},
-     "; the host stole 5-5 % of the CPUs in those runs (mean 5.0 %)"),
-], ids=["none", "busy-and-idle", "no-idle-relay-run"])
-def test_the_busy_rows_say_what_the_host_stole_beside_the_late_slots(head, expected):
-    assert tool("run_all").stolen(head) == expected
+    ([0.05], None, "; the host stole 5-5 % of the CPUs in those runs (mean 5.0 %)"),
+], ids=["none", "busy-and-idle", "no-idle-steal"])
+def test_the_busy_rows_say_what_the_host_stole_beside_the_late_slots(steal, idle, expected):
+    assert tool("run_all").stolen(steal, idle) == expected
