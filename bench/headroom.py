@@ -164,7 +164,7 @@ def main() -> None:
         try:
             # the same floor beside the busy process, held as the busy runs hold it: what
             # the machine leaves a woken SCHED_FIFO process there before the bench runs
-            rows["wake_floor_busy"] = wake_floor(30.0, 0)
+            rows["wake_floor_busy"] = wake_floor(30.0, DMA_LATENCY_DEFAULT)
             print(json.dumps(rows["wake_floor_busy"]), flush=True)
             rows["busy"], rows["busy_discarded"] = busy_runs(args.busy_runs,
                                                              args.extra_runs, Path(tmp))

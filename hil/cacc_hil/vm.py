@@ -175,7 +175,7 @@ def command(out: Path, scales: dict[str, float] | None = None,
         inner = f"export PYTHONPATH={os.environ['PYTHONPATH']}; {inner}"
     if os.environ.get("CACC_VM_TOP"):  # what the guest's CPUs were busy with, every 10 s
         inner = f"(top -b -d 10 > {out}/top.txt &); {inner}"
-    # first of all, before anything else the guest runs reads the host's files uncached
+    # first of all: whatever the guest runs before the mount reads the host's files uncached
     inner = f"{host_cache_script(out)}; {inner}"
     opts = (f"{QEMU_OPTS} -virtfs local,path=/,mount_tag={HOST_CACHE_TAG},"
             "security_model=none,readonly=on,multidevs=remap")
