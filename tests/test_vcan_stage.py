@@ -159,3 +159,13 @@ def test_the_guest_read_its_runtime_through_the_cached_mount(stage):
         pytest.skip("natively there is no guest")
     bound = doc["emulator"]["host_files"]
     assert bound and all(line.startswith("bound /") for line in bound), bound
+
+
+def test_each_scenario_says_how_busy_it_kept_the_cpus(stage):
+    """The load over each scenario is in the result (``load``), as the bench's report
+    measured it: the share of the CPUs its time scale left busy."""
+    _mode, doc, _done = stage
+    for name, r in doc["scenarios"].items():
+        busy = r["load"]["machine_busy"]
+        assert busy is not None and 0.0 < busy <= 1.0, (name, r["load"])
+        assert r["load"]["bench_cores"] > 0.0, (name, r["load"])

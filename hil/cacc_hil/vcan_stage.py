@@ -344,6 +344,8 @@ def _checks(run: BenchRun, report: BenchReport, dumps: dict[str, Path], codec: C
         "hil_deadline": report.hil["deadline"], "captures": captures,
         "dbw_setpoints_vehicle1": sp, "corrupted_frame": frame,
         "processes": report.processes, "decode_seconds": decode_s,
+        # the machine over the scenario: what a time scale left of its CPUs (cacc_hil.pace)
+        "load": {k: report.load.get(k) for k in ("machine_busy", "bench_cores", "steal")},
     }
 
 
@@ -397,7 +399,7 @@ def _verdict(doc: dict[str, Any]) -> tuple[int, str]:
     for n, r in doc["scenarios"].items():
         status = "ok" if not r["problems"] else "FAILED"
         lines.append(f"{n}: {status} ({r['wall_seconds']:.0f} s wall at "
-                     f"{r['time_scale']:g}x{_paced(r.get('pace'))})")
+                     f"{r['time_scale']:g}x{_paced(r.get('pace'))}{_busy(r.get('load'))})")
         lines += [f"  - {p}" for p in r["problems"]] + _repaced(r)
         failed |= bool(r["problems"])
     raw = doc["raw_can_socket_without_capabilities"]
@@ -410,6 +412,12 @@ def _paced(p: dict[str, Any] | None) -> str:
         return ""
     capped = f", capped at {p['time_scale']:g}x" if p["capped"] else ""
     return f": CPUs at {p['rate']:g} rounds/s, reference {p['reference']:g}{capped}"
+
+
+def _busy(ld: dict[str, Any] | None) -> str:
+    if not ld or ld.get("machine_busy") is None:
+        return ""
+    return f"; CPUs {ld['machine_busy']:.0%} busy in the scenario"
 
 
 def _repaced(r: dict[str, Any]) -> list[str]:
