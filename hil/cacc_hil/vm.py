@@ -59,8 +59,9 @@ TIME_SCALES = {"paper-5": 12.0, "experiment-2": 6.0}
 # work. A loop that only spins saw 884-1486 idle and 784-965 busy: it missed what a busy
 # host costs a vCPU that wakes up, and paper-5 beside a busy process ran at 15x with 3-5
 # missed ticks per daemon and 6.6 % of the HIL's slots late. On an Intel host (2026-12-21)
-# the guest measured 317-460 before paper-5, which then ran at 18.5-26.5x with its CPUs
-# 32-36 % busy in each run (stage.json's load): there the rule leaves more margin than it needs
+# the guest measured 317-460 before paper-5 in three runs, which then ran at 18.5-26.5x with
+# its CPUs 33-36 % busy (the report's load): less busy than the half the rule was set for,
+# and what bounds a smaller scale there is the host's wall-clock stalls (see the README)
 PACE_REFERENCE = 700.0  # loop rounds/s per vCPU, due to done
 # runs of a scenario: a second only when the first had a platform stall, a vCPU the freeze
 # probe saw stop (the host did not run it: beside a busy process, paper-5 at 18.5x had one
