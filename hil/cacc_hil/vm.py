@@ -59,7 +59,7 @@ TIME_SCALES = {"paper-5": 12.0, "experiment-2": 6.0}
 # work. A loop that only spins saw 884-1486 idle and 784-965 busy: it missed what a busy
 # host costs a vCPU that wakes up, and paper-5 beside a busy process ran at 15x with 3-5
 # missed ticks per daemon and 6.6 % of the HIL's slots late. On an Intel host (2026-12-21)
-# the guest measured 317-460 before paper-5 in three runs, which then ran at 18.5-26.5x with
+# the guest measured 317-462 before paper-5 in four runs, which then ran at 18.5-26.5x with
 # its CPUs 33-36 % busy (the report's load): less busy than the half the rule was set for,
 # and what bounds a smaller scale there is the host's wall-clock stalls (see the README)
 PACE_REFERENCE = 700.0  # loop rounds/s per vCPU, due to done
