@@ -216,6 +216,32 @@ def _threads(pid: int) -> set[int]:
         return set()
 
 
+class _Priorities:
+    """Each process the bench starts is watched at once and raised to SCHED_FIFO
+    (BENCH_FIFO) once it runs, its start-up done (imports and first page faults are not
+    real-time work), when ``enabled``."""
+
+    def __init__(self, monitor: LoadMonitor, enabled: bool) -> None:
+        self.monitor = monitor
+        self.enabled = enabled
+        self.raised: list[bool] = []
+        self.waiting: list[tuple[int, Callable[[], bool]]] = []
+
+    def started(self, name: str, pid: int, running: Callable[[], bool] = lambda: True) -> None:
+        self.monitor.watch(name, pid)
+        if self.enabled:
+            self.waiting.append((pid, running))
+
+    def raise_running(self) -> None:
+        for item in [w for w in self.waiting if w[1]()]:
+            self.waiting.remove(item)
+            self.raised.append(raise_priority(item[0]))
+
+    def fifo(self) -> int | None:
+        """BENCH_FIFO if every process was raised, else None."""
+        return BENCH_FIFO if self.raised and all(self.raised) and not self.waiting else None
+
+
 def run_bench(name: str, out: Path, progress: IO[str] | None = sys.stderr,
               bus: str = "auto", actions: dict[float, Action] | None = None,
               time_scale: float = 1.0, record: bool = True,
@@ -246,19 +272,8 @@ def run_bench(name: str, out: Path, progress: IO[str] | None = sys.stderr,
     recorder = (Recorder(chans.interface, chans.channels, chans.names, out / "logs")
                 if record and not chans.recorded else None)
     monitor = LoadMonitor(time_scale=time_scale).start()
-    raised: list[bool] = []
-    waiting: list[tuple[int, Callable[[], bool]]] = []  # raised once running (start-up done)
-
-    def started(name: str, pid: int, running: Callable[[], bool] = lambda: True) -> None:
-        monitor.watch(name, pid)
-        if priority == "auto":
-            waiting.append((pid, running))
-
-    def raise_running() -> None:
-        for item in [w for w in waiting if w[1]()]:
-            waiting.remove(item)
-            raised.append(raise_priority(item[0]))
-
+    prio = _Priorities(monitor, priority == "auto")
+    started = prio.started
     for i, p in enumerate(chans.servers):
         started("relay" if chans.interface == "cacc-relay" else f"server {i + 1}", p.pid)
     if recorder is not None:
@@ -266,33 +281,13 @@ def run_bench(name: str, out: Path, progress: IO[str] | None = sys.stderr,
     hil: Proc | None = None
     qos = _hold_latency(run, dma_latency)
     try:
-        for f, ch, n in zip(sc.followers, chans.channels, chans.names, strict=True):
-            log = out / "logs" / f"caccd-{n}.out"
-            fh = open(log, "w", encoding="utf-8")  # noqa: SIM115 - lives as long as the process
-            # each daemon talks sd_notify to the bench as it would to systemd
-            notify = NotifyListener(n)
-            denv = dict(env, NOTIFY_SOCKET=notify.address,
-                        WATCHDOG_USEC=str(round(WATCHDOG_USEC * time_scale)))
-            daemon = subprocess.Popen(
-                [sys.executable, "-m", "caccd.app", "--config", f.config.source,
-                 "--interface", chans.interface, "--channel", ch, *scale],
-                stdout=fh, stderr=subprocess.STDOUT, text=True, env=denv)
-            run.procs.append(Proc(f"caccd {n}", daemon, log, output=fh, notify=notify))
-            started(f"caccd {n}", daemon.pid, notify.ready)
-        hil_log = out / "logs" / "hil.out"
-        cmd = [sys.executable, "-m", "cacc.cli.main", "hil", "--scenario", sc.source,
-               "--interface", chans.interface, "--out", str(out), *scale]
-        for ch in chans.channels:
-            cmd += ["--channel", ch]
-        if hil_fifo is not None:
-            cmd += ["--sched-fifo", str(hil_fifo)]
-        hp = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                              env=env)
-        hil = Proc("hil", hp, hil_log)
-        run.procs.append(hil)
-        started("hil", hp.pid, lambda: bool(run.hil_events))
-        _follow_hil(run, hil, sc, progress, dict(actions or {}), raise_running)
-        run.fifo = BENCH_FIFO if raised and all(raised) and not waiting else None
+        for proc in _start_daemons(run, chans, env, scale):
+            assert proc.notify is not None
+            started(proc.name, proc.popen.pid, proc.notify.ready)
+        hil = _start_hil(run, chans, env, scale, hil_fifo)
+        started("hil", hil.popen.pid, lambda: bool(run.hil_events))
+        _follow_hil(run, hil, sc, progress, dict(actions or {}), prio.raise_running)
+        run.fifo = prio.fifo()
     finally:
         try:
             _tear_down(run, hil, recorder, chans, monitor)
@@ -301,6 +296,42 @@ def run_bench(name: str, out: Path, progress: IO[str] | None = sys.stderr,
                 os.close(qos)
         run.wall_seconds = time.monotonic() - t_wall
     return run
+
+
+def _start_daemons(run: BenchRun, chans: Channels, env: dict[str, str],
+                   scale: list[str]) -> list[Proc]:
+    """One ``caccd`` per follower on its channel, each talking sd_notify to the bench as it
+    would to systemd; their output goes to ``logs/caccd-N.out``."""
+    procs = []
+    for f, ch, n in zip(run.scenario.followers, chans.channels, chans.names, strict=True):
+        log = run.out / "logs" / f"caccd-{n}.out"
+        fh = open(log, "w", encoding="utf-8")  # noqa: SIM115 - lives as long as the process
+        notify = NotifyListener(n)
+        denv = dict(env, NOTIFY_SOCKET=notify.address,
+                    WATCHDOG_USEC=str(round(WATCHDOG_USEC * run.time_scale)))
+        daemon = subprocess.Popen(
+            [sys.executable, "-m", "caccd.app", "--config", f.config.source,
+             "--interface", chans.interface, "--channel", ch, *scale],
+            stdout=fh, stderr=subprocess.STDOUT, text=True, env=denv)
+        procs.append(Proc(f"caccd {n}", daemon, log, output=fh, notify=notify))
+        run.procs.append(procs[-1])
+    return procs
+
+
+def _start_hil(run: BenchRun, chans: Channels, env: dict[str, str], scale: list[str],
+               hil_fifo: int | None) -> Proc:
+    """The HIL process on every channel; its output is read line by line by the bench."""
+    cmd = [sys.executable, "-m", "cacc.cli.main", "hil", "--scenario", run.scenario.source,
+           "--interface", chans.interface, "--out", str(run.out), *scale]
+    for ch in chans.channels:
+        cmd += ["--channel", ch]
+    if hil_fifo is not None:
+        cmd += ["--sched-fifo", str(hil_fifo)]
+    hp = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                          env=env)
+    hil = Proc("hil", hp, run.out / "logs" / "hil.out")
+    run.procs.append(hil)
+    return hil
 
 
 def _tear_down(run: BenchRun, hil: Proc | None, recorder: Recorder | None, chans: Channels,
