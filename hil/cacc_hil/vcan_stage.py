@@ -211,12 +211,7 @@ def run_scenario(name: str, out: Path, time_scale: float, short: bool = False,
     again only after a platform stall, up to ``attempts`` runs: the last run's checks."""
     codec = Codec()
     sc = load_scenario(name)
-    source = sc.source
-    if short and name in SHORT:
-        (out / name).mkdir(parents=True, exist_ok=True)
-        derived = out / name / f"{name}.yaml"
-        derived.write_text(f"base: {Path(sc.source).resolve()}\nduration: {SHORT[name]}\n")
-        source = str(derived)
+    source = _scenario_source(name, sc, out, short)
     names = [f"vcan{i}" for i in range(1, len(sc.followers) + 1)]
     ensure_channels(names)
     fid, bad = corrupted_setpoint(codec)
@@ -234,10 +229,7 @@ def run_scenario(name: str, out: Path, time_scale: float, short: bool = False,
         # would cost the emulated CPUs as much as the HIL)
         dumps = {n: where / "logs" / f"{n}.log" for n in names}
         capture_logs = {n: str(p.relative_to(out)) for n, p in dumps.items()}
-        cds = [subprocess.Popen(["candump", "-L", "-r", str(CANDUMP_RCVBUF), n],
-                                stdout=open(p, "w"),  # noqa: SIM115
-                                stderr=subprocess.DEVNULL) for n, p in dumps.items()]
-        time.sleep(0.5)  # candump has its socket open before the first frame
+        cds = _start_candumps(dumps)
         injected.clear()
         t_run, wall_run = time.monotonic(), time.time()
         try:
@@ -256,15 +248,9 @@ def run_scenario(name: str, out: Path, time_scale: float, short: bool = False,
                 cd.send_signal(signal.SIGINT)
                 cd.wait(5)
         run.logs = list(dumps.values())
-        t_report = t_checks = time.monotonic()
-        try:
-            report = build_report(run, plot=plot)
-            t_checks = time.monotonic()
-            result = _checks(run, report, dumps, codec, injected, frame, defer_captures)
-        except Exception as err:  # a fault of the checks fails this scenario, not the stage
-            result = unjudged(run, err)
+        result = _judged(run, dumps, codec, injected, frame, plot, defer_captures,
+                         (t_run, wall_run))
         result.update(capture_logs=capture_logs, attempt=k)
-        result["phases_s"] = phases(run, t_run, wall_run, t_report, t_checks)
         return result
 
     final, discarded = until_valid(lambda k: attempt(first_attempt + k),
@@ -273,6 +259,42 @@ def run_scenario(name: str, out: Path, time_scale: float, short: bool = False,
     if final["machine_spoiled"]:
         final["problems"].append(f"every one of {attempts} run(s) had a platform stall")
     return final
+
+
+def _scenario_source(name: str, sc: Scenario, out: Path, short: bool) -> str:
+    """The scenario file the bench runs for ``name``: with ``short``, one derived from
+    ``sc`` that ends where its checks need (SHORT), written to ``out/NAME/NAME.yaml``."""
+    if not (short and name in SHORT):
+        return sc.source
+    (out / name).mkdir(parents=True, exist_ok=True)
+    derived = out / name / f"{name}.yaml"
+    derived.write_text(f"base: {Path(sc.source).resolve()}\nduration: {SHORT[name]}\n")
+    return str(derived)
+
+
+def _start_candumps(dumps: dict[str, Path]) -> list[subprocess.Popen[bytes]]:
+    """candump -L on each channel into its log, sockets open before the first frame."""
+    cds = [subprocess.Popen(["candump", "-L", "-r", str(CANDUMP_RCVBUF), n],
+                            stdout=open(p, "w"),  # noqa: SIM115 - closed when candump exits
+                            stderr=subprocess.DEVNULL) for n, p in dumps.items()]
+    time.sleep(0.5)
+    return cds
+
+
+def _judged(run: BenchRun, dumps: dict[str, Path], codec: Codec, injected: list[str],
+            frame: str, plot: bool, defer_captures: bool,
+            started: tuple[float, float]) -> dict[str, Any]:
+    """The report and the stage's checks of a finished run, with the time each phase took
+    (``started``: the run's start on the monotonic and the wall clock)."""
+    t_report = t_checks = time.monotonic()
+    try:
+        report = build_report(run, plot=plot)
+        t_checks = time.monotonic()
+        result = _checks(run, report, dumps, codec, injected, frame, defer_captures)
+    except Exception as err:  # a fault of the checks fails this scenario, not the stage
+        result = unjudged(run, err)
+    result["phases_s"] = phases(run, *started, t_report, t_checks)
+    return result
 
 
 def unjudged(run: BenchRun, err: Exception) -> dict[str, Any]:
