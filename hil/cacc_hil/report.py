@@ -719,29 +719,48 @@ def markdown(r: BenchReport) -> str:
            f"Memory locked: {_locked_line(r.memory_locked)}."
            + (f" Run {r.time_scale:g}x slower than real time (timings below are "
               "scenario seconds)." if r.time_scale != 1.0 else ""), "",
-           *([f"![platoon]({r.plots[0]})", ""] if r.plots else []),
-           "## Metrics (bench)", "",
+           *([f"![platoon]({r.plots[0]})", ""] if r.plots else [])]
+    out += _metrics_section(r)
+    out += _agreement_section(r)
+    out += ["", _engagement_line(r)]
+    out += _setpoint_section(r)
+    out += _tick_section(r)
+    out += _sd_notify_section(r)
+    out += _frames_section(r)
+    out += ["", "## Timing slips and their causes", ""]
+    out += [f"- {'**' if h['severe'] else ''}{h['cause']}{'**' if h['severe'] else ''}: "
+            f"{slip_text(h)}" for h in r.hiccups] or ["None."]
+    out += _cpu_section(r.load)
+    out += _modes_section(r)
+    return "\n".join(out)
+
+
+def _metrics_section(r: BenchReport) -> list[str]:
+    out = ["## Metrics (bench)", "",
            "| vehicle | ‖e‖₂ | peak \\|e\\| | final spacing error | min spacing |",
            "| --- | --- | --- | --- | --- |"]
     for v in r.metrics["vehicles"][1:]:
         out.append(f"| {v['id']} | {v['speed_error_l2']:.3f} | {v['speed_error_peak']:.3f} | "
                    f"{v['final_spacing_error']:.3f} m | {v['min_spacing']:.2f} m |")
-    out += ["", "String-stability ratios: ‖e_i‖/‖e_{i-1}‖ "
-            + (", ".join(f"{x['id']}: {x['ratio']:.3f}" for x in r.metrics["string_ratios"])
-               or "–")
-            + "; ‖a_i‖/‖a_{i-1}‖ "
-            + (", ".join(f"{x['id']}: {x['ratio']:.3f}" for x in r.metrics["accel_ratios"])
-               or "–"), "",
-            "## Agreement with the offline simulation", "",
-            "| vehicle | max \\|Δs\\| | max \\|Δv\\| | max \\|Δa\\| |", "| --- | --- | --- | --- |"]
-    for a in r.agreement:
-        out.append(f"| {a['id']} | {a['spacing_max_abs_m']:.4f} m | "
-                   f"{a['speed_max_abs_mps']:.4f} m/s | {a['accel_max_abs_mps2']:.4f} m/s² |")
-    out += ["", _engagement_line(r)]
-    out += _setpoint_section(r)
-    out += ["", "## Tick statistics", "",
-            "| node | wake p50 | wake p99 | wake max | compute p99 | overruns |",
-            "| --- | --- | --- | --- | --- | --- |"]
+    ratios = ", ".join(f"{x['id']}: {x['ratio']:.3f}" for x in r.metrics["string_ratios"])
+    accel = ", ".join(f"{x['id']}: {x['ratio']:.3f}" for x in r.metrics["accel_ratios"])
+    return [*out, "", f"String-stability ratios: ‖e_i‖/‖e_{{i-1}}‖ {ratios or '–'}; "
+                      f"‖a_i‖/‖a_{{i-1}}‖ {accel or '–'}"]
+
+
+def _agreement_section(r: BenchReport) -> list[str]:
+    out = ["", "## Agreement with the offline simulation", "",
+           "| vehicle | max \\|Δs\\| | max \\|Δv\\| | max \\|Δa\\| |",
+           "| --- | --- | --- | --- |"]
+    return out + [f"| {a['id']} | {a['spacing_max_abs_m']:.4f} m | "
+                  f"{a['speed_max_abs_mps']:.4f} m/s | {a['accel_max_abs_mps2']:.4f} m/s² |"
+                  for a in r.agreement]
+
+
+def _tick_section(r: BenchReport) -> list[str]:
+    out = ["", "## Tick statistics", "",
+           "| node | wake p50 | wake p99 | wake max | compute p99 | overruns |",
+           "| --- | --- | --- | --- | --- | --- |"]
     for n, d in r.daemons.items():
         out.append(f"| caccd {n} | {_ms(d['late_p50_ms'])} | {_ms(d['late_p99_ms'])} | "
                    f"{_ms(d['late_max_ms'])} | {_ms(d['compute_p99_ms'])} | {d['overruns']} |")
@@ -749,36 +768,45 @@ def markdown(r: BenchReport) -> str:
     out.append(f"| HIL (publication slots) | {hd['lateness_p50']:.3f}ms | "
                f"{hd['lateness_p99']:.3f}ms | {hd['lateness_max']:.3f}ms | "
                f"{hd['compute_p99']:.3f}ms | {hd['skipped_slots']} |")
-    out += ["", "## sd_notify (as systemd would see it)", "",
-            "| daemon | READY | watchdog pings | largest gap | WatchdogSec | STOPPING |",
-            "| --- | --- | --- | --- | --- | --- |"]
+    return out
+
+
+def _sd_notify_section(r: BenchReport) -> list[str]:
+    out = ["", "## sd_notify (as systemd would see it)", "",
+           "| daemon | READY | watchdog pings | largest gap | WatchdogSec | STOPPING |",
+           "| --- | --- | --- | --- | --- | --- |"]
     for n, w in r.sd_notify.items():
         gap = "–" if w["max_ping_gap_s"] is None else f"{w['max_ping_gap_s']:.3f} s"
         out.append(f"| {n} | {'yes' if w['ready'] else 'NO'} | {w['watchdog_pings']} | {gap} | "
                    f"{w['watchdog_sec']:g} s | {'yes' if w['stopping'] else 'NO'} |")
-    out += ["", "## Frames per channel", "", "| channel | frames recorded | missing |",
-            "| --- | --- | --- |"]
+    return out
+
+
+def _frames_section(r: BenchReport) -> list[str]:
+    out = ["", "## Frames per channel", "", "| channel | frames recorded | missing |",
+           "| --- | --- | --- |"]
     for n, f in r.frames.items():
         detail = ", ".join(f"{k} {v}" for k, v in f.counts.items())
         out.append(f"| {n} | {f.recorded} ({detail}) | {f.missing} |")
-    out += ["", "## Timing slips and their causes", ""]
-    out += [f"- {'**' if h['severe'] else ''}{h['cause']}{'**' if h['severe'] else ''}: "
-            f"{slip_text(h)}" for h in r.hiccups] or ["None."]
-    ld = r.load
-    if ld:
-        out += ["", "## CPU during the scenario", "", "| process | CPU s | share of a core |",
-                "| --- | --- | --- |"]
-        out += [f"| {n} | {c:.2f} | {c / ld['seconds']:.1%} |"
-                for n, c in ld["cpu_seconds"].items()]
-        out += [f"| **bench** | {sum(ld['cpu_seconds'].values()):.2f} | "
-                f"{ld['bench_cores']:.1%} |", "",
-                f"Machine: CPUs {ld['machine_busy']:.0%} busy{_stolen(ld)}"
-                + (f", CPU pressure {ld['pressure']:.0%}" if ld["pressure"] is not None
-                   else "") + "."]
-    out += ["", "## Mode changes", ""]
+    return out
+
+
+def _cpu_section(ld: dict[str, Any] | None) -> list[str]:
+    if not ld:
+        return []
+    out = ["", "## CPU during the scenario", "", "| process | CPU s | share of a core |",
+           "| --- | --- | --- |"]
+    out += [f"| {n} | {c:.2f} | {c / ld['seconds']:.1%} |" for n, c in ld["cpu_seconds"].items()]
+    pressure = f", CPU pressure {ld['pressure']:.0%}" if ld["pressure"] is not None else ""
+    return [*out, f"| **bench** | {sum(ld['cpu_seconds'].values()):.2f} | "
+                  f"{ld['bench_cores']:.1%} |", "",
+                  f"Machine: CPUs {ld['machine_busy']:.0%} busy{_stolen(ld)}{pressure}."]
+
+
+def _modes_section(r: BenchReport) -> list[str]:
+    out = ["", "## Mode changes", ""]
     for n, d in r.daemons.items():
-        for m in d["mode_changes"]:
-            out.append(f"- {n} tick {m['tick']}: {m['from']} → {m['to']} ({m['reason']})")
-    for e in r.hil["dbw_events"]:
-        out.append(f"- drive-by-wire of vehicle {e['vehicle']} at t = {e['t']} s: {e['event']}")
-    return "\n".join(out)
+        out += [f"- {n} tick {m['tick']}: {m['from']} → {m['to']} ({m['reason']})"
+                for m in d["mode_changes"]]
+    return out + [f"- drive-by-wire of vehicle {e['vehicle']} at t = {e['t']} s: {e['event']}"
+                  for e in r.hil["dbw_events"]]
