@@ -257,34 +257,12 @@ def parse_scenario(doc: Any, path: Path) -> Scenario:
     src = str(path)
     chk = Checker(src)
     v = chk.walk(doc, SCHEMA)
-    followers_doc = v["followers"] or []
-    if v["followers"] is not None and not followers_doc:
-        chk.problem("followers", followers_doc, "must list at least one follower")
-    configs: list[tuple[VehicleConfig, dict[str, Any]]] = []
-    for n, item in enumerate(followers_doc):
-        fv = chk.walk(item, FOLLOWER_SCHEMA, f"followers[{n}].")
-        if fv["config"] is None:
-            continue
-        try:
-            configs.append((load_config(path.parent / fv["config"]), fv))
-        except ConfigError as err:
-            chk.problems.extend(err.problems)
+    configs = _follower_configs(chk, v["followers"], path)
     if chk.problems:
         raise ConfigError(chk.problems)
     ts = configs[0][0].ts
     leader = v["leader"]
-    prev_tau, prev_delay = leader["tau"], leader["delay"]
-    for n, (cfg, _) in enumerate(configs):
-        where = f"followers[{n}] ({cfg.source})"
-        if abs(cfg.ts - ts) > 1e-12:
-            chk.problem(f"{where} controller.ts", cfg.ts, f"must equal the first follower's {ts}")
-        if abs(cfg.preceding.tau - prev_tau) > 1e-12:
-            chk.problem(f"{where} preceding.tau", cfg.preceding.tau,
-                        f"must equal the preceding vehicle's tau = {prev_tau}")
-        if abs(cfg.preceding.delay_ticks * cfg.ts - prev_delay) > 1e-9:
-            chk.problem(f"{where} preceding.delay", cfg.preceding.delay_ticks * cfg.ts,
-                        f"must equal the preceding vehicle's delay = {prev_delay}")
-        prev_tau, prev_delay = cfg.ego.tau, cfg.ego.delay_ticks * cfg.ts
+    _check_chain(chk, [cfg for cfg, _ in configs], leader["tau"], leader["delay"])
     dt = v["plant_step"]
     steps = ticks_of(ts, dt)
     if steps is None or steps < 1:
@@ -317,6 +295,42 @@ def parse_scenario(doc: Any, path: Path) -> Scenario:
         brake_tick=round(brake / ts) if brake is not None else None,
         hil=_hil(v["hil"]), faults=faults, expect=expect,
     )
+
+
+def _follower_configs(chk: Checker, followers_doc: list[Any] | None,
+                      path: Path) -> list[tuple[VehicleConfig, dict[str, Any]]]:
+    """Each follower's entry, checked, with its vehicle config loaded (relative to the
+    scenario file); what is wrong is added to ``chk``."""
+    if followers_doc is not None and not followers_doc:
+        chk.problem("followers", followers_doc, "must list at least one follower")
+    configs: list[tuple[VehicleConfig, dict[str, Any]]] = []
+    for n, item in enumerate(followers_doc or []):
+        fv = chk.walk(item, FOLLOWER_SCHEMA, f"followers[{n}].")
+        if fv["config"] is None:
+            continue
+        try:
+            configs.append((load_config(path.parent / fv["config"]), fv))
+        except ConfigError as err:
+            chk.problems.extend(err.problems)
+    return configs
+
+
+def _check_chain(chk: Checker, cfgs: list[VehicleConfig], prev_tau: float,
+                 prev_delay: float) -> None:
+    """Every follower ticks at the first one's Ts, and its ``preceding`` block describes
+    the vehicle ahead of it as that vehicle really is (the leader's tau and delay first)."""
+    ts = cfgs[0].ts
+    for n, cfg in enumerate(cfgs):
+        where = f"followers[{n}] ({cfg.source})"
+        if abs(cfg.ts - ts) > 1e-12:
+            chk.problem(f"{where} controller.ts", cfg.ts, f"must equal the first follower's {ts}")
+        if abs(cfg.preceding.tau - prev_tau) > 1e-12:
+            chk.problem(f"{where} preceding.tau", cfg.preceding.tau,
+                        f"must equal the preceding vehicle's tau = {prev_tau}")
+        if abs(cfg.preceding.delay_ticks * cfg.ts - prev_delay) > 1e-9:
+            chk.problem(f"{where} preceding.delay", cfg.preceding.delay_ticks * cfg.ts,
+                        f"must equal the preceding vehicle's delay = {prev_delay}")
+        prev_tau, prev_delay = cfg.ego.tau, cfg.ego.delay_ticks * cfg.ts
 
 
 def _actuation(chk: Checker, cfg: VehicleConfig, p: dict[str, Any], n: int) -> Actuation:
