@@ -80,6 +80,67 @@ def _daemon_tick(with_service: bool = False):
     return (step, Split) if with_service else step
 
 
+class _Wakes:
+    """Per wake-up: how late it was and how long the tick's work took; missed deadlines."""
+
+    def __init__(self, n: int) -> None:
+        self.n = n
+        self.late = np.empty(n)
+        self.comp = np.zeros(n)
+        self.missed = 0
+
+    def figures(self) -> dict[str, Any]:
+        p = np.percentile(self.late, [50, 99, 99.9]) * 1000
+        return {"ticks": self.n, "missed": self.missed, "late_p50_ms": p[0],
+                "late_p99_ms": p[1], "late_p999_ms": p[2],
+                "late_max_ms": self.late.max() * 1000}
+
+
+async def _run_timerfd(w: _Wakes, step: Any) -> None:
+    """The daemon's way: a timerfd on the loop, the real tick run at each wake-up."""
+    from caccd.ticker import TimerFd, next_boundary
+
+    loop = asyncio.get_running_loop()
+    t = TimerFd()
+    t.arm(next_boundary(TS) + TS, TS)
+    done = asyncio.Event()
+    state = {"i": 0, "k": -1}
+
+    def on_tick() -> None:
+        passed = t.read()
+        if not passed:
+            return
+        woke = time.monotonic()
+        state["k"] += passed
+        w.missed += passed - 1
+        i = state["i"]
+        w.late[i] = woke - (t.start + state["k"] * TS)
+        step(state["k"])
+        w.comp[i] = time.monotonic() - woke
+        state["i"] = i + 1
+        if state["i"] >= w.n:
+            done.set()
+
+    loop.add_reader(t.fileno(), on_tick)
+    await done.wait()
+    loop.remove_reader(t.fileno())
+    t.close()
+
+
+async def _run_sleep(w: _Wakes) -> None:
+    """The plain way: asyncio.sleep to each absolute deadline, no work."""
+    start = time.monotonic() + TS
+    k = 0
+    for i in range(w.n):
+        deadline = start + k * TS
+        await asyncio.sleep(max(0.0, deadline - time.monotonic()))
+        woke = time.monotonic()
+        w.late[i] = woke - deadline
+        behind = int((woke - start) / TS) - k
+        w.missed += max(0, behind)
+        k += 1 + max(0, behind)
+
+
 def _measure(mechanism: str, fifo: bool, seconds: float, q: Any) -> None:
     granted = False
     if fifo:
@@ -89,66 +150,15 @@ def _measure(mechanism: str, fifo: bool, seconds: float, q: Any) -> None:
         except OSError:
             q.put({"mechanism": mechanism, "fifo": "refused"})
             return
-    step = _daemon_tick() if mechanism == "timerfd" else None
-    n = int(seconds / TS)
-    late = np.empty(n)
-    comp = np.empty(n)
-    missed = 0
-
-    async def run_timerfd() -> None:
-        nonlocal missed
-        from caccd.ticker import TimerFd, next_boundary
-
-        loop = asyncio.get_running_loop()
-        t = TimerFd()
-        t.arm(next_boundary(TS) + TS, TS)
-        done = asyncio.Event()
-        state = {"i": 0, "k": -1}
-
-        def on_tick() -> None:
-            nonlocal missed
-            passed = t.read()
-            if not passed:
-                return
-            woke = time.monotonic()
-            state["k"] += passed
-            missed += passed - 1
-            i = state["i"]
-            late[i] = woke - (t.start + state["k"] * TS)
-            assert step is not None
-            step(state["k"])
-            comp[i] = time.monotonic() - woke
-            state["i"] = i + 1
-            if state["i"] >= n:
-                done.set()
-
-        loop.add_reader(t.fileno(), on_tick)
-        await done.wait()
-        loop.remove_reader(t.fileno())
-        t.close()
-
-    async def run_sleep() -> None:
-        nonlocal missed
-        start = time.monotonic() + TS
-        k = 0
-        for i in range(n):
-            deadline = start + k * TS
-            await asyncio.sleep(max(0.0, deadline - time.monotonic()))
-            woke = time.monotonic()
-            late[i] = woke - deadline
-            comp[i] = 0.0
-            behind = int((woke - start) / TS) - k
-            missed += max(0, behind)
-            k += 1 + max(0, behind)
-
-    asyncio.run(run_timerfd() if mechanism == "timerfd" else run_sleep())
-    p = np.percentile(late, [50, 99, 99.9]) * 1000
-    res = {"mechanism": mechanism, "fifo": granted, "ticks": n, "missed": missed,
-           "late_p50_ms": p[0], "late_p99_ms": p[1], "late_p999_ms": p[2],
-           "late_max_ms": late.max() * 1000}
+    w = _Wakes(int(seconds / TS))
     if mechanism == "timerfd":
-        c = np.percentile(comp, [50, 99]) * 1e6
-        res.update(compute_p50_us=c[0], compute_p99_us=c[1], compute_max_us=comp.max() * 1e6)
+        asyncio.run(_run_timerfd(w, _daemon_tick()))
+    else:
+        asyncio.run(_run_sleep(w))
+    res = {"mechanism": mechanism, "fifo": granted, **w.figures()}
+    if mechanism == "timerfd":
+        c = np.percentile(w.comp, [50, 99]) * 1e6
+        res.update(compute_p50_us=c[0], compute_p99_us=c[1], compute_max_us=w.comp.max() * 1e6)
     q.put(res)
 
 
