@@ -180,6 +180,7 @@ def main() -> None:
         "busy_missed_ticks": sum(r["missed_ticks"] for r in busy),
         "busy_missed_ticks_frozen": sum(r["missed_ticks_frozen"] for r in busy),
         "busy_discarded": len(rows["busy_discarded"]),
+        "busy_discarded_runs": rows["busy_discarded"],  # ("busy_discarded" is their count)
         "busy_discarded_missed_ticks": sum(r["missed_ticks"] for r in rows["busy_discarded"]),
         "busy_hil_late_slots": sum(r["hil_late_slots"] for r in every),
         "busy_hil_late_in_freezes": sum(r["hil_late_in_freezes"] or 0 for r in every),

@@ -314,6 +314,28 @@ def in_freezes(n: int | None) -> str:
     return "" if not n else f", {n} of them across a machine freeze"
 
 
+CALM_STEAL = 0.01  # share of the CPUs' time: a run the host took less than this from
+
+
+def calm_busy_row(head: dict[str, Any]) -> list[Row]:
+    """The busy runs' late slots once more, over only the runs the host stole less than
+    CALM_STEAL of the CPUs' time from: what the bench does beside a busy process when the
+    host leaves the guest alone. A baseline beside the judged row, which counts every run;
+    older results lack the per-run figures (of the runs made again, too: then no row)."""
+    if head.get("busy_discarded") and "busy_discarded_runs" not in head:
+        return []
+    runs = [r for r in head.get("busy", []) + head.get("busy_discarded_runs", [])
+            if r.get("steal") is not None]
+    if not runs:
+        return []
+    calm = [r for r in runs if r["steal"] < CALM_STEAL]
+    late, slots = sum(r["hil_late_slots"] for r in calm), sum(r["hil_slots"] for r in calm)
+    text = (f"{late} of {slots} ({100.0 * late / slots:.2f} %) in {len(calm)} of "
+            f"{len(runs)} runs" if calm else f"none of the {len(runs)} runs")
+    return [(f"  same, only the busy runs the host stole < {100 * CALM_STEAL:.0f} % of the "
+             "CPUs from", text, "baseline")]
+
+
 def stolen(steal: list[float] | None, idle: float | None) -> str:
     """The share of the CPUs the host took in each busy run (``steal``) and in the idle run
     on the relay (``idle``), beside the busy runs' late slots (context, not counted off: the
@@ -381,6 +403,7 @@ def headroom_rows(head: dict[str, Any], foot: dict[str, Any], foot_remote: dict[
                + in_freezes(head.get("busy_hil_late_in_freezes"))
                + stolen(head.get("busy_steal"), relay.get("steal")),
                "< 0.1 %", late < 0.1),
+        *calm_busy_row(head),
         *held_row(head),
         *wake_floor_row(head),
         judged("One caccd at 100 Hz, CPU share of a core (relay bus)",
