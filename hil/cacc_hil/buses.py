@@ -70,6 +70,23 @@ class Channels:
         return {s["channel"]: int(s["dropped"]) for s in self.summaries}
 
 
+def first_line(p: subprocess.Popen[str], limit: int = 512) -> str:
+    """A server's first stdout line (its address), read from the pipe a byte at a time.
+
+    A buffered ``readline`` takes whatever else the server has written by then (the relay's
+    ``realtime`` line follows its address within milliseconds) into the file object's
+    buffer, and ``Channels.close`` reads the pipe itself (``communicate`` with a timeout):
+    on a busy machine those lines were lost."""
+    assert p.stdout is not None
+    fd, got = p.stdout.fileno(), bytearray()
+    while len(got) < limit:
+        b = os.read(fd, 1)
+        if not b or b == b"\n":
+            break
+        got += b
+    return got.decode(errors="replace").strip()
+
+
 BUSES = ("auto", "socketcan", "relay", "relay-tcp", "remote")
 
 
@@ -95,8 +112,7 @@ def _relay(names: list[str], record: Path | None, tcp: bool) -> Channels:
         cmd += ["--record", str(record)]
     env = dict(os.environ, PYTHONUNBUFFERED="1", OPENBLAS_NUM_THREADS="1")
     p = subprocess.Popen(cmd, stdout=subprocess.PIPE, text=True, env=env)
-    assert p.stdout is not None
-    address = p.stdout.readline().strip()
+    address = first_line(p)
     chans = Channels(names, "cacc-relay", [f"{address}/{n}" for n in names], [p],
                      [record / f"{n}.log" for n in names] if record is not None else [])
     if not wire.is_relay_address(address, tcp):
@@ -117,8 +133,7 @@ def _remote_servers(names: list[str]) -> Channels:
             p = subprocess.Popen([sys.executable, "-m", "cacc_hil.busserver", "--channel", n],
                                  stdout=subprocess.PIPE, text=True, env=env)
             servers.append(p)
-            assert p.stdout is not None
-            url = p.stdout.readline().strip()
+            url = first_line(p)
             if not url.startswith("ws://127.0.0.1:"):
                 raise BusError(f"the bus server for {n} did not start (said {url!r})")
             urls.append(url)

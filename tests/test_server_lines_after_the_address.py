@@ -1,0 +1,51 @@
+"""A bus server's lines after its address reach the bench whatever the timing
+(``cacc_hil.buses.first_line`` and ``Channels.close``): the relay prints its address, then its
+``realtime`` lock_memory line a few milliseconds later, and a bench slowed by a busy machine
+may read the address only once both wait in the pipe. Both must still be found: the
+address at start, the realtime and summary lines at close."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import time
+
+import pytest
+
+from cacc_hil.buses import Channels, first_line
+
+SERVER = """
+import signal, sys, time
+print("@cacc-relay-1-1", flush=True)
+print("event=realtime setting=lock_memory result=granted", flush=True)
+def done(*_):
+    print("event=relay_summary channel=vcan1 dropped=0", flush=True)
+    sys.exit(0)
+signal.signal(signal.SIGTERM, done)
+time.sleep(60)
+"""
+
+
+@pytest.mark.parametrize("wait_s", [0.0, 0.5], ids=["read-at-once", "both-lines-waiting"])
+def test_the_lines_after_the_address_are_kept(wait_s):
+    p = subprocess.Popen([sys.executable, "-c", SERVER], stdout=subprocess.PIPE, text=True)
+    chans = Channels(["vcan1"], "cacc-relay", ["@cacc-relay-1-1/vcan1"], [p])
+    try:
+        time.sleep(wait_s)  # the bench, descheduled while the server printed both lines
+        assert first_line(p) == "@cacc-relay-1-1"
+    finally:
+        codes = chans.close()
+    assert codes == [0]
+    assert chans.realtime == [{"event": "realtime", "setting": "lock_memory",
+                               "result": "granted"}]
+    assert chans.dropped == {"vcan1": 0}
+
+
+def test_a_server_that_says_nothing_gives_an_empty_line():
+    p = subprocess.Popen([sys.executable, "-c", "pass"], stdout=subprocess.PIPE, text=True)
+    try:
+        assert first_line(p) == ""
+    finally:
+        p.wait(10)
+        assert p.stdout is not None
+        p.stdout.close()
