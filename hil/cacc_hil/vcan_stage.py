@@ -273,11 +273,11 @@ def _scenario_source(name: str, sc: Scenario, out: Path, short: bool) -> str:
 
 
 def _start_candumps(dumps: dict[str, Path]) -> list[subprocess.Popen[bytes]]:
-    """candump -L on each channel into its log, sockets open before the first frame."""
+    """candump -L on each channel into its log."""
     cds = [subprocess.Popen(["candump", "-L", "-r", str(CANDUMP_RCVBUF), n],
-                            stdout=open(p, "w"),  # noqa: SIM115 - closed when candump exits
+                            stdout=open(p, "w"),  # noqa: SIM115
                             stderr=subprocess.DEVNULL) for n, p in dumps.items()]
-    time.sleep(0.5)
+    time.sleep(0.5)  # candump has its socket open before the first frame
     return cds
 
 

@@ -62,7 +62,9 @@ TIME_SCALES = {"paper-5": 12.0, "experiment-2": 6.0}
 # the guest measured 317-462 before paper-5 in four runs, which then ran at 18.5-26.5x with
 # its CPUs 33-36 % busy (the report's load): less busy than the half the rule was set for,
 # and what bounds a smaller scale there is the host's wall-clock stalls (see the README).
-# Beside a busy process it ran at 25x (338) with the CPUs 58 % busy: there the rule holds
+# Beside a busy process it ran at 25x (338) with the CPUs 58 % busy, but once the probe read
+# 724 there (more than idle), paper-5 ran at 12x and the CPUs were 80 % busy: a probe a few
+# seconds long can catch a shared host in a generous moment (not recalibrated; README)
 PACE_REFERENCE = 700.0  # loop rounds/s per vCPU, due to done
 # runs of a scenario: a second only when the first had a platform stall, a vCPU the freeze
 # probe saw stop (the host did not run it: beside a busy process, paper-5 at 18.5x had one
