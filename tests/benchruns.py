@@ -19,6 +19,7 @@ from typing import Any
 
 import pytest
 
+from cacc_hil import load
 from cacc_hil.bench import BenchRun, run_bench
 from cacc_hil.report import BenchReport, build_report
 from cacc_hil.retry import until_valid
@@ -28,6 +29,11 @@ from cacc_hil.settle import before_repeat
 # CI: three experiment-2 runs in a row); each discarded run costs only its own minute
 ATTEMPTS = 5
 BUSY_LIMIT = 420.0  # s a busy neighbour spins at most, whatever happens to the test
+# a process spinning beside the suite already: the machine's own programs kept this share
+# of all CPUs busy over NEIGHBOUR_SECONDS (one spinning process: 1 / CPUS, 0.50 here;
+# nothing else running: under 0.01)
+NEIGHBOUR_SHARE = 0.8 / load.CPUS
+NEIGHBOUR_SECONDS = 1.0
 
 
 class FrozenRunsRepeated(UserWarning):
@@ -57,8 +63,15 @@ def clean_run(name: str, make_dir: Callable[[str], Path],
 
 
 @contextmanager
-def busy_neighbour() -> Iterator[subprocess.Popen[bytes]]:
-    """One other process spinning on a CPU beside the bench, bounded in time."""
+def busy_neighbour(share: Callable[[float], float] = load.own_busy_share
+                   ) -> Iterator[subprocess.Popen[bytes] | None]:
+    """One other process spinning on a CPU beside the bench, bounded in time; none of its
+    own when one already is (``share`` of the CPUs kept busy over a second, before): the
+    suite run beside a busy process, as CI's busy run is, would otherwise put two beside
+    the bench, every CPU busy, which is not what the test claims to hold."""
+    if share(NEIGHBOUR_SECONDS) >= NEIGHBOUR_SHARE:
+        yield None
+        return
     code = (f"import time\nend = time.monotonic() + {BUSY_LIMIT}\n"
             "while time.monotonic() < end:\n    pass\n")
     p = subprocess.Popen([sys.executable, "-c", code])

@@ -1,7 +1,7 @@
 """The bench keeps its timing with one busy process beside it (started here, bounded in
-time): paper-5 passes every acceptance check, no daemon misses a tick but in a platform
-stall (the freeze probe saw its CPU run nothing, or the host took the CPUs), and no
-drive-by-wire falls back."""
+time, unless one spins beside the suite already): paper-5 passes every acceptance check,
+no daemon misses a tick but in a platform stall (the freeze probe saw its CPU run
+nothing, or the host took the CPUs), and no drive-by-wire falls back."""
 
 from __future__ import annotations
 

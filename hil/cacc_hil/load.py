@@ -66,6 +66,18 @@ def _machine() -> tuple[float, float]:
     return (v[3] + v[4]) / TICK, (v[7] if len(v) > 7 else 0) / TICK
 
 
+def own_busy_share(seconds: float) -> float:
+    """The share of all CPUs this machine's own programs kept busy over the next
+    ``seconds`` (not idle, less what the host stole): about 1/CPUS for one process that
+    spins."""
+    idle0, steal0 = _machine()
+    t0 = time.monotonic()
+    time.sleep(seconds)
+    idle1, steal1 = _machine()
+    dt = (time.monotonic() - t0) * CPUS
+    return min(max(1.0 - ((idle1 - idle0) + (steal1 - steal0)) / dt, 0.0), 1.0)
+
+
 def _waiting() -> float | None:
     try:
         line = PSI.read_text(encoding="ascii").split("\n", 1)[0]
