@@ -66,18 +66,6 @@ def _machine() -> tuple[float, float]:
     return (v[3] + v[4]) / TICK, (v[7] if len(v) > 7 else 0) / TICK
 
 
-def own_busy_share(seconds: float) -> float:
-    """The share of all CPUs this machine's own programs kept busy over the next
-    ``seconds`` (not idle, less what the host stole): about 1/CPUS for one process that
-    spins."""
-    idle0, steal0 = _machine()
-    t0 = time.monotonic()
-    time.sleep(seconds)
-    idle1, steal1 = _machine()
-    dt = (time.monotonic() - t0) * CPUS
-    return min(max(1.0 - ((idle1 - idle0) + (steal1 - steal0)) / dt, 0.0), 1.0)
-
-
 def _waiting() -> float | None:
     try:
         line = PSI.read_text(encoding="ascii").split("\n", 1)[0]
@@ -220,12 +208,18 @@ class Window:
         return self.busy >= OVERLOAD_BUSY or (self.pressure or 0.0) >= OVERLOAD_PRESSURE
 
     @property
+    def own(self) -> float:
+        """The share of all CPUs this machine's own programs kept busy: busy, less what the
+        host stole."""
+        return max(self.busy - self.steal, 0.0)
+
+    @property
     def stolen(self) -> bool:
         """Whether the host, not a program here, took the CPUs (HOST_STEAL). "busy" is all
         time not idle, steal included, but a tickless kernel can count a stolen wake-up as
         idle (busy 0.11 beside steal 0.25): the bench's own cores bound the work from
         below."""
-        own = max(self.busy - self.steal, self.bench / CPUS)
+        own = max(self.own, self.bench / CPUS)
         return (self.steal >= HOST_STEAL and self.steal * CPUS >= self.bench
                 and own < OVERLOAD_BUSY)
 
@@ -249,6 +243,19 @@ def window(samples: list[Sample], t0: float, t1: float) -> Window | None:
     faults = sum(n - a.faults.get(p, n) for p, n in b.faults.items())
     return Window(dt, min(max(busy, 0.0), 1.0), (b.steal - a.steal) / dt / CPUS, pressure,
                   bench / dt, faults)
+
+
+def own_busy_share(seconds: float) -> float:
+    """``Window.own`` over the next ``seconds``: about 1/CPUS for one process that spins."""
+    def now() -> Sample:
+        idle, steal = _machine()
+        return Sample(time.time(), idle, steal, None, {})
+
+    first = now()
+    time.sleep(seconds)
+    last = now()
+    w = window([first, last], first.wall, last.wall)
+    return w.own if w is not None else 0.0
 
 
 FROZE = "machine froze"  # nothing ran (the probe saw a CPU stop)
