@@ -342,8 +342,12 @@ def stolen(steal: list[float] | None, idle: float | None) -> str:
     target is judged on every late slot; older results lack them)."""
     if not steal:
         return ""
-    return (f"; the host stole {100 * min(steal):.0f}-{100 * max(steal):.0f} % of the CPUs "
-            f"in those runs (mean {100 * sum(steal) / len(steal):.1f} %"
+    # whole percents, or tenths where every run lost under 1 % (else "0-0 %")
+    digits = 0 if max(steal) >= 0.01 else 1
+    low, high = (f"{100 * x:.{digits}f}" for x in (min(steal), max(steal)))
+    span = f"{low}-{high} % of the CPUs in those runs" if low != high else \
+        f"{low} % of the CPUs in each of those runs"
+    return (f"; the host stole {span} (mean {100 * sum(steal) / len(steal):.1f} %"
             + (f", the idle run {100 * idle:.1f} %)" if idle is not None else ")"))
 
 

@@ -42,7 +42,11 @@ def test_one_row_per_floor_measured_saying_which(keys, expected):
     (None, None, ""),  # results from before steal was recorded
     ([0.02, 0.12, 0.04], 0.004,
      "; the host stole 2-12 % of the CPUs in those runs (mean 6.0 %, the idle run 0.4 %)"),
-    ([0.05], None, "; the host stole 5-5 % of the CPUs in those runs (mean 5.0 %)"),
-], ids=["none", "busy-and-idle", "no-idle-steal"])
+    ([0.05], None, "; the host stole 5 % of the CPUs in each of those runs (mean 5.0 %)"),
+    ([0.0002, 0.0007, 0.0], 0.0,
+     "; the host stole 0.0-0.1 % of the CPUs in those runs (mean 0.0 %, the idle run 0.0 %)"),
+    ([0.0002, 0.0002], None,
+     "; the host stole 0.0 % of the CPUs in each of those runs (mean 0.0 %)"),
+], ids=["none", "busy-and-idle", "no-idle-steal", "all-under-1-percent", "alike"])
 def test_the_busy_rows_say_what_the_host_stole_beside_the_late_slots(steal, idle, expected):
     assert tool("run_all").stolen(steal, idle) == expected
