@@ -44,19 +44,22 @@ def per_call(fn: Callable[[], object], n: int) -> float:
 def tick_times(paced: bool, n: int) -> np.ndarray:
     from tick import _daemon_tick  # the same daemon set-up as the wake-up benchmark
 
-    step, svc = _daemon_tick(with_service=True)
-    for k in range(50):
-        step(k)
-    out = np.empty(n)
-    next_t = time.monotonic()
-    for i in range(n):
-        if paced:
-            next_t += 0.01
-            time.sleep(max(0.0, next_t - time.monotonic()))
-        svc.drain_inputs(50 + i)
-        t0 = time.perf_counter()
-        svc.tick_only(50 + i)
-        out[i] = time.perf_counter() - t0
+    step, svc = _daemon_tick()
+    try:
+        for k in range(50):
+            step(k)
+        out = np.empty(n)
+        next_t = time.monotonic()
+        for i in range(n):
+            if paced:
+                next_t += 0.01
+                time.sleep(max(0.0, next_t - time.monotonic()))
+            svc.drain_inputs(50 + i)
+            t0 = time.perf_counter()
+            svc.tick_only(50 + i)
+            out[i] = time.perf_counter() - t0
+    finally:
+        svc.close()
     return out
 
 

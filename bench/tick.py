@@ -33,11 +33,12 @@ def _burn(stop_at: float) -> None:
         x += 1
 
 
-def _daemon_tick(with_service: bool = False):
+def _daemon_tick():
     """A Service on a virtual bus, fed one cycle of inputs per tick, engaged in CACC.
 
-    Returns ``step(k)`` (inputs of tick k, then the tick); with ``with_service`` also an
-    object whose ``drain_inputs(k)`` and ``tick_only(k)`` split the two.
+    Returns ``step(k)`` (inputs of tick k, then the tick) and an object whose
+    ``drain_inputs(k)`` and ``tick_only(k)`` split the two and whose ``close()`` shuts both
+    virtual buses down (python-can warns at exit about a bus left open).
     """
     import can
 
@@ -73,11 +74,16 @@ def _daemon_tick(with_service: bool = False):
         def tick_only(k: int) -> None:
             svc.advance(k - svc.k, time.monotonic())
 
+        @staticmethod
+        def close() -> None:
+            bus.shutdown()
+            sink.shutdown()
+
     def step(k: int) -> None:
         Split.drain_inputs(k)
         Split.tick_only(k)
 
-    return (step, Split) if with_service else step
+    return step, Split
 
 
 class _Wakes:
@@ -152,7 +158,11 @@ def _measure(mechanism: str, fifo: bool, seconds: float, q: Any) -> None:
             return
     w = _Wakes(int(seconds / TS))
     if mechanism == "timerfd":
-        asyncio.run(_run_timerfd(w, _daemon_tick()))
+        step, split = _daemon_tick()
+        try:
+            asyncio.run(_run_timerfd(w, step))
+        finally:
+            split.close()
     else:
         asyncio.run(_run_sleep(w))
     res = {"mechanism": mechanism, "fifo": granted, **w.figures()}

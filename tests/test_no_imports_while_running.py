@@ -17,12 +17,13 @@ CODE = """
 import sys
 sys.path.insert(0, "bench")
 from tick import _daemon_tick
-step = _daemon_tick()
+step, split = _daemon_tick()
 step(0)
 before = set(sys.modules)
 for k in range(1, 1101):
     step(k)
 new = sorted(set(sys.modules) - before)
+split.close()
 assert not new, new
 """
 
