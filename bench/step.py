@@ -44,8 +44,7 @@ def per_call(fn: Callable[[], object], n: int) -> float:
 def tick_times(paced: bool, n: int) -> np.ndarray:
     from tick import _daemon_tick  # the same daemon set-up as the wake-up benchmark
 
-    step, svc = _daemon_tick()
-    try:
+    with _daemon_tick() as (step, svc):
         for k in range(50):
             step(k)
         out = np.empty(n)
@@ -58,8 +57,6 @@ def tick_times(paced: bool, n: int) -> np.ndarray:
             t0 = time.perf_counter()
             svc.tick_only(50 + i)
             out[i] = time.perf_counter() - t0
-    finally:
-        svc.close()
     return out
 
 

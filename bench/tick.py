@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import asyncio
+import contextlib
 import json
 import multiprocessing as mp
 import os
@@ -33,12 +34,13 @@ def _burn(stop_at: float) -> None:
         x += 1
 
 
+@contextlib.contextmanager
 def _daemon_tick():
     """A Service on a virtual bus, fed one cycle of inputs per tick, engaged in CACC.
 
-    Returns ``step(k)`` (inputs of tick k, then the tick) and an object whose
-    ``drain_inputs(k)`` and ``tick_only(k)`` split the two and whose ``close()`` shuts both
-    virtual buses down (python-can warns at exit about a bus left open).
+    Yields ``step(k)`` (inputs of tick k, then the tick) and an object whose
+    ``drain_inputs(k)`` and ``tick_only(k)`` split the two; both virtual buses are shut down
+    on leaving (python-can warns at exit about a bus left open).
     """
     import can
 
@@ -74,16 +76,15 @@ def _daemon_tick():
         def tick_only(k: int) -> None:
             svc.advance(k - svc.k, time.monotonic())
 
-        @staticmethod
-        def close() -> None:
-            bus.shutdown()
-            sink.shutdown()
-
     def step(k: int) -> None:
         Split.drain_inputs(k)
         Split.tick_only(k)
 
-    return step, Split
+    try:
+        yield step, Split
+    finally:
+        bus.shutdown()
+        sink.shutdown()
 
 
 class _Wakes:
@@ -158,11 +159,8 @@ def _measure(mechanism: str, fifo: bool, seconds: float, q: Any) -> None:
             return
     w = _Wakes(int(seconds / TS))
     if mechanism == "timerfd":
-        step, split = _daemon_tick()
-        try:
+        with _daemon_tick() as (step, _):
             asyncio.run(_run_timerfd(w, step))
-        finally:
-            split.close()
     else:
         asyncio.run(_run_sleep(w))
     res = {"mechanism": mechanism, "fifo": granted, **w.figures()}

@@ -17,13 +17,12 @@ CODE = """
 import sys
 sys.path.insert(0, "bench")
 from tick import _daemon_tick
-step, split = _daemon_tick()
-step(0)
-before = set(sys.modules)
-for k in range(1, 1101):
-    step(k)
-new = sorted(set(sys.modules) - before)
-split.close()
+with _daemon_tick() as (step, _):
+    step(0)
+    before = set(sys.modules)
+    for k in range(1, 1101):
+        step(k)
+    new = sorted(set(sys.modules) - before)
 assert not new, new
 """
 
