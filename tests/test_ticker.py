@@ -2,16 +2,40 @@
 
 from __future__ import annotations
 
+import math
 import time
 
 import pytest
 
-from caccd.ticker import TimerFd, next_boundary
+from caccd.ticker import TimerFd, _timespec, next_boundary
 
 
 def test_next_boundary():
     assert next_boundary(0.01, 12.345) == pytest.approx(12.35)
     assert next_boundary(0.01, 12.35) == pytest.approx(12.36)
+
+
+@pytest.mark.parametrize(("seconds", "expected"), [
+    (12.5, (12, 500_000_000)),
+    (0.01, (0, 10_000_000)),
+    (math.nextafter(68.0, 0.0), (68, 0)),  # a hair below a whole second
+    (math.nextafter(68.0, 99.0), (68, 0)),
+    (4.999_999_999_6, (5, 0)),  # rounds up to the next second, carried
+    (4.999_999_999_4, (4, 999_999_999)),
+], ids=["half", "tick", "below-whole", "above-whole", "carry", "no-carry"])
+def test_timespec_nanoseconds_stay_below_one_second(seconds, expected):
+    t = _timespec(seconds)
+    assert (t.tv_sec, t.tv_nsec) == expected
+
+
+def test_a_deadline_a_hair_below_a_whole_second_arms():
+    t = TimerFd()
+    try:
+        whole = float(math.floor(time.monotonic()) + 2)
+        t.arm(math.nextafter(whole, 0.0), 0.01)  # raised EINVAL when tv_nsec came out 10^9
+        assert t.read() == 0
+    finally:
+        t.close()
 
 
 def test_expirations_count_the_deadlines_that_passed():

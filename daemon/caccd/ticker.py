@@ -29,8 +29,11 @@ class _Itimerspec(ctypes.Structure):
 
 
 def _timespec(seconds: float) -> _Timespec:
-    frac, whole = math.modf(seconds)
-    return _Timespec(int(whole), round(frac * 1e9))
+    # whole nanoseconds first, then the split: rounding the fraction alone turns a time a
+    # hair below a whole second (a grid deadline k * Ts often is) into tv_nsec = 10^9,
+    # which timerfd_settime refuses with EINVAL (a daemon of the VM stage died at start so)
+    whole, nsec = divmod(round(seconds * 1e9), 1_000_000_000)
+    return _Timespec(whole, nsec)
 
 
 _libc = ctypes.CDLL(ctypes.util.find_library("c") or None, use_errno=True)
