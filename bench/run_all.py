@@ -155,6 +155,14 @@ def step_rows(step: dict[str, Any]) -> list[Row]:
     b2b = [step[f"tick_back_to_back_{k}_us"] for k in ("p50", "p99", "max")]
     rows.append(judged("Whole tick, back to back", " / ".join(f"{x:.0f}" for x in b2b)
                        + " us", "p99 < 200 us", b2b[1] < 200))
+    if "tick_relay_100hz_p99_us" in step:  # the rows above send on python-can's virtual bus
+        for label, key in (("100 Hz", "tick_relay_100hz"),
+                           ("back to back", "tick_relay_back_to_back")):
+            got = [step[f"{key}_{k}_us"] for k in ("p50", "p99", "max")]
+            rows.append(judged(f"  same, {label}, sending on the bench relay's socket "
+                               "(as caccd in cacc bench)",
+                               " / ".join(f"{x:.0f}" for x in got) + " us", "p99 < 200 us",
+                               got[1] < 200))
     return rows
 
 

@@ -6,8 +6,13 @@
    and sums recomputed each tick), same inputs;
 2. the gain dot products alone;
 3. the daemon's whole tick (latest inputs -> mode logic -> control -> clamp -> encode ->
-   send on python-can's virtual bus), engaged in CACC: p50 / p99 / max, both back to back
-   and paced at 100 Hz (where the CPU idles between ticks, as on the vehicle).
+   send), engaged in CACC: p50 / p99 / max, both back to back and paced at 100 Hz (where
+   the CPU idles between ticks, as on the vehicle). It sends on python-can's virtual bus,
+   whose ``send`` deep-copies every message into the other bus's queue (about 20 us a frame
+   here, three frames a tick, back to back), and again on a channel of the bench's relay,
+   started for it, where a send packs a record and writes it to a socket, as the daemon's
+   sends do in ``cacc bench``: whether the test double over- or understates the daemon's
+   own bus.
 """
 
 from __future__ import annotations
@@ -29,6 +34,12 @@ from cacc.scenario import scenario_dir
 from caccd.rt import try_hold_dma_latency
 
 VEHICLE = "vehicle2.yaml"  # the longest delays of Table 2: 60 ego and 30 predecessor terms
+# (figure key, paced at 100 Hz, cpu_dma_latency held at 0, bus the tick sends on)
+TICK_CASES = (("tick_back_to_back", False, False, "virtual"),
+              ("tick_100hz", True, False, "virtual"),
+              ("tick_100hz_dma0", True, True, "virtual"),
+              ("tick_relay_back_to_back", False, False, "relay"),
+              ("tick_relay_100hz", True, False, "relay"))
 
 
 def per_call(fn: Callable[[], object], n: int) -> float:
@@ -41,10 +52,10 @@ def per_call(fn: Callable[[], object], n: int) -> float:
     return best
 
 
-def tick_times(paced: bool, n: int) -> np.ndarray:
+def tick_times(paced: bool, n: int, bus_kind: str = "virtual") -> np.ndarray:
     from tick import _daemon_tick  # the same daemon set-up as the wake-up benchmark
 
-    with _daemon_tick() as (step, svc):
+    with _daemon_tick(bus_kind) as (step, svc):
         for k in range(50):
             step(k)
         out = np.empty(n)
@@ -86,13 +97,12 @@ def main() -> None:
         "control_step_us": step * 1e6,
         "speedup_naive_over_precomputed": naive / fast,
     }
-    for key, paced, dma in (("tick_back_to_back", False, False), ("tick_100hz", True, False),
-                            ("tick_100hz_dma0", True, True)):
+    for key, paced, dma, bus_kind in TICK_CASES:
         # /dev/cpu_dma_latency = 0, as caccd's realtime.cpu_dma_latency: 0 does
         held = try_hold_dma_latency(0) if dma else None
         if dma and held is None:
             continue  # not permitted here: the 100 Hz row stands alone
-        t = tick_times(paced, args.ticks) * 1e6
+        t = tick_times(paced, args.ticks, bus_kind) * 1e6
         if held is not None:
             os.close(held)
         rows.update({f"{key}_p50_us": float(np.percentile(t, 50)),

@@ -35,12 +35,16 @@ def _burn(stop_at: float) -> None:
 
 
 @contextlib.contextmanager
-def _daemon_tick():
-    """A Service on a virtual bus, fed one cycle of inputs per tick, engaged in CACC.
+def _daemon_tick(bus_kind: str = "virtual"):
+    """A Service on a bus, fed one cycle of inputs per tick, engaged in CACC.
 
+    ``bus_kind`` "virtual": python-can's virtual bus, whose ``send`` deep-copies each
+    message into every other bus's queue (a sink here, drained each cycle), a cost the
+    daemon's real buses do not have; "relay": a channel of the bench's relay, started for
+    this, where a send is a record packed and written to a socket, as in ``cacc bench``.
     Yields ``step(k)`` (inputs of tick k, then the tick) and an object whose
-    ``drain_inputs(k)`` and ``tick_only(k)`` split the two; both virtual buses are shut down
-    on leaving (python-can warns at exit about a bus left open).
+    ``drain_inputs(k)`` and ``tick_only(k)`` split the two; the buses (and the relay) are
+    shut down on leaving (python-can warns at exit about a bus left open).
     """
     import can
 
@@ -48,13 +52,19 @@ def _daemon_tick():
     from cacc.contract import Codec
     from cacc.control import build_controller
     from cacc.scenario import scenario_dir
+    from cacc_hil.buses import bring_up
     from cacc_hil.script import SensorScript
     from caccd.service import Service
 
     cfg = load_config(scenario_dir().parent / "vehicle2.yaml")  # the longest delays
-    ch = f"bench-{uuid.uuid4().hex}"
-    bus = can.Bus(interface="virtual", channel=ch)
-    sink = can.Bus(interface="virtual", channel=ch)  # keeps the frames; drained each tick
+    relay = bring_up(1, prefer="relay") if bus_kind == "relay" else None
+    if relay is not None:
+        bus = can.Bus(interface=relay.interface, channel=relay.channels[0])
+        sink = None  # the relay reads and drops what nobody else on the channel takes
+    else:
+        ch = f"bench-{uuid.uuid4().hex}"
+        bus = can.Bus(interface="virtual", channel=ch)
+        sink = can.Bus(interface="virtual", channel=ch)  # keeps the frames; drained
     codec = Codec()
     svc = Service(cfg, build_controller(cfg), bus, codec)
     script = SensorScript(cfg, codec, spacing=21.0)
@@ -65,11 +75,13 @@ def _daemon_tick():
         cycles.append(script.cycle())
 
     class Split:
+        service = svc
+
         @staticmethod
         def drain_inputs(k: int) -> None:
             for m in cycles[k % CYCLES_AHEAD]:
                 svc.on_message(m)
-            while sink.recv(0) is not None:
+            while sink is not None and sink.recv(0) is not None:
                 pass
 
         @staticmethod
@@ -84,7 +96,10 @@ def _daemon_tick():
         yield step, Split
     finally:
         bus.shutdown()
-        sink.shutdown()
+        if sink is not None:
+            sink.shutdown()
+        if relay is not None:
+            relay.close()
 
 
 class _Wakes:
