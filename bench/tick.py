@@ -39,9 +39,9 @@ def _daemon_tick(bus_kind: str = "virtual"):
     """A Service on a bus, fed one cycle of inputs per tick, engaged in CACC.
 
     ``bus_kind`` "virtual": python-can's virtual bus, whose ``send`` deep-copies each
-    message into every other bus's queue (a sink here, drained each cycle), a cost the
-    daemon's real buses do not have; "relay": a channel of the bench's relay, started for
-    this, where a send is a record packed and written to a socket, as in ``cacc bench``.
+    message into every other bus's queue (a sink here, drained each cycle); "relay": a
+    channel of the bench's relay, started for this, where a send is a record packed and
+    written to a socket, as the daemon's sends are in ``cacc bench``.
     Yields ``step(k)`` (inputs of tick k, then the tick) and an object whose
     ``drain_inputs(k)`` and ``tick_only(k)`` split the two; the buses (and the relay) are
     shut down on leaving (python-can warns at exit about a bus left open).
@@ -49,22 +49,34 @@ def _daemon_tick(bus_kind: str = "virtual"):
     import can
 
     from cacc.config import load_config
-    from cacc.contract import Codec
-    from cacc.control import build_controller
     from cacc.scenario import scenario_dir
     from cacc_hil.buses import bring_up
+
+    cfg = load_config(scenario_dir().parent / "vehicle2.yaml")  # the longest delays
+    held = contextlib.ExitStack()  # whatever is up is shut down, even if set-up fails
+    sink: can.BusABC | None = None
+    with held:
+        if bus_kind == "relay":
+            relay = bring_up(1, prefer="relay")
+            held.callback(relay.close)
+            bus = can.Bus(interface=relay.interface, channel=relay.channels[0])
+            # the relay reads and drops what nobody else on the channel takes: no sink
+        else:
+            ch = f"bench-{uuid.uuid4().hex}"
+            bus = can.Bus(interface="virtual", channel=ch)
+            sink = can.Bus(interface="virtual", channel=ch)  # keeps the frames; drained
+            held.callback(sink.shutdown)
+        held.callback(bus.shutdown)
+        yield from _ticking(cfg, bus, sink)
+
+
+def _ticking(cfg: Any, bus: Any, sink: Any) -> Any:
+    """The Service on ``bus`` and its split tick, for ``_daemon_tick``."""
+    from cacc.contract import Codec
+    from cacc.control import build_controller
     from cacc_hil.script import SensorScript
     from caccd.service import Service
 
-    cfg = load_config(scenario_dir().parent / "vehicle2.yaml")  # the longest delays
-    relay = bring_up(1, prefer="relay") if bus_kind == "relay" else None
-    if relay is not None:
-        bus = can.Bus(interface=relay.interface, channel=relay.channels[0])
-        sink = None  # the relay reads and drops what nobody else on the channel takes
-    else:
-        ch = f"bench-{uuid.uuid4().hex}"
-        bus = can.Bus(interface="virtual", channel=ch)
-        sink = can.Bus(interface="virtual", channel=ch)  # keeps the frames; drained
     codec = Codec()
     svc = Service(cfg, build_controller(cfg), bus, codec)
     script = SensorScript(cfg, codec, spacing=21.0)
@@ -92,14 +104,7 @@ def _daemon_tick(bus_kind: str = "virtual"):
         Split.drain_inputs(k)
         Split.tick_only(k)
 
-    try:
-        yield step, Split
-    finally:
-        bus.shutdown()
-        if sink is not None:
-            sink.shutdown()
-        if relay is not None:
-            relay.close()
+    yield step, Split
 
 
 class _Wakes:

@@ -1,6 +1,7 @@
 """The benchmarks' daemon tick (``bench/tick.py``'s ``_daemon_tick``) on the bench relay: a
 real relay process is started for it, the daemon engages and every frame it sends goes to
-that relay's socket, none fails; on leaving, the relay is stopped."""
+that relay's socket, none fails; on leaving, and when the set-up fails, the relay is
+stopped."""
 
 from __future__ import annotations
 
@@ -38,4 +39,26 @@ def test_leaving_stops_the_relay(monkeypatch):
     with tool("tick")._daemon_tick("relay") as (step, _):
         step(0)
         assert started[0].servers[0].poll() is None
+    assert started[0].servers[0].poll() is not None
+
+
+def test_a_failed_set_up_stops_the_relay(monkeypatch):
+    import can
+
+    import cacc_hil.buses as buses
+
+    started = []
+    real = buses.bring_up
+
+    def recording(*args, **kwargs):
+        started.append(real(*args, **kwargs))
+        return started[-1]
+
+    def refusing(*args, **kwargs):
+        raise can.CanInitializationError("refused for the test")
+
+    monkeypatch.setattr(buses, "bring_up", recording)
+    monkeypatch.setattr(can, "Bus", refusing)
+    with pytest.raises(can.CanInitializationError), tool("tick")._daemon_tick("relay"):
+        pass
     assert started[0].servers[0].poll() is not None
