@@ -25,39 +25,35 @@ def test_the_tick_engages_and_sends_every_frame(bus_kind):
     assert info.startswith("cacc-relay") == (bus_kind == "relay")
 
 
-def test_leaving_stops_the_relay(monkeypatch):
+@pytest.fixture
+def started(monkeypatch):
+    """Every relay ``_daemon_tick`` brings up, as ``cacc_hil.buses.bring_up`` returned it."""
     import cacc_hil.buses as buses
 
-    started = []
+    relays = []
     real = buses.bring_up
 
     def recording(*args, **kwargs):
-        started.append(real(*args, **kwargs))
-        return started[-1]
+        relays.append(real(*args, **kwargs))
+        return relays[-1]
 
     monkeypatch.setattr(buses, "bring_up", recording)
+    return relays
+
+
+def test_leaving_stops_the_relay(started):
     with tool("tick")._daemon_tick("relay") as (step, _):
         step(0)
         assert started[0].servers[0].poll() is None
     assert started[0].servers[0].poll() is not None
 
 
-def test_a_failed_set_up_stops_the_relay(monkeypatch):
+def test_a_failed_set_up_stops_the_relay(monkeypatch, started):
     import can
-
-    import cacc_hil.buses as buses
-
-    started = []
-    real = buses.bring_up
-
-    def recording(*args, **kwargs):
-        started.append(real(*args, **kwargs))
-        return started[-1]
 
     def refusing(*args, **kwargs):
         raise can.CanInitializationError("refused for the test")
 
-    monkeypatch.setattr(buses, "bring_up", recording)
     monkeypatch.setattr(can, "Bus", refusing)
     with pytest.raises(can.CanInitializationError), tool("tick")._daemon_tick("relay"):
         pass
