@@ -23,7 +23,7 @@ def hil():  # type: ignore[no-untyped-def]
     sc = load_scenario("experiment-2")
     buses = [can.Bus(interface="virtual", channel=f"a-{uuid.uuid4().hex}")]
     h = Hil(sc, buses)
-    h.t_start = h.clock() - 1.0  # running for a second: commands reach the plant
+    h.world.t_start = h.clock() - 1.0  # running for a second: commands reach the plant
     yield h
     for b in buses:
         b.shutdown()
@@ -49,9 +49,9 @@ def test_a_setpoint_acts_from_its_bus_time(hil, age, back):  # type: ignore[no-u
     before = hil.clock()
     hil.on_message(0, setpoint(1.0, 0, age))
     after = hil.clock()
-    (when, value), = hil.plant._pending[1]
-    delay = hil.plant.delay[1]
-    t0 = hil.t_start
+    (when, value), = hil.world.plant._pending[1]
+    delay = hil.world.plant.delay[1]
+    t0 = hil.world.t_start
     assert value == pytest.approx(1.0)
     assert before - t0 - back - 1e-3 <= when - delay <= after - t0 - back + 1e-3
 
@@ -61,7 +61,7 @@ def test_bus_times_never_run_backwards(hil):  # type: ignore[no-untyped-def]
     reached first) acts at that instant, not before: the plant's inputs stay in order."""
     hil.on_message(0, setpoint(1.0, 0, 0.0))
     hil.on_message(0, setpoint(-1.0, 1, 0.008))  # stamped 8 ms before the first one
-    (t1, u1), (t2, u2) = hil.plant._pending[1]
+    (t1, u1), (t2, u2) = hil.world.plant._pending[1]
     assert (u1, u2) == (pytest.approx(1.0), pytest.approx(-1.0))
     assert t2 >= t1
 
@@ -78,11 +78,11 @@ def test_a_stalled_hil_judges_freshness_by_the_bus_time(read_after, age, fell_ba
     bus = can.Bus(interface="virtual", channel=f"a-{uuid.uuid4().hex}")
     try:
         h = Hil(sc, [bus], clock=lambda: now[0])
-        h.t_start = 99.0
+        h.world.t_start = 99.0
         h.on_message(0, setpoint(1.0, 0, 0.0))
         now[0] += read_after
         h.on_message(0, setpoint(1.0, 1, age))
     finally:
         bus.shutdown()
-    codes = [c for _, c, _ in h.followers[0].dbw.events]
+    codes = [c for _, c, _ in h.world.followers[0].dbw.events]
     assert (DbwEvent.FALLBACK_STALE in codes) is fell_back

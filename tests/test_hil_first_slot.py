@@ -12,7 +12,8 @@ import can
 import pytest
 
 from cacc.scenario import load_scenario
-from cacc_hil.hil import FIRST_SLOTS, LATE, Hil
+from cacc_hil.hil import LATE, Hil
+from cacc_hil.world import FIRST_SLOTS
 
 
 class StubTimer:
@@ -45,15 +46,15 @@ def hil_at() -> Any:
 @pytest.mark.parametrize("late_by", [0.0, 0.0002, 0.0009])
 def test_the_first_slot_is_published_on_the_grid_and_on_time(hil_at, started, late_by):
     h, now = hil_at
-    wake = h.first_wake(started)
-    slot, lead = h.grid.slot, h.lead
+    wake = h.world.first_wake(started)
+    slot, lead = h.world.grid.slot, h.world.lead
     n = (wake + lead) / slot
     assert n == pytest.approx(round(n), abs=1e-6)  # a slot's time less the lead
     assert started + FIRST_SLOTS * slot <= wake + 1e-9 < started + (FIRST_SLOTS + 1) * slot
     h.timing.timer_start = started
     now[0] = wake + late_by  # the timer fired, late_by after its time
     h.on_timer()
-    assert h.next_slot is not None and h.next_slot - 1 == round(n)
+    assert h.world.next_slot is not None and h.world.next_slot - 1 == round(n)
     assert h.timing.stats.ticks == 1
     assert h.timing.late_slots == 0
     assert math.isclose(h.timing.stats.max_lateness, late_by, abs_tol=1e-6)

@@ -3,17 +3,15 @@
 from __future__ import annotations
 
 import dataclasses
-import uuid
 
-import can
 import numpy as np
 import pytest
 
 from cacc.contract import AccelSetpoint, Codec, V2vState
 from cacc.scenario import load_scenario
 from cacc_hil.dbw import DbwEvent, DbwState, DriveByWire
-from cacc_hil.hil import Hil
 from cacc_hil.radio import V2vRadio
+from cacc_hil.world import World
 
 CODEC = Codec()
 SP = CODEC.frame_id("ACC_SETPOINT")
@@ -106,35 +104,28 @@ def test_radio_jitter_stays_within_its_bound():
     assert r.due(0.0199) == [] and len(r.due(0.0301)) == 200
 
 
-@pytest.fixture
-def hil():
-    sc = load_scenario("experiment-2")
-    buses = [can.Bus(interface="virtual", channel=f"h-{uuid.uuid4().hex}")]
-    yield sc, buses
-    for b in buses:
-        b.shutdown()
+# the world's parts need no bus: the world is a pure step (cacc_hil.world)
+SC = load_scenario("experiment-2")
 
 
-def test_sensor_model_noise_bias_quantum(hil):
-    sc, buses = hil
+def test_sensor_model_noise_bias_quantum():
+    sc = SC
     sensors = dataclasses.replace(sc.hil.sensors, noise=(0.0, 0.1, 0.0), bias=(0.5, 0.0, 0.0),
                                   quantum=(0.0, 0.0, 0.05))
-    h = Hil(dataclasses.replace(sc, hil=dataclasses.replace(sc.hil, sensors=sensors)), buses)
+    h = World(dataclasses.replace(sc, hil=dataclasses.replace(sc.hil, sensors=sensors)))
     assert h._sense(20.0, 0) == 20.5  # bias on spacing
     assert h._sense(0.123, 2) == pytest.approx(0.10)  # quantised accel
     speeds = np.array([h._sense(10.0, 1) for _ in range(2000)])
     assert abs(speeds.mean() - 10.0) < 0.01 and 0.09 < speeds.std() < 0.11
 
 
-def test_noise_is_off_by_default(hil):
-    sc, buses = hil
-    h = Hil(sc, buses)
+def test_noise_is_off_by_default():
+    h = World(SC)
     assert [h._sense(1.2345, w) for w in range(3)] == [1.2345] * 3
 
 
-def test_driver_script_engages_then_brakes(hil):
-    sc, buses = hil
-    h = Hil(dataclasses.replace(sc, engage_tick=100, brake_tick=300), buses)
+def test_driver_script_engages_then_brakes():
+    h = World(dataclasses.replace(SC, engage_tick=100, brake_tick=300))
     assert not h.driver(1.0).engage_request  # not running yet
     h.t_start = 0.0
     for t, engage, brake in [(0.0, False, False), (1.0, True, False), (1.299, True, False),
