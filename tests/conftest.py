@@ -40,6 +40,22 @@ def start_relay(tmp_path, tcp: bool = False):  # type: ignore[no-untyped-def]
             proc.wait()
 
 
+@pytest.fixture(scope="session")
+def paper5(tmp_path_factory):  # type: ignore[no-untyped-def]
+    """A clean bench run of paper-5: (BenchRun, BenchReport), shared by every test file."""
+    from .benchruns import clean_run
+
+    return clean_run("paper-5", lambda a: tmp_path_factory.mktemp(f"bench-paper-5-{a}"))
+
+
+@pytest.fixture(scope="session")
+def experiment2(tmp_path_factory):  # type: ignore[no-untyped-def]
+    from .benchruns import clean_run
+
+    return clean_run("experiment-2",
+                     lambda a: tmp_path_factory.mktemp(f"bench-experiment-2-{a}"))
+
+
 @pytest.fixture
 def relay(tmp_path):
     """The relay as the bench starts it (its Unix socket): (process, address)."""

@@ -40,17 +40,6 @@ def gone(pid: int) -> bool:
     return False
 
 
-@pytest.fixture(scope="module")
-def paper5(tmp_path_factory):
-    return clean_run("paper-5", lambda a: tmp_path_factory.mktemp(f"bench-paper-5-{a}"))
-
-
-@pytest.fixture(scope="module")
-def experiment2(tmp_path_factory):
-    return clean_run("experiment-2",
-                     lambda a: tmp_path_factory.mktemp(f"bench-experiment-2-{a}"))
-
-
 def test_paper5_passes_the_acceptance_checks(paper5):
     run, report = paper5
     assert acceptance.paper5(run, report) + acceptance.overloads(report) == []
