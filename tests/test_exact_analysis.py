@@ -15,12 +15,11 @@ import yaml
 from cacc.cli.main import main
 from cacc.config import VehicleModel, load_config
 from cacc.exact import Loop, closed_loop_matrix, g_exact, sup_exact
+from cacc.gate import EXACT_STRING_TOLERANCE, assess
 from cacc.scenario import load_scenario
 from cacc.sim import simulate
 from cacc.stability import (
-    EXACT_STRING_TOLERANCE,
     PairParams,
-    assess,
     g_discrete_magnitude,
     spectral_radius,
 )

@@ -58,8 +58,11 @@ def test_no_module_imports_a_layer_above_its_own(name):
     assert above == []
 
 
-def test_no_modules_import_each_other_in_a_cycle():
-    graph = {n: {m for m in imports(n, p, top_level_only=True) if m in ALL} for n, p in
+@pytest.mark.parametrize("top_level_only", [True, False], ids=["top-level", "lazy-too"])
+def test_no_modules_import_each_other_in_a_cycle(top_level_only):
+    """Not even through an import inside a function: a lazy import that closes a cycle
+    hides a knot (two modules that are one), it does not untie it."""
+    graph = {n: {m for m in imports(n, p, top_level_only) if m in ALL} for n, p in
              ALL.items()}
     done: set[str] = set()
 

@@ -10,11 +10,11 @@ import pytest
 
 from cacc.cli.main import main
 from cacc.config import load_config
+from cacc.gate import assess
 from cacc.scenario import load_scenario
 from cacc.sim import simulate
 from cacc.stability import (
     PairParams,
-    assess,
     g_continuous,
     g_discrete_magnitude,
     g_hat,

@@ -18,7 +18,7 @@ ROOT = Path(__file__).resolve().parents[1]
 DAEMON = """
 from cacc.config import load_config
 from cacc.control import build_controller
-from cacc.stability import assess
+from cacc.gate import assess
 import caccd.app
 for n in (1, 2, 3, 4):
     cfg = load_config(f"config/vehicle{n}.yaml")

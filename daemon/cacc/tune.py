@@ -35,8 +35,9 @@ from .exact import (
     speed_ratio,
     sup_exact,
 )
+from .gate import EXACT_STRING_TOLERANCE
 from .predictor import LawParams, b_ego, b_prev, expm_gamma, q_matrices
-from .stability import EXACT_STRING_TOLERANCE, magnitude_matrix
+from .stability import magnitude_matrix
 
 ALPHA = np.arange(0.5, 20.01, 0.5)  # the Fig. 2 ranges
 B = np.arange(1.0, 30.01, 1.0)

@@ -22,7 +22,7 @@ from cacc.config import VehicleConfig, load_config
 from cacc.contract import Codec
 from cacc.control import build_controller
 from cacc.errors import BusError, CaccError, ConfigError, StabilityError
-from cacc.stability import assess
+from cacc.gate import assess
 
 from . import logs, rt
 from .logs import event

@@ -10,8 +10,9 @@ from typing import Any
 import numpy as np
 
 from ..config import VehicleConfig, load_config
+from ..gate import assess
 from ..scenario import scenario_dir
-from ..stability import PairParams, assess, spectral_radius, sup_gain_grid, ts_limit
+from ..stability import PairParams, spectral_radius, sup_gain_grid, ts_limit
 
 DEFAULT_CONFIG = "vehicle1.yaml"  # Figs. 2 and 3 are for vehicles 0 and 1
 
@@ -64,7 +65,8 @@ def _excess(sup: float) -> str:
 def _do_exact(args: argparse.Namespace) -> int:
     """Exact against Tustin, with and without D_c, for one config or every shipped one."""
     from ..exact import Loop, closed_loop_matrix, sup_exact
-    from ..stability import EXACT_STRING_TOLERANCE, PairParams, sup_gain
+    from ..gate import EXACT_STRING_TOLERANCE
+    from ..stability import PairParams, sup_gain
 
     paths = ([args.config] if args.config
              else [str(p) for p in sorted(scenario_dir().parent.glob("vehicle*.yaml"))])
