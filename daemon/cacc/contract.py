@@ -22,6 +22,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any, ClassVar
 
+import can
 import cantools
 from cantools.database.can import Database, Message
 from e2e.p01 import e2e_p01_check, e2e_p01_protect
@@ -34,6 +35,15 @@ from .modes import Mode
 E2E_ATTRIBUTE = "E2EDataID"
 CRC_SIGNAL = "CRC"
 COUNTER_SIGNAL = "Counter"
+
+
+CHANNEL_PREFIX = "vcan"  # the shipped configs' and the bench's channels: vcan1 for vehicle 1
+
+
+def channel_name(vehicle: int) -> str:
+    """The CAN channel of follower ``vehicle`` (1 = the first behind the leader) on the bench
+    and in the shipped configs."""
+    return f"{CHANNEL_PREFIX}{vehicle}"
 
 
 def default_dbc_path() -> Path:
@@ -303,6 +313,12 @@ class Codec:
 
     def frame_id(self, name: str) -> int:
         return self._by_name[name].frame_id
+
+    def message(self, name: str, data: bytes, timestamp: float = 0.0) -> can.Message:
+        """Message ``name`` with payload ``data`` (``encode``'s) as a frame to send or log:
+        the one place the contract's frames are built."""
+        return can.Message(timestamp=timestamp, arbitration_id=self._by_name[name].frame_id,
+                           is_extended_id=False, data=data)
 
     def name_of(self, frame_id: int) -> str | None:
         spec = self._by_id.get(frame_id)

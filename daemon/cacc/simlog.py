@@ -19,7 +19,7 @@ from pathlib import Path
 import can
 import numpy as np
 
-from .contract import AccelSetpoint, Codec, ImuAccel
+from .contract import AccelSetpoint, Codec, ImuAccel, channel_name
 from .modes import Mode
 from .plant import ExactPlatoon
 from .sim import SimResult, driver_ticks
@@ -88,9 +88,7 @@ def write_actuator_log(path: Path, act: Actuator, duration: float = 60.0, ts: fl
 
 def _write(writer: can.CanutilsLogWriter, codec: Codec, name: str, value: object,
            counter: int, stamp: float) -> None:
-    writer.on_message_received(can.Message(
-        timestamp=stamp, arbitration_id=codec.frame_id(name), is_extended_id=False,
-        data=codec.encode(name, value, counter)))
+    writer.on_message_received(codec.message(name, codec.encode(name, value, counter), stamp))
 
 
 def write_result_logs(r: SimResult, out: Path, seed: int = 0) -> list[Path]:
@@ -107,8 +105,8 @@ def write_result_logs(r: SimResult, out: Path, seed: int = 0) -> list[Path]:
     out.mkdir(parents=True, exist_ok=True)
     paths = []
     for i in range(1, r.v.shape[1]):
-        path = out / f"vcan{i}.log"
-        writer = can.CanutilsLogWriter(str(path), channel=f"vcan{i}")
+        path = out / f"{channel_name(i)}.log"
+        writer = can.CanutilsLogWriter(str(path), channel=channel_name(i))
         try:
             for k in range(r.t.size):
                 t = t0 + float(r.t[k])

@@ -21,8 +21,7 @@ from . import rt, sdnotify
 from .inputs import Inputs, sample_inputs, stall_fault
 from .logs import event
 from .loop import LoopShell, drain
-from .stats import Ring, Summary
-from .stats import TickStats as Stats
+from .stats import DeadlineStats, Ring, Summary
 from .step import Context, DaemonState, Sample, TickOutput, make_context, tick_in_place, unsend
 from .ticker import next_boundary
 
@@ -46,7 +45,7 @@ class Service:
         self.state = DaemonState(ctrl=initial_state(ctrl))
         self.inputs = Inputs(cfg, self.codec, self.state.ctrl.pred)
         self.sd = notifier or sdnotify.Notifier()
-        self.stats = Stats(window=cfg.summary_period_ticks)  # one summary line per window
+        self.stats = DeadlineStats(window=cfg.summary_period_ticks)  # one summary line per window
         # radar frame arrival -> the tick that uses it; wake-up -> setpoint handed to the bus
         self.input_age = Ring(cfg.summary_period_ticks)
         self.setpoint_latency = Ring(cfg.summary_period_ticks)
@@ -182,8 +181,7 @@ class Service:
 
     def _send(self, name: str, value: object) -> bool:
         counter = self._counters[name]
-        msg = can.Message(arbitration_id=self.codec.frame_id(name), is_extended_id=False,
-                          data=self.codec.encode(name, value, counter))
+        msg = self.codec.message(name, self.codec.encode(name, value, counter))
         try:
             self.bus.send(msg, timeout=0)
         except (can.CanError, OSError) as err:

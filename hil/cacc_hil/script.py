@@ -34,8 +34,7 @@ class SensorScript:
     def _frame(self, name: str, value: object) -> can.Message:
         n = self.counters.get(name, 0)
         self.counters[name] = n + 1
-        return can.Message(arbitration_id=self.codec.frame_id(name), is_extended_id=False,
-                           data=self.codec.encode(name, value, n))
+        return self.codec.message(name, self.codec.encode(name, value, n))
 
     def cycle(self, v2v: bool = True, hmi: bool = True) -> list[can.Message]:
         out = [

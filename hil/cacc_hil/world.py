@@ -245,8 +245,7 @@ class World:
         data = self.codec.encode(name, value, c)
         if inj.faults:
             data = inj.payload(i, name, data, t)
-        msg = can.Message(arbitration_id=self.codec.frame_id(name), is_extended_id=False,
-                          data=data)
+        msg = self.codec.message(name, data)
         for m in inj.route(i, name, msg, t) if inj.faults else (msg,):
             self.outbox.append((i, m))
 
