@@ -113,7 +113,7 @@ def first_miss(scale: dict[str, Any]) -> str:
     return f"; {bad['followers']}: {bad['missed_ticks']} missed ticks{why}{froze}"
 
 
-# the mode changes of a footprint run that stayed in CACC to the end (caccd.modes' codes;
+# the mode changes of a footprint run that stayed in CACC to the end (cacc.modes.Code values;
 # the SIGTERM at the end logs no mode change)
 STAYED_IN_CACC = ["INPUTS_VALID", "DRIVER_ENGAGE"]
 

@@ -28,6 +28,7 @@ from typing import Any
 
 import yaml
 
+from cacc.contract import channel_name
 from cacc.errors import BenchError
 from cacc_hil import settle
 from cacc_hil.bench import run_bench
@@ -50,7 +51,7 @@ def platoon(n: int, seconds: float, where: Path) -> Path:
         cfg["vehicle"]["id"] = i
         if i > 1:  # behind another clone
             cfg["preceding"]["tau"], cfg["preceding"]["delay"] = 0.067, 0.3
-        cfg["bus"]["channel"] = f"vcan{i}"
+        cfg["bus"]["channel"] = channel_name(i)
         path = where / f"clone{i}.yaml"
         path.write_text(yaml.safe_dump(cfg))
         followers.append({"config": str(path), "speed": 10.0,

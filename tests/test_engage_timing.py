@@ -15,6 +15,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
+from cacc.contract import channel_name
 from cacc.modes import Code
 from cacc_hil import acceptance
 from cacc_hil.engagement import HOP, Engagement, engage_tick, engagements, frame_time
@@ -119,7 +120,7 @@ def test_a_tick_late_passes_only_when_the_frame_came_too_late_for_the_tick(tick,
 def test_the_acceptance_names_an_engagement_it_cannot_explain():
     judged = engagements([0, 1, 1], [-0.0013, -0.0013, 0.0022], 0, TS)
     modes = {"mode_changes": [{"to": "STANDBY"}, {"to": "CACC"}]}
-    report = SimpleNamespace(daemons={f"vcan{i}": modes for i in (1, 2, 3)},
+    report = SimpleNamespace(daemons={channel_name(i): modes for i in (1, 2, 3)},
                              engagements=[e.as_json() for e in judged])
     problems = acceptance.engaged_in_cacc(report)  # type: ignore[arg-type]
     assert len(problems) == 1

@@ -24,7 +24,7 @@ from .test_platform_stalls import LATE_HIL, T0, daemon, run_with
 
 
 def window_of(busy: float, steal: float, bench: float, pressure: float | None = None,
-              at: tuple[float, float] = (4.5, 5.2)) -> list[load.Sample]:
+              at: tuple[float, float] = (4.5, 5.2)) -> list[load.MachineSample]:
     """Samples every 50 ms: 5 % busy, no steal and the bench at 0.2 cores, but within
     scenario times ``at``: ``busy`` and ``steal`` of all CPUs, ``bench`` cores."""
     out, idle, stolen, waited, mine, t = [], 0.0, 0.0, 0.0, 0.0, -1.0
@@ -34,7 +34,7 @@ def window_of(busy: float, steal: float, bench: float, pressure: float | None = 
         stolen += 0.05 * load.CPUS * (steal if inside else 0.0)
         waited += 0.05 * ((pressure or 0.0) if inside else 0.0)
         mine += 0.05 * (bench if inside else 0.2)
-        out.append(load.Sample(T0 + t, idle, stolen, None if pressure is None else waited,
+        out.append(load.MachineSample(T0 + t, idle, stolen, None if pressure is None else waited,
                                {"hil": mine}))
         t += 0.05
     return out

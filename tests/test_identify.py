@@ -12,6 +12,7 @@ import pytest
 
 from cacc.cli.main import main
 from cacc.config import load_config
+from cacc.contract import channel_name
 from cacc.simlog import Actuator, write_actuator_log
 
 from .conftest import CONFIG
@@ -138,7 +139,8 @@ def test_a_simulated_platoon_run_identifies_the_vehicles_not_their_configs(tmp_p
                  "--candump", str(tmp_path / "logs")]) == 0
     capsys.readouterr()
     for i, (tau, delay) in TRUTH.items():
-        d = identified(capsys, tmp_path / "logs" / f"vcan{i}.log", CONFIG / f"vehicle{i}.yaml")
+        log = tmp_path / "logs" / f"{channel_name(i)}.log"
+        d = identified(capsys, log, CONFIG / f"vehicle{i}.yaml")
         assert abs(d["delay"] - delay) <= TICK, (i, d)
         assert d["tau"] == pytest.approx(tau, rel=0.10), (i, d)
         assert d["gain"] == pytest.approx(1.0, abs=0.05), (i, d)

@@ -7,7 +7,7 @@ import dataclasses
 import pytest
 
 from cacc.modes import Code, Mode, Reason
-from caccd.modes import Conditions, transition
+from caccd.transitions import Conditions, transition
 
 OK = Conditions(ego_problem=None, v2v_problem=None, hmi_ok=True, brake=False,
                 gas_override=False, engage=False, disengage=False, internal_fault=None,

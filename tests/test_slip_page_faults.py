@@ -15,8 +15,8 @@ from cacc_hil import load
 from cacc_hil.report import _faults_text, slip_text
 
 
-def sample(wall: float, faults: dict[str, int]) -> load.Sample:
-    return load.Sample(wall, idle=wall * load.CPUS, steal=0.0, waiting=None,
+def sample(wall: float, faults: dict[str, int]) -> load.MachineSample:
+    return load.MachineSample(wall, idle=wall * load.CPUS, steal=0.0, waiting=None,
                        procs={n: 0.0 for n in faults}, faults=faults)
 
 

@@ -30,8 +30,8 @@ def test_the_slip_line_shows_steal_when_there_was_any(ld, shown, absent):
 
 
 def test_the_window_reads_steal_as_a_share_of_all_cpus():
-    a = load.Sample(0.0, idle=0.0, steal=0.0, waiting=None, procs={})
-    b = load.Sample(1.0, idle=0.4 * load.CPUS, steal=0.3 * load.CPUS, waiting=None, procs={})
+    a = load.MachineSample(0.0, idle=0.0, steal=0.0, waiting=None, procs={})
+    b = load.MachineSample(1.0, idle=0.4 * load.CPUS, steal=0.3 * load.CPUS, waiting=None, procs={})
     w = load.window([a, b], 0.0, 1.0)
     assert w is not None
     assert w.steal == pytest.approx(0.3)

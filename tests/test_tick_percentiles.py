@@ -13,7 +13,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
-from caccd.stats import Ring, TickStats, percentiles
+from caccd.stats import DeadlineStats, Ring, percentiles
 
 finite = st.floats(min_value=-1e6, max_value=1e6, allow_nan=False, allow_infinity=False)
 samples = hnp.arrays(np.float64, st.integers(1, 1500), elements=finite)
@@ -48,7 +48,7 @@ def test_input_left_as_it_was() -> None:
 def test_summary_and_ring_use_them() -> None:
     rng = np.random.default_rng(7)
     late, comp = rng.exponential(2e-4, 1200), rng.exponential(1e-4, 1200)
-    stats, ring = TickStats(), Ring(500)
+    stats, ring = DeadlineStats(), Ring(500)
     for a, b in zip(late, comp, strict=True):
         stats.record(float(a), float(b), 0)
         ring.add(float(a))

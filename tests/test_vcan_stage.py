@@ -24,6 +24,7 @@ import time
 
 import pytest
 
+from cacc.contract import channel_name
 from cacc_hil import vm
 from cacc_hil.bench import BENCH_FIFO
 from cacc_hil.buses import native_vcan
@@ -32,7 +33,7 @@ from cacc_hil.vcan_stage import SOFTIRQ_FIFO
 
 pytestmark = [pytest.mark.processes, pytest.mark.slow, pytest.mark.vcan]
 
-CHANNELS = [f"vcan{i}" for i in range(1, 5)]
+CHANNELS = [channel_name(i) for i in range(1, 5)]
 NATIVE_TIMEOUT = 900.0  # s: both scenarios in real time, with retries
 
 

@@ -24,7 +24,7 @@ from typing import Any
 
 import can
 
-from .stats import TickStats
+from .stats import DeadlineStats
 from .ticker import TimerFd
 
 DRAIN_LIMIT = 256  # frames read at one wake-up at most
@@ -79,7 +79,7 @@ class LoopShell:
         assert self.timer is not None
         self.timer.arm(at * self.time_scale, period * self.time_scale)
 
-    def record(self, stats: TickStats, due: float, woke: float, missed: int) -> float:
+    def record(self, stats: DeadlineStats, due: float, woke: float, missed: int) -> float:
         """One wake-up's timing: lateness against its deadline ``due``, compute until now."""
         lateness = woke - due
         stats.record(lateness, self.clock() - woke, missed)

@@ -52,7 +52,7 @@ class Summary:
         return {k: v * 1000.0 for k, v in self.__dict__.items() if isinstance(v, float)}
 
 
-class TickStats:
+class DeadlineStats:
     """A fixed ring of the last WINDOW ticks; no allocation per tick."""
 
     def __init__(self, window: int = WINDOW) -> None:

@@ -33,7 +33,7 @@ from cacc.control import (
 )
 from cacc.modes import Code, Mode, Reason
 
-from .modes import Conditions, transition
+from .transitions import Conditions, transition
 
 GAS_OVERRIDE = 5.0  # %, pedal travel that counts as the driver taking over
 STANDSTILL = 0.05  # m/s

@@ -16,6 +16,8 @@ from typing import Any
 
 import numpy as np
 
+from cacc.contract import channel_name
+
 from . import dbw, setpoints
 from .bench import BenchRun
 from .report import BenchReport, load_bench
@@ -64,7 +66,7 @@ def frames(report: BenchReport) -> list[str]:
 def _late_before(report: BenchReport, a: dict[str, Any]) -> str:
     """Where the acceleration differed most, and which of the vehicle's setpoints had
     reached its drive-by-wire late before then (the plant took them in a delay later)."""
-    timing = report.setpoints.get(f"vcan{a['id']}")
+    timing = report.setpoints.get(channel_name(a['id']))
     where = f"; |da| largest at t = {a['accel_worst_t']:.2f} s"
     if timing is None:
         return where

@@ -28,7 +28,7 @@ from caccd.rt import hold_dma_latency
 
 from .buses import Channels, bring_up
 from .clockmap import started_mono
-from .load import LoadMonitor, Sample
+from .load import LoadMonitor, MachineSample
 from .recorder import Recorder
 
 STOP_GRACE = 3.0  # s a process may take to exit after SIGTERM
@@ -120,7 +120,7 @@ class BenchRun:
     process_faults: list[dict[str, object]] = field(default_factory=list)  # as applied
     relay_dropped: dict[str, int] = field(default_factory=dict)  # frames a slow reader lost
     relay_realtime: list[dict[str, str]] = field(default_factory=list)  # its realtime lines
-    load: list[Sample] = field(default_factory=list)  # the machine, every LoadMonitor.period
+    load: list[MachineSample] = field(default_factory=list)  # the machine, every LoadMonitor.period
     fifo: int | None = None  # the SCHED_FIFO priority the bench's processes ran at
     # the cpu_dma_latency held while the bench ran (us), or why none was: "off" or refused
     dma_latency: int | None = None

@@ -16,6 +16,7 @@ import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from cacc.contract import channel_name
 from cacc.errors import BusError
 from cacc.extras import missing_extra
 from caccd.logs import parse
@@ -92,7 +93,7 @@ BUSES = ("auto", "socketcan", "relay", "relay-tcp", "remote")
 
 def bring_up(count: int, prefer: str = "auto", record: Path | None = None) -> Channels:
     """``count`` channels; with ``record``, the relay writes each to ``record/vcanN.log``."""
-    names = [f"vcan{i}" for i in range(1, count + 1)]
+    names = [channel_name(i) for i in range(1, count + 1)]
     if prefer in ("auto", "socketcan") and native_vcan(names):
         return Channels(names, "socketcan", list(names))
     if prefer == "socketcan":

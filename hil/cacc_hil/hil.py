@@ -38,7 +38,7 @@ from cacc.scenario import Scenario
 from caccd import logs
 from caccd.loop import LoopShell, drain
 from caccd.rt import leave_realtime, lock_touched
-from caccd.stats import TickStats
+from caccd.stats import DeadlineStats
 
 from .journal import Journal
 from .world import Happened, Happening, World
@@ -82,7 +82,7 @@ class SlotTiming:
     """How the HIL kept its slots: lateness and compute per published slot, the late ones,
     wake-ups, the armed wake-up, the CPU it spent on the scenario, collector pauses."""
 
-    stats: TickStats = field(default_factory=lambda: TickStats(window=100_000))
+    stats: DeadlineStats = field(default_factory=lambda: DeadlineStats(window=100_000))
     late_slots: int = 0  # published more than LATE after their time
     # the late ones' (wall time of the wake-up, lateness in ms), the first LATE_KEPT: the
     # report lines them up with the freeze probe's stops, which are in wall time

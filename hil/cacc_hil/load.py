@@ -41,7 +41,7 @@ HOST_STEAL = 0.1  # fraction of all CPUs stolen by the hypervisor
 
 
 @dataclass(frozen=True)
-class Sample:
+class MachineSample:
     wall: float  # time.time()
     idle: float  # s of CPU time (all CPUs) idle since boot
     steal: float  # s stolen by the hypervisor
@@ -150,7 +150,7 @@ def stopped(gaps: list[tuple[float, float]], t0: float, t1: float) -> bool:
 @dataclass
 class LoadMonitor:
     period: float = PERIOD  # scenario seconds
-    samples: list[Sample] = field(default_factory=list)
+    samples: list[MachineSample] = field(default_factory=list)
     pids: dict[str, int] = field(default_factory=dict)
     # the bench's (see FreezeProbe): a machine too slow for real time is sampled as often in
     # scenario time, not K times as often, which would cost it the CPU it lacks
@@ -179,11 +179,11 @@ class LoadMonitor:
                 stat = process_stat(pid)
                 if stat is not None:
                     last[name], faults[name] = stat
-            self.samples.append(Sample(time.time(), idle, steal, _waiting(), dict(last),
+            self.samples.append(MachineSample(time.time(), idle, steal, _waiting(), dict(last),
                                        dict(faults)))
             self._done.wait(self.period * self.time_scale)
 
-    def stop(self) -> list[Sample]:
+    def stop(self) -> list[MachineSample]:
         self._done.set()
         if self.probe is not None:
             self.probe.stop()
@@ -224,7 +224,7 @@ class Window:
                 and own < OVERLOAD_BUSY)
 
 
-def window(samples: list[Sample], t0: float, t1: float) -> Window | None:
+def window(samples: list[MachineSample], t0: float, t1: float) -> Window | None:
     """The load between the samples around wall times t0 .. t1; None without two."""
     inside = [s for s in samples if t0 <= s.wall <= t1]
     before = [s for s in samples if s.wall < t0][-1:]
@@ -247,9 +247,9 @@ def window(samples: list[Sample], t0: float, t1: float) -> Window | None:
 
 def own_busy_share(seconds: float) -> float:
     """``Window.own`` over the next ``seconds``: about 1/CPUS for one process that spins."""
-    def now() -> Sample:
+    def now() -> MachineSample:
         idle, steal = _machine()
-        return Sample(time.time(), idle, steal, None, {})
+        return MachineSample(time.time(), idle, steal, None, {})
 
     first = now()
     time.sleep(seconds)
@@ -268,9 +268,9 @@ STALLED = {FROZE: ("the machine froze", "the freeze probe saw a CPU stop"),
            STOLEN: ("the host took the CPUs", "it stole more CPU time than the bench used")}
 
 
-def cause(samples: list[Sample], t_wall: float, gaps: list[tuple[float, float]] | None = None,
-          before: float = WINDOW_BEFORE, after: float = WINDOW_AFTER
-          ) -> tuple[str, Window | None]:
+def cause(samples: list[MachineSample], t_wall: float,
+          gaps: list[tuple[float, float]] | None = None, before: float = WINDOW_BEFORE,
+          after: float = WINDOW_AFTER) -> tuple[str, Window | None]:
     """Why the bench missed a deadline around wall time ``t_wall`` (the load from ``before``
     to ``after`` wall seconds around it).
 
@@ -291,13 +291,14 @@ def cause(samples: list[Sample], t_wall: float, gaps: list[tuple[float, float]] 
     return (BENCH if w.bench >= BENCH_SHARE * w.busy * CPUS else OTHER), w
 
 
-def _nearest(samples: list[Sample], t0: float, t1: float) -> tuple[Sample, Sample]:
+def _nearest(samples: list[MachineSample], t0: float,
+             t1: float) -> tuple[MachineSample, MachineSample]:
     """The samples nearest wall times t0 and t1."""
     return (min(samples, key=lambda s: abs(s.wall - t0)),
             min(samples, key=lambda s: abs(s.wall - t1)))
 
 
-def major_faults(samples: list[Sample], t0: float, t1: float) -> dict[str, int]:
+def major_faults(samples: list[MachineSample], t0: float, t1: float) -> dict[str, int]:
     """Page faults read from disk by each process between wall times t0 and t1 (the
     nearest samples), for the processes that took any."""
     if not samples:
@@ -307,7 +308,7 @@ def major_faults(samples: list[Sample], t0: float, t1: float) -> dict[str, int]:
     return {n: k for n, k in out.items() if k}
 
 
-def cpu_seconds(samples: list[Sample], t0: float, t1: float) -> dict[str, float]:
+def cpu_seconds(samples: list[MachineSample], t0: float, t1: float) -> dict[str, float]:
     """CPU s each process used between wall times t0 and t1 (the nearest samples)."""
     if not samples:
         return {}

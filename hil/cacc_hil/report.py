@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from cacc.contract import Codec
+from cacc.contract import Codec, channel_name
 from cacc.errors import MissingExtra
 from cacc.extras import load_plots
 from cacc.faults import PROCESS_KINDS
@@ -608,7 +608,7 @@ def summary_text(r: BenchReport) -> str:
         i = v["id"]
         if i == 0:
             continue
-        d = r.daemons[f"vcan{i}"]
+        d = r.daemons[channel_name(i)]
         a = agree[i]
         lines.append(
             f"{i:>3} {v['speed_error_l2']:>7.3f} {v['speed_error_peak']:>7.3f} "

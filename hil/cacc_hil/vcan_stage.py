@@ -45,7 +45,7 @@ from typing import Any
 
 import cantools
 
-from cacc.contract import AccelSetpoint, Codec, default_dbc_path
+from cacc.contract import AccelSetpoint, Codec, channel_name, default_dbc_path
 from cacc.errors import BenchError
 from cacc.modes import Mode
 from cacc.scenario import Scenario, load_scenario
@@ -212,7 +212,7 @@ def run_scenario(name: str, out: Path, time_scale: float, short: bool = False,
     codec = Codec()
     sc = load_scenario(name)
     source = _scenario_source(name, sc, out, short)
-    names = [f"vcan{i}" for i in range(1, len(sc.followers) + 1)]
+    names = [channel_name(i) for i in range(1, len(sc.followers) + 1)]
     ensure_channels(names)
     fid, bad = corrupted_setpoint(codec)
     frame = f"{fid:03X}#{bad.hex().upper()}"
