@@ -51,10 +51,10 @@ import numpy as np
 
 from cacc.config import load_config
 from cacc.contract import Codec
-from cacc_hil.buses import bring_up
-from cacc_hil.load import process_cpu
-from cacc_hil.script import SensorScript
-from cacc_hil.world import LEAD
+from cacc_hil.bus.buses import bring_up
+from cacc_hil.platform.load import process_cpu
+from cacc_hil.world.script import SensorScript
+from cacc_hil.world.step import LEAD
 from caccd.logs import parse
 from caccd.loop import LoopShell, drain
 from caccd.rt import try_hold_dma_latency

@@ -38,11 +38,11 @@ import time
 from pathlib import Path
 from typing import Any
 
-from cacc_hil import acceptance, settle
-from cacc_hil.bench import BENCH_FIFO, DMA_LATENCY_DEFAULT, run_bench
 from cacc_hil.hil import LATE  # a slot later than this counts as late
-from cacc_hil.report import build_report
-from cacc_hil.retry import machine_spoiled, until_valid
+from cacc_hil.platform import settle
+from cacc_hil.platform.retry import machine_spoiled, until_valid
+from cacc_hil.report import acceptance, build_report
+from cacc_hil.run import BENCH_FIFO, DMA_LATENCY_DEFAULT, run_bench
 from caccd.rt import try_hold_dma_latency
 from caccd.ticker import TimerFd, next_boundary
 
@@ -78,7 +78,7 @@ def one_run(bus: str, out: Path,
 
 
 def spoiled(run: dict[str, Any]) -> bool:
-    """A run the machine spoiled (``cacc_hil.retry.machine_spoiled``): run again."""
+    """A run the machine spoiled (``cacc_hil.platform.retry.machine_spoiled``): run again."""
     return machine_spoiled(run["machine_froze"], run["overloads"], run["missed_ticks"],
                            run["missed_ticks_frozen"])
 

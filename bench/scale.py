@@ -30,11 +30,11 @@ import yaml
 
 from cacc.contract import channel_name
 from cacc.errors import BenchError
-from cacc_hil import settle
-from cacc_hil.bench import run_bench
-from cacc_hil.load import PLATFORM
+from cacc_hil.platform import settle
+from cacc_hil.platform.load import PLATFORM
+from cacc_hil.platform.retry import machine_spoiled, until_valid
 from cacc_hil.report import build_report
-from cacc_hil.retry import machine_spoiled, until_valid
+from cacc_hil.run import run_bench
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -89,7 +89,7 @@ def measure(n: int, seconds: float, where: Path, attempt: int) -> dict[str, Any]
     return {
         "followers": n,
         "missed_ticks": sum(d["missed_in_scenario"] for d in daemons),
-        # whose doing each missed tick was (cacc_hil.load): "machine froze" or the load
+        # whose doing each missed tick was (cacc_hil.platform.load): "machine froze" or the load
         "missed_by_cause": causes,
         "hil_longest_skip": hd["longest_skip"],
         "worst_daemon_late_p99_ms": max(d["late_p99_ms"] or 0 for d in daemons),
@@ -107,7 +107,7 @@ def measure(n: int, seconds: float, where: Path, attempt: int) -> dict[str, Any]
 
 
 def froze(row: dict[str, Any]) -> bool:
-    """The machine, and only the machine, spoiled this run (``cacc_hil.retry.
+    """The machine, and only the machine, spoiled this run (``cacc_hil.platform.retry.
     machine_spoiled``): a platform stall or a tick missed while the freeze probe saw a
     virtual CPU stop or the host took the CPUs (``load.PLATFORM``), every missed tick
     missed so, no overload. A run that also missed

@@ -32,8 +32,8 @@ from typing import Any
 import yaml
 
 from cacc.scenario import scenario_dir
-from cacc_hil.bench import BenchRun, run_bench
 from cacc_hil.report import BenchReport, build_report
+from cacc_hil.run import BenchRun, run_bench
 from caccd.logs import parse
 
 SAMPLE_EVERY = 10  # s of scenario time between memory samples

@@ -50,7 +50,7 @@ def _daemon_tick(bus_kind: str = "virtual"):
 
     from cacc.config import load_config
     from cacc.scenario import scenario_dir
-    from cacc_hil.buses import bring_up
+    from cacc_hil.bus.buses import bring_up
 
     cfg = load_config(scenario_dir().parent / "vehicle2.yaml")  # the longest delays
     held = contextlib.ExitStack()  # whatever is up is shut down, even if set-up fails
@@ -74,7 +74,7 @@ def _ticking(cfg: Any, bus: Any, sink: Any) -> Any:
     """The Service on ``bus`` and its split tick, for ``_daemon_tick``."""
     from cacc.contract import Codec
     from cacc.control import build_controller
-    from cacc_hil.script import SensorScript
+    from cacc_hil.world.script import SensorScript
     from caccd.service import Service
 
     codec = Codec()

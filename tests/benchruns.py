@@ -19,11 +19,11 @@ from typing import Any
 
 import pytest
 
-from cacc_hil import load
-from cacc_hil.bench import BenchRun, run_bench
+from cacc_hil.platform import load
+from cacc_hil.platform.retry import until_valid
+from cacc_hil.platform.settle import before_repeat
 from cacc_hil.report import BenchReport, build_report
-from cacc_hil.retry import until_valid
-from cacc_hil.settle import before_repeat
+from cacc_hil.run import BenchRun, run_bench
 
 # a virtual CPU here has frozen for 35-70 ms about once a minute in a bad hour (fresh-clone
 # CI: three experiment-2 runs in a row); each discarded run costs only its own minute

@@ -4,7 +4,7 @@ from pathlib import Path
 
 import pytest
 
-from cacc_hil.wire import is_relay_address
+from cacc_hil.bus.wire import is_relay_address
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / "config"
@@ -22,7 +22,7 @@ def start_relay(tmp_path, tcp: bool = False):  # type: ignore[no-untyped-def]
     import subprocess
     import sys
 
-    proc = subprocess.Popen([sys.executable, "-m", "cacc_hil.relay", "--channel", "test",
+    proc = subprocess.Popen([sys.executable, "-m", "cacc_hil.bus.relay", "--channel", "test",
                              "--channel", "other", "--record", str(tmp_path / "rec")]
                             + (["--tcp"] if tcp else []),
                             stdout=subprocess.PIPE, text=True)

@@ -10,7 +10,7 @@ import can
 from cacc.config import VehicleConfig, load_config
 from cacc.contract import Codec
 from cacc.control import build_controller
-from cacc_hil.script import SensorScript
+from cacc_hil.world.script import SensorScript
 from caccd.service import Service
 from caccd.step import TickOutput
 

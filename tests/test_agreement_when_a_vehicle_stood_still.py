@@ -10,7 +10,7 @@ from typing import Any
 
 import pytest
 
-from cacc_hil import acceptance
+from cacc_hil.report import acceptance
 
 
 def metrics(l2: list[float], ratios: dict[int, float]) -> dict[str, Any]:

@@ -11,9 +11,9 @@ from typing import Any
 
 import pytest
 
-from cacc_hil import settle
 from cacc_hil.cli_bench import first_valid
-from cacc_hil.settle import Settled
+from cacc_hil.platform import settle
+from cacc_hil.platform.settle import Settled
 
 CALM = Settled(15.0, 3, 2, 0.03, calm=True)
 

@@ -7,7 +7,9 @@ from __future__ import annotations
 
 import pytest
 
-from cacc_hil import acceptance, dbw, load
+from cacc_hil.platform import load
+from cacc_hil.report import acceptance
+from cacc_hil.world import dbw
 
 from .benchruns import busy_neighbour, clean_run
 

@@ -14,9 +14,9 @@ import pytest
 
 from cacc.cli import main as cli
 from cacc.scenario import load_scenario
-from cacc_hil.bench import DMA_LATENCY_DEFAULT, BenchRun, _hold_latency, run_bench
-from cacc_hil.catalogue import run_catalogue
 from cacc_hil.cli_bench import _latency
+from cacc_hil.run import DMA_LATENCY_DEFAULT, BenchRun, _hold_latency, run_bench
+from cacc_hil.suites.catalogue import run_catalogue
 from caccd import rt
 
 

@@ -1,6 +1,6 @@
 """The HIL bench end to end: real processes on the cross-process bus, bounded in time.
 
-The thresholds are cacc_hil.acceptance's, which the real-SocketCAN stage applies too.
+The thresholds are cacc_hil.report.acceptance's, which the real-SocketCAN stage applies too.
 
 A virtual machine's CPUs can freeze for 50-100 ms, below anything the guest's scheduler
 controls. The report tells such a platform stall apart from an overload; only a run in which
@@ -21,9 +21,8 @@ import yaml
 
 from cacc.contract import default_dbc_path
 from cacc.scenario import scenario_dir
-from cacc_hil import acceptance
-from cacc_hil.dbw import DbwEvent
-from cacc_hil.report import load_bench, summary_text
+from cacc_hil.report import acceptance, load_bench, summary_text
+from cacc_hil.world.dbw import DbwEvent
 from caccd import rt
 
 from .benchruns import clean_run

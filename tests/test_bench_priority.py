@@ -12,7 +12,7 @@ import time
 
 import pytest
 
-from cacc_hil.bench import BENCH_FIFO, raise_priority
+from cacc_hil.run import BENCH_FIFO, raise_priority
 
 pytestmark = pytest.mark.processes
 

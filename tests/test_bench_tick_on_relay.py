@@ -27,8 +27,8 @@ def test_the_tick_engages_and_sends_every_frame(bus_kind):
 
 @pytest.fixture
 def started(monkeypatch):
-    """Every relay ``_daemon_tick`` brings up, as ``cacc_hil.buses.bring_up`` returned it."""
-    import cacc_hil.buses as buses
+    """Every relay ``_daemon_tick`` brings up, as ``cacc_hil.bus.buses.bring_up`` returned it."""
+    import cacc_hil.bus.buses as buses
 
     relays = []
     real = buses.bring_up

@@ -1,14 +1,15 @@
 """The benchmarks' repeats (``bench/headroom.py``'s busy runs, ``bench/scale.py``'s platoon
 sizes): a run is made again only when the machine spoiled it (the freeze probe saw a stop,
-every missed tick inside one, no overload: ``cacc_hil.retry.machine_spoiled``), headroom's at
-most ``--extra-runs`` times in all; an overload or a tick missed outside a freeze counts."""
+every missed tick inside one, no overload: ``cacc_hil.platform.retry.machine_spoiled``),
+headroom's at most ``--extra-runs`` times in all; an overload or a tick missed outside a
+freeze counts."""
 
 from __future__ import annotations
 
 import pytest
 
-from cacc_hil import load, settle
-from cacc_hil.settle import Settled
+from cacc_hil.platform import load, settle
+from cacc_hil.platform.settle import Settled
 
 from .benchtools import tool
 

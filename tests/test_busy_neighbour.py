@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import pytest
 
-from cacc_hil import load
+from cacc_hil.platform import load
 
 from .benchruns import NEIGHBOUR_SECONDS, NEIGHBOUR_SHARE, busy_neighbour
 

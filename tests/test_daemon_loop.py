@@ -16,9 +16,9 @@ from cacc.config import load_config
 from cacc.contract import Codec
 from cacc.control import Law, StepInputs, build_controller, control_step
 from cacc.modes import Mode
-from cacc_hil.load import FreezeProbe
-from cacc_hil.retry import until_valid
-from cacc_hil.script import SensorScript
+from cacc_hil.platform.load import FreezeProbe
+from cacc_hil.platform.retry import until_valid
+from cacc_hil.world.script import SensorScript
 from caccd.service import Service
 from caccd.stats import Summary
 from caccd.step import DaemonState, Sample, TickOutput

@@ -17,7 +17,7 @@ import pytest
 from cacc.config import load_config
 from cacc.contract import Codec
 from cacc.modes import Mode
-from cacc_hil.script import SensorScript, feed
+from cacc_hil.world.script import SensorScript, feed
 
 from .conftest import CONFIG
 

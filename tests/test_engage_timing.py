@@ -17,8 +17,8 @@ import pytest
 
 from cacc.contract import channel_name
 from cacc.modes import Code
-from cacc_hil import acceptance
-from cacc_hil.engagement import HOP, Engagement, engage_tick, engagements, frame_time
+from cacc_hil.report import acceptance
+from cacc_hil.report.engagement import HOP, Engagement, engage_tick, engagements, frame_time
 from caccd.logs import LOGGER
 
 from .harness import Harness

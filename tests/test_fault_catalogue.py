@@ -14,7 +14,7 @@ import pytest
 
 from cacc.faults import KINDS
 from cacc.scenario import load_scenario
-from cacc_hil.catalogue import catalogue_files, run_catalogue, write
+from cacc_hil.suites.catalogue import catalogue_files, run_catalogue, write
 
 from .conftest import ROOT
 

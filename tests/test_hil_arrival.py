@@ -11,8 +11,8 @@ import pytest
 
 from cacc.contract import AccelSetpoint, Codec
 from cacc.scenario import load_scenario
-from cacc_hil.dbw import DbwEvent
 from cacc_hil.hil import Hil
+from cacc_hil.world.dbw import DbwEvent
 
 CODEC = Codec()
 SP = CODEC.frame_id("ACC_SETPOINT")

@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 from cacc.contract import Codec
-from cacc_hil.journal import DATA_BYTES, Journal, replay
-from cacc_hil.world import TRAJECTORIES
+from cacc_hil.world.journal import DATA_BYTES, Journal, replay
+from cacc_hil.world.step import TRAJECTORIES
 
 pytestmark = [pytest.mark.processes, pytest.mark.slow]
 

@@ -9,7 +9,7 @@ import pytest
 from cacc.contract import AccelSetpoint, Codec, RadarTarget, V2vState
 from cacc.errors import FrameError
 from cacc.faults import Fault
-from cacc_hil.injector import FLOOD_ID, Injector
+from cacc_hil.world.injector import FLOOD_ID, Injector
 
 CODEC = Codec()
 RADAR = CODEC.frame_id("RADAR_TARGET")

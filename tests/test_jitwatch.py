@@ -8,8 +8,8 @@ import time
 
 import pytest
 
-from cacc_hil import vm
-from cacc_hil.jitwatch import JitSample, JitWatch, parse, summary
+from cacc_hil.platform.jitwatch import JitSample, JitWatch, parse, summary
+from cacc_hil.suites import vm
 
 # what qemu 7.2 answers, cut to the lines read (the rest of the answer stays in)
 ANSWER = """info jit

@@ -41,7 +41,10 @@ def imports(name: str, path: Path, top_level_only: bool = False) -> set[str]:
             if node.level:
                 up = package.split(".")[: len(package.split(".")) - node.level + 1]
                 base = ".".join(up + ([base] if base else []))
-            found |= {f"{base}.{a.name}" for a in node.names} | {base}
+            # ``from pkg import sub`` imports the module pkg.sub (and runs pkg's __init__,
+            # which a module inside pkg is already part of); ``from mod import name`` imports mod
+            subs = {f"{base}.{a.name}" for a in node.names}
+            found |= subs if subs <= set(ALL) else {base}
     return {m for m in found if m.split(".")[0] in LAYERS}
 
 
@@ -56,6 +59,31 @@ ALL = modules()
 def test_no_module_imports_a_layer_above_its_own(name):
     above = sorted(m for m in imports(name, ALL[name]) if layer(m) > layer(name))
     assert above == []
+
+
+# The bench's own groups run one way too: the world, the bus and the machine's conduct know
+# nothing of each other; the HIL's shell runs the world; a run brings up buses, HIL and
+# daemons; the report judges a run; suites of runs and the command lines sit on top.
+GROUPS = {"cacc_hil.world": 0, "cacc_hil.bus": 0, "cacc_hil.platform": 0, "cacc_hil.hil": 1,
+          "cacc_hil.run": 2, "cacc_hil.report": 3, "cacc_hil.suites": 4,
+          "cacc_hil.cli_hil": 5, "cacc_hil.cli_bench": 5}
+
+
+def group(module: str) -> str | None:
+    return next((g for g in GROUPS if module == g or module.startswith(g + ".")), None)
+
+
+@pytest.mark.parametrize("name", sorted(n for n in ALL if group(n)))
+def test_the_bench_groups_import_only_groups_below_them(name):
+    mine = group(name)
+    assert mine is not None
+    wrong = sorted(m for m in imports(name, ALL[name]) if (g := group(m)) is not None
+                   and g != mine and GROUPS[g] >= GROUPS[mine])
+    assert wrong == []
+
+
+def test_every_bench_module_is_in_a_group():
+    assert sorted(n for n in ALL if n.startswith("cacc_hil.") and not group(n)) == []
 
 
 @pytest.mark.parametrize("top_level_only", [True, False], ids=["top-level", "lazy-too"])
@@ -83,6 +111,8 @@ def test_the_scan_sees_the_imports_it_judges():
     """The checks above would pass on a scan that found nothing: it finds known edges."""
     assert "cacc.modes" in imports("caccd.step", ALL["caccd.step"])
     assert "caccd.rt" in imports("cacc_hil.hil", ALL["cacc_hil.hil"])
+    assert "cacc_hil.world.dbw" in imports("cacc_hil.report.acceptance",
+                                           ALL["cacc_hil.report.acceptance"])
     assert layer("tools.run_all") > layer("cacc_hil.report")
 
 

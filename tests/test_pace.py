@@ -1,4 +1,4 @@
-"""The VM stage's time scale follows its CPUs' speed (``cacc_hil.pace``)."""
+"""The VM stage's time scale follows its CPUs' speed (``cacc_hil.platform.pace``)."""
 
 from __future__ import annotations
 
@@ -8,9 +8,9 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from cacc_hil import pace
-from cacc_hil.vcan_stage import main as stage_main
-from cacc_hil.vcan_stage import scenario_pace
+from cacc_hil.platform import pace
+from cacc_hil.suites.vcan_stage import main as stage_main
+from cacc_hil.suites.vcan_stage import scenario_pace
 
 
 @pytest.mark.parametrize(("rate", "scale", "capped"), [
@@ -70,7 +70,7 @@ def test_a_scenario_scale_must_name_a_scenario_and_a_positive_scale(bad, capsys)
 
 
 def test_the_vm_gives_each_scenario_its_own_scale_and_the_reference(tmp_path):
-    from cacc_hil import vm
+    from cacc_hil.suites import vm
     if vm.kernel()[0] is None or vm._bin("vng") is None:
         pytest.skip("no VM tooling to build the command with")
     inner = vm.command(tmp_path)[-1]

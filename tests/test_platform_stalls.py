@@ -19,9 +19,9 @@ import pytest
 from cacc.contract import AccelSetpoint, Codec, RadarTarget
 from cacc.modes import Code, Mode
 from cacc.scenario import load_scenario, scenario_dir
-from cacc_hil import acceptance, load
-from cacc_hil.bench import BenchRun
-from cacc_hil.report import hiccups, missed_ticks, platform_stalls
+from cacc_hil.platform import load
+from cacc_hil.report import acceptance, hiccups, missed_ticks, platform_stalls
+from cacc_hil.run import BenchRun
 
 FAULTS = scenario_dir() / "faults"
 T0 = 1_000_000.0  # wall time of scenario t = 0
@@ -52,7 +52,7 @@ def recording(path, gaps: dict[float, float],
 
 
 def machine(busy: float = 0.1, bench: float = 0.2, at: tuple[float, float] = (0.0, 0.0),
-            busy_then: float = 0.1, bench_then: float = 0.2) -> list[load.Sample]:
+            busy_then: float = 0.1, bench_then: float = 0.2) -> list[load.MachineSample]:
     """Samples every 50 ms: ``busy`` of both CPUs and ``bench`` cores used by the bench,
     ``busy_then`` / ``bench_then`` within scenario times ``at``."""
     out, idle, mine, t = [], 0.0, 0.0, -1.0
@@ -60,7 +60,7 @@ def machine(busy: float = 0.1, bench: float = 0.2, at: tuple[float, float] = (0.
         inside = at[0] <= t <= at[1]
         idle += 0.05 * load.CPUS * (1.0 - (busy_then if inside else busy))
         mine += 0.05 * (bench_then if inside else bench)
-        out.append(load.Sample(T0 + t, idle, 0.0, None, {"hil": mine}))
+        out.append(load.MachineSample(T0 + t, idle, 0.0, None, {"hil": mine}))
         t += 0.05
     return out
 

@@ -15,7 +15,7 @@ import types
 import pytest
 
 from cacc.faults import Fault
-from cacc_hil import bench
+from cacc_hil import run as bench
 
 START = 0.3  # s, scenario time of the signal
 WALL_STEP = -3600.0  # s: the wall clock set back an hour while the bench runs

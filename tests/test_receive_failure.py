@@ -22,7 +22,7 @@ from cacc.control import build_controller
 from cacc.modes import Code, Mode
 from cacc.scenario import load_scenario
 from cacc_hil.hil import Hil
-from cacc_hil.script import SensorScript, feed
+from cacc_hil.world.script import SensorScript, feed
 from caccd import logs
 from caccd.logs import parse
 from caccd.loop import LoopShell, drain

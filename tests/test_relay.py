@@ -16,9 +16,10 @@ import time
 import can
 import pytest
 
-from cacc_hil import buses, cli_bench, wire
-from cacc_hil.relay import QUEUE_LIMIT
-from cacc_hil.relaybus import parse_channel
+from cacc_hil import cli_bench
+from cacc_hil.bus import buses, wire
+from cacc_hil.bus.relay import QUEUE_LIMIT
+from cacc_hil.bus.relaybus import parse_channel
 from tests.conftest import start_relay
 
 pytestmark = pytest.mark.processes

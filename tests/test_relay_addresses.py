@@ -1,4 +1,4 @@
-"""How the relay's addresses are written and bound (``cacc_hil.wire``): ``@NAME`` where a
+"""How the relay's addresses are written and bound (``cacc_hil.bus.wire``): ``@NAME`` where a
 person or a channel string sees it, ``\\0NAME`` where the kernel takes it."""
 
 from __future__ import annotations
@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from cacc_hil import wire
+from cacc_hil.bus import wire
 
 
 @given(st.text(alphabet=st.characters(blacklist_characters="\0@"), min_size=1))

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from cacc_hil.retry import until_valid
+from cacc_hil.platform.retry import until_valid
 
 
 @pytest.mark.parametrize(("verdicts", "attempts", "runs", "last_valid"), [

@@ -1,5 +1,5 @@
 """A bus server's lines after its address reach the bench whatever the timing
-(``cacc_hil.buses.first_line`` and ``Channels.close``): the relay prints its address, then its
+(``cacc_hil.bus.buses.first_line`` and ``Channels.close``): the relay prints its address, then its
 ``realtime`` lock_memory line a few milliseconds later, and a bench slowed by a busy machine
 may read the address only once both wait in the pipe. Both must still be found: the
 address at start, the realtime and summary lines at close."""
@@ -12,7 +12,7 @@ import time
 
 import pytest
 
-from cacc_hil.buses import Channels, first_line
+from cacc_hil.bus.buses import Channels, first_line
 
 SERVER = """
 import signal, sys, time

@@ -7,8 +7,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from cacc_hil import setpoints
-from cacc_hil.acceptance import _late_before
+from cacc_hil.report import setpoints
+from cacc_hil.report.acceptance import _late_before
 
 TS = 0.01
 

@@ -1,5 +1,5 @@
 """Before a spoiled run is made again, the bench waits until the freeze probe watches a
-whole window without a stop (``cacc_hil.settle``), at most LIMIT; without SCHED_FIFO the
+whole window without a stop (``cacc_hil.platform.settle``), at most LIMIT; without SCHED_FIFO the
 probe proves nothing and nothing is waited for."""
 
 from __future__ import annotations
@@ -9,8 +9,8 @@ import os
 
 import pytest
 
-from cacc_hil import load, settle
-from cacc_hil.settle import Settled, wait_for_calm
+from cacc_hil.platform import load, settle
+from cacc_hil.platform.settle import Settled, wait_for_calm
 
 
 class ScriptedProbe:

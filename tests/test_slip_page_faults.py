@@ -11,7 +11,7 @@ import time
 
 import pytest
 
-from cacc_hil import load
+from cacc_hil.platform import load
 from cacc_hil.report import _faults_text, slip_text
 
 

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import pytest
 
-from cacc_hil import load
+from cacc_hil.platform import load
 from cacc_hil.report import slip_text
 
 CASES = [  # (load around the slip, expected part, part that must not appear)

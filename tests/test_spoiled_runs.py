@@ -12,9 +12,10 @@ from typing import Any
 import pytest
 
 from cacc.scenario import load_scenario
-from cacc_hil import catalogue, settle
-from cacc_hil.catalogue import Row, bench_problems, catalogue_files
-from cacc_hil.retry import run_spoiled
+from cacc_hil.platform import settle
+from cacc_hil.platform.retry import run_spoiled
+from cacc_hil.suites import catalogue
+from cacc_hil.suites.catalogue import Row, bench_problems, catalogue_files
 
 STALL = {"source": "sensor frames on vcan1", "t": 4.2, "ms": 61.0, "severe": True,
          "cause": "machine froze"}

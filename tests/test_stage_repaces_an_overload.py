@@ -8,8 +8,8 @@ from typing import Any
 
 import pytest
 
-from cacc_hil import pace
-from cacc_hil.vcan_stage import _verdict
+from cacc_hil.platform import pace
+from cacc_hil.suites.vcan_stage import _verdict
 
 REFERENCE, BASE, CAP = 700.0, 12.0, 40.0
 OVERLOAD = {"cause": "bench overload", "source": "setpoints on vcan2", "t": 15.19,

@@ -1,5 +1,5 @@
 """The VM stage's verdict says how busy each scenario kept the machine's CPUs: the figure a
-time scale (``cacc_hil.pace``) is meant to bound, read beside the scale that gave it."""
+time scale (``cacc_hil.platform.pace``) is meant to bound, read beside the scale that gave it."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ from typing import Any
 
 import pytest
 
-from cacc_hil.vcan_stage import _verdict
+from cacc_hil.suites.vcan_stage import _verdict
 
 RAW_OK = {"ok": True, "output": "ok"}
 

@@ -11,8 +11,8 @@ from types import SimpleNamespace
 import pytest
 
 from cacc.errors import BenchError
-from cacc_hil import vcan_stage
-from cacc_hil.vcan_stage import _verdict, finish_captures, not_run
+from cacc_hil.suites import vcan_stage
+from cacc_hil.suites.vcan_stage import _verdict, finish_captures, not_run
 
 SCENARIO = SimpleNamespace(name="experiment-2", duration=30.0)
 ERROR = BenchError("experiment-2: the HIL exited early (see run0/logs/hil.log and "

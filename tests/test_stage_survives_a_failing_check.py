@@ -7,7 +7,7 @@ from __future__ import annotations
 import json
 from types import SimpleNamespace
 
-from cacc_hil.vcan_stage import _verdict, finish_captures, unjudged
+from cacc_hil.suites.vcan_stage import _verdict, finish_captures, unjudged
 
 
 def crashed() -> dict:  # type: ignore[type-arg]

@@ -6,7 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from cacc.contract import AccelSetpoint, Codec
-from cacc_hil.vcan_stage import _decoded, decode_captures, scan_capture, setpoint_of
+from cacc_hil.suites.vcan_stage import _decoded, decode_captures, scan_capture, setpoint_of
 
 CODEC = Codec()
 SID = CODEC.frame_id("ACC_SETPOINT")

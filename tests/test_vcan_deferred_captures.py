@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from cacc.contract import AccelSetpoint, Codec
-from cacc_hil.vcan_stage import corrupted_setpoint, finish_captures
+from cacc_hil.suites.vcan_stage import corrupted_setpoint, finish_captures
 
 CODEC = Codec()
 SID = CODEC.frame_id("ACC_SETPOINT")

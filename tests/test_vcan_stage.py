@@ -3,12 +3,12 @@
 Where it runs, first that applies:
 
 * natively, when this kernel speaks SocketCAN and vcan1..4 exist (or can be created: root);
-* in a VM (``cacc_hil.vm``: virtme-ng, qemu, Debian's kernel), when its tooling is installed,
+* in a VM (``cacc_hil.suites.vm``: virtme-ng, qemu, Debian's kernel), when its tooling is installed,
   as ``.ci/run`` does; the bench then runs in slow motion (``vm.TIME_SCALES``), since TCG
   emulation runs Python about ten times slower than the host;
 * nowhere: the test is skipped, and the skip line says what is missing.
 
-The checks are ``cacc_hil.vcan_stage``'s: the bench acceptance checks (same thresholds as
+The checks are ``cacc_hil.suites.vcan_stage``'s: the bench acceptance checks (same thresholds as
 the native bench tests), the candump -L captures decoded by cantools, a cansend of a
 corrupted setpoint rejected by the drive-by-wire, sd_notify and clean SIGTERM exits.
 """
@@ -25,11 +25,11 @@ import time
 import pytest
 
 from cacc.contract import channel_name
-from cacc_hil import vm
-from cacc_hil.bench import BENCH_FIFO
-from cacc_hil.buses import native_vcan
-from cacc_hil.load import PROBE_FIFO
-from cacc_hil.vcan_stage import SOFTIRQ_FIFO
+from cacc_hil.bus.buses import native_vcan
+from cacc_hil.platform.load import PROBE_FIFO
+from cacc_hil.run import BENCH_FIFO
+from cacc_hil.suites import vm
+from cacc_hil.suites.vcan_stage import SOFTIRQ_FIFO
 
 pytestmark = [pytest.mark.processes, pytest.mark.slow, pytest.mark.vcan]
 
@@ -61,7 +61,8 @@ def stage(tmp_path_factory):  # type: ignore[no-untyped-def]
     out = tmp_path_factory.mktemp("vcan-stage")
     t0 = time.monotonic()
     if mode == "native":
-        done = subprocess.run([sys.executable, "-m", "cacc_hil.vcan_stage", "--out", str(out)],
+        done = subprocess.run([sys.executable, "-m", "cacc_hil.suites.vcan_stage", "--out",
+                               str(out)],
                               capture_output=True, text=True, timeout=NATIVE_TIMEOUT)
     else:
         done = vm.run(out)
@@ -118,7 +119,7 @@ def test_a_raw_can_socket_needs_no_capability(stage):
 
 def test_the_vm_runs_the_kernels_softirq_threads_above_the_bench(stage):
     """In the guest the kernel's frame delivery must not wait behind the bench's SCHED_FIFO
-    processes (cacc_hil.vcan_stage.SOFTIRQ_FIFO)."""
+    processes (cacc_hil.suites.vcan_stage.SOFTIRQ_FIFO)."""
     mode, doc, _done = stage
     if mode != "vm":
         pytest.skip("natively the stage leaves the kernel's threads as the machine has them")
@@ -142,7 +143,7 @@ def test_the_vm_paces_each_scenario_to_its_cpus(stage):
 
 
 def test_the_emulators_code_cache_never_filled(stage):
-    """qemu never threw its translations away during the stage (cacc_hil.jitwatch): a flush
+    """qemu never threw its translations away during the stage (cacc_hil.platform.jitwatch): a flush
     doubles every bench process's CPU time for a second and says nothing of the bench."""
     mode, doc, _done = stage
     if mode != "vm":

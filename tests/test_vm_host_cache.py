@@ -1,5 +1,5 @@
 """The VM guest reads the Python runtime and the project's sources through a cached mount
-of the host's files (``cacc_hil.vm.cached_dirs``), and never over the output folder."""
+of the host's files (``cacc_hil.suites.vm.cached_dirs``), and never over the output folder."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 
 import cacc
-from cacc_hil import vm
+from cacc_hil.suites import vm
 
 DAEMON = Path(cacc.__file__).resolve().parents[1]
 HIL = Path(vm.__file__).resolve().parents[1]

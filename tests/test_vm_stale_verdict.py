@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 
-from cacc_hil import vm
+from cacc_hil.suites import vm
 
 
 def test_a_guest_that_writes_nothing_leaves_no_verdict(tmp_path, monkeypatch):

@@ -15,10 +15,10 @@ from hypothesis import strategies as st
 from cacc.contract import AccelSetpoint, Codec, RadarTarget
 from cacc.modes import Mode
 from cacc.scenario import load_scenario
-from cacc_hil import load
-from cacc_hil.bench import BenchRun
-from cacc_hil.clockmap import ClockMap
+from cacc_hil.platform import load
+from cacc_hil.platform.clockmap import ClockMap
 from cacc_hil.report import clock_map, hiccups
+from cacc_hil.run import BenchRun
 
 T0 = 1_000_000.0  # wall time of scenario t = 0
 SLEW = 0.005  # the wall clock runs 0.5 % fast...
@@ -83,12 +83,12 @@ def recording(path) -> None:  # type: ignore[no-untyped-def]
     w.stop()
 
 
-def samples() -> list[load.Sample]:
+def samples() -> list[load.MachineSample]:
     """The load monitor's samples (stamped by the same wall clock): a quiet machine."""
     out, idle, t = [], 0.0, -1.0
     while t < DURATION + 1.0:
         idle += 0.05 * load.CPUS * 0.9
-        out.append(load.Sample(float(wall(t)), idle, 0.0, None, {"hil": 0.0}))
+        out.append(load.MachineSample(float(wall(t)), idle, 0.0, None, {"hil": 0.0}))
         t += 0.05
     return out
 

@@ -4,7 +4,7 @@ A scenario's ``faults:`` list names each fault's kind, the follower whose channe
 process) it hits, its start and duration in scenario seconds, and the kind's parameters.
 ``expect:`` states the reaction the catalogue demands of the run: the mode sequence, how the
 fault must be detected and within what bound, and the envelope (minimum spacing). The HIL
-applies frame and radio faults (``cacc_hil.injector``); the bench applies process faults.
+applies frame and radio faults (``cacc_hil.world.injector``); the bench applies process faults.
 """
 
 from __future__ import annotations

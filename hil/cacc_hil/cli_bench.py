@@ -10,7 +10,7 @@ from pathlib import Path
 from typing import IO, TYPE_CHECKING
 
 if TYPE_CHECKING:
-    from .report import BenchReport
+    from cacc_hil.report import BenchReport
 
 
 def add_subparser(sub: argparse._SubParsersAction) -> None:
@@ -26,7 +26,7 @@ def add_subparser(sub: argparse._SubParsersAction) -> None:
                    help="with --faults: run N faults at once, each on its own relay (native "
                         "vcan runs them one after the other: they would share vcan1)")
     p.add_argument("--out", required=True, metavar="DIR")
-    # the choices are cacc_hil.buses.BUSES, written out so that `cacc --help` imports no bus
+    # the choices are cacc_hil.bus.buses.BUSES, written out so that `cacc --help` imports no bus
     p.add_argument("--bus", choices=("auto", "socketcan", "relay", "relay-tcp", "remote"),
                    default="auto",
                    help="auto: native vcan channels when present, else the bench's relay "
@@ -69,7 +69,7 @@ def _latency(text: str) -> int | None:
 def _do_bench(args: argparse.Namespace) -> int:
     if args.faults is not None:
         return _do_faults(args)
-    from .report import summary_text
+    from cacc_hil.report import summary_text
 
     out = Path(args.out)
     report = first_valid(lambda: _run_once(args, out), out, max(1, args.attempts),
@@ -80,8 +80,8 @@ def _do_bench(args: argparse.Namespace) -> int:
 
 
 def _run_once(args: argparse.Namespace, out: Path) -> BenchReport:
-    from .bench import run_bench
-    from .report import build_report
+    from cacc_hil.report import build_report
+    from cacc_hil.run import run_bench
 
     run = run_bench(args.scenario, out, progress=sys.stderr, bus=args.bus,
                     time_scale=args.time_scale, priority=args.priority,
@@ -96,9 +96,9 @@ def first_valid(run: Callable[[], BenchReport], out: Path, attempts: int,
     discarded only for a platform stall with no overload (``report.machine_spoiled``): one
     that also starved its daemons is reported as it is. The last run's report is returned
     whatever it says: one that froze every time still shows it."""
-    from . import load, settle
-    from .report import slip_text
-    from .retry import until_valid
+    from cacc_hil.platform import load, settle
+    from cacc_hil.platform.retry import until_valid
+    from cacc_hil.report import slip_text
 
     def keep(k: int, report: BenchReport) -> None:
         kept = out.with_name(f"{out.name}-froze-{k + 1}")
@@ -115,7 +115,7 @@ def first_valid(run: Callable[[], BenchReport], out: Path, attempts: int,
 
 
 def _do_faults(args: argparse.Namespace) -> int:
-    from .catalogue import run_catalogue, write
+    from cacc_hil.suites.catalogue import run_catalogue, write
 
     out = Path(args.out)
     rows = run_catalogue(out, only=args.faults or None, bus=args.bus,

@@ -28,7 +28,7 @@ def add_subparser(sub: argparse._SubParsersAction) -> None:
 def _do_hil(args: argparse.Namespace) -> int:
     import can
 
-    from .hil import run_hil
+    from cacc_hil.hil import run_hil
 
     sc = load_scenario(args.scenario)
     if len(args.channel) != len(sc.followers):

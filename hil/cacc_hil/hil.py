@@ -1,4 +1,4 @@
-"""The HIL process: the emulated world (``cacc_hil.world``) in real time on the followers'
+"""The HIL process: the emulated world (``cacc_hil.world.step``) in real time on the followers'
 CAN buses.
 
 Vehicle i >= 1 has its own channel. On it the world publishes, at their DBC cycle times, the
@@ -35,13 +35,12 @@ import numpy as np
 from cacc.contract import Codec
 from cacc.modes import Code
 from cacc.scenario import Scenario
+from cacc_hil.world.journal import Journal
+from cacc_hil.world.step import Happened, Happening, World
 from caccd import logs
 from caccd.loop import LoopShell, drain
 from caccd.rt import leave_realtime, lock_touched
 from caccd.stats import DeadlineStats
-
-from .journal import Journal
-from .world import Happened, Happening, World
 
 LATE = 0.001  # s: a slot published later than this counts as late
 LATE_KEPT = 1000  # late slots whose times the summary keeps
@@ -199,7 +198,8 @@ class Hil:
             say("complete", t=f"{self.sc.duration:.2f}")
         elif h.what is Happened.SECOND:
             # the wall clock at this scenario second: the report maps wall stamps through
-            # these pairs (``cacc_hil.clockmap``), however the wall clock was slewed meanwhile
+            # these pairs (``cacc_hil.platform.clockmap``), however the wall clock was
+            # slewed meanwhile
             assert t_start is not None
             wall = wall_at(t_start + h.second, self.clock, self.time_scale)
             say("progress", t=h.second, duration=f"{self.sc.duration:g}", wall=f"{wall:.6f}")

@@ -1,6 +1,6 @@
 """The bench's CAN channels: native vcan when the machine has it, else the bench's relay.
 
-``relay``: one ``cacc_hil.relay`` process serves every channel and records them (it sees
+``relay``: one ``cacc_hil.bus.relay`` process serves every channel and records them (it sees
 every frame), on an abstract Unix socket; ``relay-tcp``: the same relay on 127.0.0.1 (its
 earlier transport, kept so that the benchmarks can measure what TCP costs). ``remote``: one
 python-can-remote server per channel, the earlier design, kept so that the benchmarks can
@@ -19,9 +19,8 @@ from pathlib import Path
 from cacc.contract import channel_name
 from cacc.errors import BusError
 from cacc.extras import missing_extra
+from cacc_hil.bus import wire
 from caccd.logs import parse
-
-from . import wire
 
 SERVER_START_TIMEOUT = 10.0  # s
 
@@ -106,7 +105,7 @@ def bring_up(count: int, prefer: str = "auto", record: Path | None = None) -> Ch
 
 
 def _relay(names: list[str], record: Path | None, tcp: bool) -> Channels:
-    cmd = [sys.executable, "-m", "cacc_hil.relay"] + (["--tcp"] if tcp else [])
+    cmd = [sys.executable, "-m", "cacc_hil.bus.relay"] + (["--tcp"] if tcp else [])
     for n in names:
         cmd += ["--channel", n]
     if record is not None:
@@ -131,7 +130,7 @@ def _remote_servers(names: list[str]) -> Channels:
     env = dict(os.environ, PYTHONUNBUFFERED="1")
     try:
         for n in names:
-            p = subprocess.Popen([sys.executable, "-m", "cacc_hil.busserver", "--channel", n],
+            p = subprocess.Popen([sys.executable, "-m", "cacc_hil.bus.busserver", "--channel", n],
                                  stdout=subprocess.PIPE, text=True, env=env)
             servers.append(p)
             url = first_line(p)

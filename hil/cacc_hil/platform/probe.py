@@ -8,7 +8,7 @@ stopped one misses its tick. So every CPU gets its own probe. When a probe did n
 SCHED_FIFO thread at the top priority, no program (the bench's included) can.
 
 It runs in its own process so that no other Python thread of the bench can hold the GIL it
-needs. ``python -m cacc_hil.probe PERIOD GAP PRIORITY``: prints ``ready fifo=0|1``, probes
+needs. ``python -m cacc_hil.platform.probe PERIOD GAP PRIORITY``: prints ``ready fifo=0|1``, probes
 until its standard input closes, then prints one ``cpu start end`` line (wall times) per gap.
 """
 

@@ -101,7 +101,7 @@ PROBE_START = 5.0  # s the probe's process may take to start
 
 
 class FreezeProbe:
-    """Where the machine stopped: ``cacc_hil.probe`` in a process of its own, a SCHED_FIFO
+    """Where the machine stopped: ``cacc_hil.platform.probe`` in a process of its own, a SCHED_FIFO
     thread per CPU that only sleeps. If even one of them did not run for PROBE_GAP, its CPU
     ran nothing (a frozen virtual CPU, or the kernel): no program, the bench's included,
     could have caused that."""
@@ -117,7 +117,7 @@ class FreezeProbe:
 
     def start(self) -> FreezeProbe:
         self._proc = subprocess.Popen(
-            [sys.executable, "-m", "cacc_hil.probe", f"{self.period}", f"{self.gap}",
+            [sys.executable, "-m", "cacc_hil.platform.probe", f"{self.period}", f"{self.gap}",
              f"{PROBE_FIFO}"], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
         assert self._proc.stdout is not None
         ready = self._proc.stdout.readline().split()

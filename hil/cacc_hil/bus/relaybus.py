@@ -23,7 +23,7 @@ from typing import Any
 
 import can
 
-from . import wire
+from cacc_hil.bus import wire
 
 CONNECT_TIMEOUT = 5.0  # s
 
@@ -84,7 +84,7 @@ class RelayBus(can.BusABC):
         except OSError as err:
             raise can.CanInitializationError(
                 f"cannot reach the bench relay at {where} ({err.strerror or err}); "
-                "is `cacc bench` (or `python -m cacc_hil.relay`) running?") from err
+                "is `cacc bench` (or `python -m cacc_hil.bus.relay`) running?") from err
         if answer != wire.OK:
             sock.close()
             text = answer.decode(errors="replace").strip() or "connection closed"

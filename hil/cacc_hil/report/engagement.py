@@ -22,8 +22,7 @@ from typing import Any
 import numpy as np
 
 from cacc.modes import Code
-
-from .setpoints import EARLY  # a stamp this much before a tick is that tick's
+from cacc_hil.report.setpoints import EARLY  # a stamp this much before a tick is that tick's
 
 HOP = 0.001  # s of scenario time from a frame's bus stamp until the daemon can read it: the
 # relay forwards it after stamping (on kernel vcan the same softirq delivers it); half the

@@ -17,10 +17,9 @@ from typing import Any
 import numpy as np
 
 from cacc.contract import channel_name
-
-from . import dbw, setpoints
-from .bench import BenchRun
-from .report import BenchReport, load_bench
+from cacc_hil.report import BenchReport, load_bench, setpoints
+from cacc_hil.run import BenchRun
+from cacc_hil.world import dbw
 
 SPACING_BOUND = 0.01  # m, bench against the offline simulation
 SPEED_BOUND = 0.01  # m/s

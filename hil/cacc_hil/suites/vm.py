@@ -7,16 +7,16 @@ but runs Python about ten times slower than the host, so the stage runs the benc
 motion (``TIME_SCALES``), which keeps the loop's discrete-time behaviour and every
 functional check, and loosens only real-time margins.
 
-    python -m cacc_hil.vm --out DIR        # boots, runs cacc_hil.vcan_stage, returns its code
+    python -m cacc_hil.suites.vm --out DIR  # boots, runs the vcan stage, returns its code
 
-Each scenario first measures the guest's CPUs (``cacc_hil.pace``) and runs slower still
+Each scenario first measures the guest's CPUs (``cacc_hil.platform.pace``) and runs slower still
 when they are slower than the reference: beside a busy process they ran 1.6x slower.
 
 The guest leaves decoding the captures to the host (``--defer-captures``): the checks
 are the same, run on the files the guest wrote, at the host's speed.
 
 While the guest runs, the host asks qemu's monitor what its code cache did
-(``cacc_hil.jitwatch``) and records it in ``stage.json`` (``emulator``), with the folders
+(``cacc_hil.platform.jitwatch``) and records it in ``stage.json`` (``emulator``), with the folders
 the guest read through a cached mount of the host's files (``host_files``, see
 ``cached_dirs``).
 """
@@ -38,44 +38,30 @@ from typing import Any
 
 import cacc
 import caccd
+from cacc_hil.platform.jitwatch import JitWatch
+from cacc_hil.suites.vcan_stage import SOFTIRQ_FIFO, finish_captures
 
-from .jitwatch import JitWatch
-from .vcan_stage import SOFTIRQ_FIFO, finish_captures
-
-# Inside the TCG guest: wall seconds per scenario second, per scenario. The fixed-step HIL
-# needed 20x (at 12x it and four daemons took 170 % of the guest's 200 %); the event-driven
-# HIL wakes a tenth as often, and the daemons are the bulk of the load now. paper-5 at 8x
-# passed on a fast hour of this machine and failed twice on a slow one (the guest kept the
-# CPUs 99 % busy, every slip the bench's own load, the daemons missed ticks and fell back);
-# at 12x the guest is 45-55 % busy. experiment-2 runs one daemon, not four: at 12x the
-# guest was 20 % busy, and 6x gives it the load paper-5 has at 12x
+# Inside the TCG guest: wall seconds per scenario second, per scenario, on an idle host. A
+# guest whose CPUs are all busy makes every slip the bench's own load (its daemons miss
+# ticks and fall back); these keep them about half busy: paper-5's four daemons at 12x,
+# experiment-2's one daemon at 6x gives the same load. The measurements: README, VM stage.
 TIME_SCALES = {"paper-5": 12.0, "experiment-2": 6.0}
-# ...on an idle host. Beside one busy process the guest's CPUs ran the same work 1.6x
-# slower, the guest was overloaded and the stage failed. So each scenario measures the
-# guest's CPUs first (cacc_hil.pace: loop rounds per second from due to done, a worker woken
-# every 20 ms on each vCPU) and stretches its scale by PACE_REFERENCE / rate when they are
-# slower. Measured in this machine's guest on 2026-12-16, six runs each: idle host 673-817,
-# one busy process beside qemu 336-615 (mostly 400-550), a ratio of 1.6 like the bench's
-# work. A loop that only spins saw 884-1486 idle and 784-965 busy: it missed what a busy
-# host costs a vCPU that wakes up, and paper-5 beside a busy process ran at 15x with 3-5
-# missed ticks per daemon and 6.6 % of the HIL's slots late. On an Intel host (2026-12-21)
-# the guest measured 317-462 before paper-5 in four runs, which then ran at 18.5-26.5x with
-# its CPUs 33-36 % busy (the report's load): less busy than the half the rule was set for,
-# and what bounds a smaller scale there is the host's wall-clock stalls (see the README).
-# Beside a busy process it ran at 25x (338) with the CPUs 58 % busy, but once the probe read
-# 724 there (more than idle), paper-5 ran at 12x and the CPUs were 80 % busy: a probe a few
-# seconds long can catch a shared host in a generous moment (not recalibrated; README)
-PACE_REFERENCE = 700.0  # loop rounds/s per vCPU, due to done
-# runs of a scenario: a second only when the first had a platform stall, a vCPU the freeze
-# probe saw stop (the host did not run it: beside a busy process, paper-5 at 18.5x had one
-# at t = 0.45 s, 41-50 ms of setpoints missing on two channels). An overload is run again
-# only when the guest's CPUs measure well slower after it than before (pace.SLOWED) and ask
-# for a larger scale (cacc_hil.pace.run_paced), once, at that scale; else it fails the stage
+# A busy host runs the guest's CPUs slower (the bench's work took 1.6x as long beside one
+# busy process), which a fixed scale cannot absorb. So each scenario measures the guest's
+# CPUs first (cacc_hil.platform.pace: loop rounds per second from due to done, a worker
+# woken every 20 ms on each vCPU; a loop that only spins misses what waking costs a vCPU)
+# and stretches its scale by PACE_REFERENCE / rate when they are slower. A probe a few
+# seconds long can catch a shared host in a generous moment: the scale it gives is a floor.
+PACE_REFERENCE = 700.0  # loop rounds/s per vCPU, due to done, of an idle host's guest
+# runs of a scenario: a second only when the first had a platform stall (a vCPU the freeze
+# probe saw stop), or an overload after which the guest's CPUs measure well slower than
+# before (pace.SLOWED) and ask for a larger scale (pace.run_paced): once, at that scale;
+# else the stage fails
 ATTEMPTS = 2
 MAX_TIME_SCALE = 40.0  # both scenarios then take ~35 min, paper-5 twice ~50: BOOT_TIMEOUT holds
 MEMORY = "2G"
 CPUS = 2
-# MiB of translated code qemu keeps (cacc_hil.jitwatch). At 512 the buffer filled once a
+# MiB of translated code qemu keeps (cacc_hil.platform.jitwatch). At 512 the buffer filled once a
 # stage, about a million translations in, around paper-5's start: qemu then throws every
 # translation away and every process translates its code again, which is what one CI
 # run's failure looked like (9.6 s into paper-5 every bench process's CPU time doubled at
@@ -167,7 +153,7 @@ def command(out: Path, scales: dict[str, float] | None = None,
     vng = _bin("vng")
     assert vng is not None
     each = " ".join(f"--scale {n}={k:g}" for n, k in (scales or TIME_SCALES).items())
-    inner = (f"cd {REPO} && {sys.executable} -m cacc_hil.vcan_stage --out {out} {each} "
+    inner = (f"cd {REPO} && {sys.executable} -m cacc_hil.suites.vcan_stage --out {out} {each} "
              f"--short --attempts {ATTEMPTS} --softirq-fifo {SOFTIRQ_FIFO} --defer-captures")
     if pace_reference is not None:
         inner += f" --pace-reference {pace_reference:g} --max-time-scale {MAX_TIME_SCALE:g}"
@@ -239,7 +225,7 @@ def jit_line(jit: dict[str, Any]) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m cacc_hil.vm", description=__doc__,
+    ap = argparse.ArgumentParser(prog="python -m cacc_hil.suites.vm", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", required=True, type=Path)
     ap.add_argument("--time-scale", type=float, metavar="K",
@@ -251,7 +237,7 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     why = unavailable()
     if why:
-        print(f"cacc_hil.vm: cannot run the VM stage: {why}", file=sys.stderr)
+        print(f"cacc_hil.suites.vm: cannot run the VM stage: {why}", file=sys.stderr)
         return 2
     scales = None if args.time_scale is None else dict.fromkeys(TIME_SCALES, args.time_scale)
     done = run(args.out, scales,

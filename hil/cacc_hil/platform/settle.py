@@ -19,7 +19,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import IO, Protocol
 
-from .load import CPUS, HOST_STEAL, FreezeProbe, stolen_seconds
+from cacc_hil.platform.load import CPUS, HOST_STEAL, FreezeProbe, stolen_seconds
 
 CALM = 5.0  # s the probe must watch without a stop
 LIMIT = 90.0  # s waited at most before the repeat starts anyway

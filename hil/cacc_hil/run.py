@@ -23,13 +23,12 @@ from typing import IO
 
 from cacc.errors import BenchError
 from cacc.scenario import Scenario, load_scenario
+from cacc_hil.bus.buses import Channels, bring_up
+from cacc_hil.bus.recorder import Recorder
+from cacc_hil.platform.clockmap import started_mono
+from cacc_hil.platform.load import LoadMonitor, MachineSample
 from caccd.logs import parse
 from caccd.rt import hold_dma_latency
-
-from .buses import Channels, bring_up
-from .clockmap import started_mono
-from .load import LoadMonitor, MachineSample
-from .recorder import Recorder
 
 STOP_GRACE = 3.0  # s a process may take to exit after SIGTERM
 MARGIN = 30.0  # s of wall time beyond start timeout + duration before giving up

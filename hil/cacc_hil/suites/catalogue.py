@@ -30,12 +30,12 @@ from cacc.contract import Codec
 from cacc.errors import FrameError
 from cacc.faults import PROCESS_KINDS, UNSUPPORTED_KINDS, Fault
 from cacc.scenario import Scenario, load_scenario, scenario_dir
-
-from . import acceptance, dbw, settle
-from .bench import DMA_LATENCY_DEFAULT, BenchRun, run_bench
-from .buses import native_vcan
-from .report import BenchReport, build_report, load_bench
-from .retry import until_valid
+from cacc_hil.bus.buses import native_vcan
+from cacc_hil.platform import settle
+from cacc_hil.platform.retry import until_valid
+from cacc_hil.report import BenchReport, acceptance, build_report, load_bench
+from cacc_hil.run import DMA_LATENCY_DEFAULT, BenchRun, run_bench
+from cacc_hil.world import dbw
 
 # runs of a fault before a platform stall counts against it, as many as the end-to-end
 # tests make (tests/benchruns.py). In a bad hour of this host 7 of 29 catalogue runs froze;

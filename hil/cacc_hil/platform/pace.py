@@ -1,6 +1,6 @@
 """How slowly an emulated machine must run the bench: its time scale from its CPUs' speed.
 
-In the VM (``cacc_hil.vm``) the bench's load is a fixed amount of CPU work per scenario
+In the VM (``cacc_hil.suites.vm``) the bench's load is a fixed amount of CPU work per scenario
 second: the daemons' ticks, the HIL's frames, the kernel's vcan deliveries. The share of
 the guest's CPUs it takes is that work divided by the wall time it is spread over, so a
 guest whose CPUs run slower now (a busy process beside qemu on the host, a slow hour of a
@@ -22,7 +22,7 @@ first figure gave, overloaded). Only when the second figure is well below the fi
 and asks for a larger scale is the scenario run again, at that scale, and the replaced run
 is reported beside the result.
 
-    python -m cacc_hil.pace [--workers N] [--wakes N]   # prints the rate on this machine
+    python -m cacc_hil.platform.pace [--workers N] [--wakes N]   # prints the rate on this machine
 """
 
 from __future__ import annotations
@@ -167,7 +167,7 @@ def run_paced(measure: Callable[[], Pace | None], run: Callable[[float, int], di
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m cacc_hil.pace", description=__doc__,
+    ap = argparse.ArgumentParser(prog="python -m cacc_hil.platform.pace", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--workers", type=int, help="default: one per CPU")
     ap.add_argument("--wakes", type=int, default=WAKES,

@@ -1,16 +1,16 @@
 """The real-SocketCAN stage: the reference scenarios on kernel vcan channels, checked with
 can-utils.
 
-    python -m cacc_hil.vcan_stage --out DIR [--time-scale K] [--scenario NAME ...]
+    python -m cacc_hil.suites.vcan_stage --out DIR [--time-scale K] [--scenario NAME ...]
 
 Runs where the kernel has SocketCAN and vcan: a Linux machine after ``modprobe vcan``, or
-the test VM (``cacc_hil.vm``). Missing channels vcan1..vcanN are created when running as
+the test VM (``cacc_hil.suites.vm``). Missing channels vcan1..vcanN are created when running as
 root. For each scenario it
 
 * captures every channel with ``candump -L`` while ``cacc bench --bus socketcan`` runs;
 * sends one setpoint with a corrupted CRC with ``cansend`` on vcan1 while vehicle 1 is in
   CACC, and checks that the drive-by-wire emulation rejected it and kept its state;
-* applies the bench acceptance checks (``cacc_hil.acceptance``: metrics, agreement with the
+* applies the bench acceptance checks (``cacc_hil.report.acceptance``: metrics, agreement with the
   simulation, sd_notify READY / watchdog / STOPPING, exit codes, frames);
 * decodes every line of each capture with the DBC as ``cantools decode`` does, runs
   ``cantools decode`` itself on one line of every frame id and on the newest setpoint (all
@@ -19,7 +19,7 @@ root. For each scenario it
 
 With ``--pace-reference`` each scenario's time scale follows the CPUs' measured speed, and
 a run that failed with an overload after the CPUs slowed under it is made again slower
-(``cacc_hil.pace.run_paced``); ``stage.json`` keeps the replaced run's summary.
+(``cacc_hil.platform.pace.run_paced``); ``stage.json`` keeps the replaced run's summary.
 
 Writes ``DIR/stage.json`` and exits 0 when every check passed. With ``--defer-captures``
 (the VM) the last step is left to ``finish_captures(DIR)``, which the host runs on the
@@ -49,12 +49,11 @@ from cacc.contract import AccelSetpoint, Codec, channel_name, default_dbc_path
 from cacc.errors import BenchError
 from cacc.modes import Mode
 from cacc.scenario import Scenario, load_scenario
-
-from . import acceptance, pace
-from .bench import BenchRun, run_bench
-from .buses import native_vcan
-from .report import BenchReport, build_report, started_wall
-from .retry import until_valid
+from cacc_hil.bus.buses import native_vcan
+from cacc_hil.platform import pace
+from cacc_hil.platform.retry import until_valid
+from cacc_hil.report import BenchReport, acceptance, build_report, started_wall
+from cacc_hil.run import BenchRun, run_bench
 
 SCENARIOS = ("paper-5", "experiment-2")
 INJECT_AT = 5.0  # s of scenario time: vehicle 1 is in CACC by then in both scenarios
@@ -366,7 +365,7 @@ def _checks(run: BenchRun, report: BenchReport, dumps: dict[str, Path], codec: C
         "hil_deadline": report.hil["deadline"], "captures": captures,
         "dbw_setpoints_vehicle1": sp, "corrupted_frame": frame,
         "processes": report.processes, "decode_seconds": decode_s,
-        # the machine over the scenario: what a time scale left of its CPUs (cacc_hil.pace)
+        # the machine over the scenario: what a time scale left of its CPUs (cacc_hil.platform.pace)
         "load": {k: report.load.get(k) for k in ("machine_busy", "bench_cores", "steal")},
     }
 
@@ -505,7 +504,7 @@ def _named_scale(text: str) -> tuple[str, float]:
 
 def scenario_pace(base: float, reference: float | None, cap: float) -> pace.Pace | None:
     """How to stretch the next scenario's time scale ``base``: by how much slower than the
-    ``reference`` rate this machine's CPUs run just now (``cacc_hil.pace``); None without a
+    ``reference`` rate this machine's CPUs run just now (``cacc_hil.platform.pace``); None without a
     reference (the scenario runs at ``base``). Measured before each scenario: a process
     that starts beside the machine mid-stage slows the next one."""
     if reference is None:
@@ -521,7 +520,7 @@ def _run_at(name: str, args: argparse.Namespace, time_scale: float,
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m cacc_hil.vcan_stage", description=__doc__,
+    ap = argparse.ArgumentParser(prog="python -m cacc_hil.suites.vcan_stage", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", required=True, type=Path)
     ap.add_argument("--time-scale", type=float, default=1.0, metavar="K")
@@ -538,7 +537,7 @@ def main(argv: list[str] | None = None) -> int:
                     "after the stage (the VM's host: the same checks, off the emulated CPUs)")
     ap.add_argument("--pace-reference", type=float, metavar="RATE",
                     help="before each scenario, measure the CPUs' rate (python -m "
-                    "cacc_hil.pace) and stretch --time-scale by RATE / rate when slower")
+                    "cacc_hil.platform.pace) and stretch --time-scale by RATE / rate when slower")
     ap.add_argument("--max-time-scale", type=float, default=60.0, metavar="K",
                     help="the most --pace-reference may stretch the time scale to")
     ap.add_argument("--softirq-fifo", type=int, metavar="PRIO",

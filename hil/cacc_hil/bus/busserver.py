@@ -1,6 +1,6 @@
 """A cross-process CAN channel: one python-can-remote server holding a ``virtual`` bus.
 
-    python -m cacc_hil.busserver --channel vcan1
+    python -m cacc_hil.bus.busserver --channel vcan1
 
 Binds 127.0.0.1 on a port the kernel picks, prints the client channel URL
 (``ws://127.0.0.1:PORT/``) as its first stdout line, and serves until SIGTERM/SIGINT.
@@ -44,7 +44,7 @@ def _quiet_disconnects(server: object, channel: str) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m cacc_hil.busserver", description=__doc__)
+    ap = argparse.ArgumentParser(prog="python -m cacc_hil.bus.busserver", description=__doc__)
     ap.add_argument("--channel", required=True, help="name of the virtual channel")
     ap.add_argument("--port", type=int, default=0, help="TCP port (0: the kernel picks)")
     args = ap.parse_args(argv)

@@ -8,7 +8,7 @@ the shell empties after each call: ``outbox``, the frames to put on each followe
 in order, and ``happened``, what the shell reports (the scenario started or completed, a
 scenario second passed, the daemons never got ready). ``next_wake`` says when it next has
 something to do. Given the same inputs it gives the same trajectories, bit for bit: that is
-how ``cacc_hil.journal`` replays a bench run's HIL without a bus.
+how ``cacc_hil.world.journal`` replays a bench run's HIL without a bus.
 
 Event-driven and exact: the plant (``cacc.plant.ExactPlatoon``) is integrated in closed form
 from one input change to the next, and the world only acts when something falls due: a
@@ -39,10 +39,9 @@ from cacc.modes import Mode
 from cacc.plant import Array, ExactPlatoon
 from cacc.scenario import DRIVER_BRAKE, ENGAGE_PRESS, Scenario
 from cacc.sim import initial_positions
-
-from .dbw import DriveByWire
-from .injector import Injector
-from .radio import V2vRadio
+from cacc_hil.world.dbw import DriveByWire
+from cacc_hil.world.injector import Injector
+from cacc_hil.world.radio import V2vRadio
 
 LEAD = 0.002  # s (scenario time) a slot's frames go out before the tick they are for
 FIRST_SLOTS = 10  # slots between the world's first wake-up and its first publication

@@ -21,12 +21,13 @@ from cacc.faults import PROCESS_KINDS
 from cacc.metrics import result_metrics
 from cacc.modes import INPUT_OF, TIMEOUTS, Code
 from cacc.sim import SimResult, driver_ticks, simulate
+from cacc_hil.platform import load
+from cacc_hil.platform.clockmap import ClockMap, first_started_mono
+from cacc_hil.platform.retry import run_spoiled
+from cacc_hil.report import engagement, setpoints
+from cacc_hil.run import BenchRun
+from cacc_hil.world import dbw
 from caccd.logs import parse
-
-from . import dbw, engagement, load, setpoints
-from .bench import BenchRun
-from .clockmap import ClockMap, first_started_mono
-from .retry import run_spoiled
 
 
 def load_bench(run: BenchRun) -> SimResult:
@@ -138,7 +139,7 @@ def hiccups(run: BenchRun, daemons: dict[str, dict[str, Any]],
     Slips: a gap in a channel's recorded sensor frames or setpoints, an HIL publication slot
     sent late, a burst of ticks a daemon missed, and a timeout close to one of these: a
     daemon's input timeout or a drive-by-wire's fallback (``dbw_events``, the HIL's). The
-    cause (``cacc_hil.load``) is "machine froze" when nothing was running (a frozen virtual
+    cause (``cacc_hil.platform.load``) is "machine froze" when nothing was running (a frozen virtual
     CPU), "host took the CPUs" when the hypervisor stole more than the bench used of CPUs
     it left idle, else "bench overload" or "other load", whoever kept the CPUs busy. ``severe`` ones
     could have timed an input out (or did): ``platform_stalls`` and ``overloads`` pick them.
@@ -453,7 +454,7 @@ def build_report(run: BenchRun, plot: bool = True) -> BenchReport:
 
 def engagements(run: BenchRun, daemons: dict[str, dict[str, Any]]
                 ) -> list[engagement.Engagement]:
-    """Each follower's engagement on the scenario's tick grid (``cacc_hil.engagement``),
+    """Each follower's engagement on the scenario's tick grid (``cacc_hil.report.engagement``),
     with the time its engage frame reached the bus from the channel's recording."""
     cm = clock_map(run)
     mono0 = first_started_mono(run.hil_events)
@@ -528,7 +529,7 @@ def late_in_freezes(late: list[list[float]], gaps: list[tuple[float, float]] | N
 
 
 def _setpoint_timing(run: BenchRun) -> dict[str, dict[str, Any]]:
-    """Each channel's setpoints against their ticks (``cacc_hil.setpoints``), the late ones
+    """Each channel's setpoints against their ticks (``cacc_hil.report.setpoints``), the late ones
     with the cause of their lateness."""
     cm = clock_map(run)
     if cm is None:

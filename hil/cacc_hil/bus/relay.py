@@ -1,12 +1,12 @@
 """The bench's cross-process CAN: every channel in one small relay process.
 
-    python -m cacc_hil.relay --channel vcan1 --channel vcan2 [--record DIR] [--tcp [--port N]]
+    python -m cacc_hil.bus.relay --channel vcan1 --channel vcan2 [--record DIR] [--tcp [--port N]]
 
 Listens on an abstract Unix socket of its own (``@cacc-relay-PID-N``, no file, gone with
 the process) and prints that address as its first stdout line; with ``--tcp``, on 127.0.0.1
 at a port the kernel picks (``127.0.0.1:PORT``). Clients are python-can buses
 (``interface="cacc-relay"``, ``channel="@cacc-relay-PID-N/vcan1"`` or
-``"127.0.0.1:PORT/vcan1"``, see ``cacc_hil.relaybus``). The Unix socket is the default
+``"127.0.0.1:PORT/vcan1"``, see ``cacc_hil.bus.relaybus``). The Unix socket is the default
 because loopback TCP costs every send and receive the TCP stack, on both sides: measured by
 ``bench/footprint.py --bus relay-tcp`` against ``--bus relay``. A daemon under the
 production unit may use it as it is (AF_UNIX is allowed for sd_notify); TCP needs the
@@ -42,10 +42,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO
 
+from cacc_hil.bus import wire
 from caccd import logs
 from caccd.rt import lock_touched
-
-from . import wire
 
 QUEUE_LIMIT = 1024 * wire.SIZE  # bytes a receiver may lag behind before frames drop
 SOCKET_BUFFER = 32 * 1024  # bytes: the kernel's share of a receiver's queue
@@ -301,7 +300,7 @@ class Relay:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m cacc_hil.relay", description=__doc__,
+    ap = argparse.ArgumentParser(prog="python -m cacc_hil.bus.relay", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--channel", action="append", required=True, help="a channel to serve")
     ap.add_argument("--record", type=Path, help="write DIR/<channel>.log (candump -L)")

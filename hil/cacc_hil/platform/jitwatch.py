@@ -6,7 +6,7 @@ every guest process runs its hot code through the translator again, and for abou
 the bench needs twice the CPU: one CI run of the VM stage failed with that signature (the
 guest from 60 % to 100 % busy at once, a daemon without a setpoint for 45 ms of scenario
 time, counted as a bench overload) while the 512 MiB buffer filled once a stage.
-``cacc_hil.vm`` sizes the buffer so that it never fills, and this watch records that it did
+``cacc_hil.suites.vm`` sizes the buffer so that it never fills, and this watch records that it did
 not: the translation count and the flush count, polled through the monitor's Unix socket
 while the guest runs.
 """
