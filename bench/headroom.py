@@ -41,7 +41,8 @@ from typing import Any
 from cacc_hil.hil import LATE  # a slot later than this counts as late
 from cacc_hil.platform import settle
 from cacc_hil.platform.retry import machine_spoiled, until_valid
-from cacc_hil.report import acceptance, build_report
+from cacc_hil.report import acceptance
+from cacc_hil.report.judge import build_report
 from cacc_hil.run import BENCH_FIFO, DMA_LATENCY_DEFAULT, run_bench
 from caccd.rt import try_hold_dma_latency
 from caccd.ticker import TimerFd, next_boundary

@@ -33,7 +33,7 @@ from cacc.errors import BenchError
 from cacc_hil.platform import settle
 from cacc_hil.platform.load import PLATFORM
 from cacc_hil.platform.retry import machine_spoiled, until_valid
-from cacc_hil.report import build_report
+from cacc_hil.report.judge import build_report
 from cacc_hil.run import run_bench
 
 ROOT = Path(__file__).resolve().parents[1]

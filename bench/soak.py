@@ -32,7 +32,8 @@ from typing import Any
 import yaml
 
 from cacc.scenario import scenario_dir
-from cacc_hil.report import BenchReport, build_report
+from cacc_hil.report.judge import build_report
+from cacc_hil.report.record import BenchReport
 from cacc_hil.run import BenchRun, run_bench
 from caccd.logs import parse
 

@@ -22,7 +22,8 @@ import pytest
 from cacc_hil.platform import load
 from cacc_hil.platform.retry import until_valid
 from cacc_hil.platform.settle import before_repeat
-from cacc_hil.report import BenchReport, build_report
+from cacc_hil.report.judge import build_report
+from cacc_hil.report.record import BenchReport
 from cacc_hil.run import BenchRun, run_bench
 
 # a virtual CPU here has frozen for 35-70 ms about once a minute in a bad hour (fresh-clone

@@ -21,7 +21,9 @@ import yaml
 
 from cacc.contract import default_dbc_path
 from cacc.scenario import scenario_dir
-from cacc_hil.report import acceptance, load_bench, summary_text
+from cacc_hil.report import acceptance
+from cacc_hil.report.parse import load_bench
+from cacc_hil.report.render import summary_text
 from cacc_hil.world.dbw import DbwEvent
 from caccd import rt
 

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from cacc.contract import Codec
-from cacc_hil.report import capture_index, channel_frames
+from cacc_hil.report.parse import capture_index, channel_frames
 
 LINES = {
     "standard": "(1797334963.213343) vcan1 100#AF04000000000000",

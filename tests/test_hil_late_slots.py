@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import pytest
 
-from cacc_hil.report import late_in_freezes
+from cacc_hil.report.judge import late_in_freezes
 
 T = 1_000_000.0  # wall seconds
 

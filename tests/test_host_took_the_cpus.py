@@ -18,7 +18,8 @@ import pytest
 
 from cacc_hil.cli_bench import first_valid
 from cacc_hil.platform import load, settle
-from cacc_hil.report import hiccups, platform_stalls, stall_line
+from cacc_hil.report.forensics import hiccups, platform_stalls
+from cacc_hil.report.render import stall_line
 
 from .test_platform_stalls import LATE_HIL, T0, daemon, run_with
 

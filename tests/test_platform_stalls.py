@@ -20,7 +20,8 @@ from cacc.contract import AccelSetpoint, Codec, RadarTarget
 from cacc.modes import Code, Mode
 from cacc.scenario import load_scenario, scenario_dir
 from cacc_hil.platform import load
-from cacc_hil.report import acceptance, hiccups, missed_ticks, platform_stalls
+from cacc_hil.report import acceptance
+from cacc_hil.report.forensics import hiccups, missed_ticks, platform_stalls
 from cacc_hil.run import BenchRun
 
 FAULTS = scenario_dir() / "faults"

@@ -12,7 +12,7 @@ import time
 import pytest
 
 from cacc_hil.platform import load
-from cacc_hil.report import _faults_text, slip_text
+from cacc_hil.report.render import _faults_text, slip_text
 
 
 def sample(wall: float, faults: dict[str, int]) -> load.MachineSample:

@@ -9,7 +9,7 @@ from __future__ import annotations
 import pytest
 
 from cacc_hil.platform import load
-from cacc_hil.report import slip_text
+from cacc_hil.report.render import slip_text
 
 CASES = [  # (load around the slip, expected part, part that must not appear)
     ({"busy": 0.82, "pressure": None, "bench_cores": 0.77, "steal": 0.4},

@@ -17,7 +17,8 @@ from cacc.modes import Mode
 from cacc.scenario import load_scenario
 from cacc_hil.platform import load
 from cacc_hil.platform.clockmap import ClockMap
-from cacc_hil.report import clock_map, hiccups
+from cacc_hil.report.forensics import hiccups
+from cacc_hil.report.parse import clock_map
 from cacc_hil.run import BenchRun
 
 T0 = 1_000_000.0  # wall time of scenario t = 0

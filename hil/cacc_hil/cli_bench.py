@@ -10,7 +10,7 @@ from pathlib import Path
 from typing import IO, TYPE_CHECKING
 
 if TYPE_CHECKING:
-    from cacc_hil.report import BenchReport
+    from cacc_hil.report.record import BenchReport
 
 
 def add_subparser(sub: argparse._SubParsersAction) -> None:
@@ -69,7 +69,7 @@ def _latency(text: str) -> int | None:
 def _do_bench(args: argparse.Namespace) -> int:
     if args.faults is not None:
         return _do_faults(args)
-    from cacc_hil.report import summary_text
+    from cacc_hil.report.render import summary_text
 
     out = Path(args.out)
     report = first_valid(lambda: _run_once(args, out), out, max(1, args.attempts),
@@ -80,7 +80,7 @@ def _do_bench(args: argparse.Namespace) -> int:
 
 
 def _run_once(args: argparse.Namespace, out: Path) -> BenchReport:
-    from cacc_hil.report import build_report
+    from cacc_hil.report.judge import build_report
     from cacc_hil.run import run_bench
 
     run = run_bench(args.scenario, out, progress=sys.stderr, bus=args.bus,
@@ -98,7 +98,7 @@ def first_valid(run: Callable[[], BenchReport], out: Path, attempts: int,
     whatever it says: one that froze every time still shows it."""
     from cacc_hil.platform import load, settle
     from cacc_hil.platform.retry import until_valid
-    from cacc_hil.report import slip_text
+    from cacc_hil.report.render import slip_text
 
     def keep(k: int, report: BenchReport) -> None:
         kept = out.with_name(f"{out.name}-froze-{k + 1}")

@@ -17,7 +17,9 @@ from typing import Any
 import numpy as np
 
 from cacc.contract import channel_name
-from cacc_hil.report import BenchReport, load_bench, setpoints
+from cacc_hil.report import setpoints
+from cacc_hil.report.parse import load_bench
+from cacc_hil.report.record import BenchReport
 from cacc_hil.run import BenchRun
 from cacc_hil.world import dbw
 

@@ -33,7 +33,10 @@ from cacc.scenario import Scenario, load_scenario, scenario_dir
 from cacc_hil.bus.buses import native_vcan
 from cacc_hil.platform import settle
 from cacc_hil.platform.retry import until_valid
-from cacc_hil.report import BenchReport, acceptance, build_report, load_bench
+from cacc_hil.report import acceptance
+from cacc_hil.report.judge import build_report
+from cacc_hil.report.parse import load_bench
+from cacc_hil.report.record import BenchReport
 from cacc_hil.run import DMA_LATENCY_DEFAULT, BenchRun, run_bench
 from cacc_hil.world import dbw
 

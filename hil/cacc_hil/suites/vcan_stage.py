@@ -52,7 +52,10 @@ from cacc.scenario import Scenario, load_scenario
 from cacc_hil.bus.buses import native_vcan
 from cacc_hil.platform import pace
 from cacc_hil.platform.retry import until_valid
-from cacc_hil.report import BenchReport, acceptance, build_report, started_wall
+from cacc_hil.report import acceptance
+from cacc_hil.report.judge import build_report
+from cacc_hil.report.parse import started_wall
+from cacc_hil.report.record import BenchReport
 from cacc_hil.run import BenchRun, run_bench
 
 SCENARIOS = ("paper-5", "experiment-2")
