@@ -23,6 +23,7 @@ Not part of the test suite (it takes its full time); the closing notes quote a r
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import sys
 import time
@@ -35,6 +36,7 @@ from cacc.scenario import scenario_dir
 from cacc_hil.report.judge import build_report
 from cacc_hil.report.record import BenchReport
 from cacc_hil.run import BenchRun, run_bench
+from cacc_hil.summary import read_summary
 from caccd.logs import parse
 
 SAMPLE_EVERY = 10  # s of scenario time between memory samples
@@ -165,15 +167,15 @@ def summarise(run: BenchRun, report: BenchReport,
         memory[proc] = {"first_kb": pts[0][1] if pts else None,
                         "after_warmup_kb": sorted(early)[len(early) // 2] if early else None,
                         "last_kb": pts[-1][1] if pts else None, "growth_kb": growth}
-    hil = json.loads((run.out / "hil.json").read_text())
+    hil = read_summary(run.out)
     frames = {n: {"missing_from_recording": f.missing,
-                  "dbw_setpoints_lost": hil["frames"][i]["setpoints"].get("lost", 0),
-                  "v2v_lost_by_radio": hil["frames"][i]["v2v_in_lost"]}
+                  "dbw_setpoints_lost": hil.frames[i].setpoints.get("lost", 0),
+                  "v2v_lost_by_radio": hil.frames[i].v2v_in_lost}
               for i, (n, f) in enumerate(report.frames.items())}
     return {"minutes": duration / 60.0, "faults": len(run.scenario.faults),
             "platform_stalls": stalls, "hil_stall_events": len(hil_stalls),
             "daemons": daemons, "memory": memory, "frames": frames,
-            "hil_deadline": hil["deadline"]}
+            "hil_deadline": dataclasses.asdict(hil.deadline)}
 
 
 def print_result(r: dict[str, Any]) -> None:

@@ -4,13 +4,13 @@ and the same drive-by-wire events and mode changes."""
 
 from __future__ import annotations
 
-import json
 from dataclasses import replace
 
 import numpy as np
 import pytest
 
 from cacc.contract import Codec
+from cacc_hil.summary import DbwEvent, ModeChange, read_summary
 from cacc_hil.world.journal import DATA_BYTES, Journal, replay
 from cacc_hil.world.step import TRAJECTORIES
 
@@ -27,13 +27,12 @@ def test_a_bench_run_replays_bit_for_bit(fixture, request):
     with np.load(run.out / "hil_trajectories.npz") as recorded:
         for k in ("t", *TRAJECTORIES, "s"):
             assert np.array_equal(got[k], recorded[k], equal_nan=True), k
-    hil = json.loads((run.out / "hil.json").read_text())
-    assert world.complete and hil["complete"]
-    events = [{"vehicle": i + 1, "t": round(t - (world.t_start or 0.0), 3), "code": c.value,
-               "event": e} for i, f in enumerate(world.followers) for t, c, e in f.dbw.events]
-    assert events == hil["dbw_events"]
-    assert [[round(t, 3), v, m] for t, v, m in world.mode_changes] == [
-        [c["t"], c["vehicle"], c["mode"]] for c in hil["mode_changes"]]
+    hil = read_summary(run.out)
+    assert world.complete and hil.complete
+    events = [DbwEvent(i + 1, round(t - (world.t_start or 0.0), 3), c.value, e)
+              for i, f in enumerate(world.followers) for t, c, e in f.dbw.events]
+    assert events == hil.dbw_events
+    assert [ModeChange(round(t, 3), v, m) for t, v, m in world.mode_changes] == hil.mode_changes
 
 
 def test_a_changed_input_changes_the_replay(paper5):

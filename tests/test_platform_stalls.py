@@ -11,6 +11,7 @@ from __future__ import annotations
 import os
 import signal
 import time
+from dataclasses import asdict
 from types import SimpleNamespace
 
 import can
@@ -23,6 +24,7 @@ from cacc_hil.platform import load
 from cacc_hil.report import acceptance
 from cacc_hil.report.forensics import hiccups, missed_ticks, platform_stalls
 from cacc_hil.run import BenchRun
+from cacc_hil.summary import DbwEvent
 
 FAULTS = scenario_dir() / "faults"
 T0 = 1_000_000.0  # wall time of scenario t = 0
@@ -233,9 +235,9 @@ def test_the_probe_sees_its_own_process_stopped():
 
 
 
-def fallback(at: float, code: str = "FALLBACK_STALE") -> list[dict]:
-    return [{"vehicle": 1, "t": at, "code": "ENGAGED", "event": "engaged"},
-            {"vehicle": 1, "t": at, "code": code, "event": "fallback: setpoint stale (51 ms)"}]
+def fallback(at: float, code: str = "FALLBACK_STALE") -> list[DbwEvent]:
+    return [DbwEvent(1, at, "ENGAGED", "engaged"),
+            DbwEvent(1, at, code, "fallback: setpoint stale (51 ms)")]
 
 
 @pytest.mark.parametrize(("setpoint_gaps", "at", "excused"), [
@@ -276,7 +278,7 @@ def test_a_fallback_a_setpoint_fault_caused_is_not_a_slip(tmp_path):
 @pytest.mark.parametrize(("code", "named"), [
     ("FALLBACK_STALE", True), ("FALLBACK_INVALID", True), ("DISENGAGED", False)])
 def test_acceptance_names_every_fallback_by_its_code(code, named):
-    report = SimpleNamespace(hil={"dbw_events": fallback(33.9, code)})
+    report = SimpleNamespace(hil={"dbw_events": [asdict(e) for e in fallback(33.9, code)]})
     problems = acceptance.drive_by_wire(report)
     assert (problems == [f"vehicle 1: drive-by-wire {code} at t = 33.900 s "
                          "(fallback: setpoint stale (51 ms))"]) is named

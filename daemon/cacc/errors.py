@@ -49,5 +49,10 @@ class BenchError(CaccError):
     """The HIL bench could not run a scenario to its end."""
 
 
+class RecordError(CaccError, ValueError):
+    """A record another process wrote (a log line, hil.json, a report) is not the one this
+    reader knows: another schema or version, a missing or an unknown field."""
+
+
 class MissingExtra(CaccError):
     """An optional part needs a package that is not installed: names it and its extra."""

@@ -81,7 +81,7 @@ class DeadlineStats:
     def summary(self) -> Summary:
         n = min(self._n, self._late.size)
         if n == 0:
-            return Summary(0, 0, 0, 0, 0, 0, 0, 0, self.overruns, self.longest_stall)
+            return Summary(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0, self.overruns, self.longest_stall)
         late, comp = self._late[:n], self._comp[:n]
         p = percentiles(late, (50, 99, 99.9))
         c = percentiles(comp, (50, 99))

@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import asyncio
 import gc
-import json
 import logging
 import math
 import sys
@@ -32,9 +31,20 @@ from typing import Any
 import can
 import numpy as np
 
+from cacc import records
 from cacc.contract import Codec
 from cacc.modes import Code
 from cacc.scenario import Scenario
+from cacc_hil import summary
+from cacc_hil.summary import (
+    ChannelCounts,
+    DbwEvent,
+    FaultCount,
+    HilSummary,
+    ModeChange,
+    PlantCounts,
+    SlotDeadline,
+)
 from cacc_hil.world.journal import Journal
 from cacc_hil.world.step import Happened, Happening, World
 from caccd import logs
@@ -268,39 +278,33 @@ class Hil:
                 self.write(self.out)
         return 1 if self.failed else 0
 
-    def summary(self) -> dict[str, Any]:
+    def summary(self) -> HilSummary:
         s = self.timing.stats.summary()
-        w = self.world
-        return {
-            "scenario": self.sc.name, "complete": w.complete,
-            "duration": self.sc.duration, "slot": w.grid.slot, "lead": w.lead,
-            "deadline": {"slots": s.ticks, "late_slots": self.timing.late_slots,
-                         "late_fraction": self.timing.late_slots / s.ticks if s.ticks else 0.0,
-                         "skipped_slots": s.overruns, "longest_skip": s.longest_stall,
-                         "wakes": self.timing.wakes, "late": self.timing.late,
-                         **s.as_ms()},
-            "cpu_seconds_scenario": round(self.timing.cpu_scenario, 3),
-            "plant": {"late_commands": w.plant.late_commands},
-            "frames": [{"vehicle": i + 1, "sent": c.sent, "received": f.received,
-                        "undecodable": f.bad, "send_errors": c.send_errors,
-                        "v2v_in_submitted": f.radio.submitted,
-                        "v2v_in_lost": f.radio.lost,
-                        "setpoints": f.dbw.counts}
-                       for i, (f, c) in enumerate(zip(w.followers, self.channels, strict=True))],
-            "dbw_events": [{"vehicle": i + 1, "t": round(t - (w.t_start or 0.0), 3),
-                            "code": c.value, "event": e}
-                           for i, f in enumerate(w.followers) for t, c, e in f.dbw.events],
-            "mode_changes": [{"t": round(t, 3), "vehicle": v, "mode": m}
-                             for t, v, m in w.mode_changes],
-            "faults": w.injector.summary(),
-        }
+        w, t = self.world, self.timing
+        return HilSummary(
+            scenario=self.sc.name, complete=w.complete, duration=self.sc.duration,
+            slot=w.grid.slot, lead=w.lead,
+            deadline=SlotDeadline(
+                slots=s.ticks, late_slots=t.late_slots,
+                late_fraction=t.late_slots / s.ticks if s.ticks else 0.0,
+                skipped_slots=s.overruns, longest_skip=s.longest_stall, wakes=t.wakes,
+                late=t.late, **s.as_ms()),
+            cpu_seconds_scenario=round(t.cpu_scenario, 3),
+            plant=PlantCounts(w.plant.late_commands),
+            frames=[ChannelCounts(i + 1, c.sent, f.received, f.bad, c.send_errors,
+                                  f.radio.submitted, f.radio.lost, dict(f.dbw.counts))
+                    for i, (f, c) in enumerate(zip(w.followers, self.channels, strict=True))],
+            dbw_events=[DbwEvent(i + 1, round(at - (w.t_start or 0.0), 3), code.value, e)
+                        for i, f in enumerate(w.followers) for at, code, e in f.dbw.events],
+            mode_changes=[ModeChange(round(at, 3), v, m) for at, v, m in w.mode_changes],
+            faults=[FaultCount(**x) for x in w.injector.summary()])
 
     def write(self, out: Path) -> None:
         out.mkdir(parents=True, exist_ok=True)
         tr = self.world.trajectories()
         np.savez(out / "hil_trajectories.npz", t=tr["t"], x=tr["x"], v=tr["v"], a=tr["a"],
                  u=tr["u"], s=tr["s"])
-        (out / "hil.json").write_text(json.dumps(self.summary(), indent=2) + "\n")
+        records.write(self.summary(), out / summary.NAME)
         self.journal.save(out)
 
 

@@ -16,6 +16,7 @@ from cacc_hil.platform import load
 from cacc_hil.platform.clockmap import ClockMap
 from cacc_hil.report.parse import capture_index, clock_map
 from cacc_hil.run import BenchRun
+from cacc_hil.summary import DbwEvent
 from cacc_hil.world import dbw
 from caccd.logs import parse
 
@@ -27,7 +28,7 @@ COINCIDENT = 0.3  # s: a timeout this close to a hiccup is the hiccup's doing
 
 
 def hiccups(run: BenchRun, daemons: dict[str, dict[str, Any]],
-            dbw_events: Sequence[dict[str, Any]] = ()) -> list[dict[str, Any]]:
+            dbw_events: Sequence[DbwEvent] = ()) -> list[dict[str, Any]]:
     """Every moment the bench's timing slipped during the scenario, each with its cause.
 
     Slips: a gap in a channel's recorded sensor frames or setpoints, an HIL publication slot
@@ -56,7 +57,7 @@ def hiccups(run: BenchRun, daemons: dict[str, dict[str, Any]],
 
 
 def platform_stalls(run: BenchRun, daemons: dict[str, dict[str, Any]],
-                    dbw_events: Sequence[dict[str, Any]] = ()) -> list[dict[str, Any]]:
+                    dbw_events: Sequence[DbwEvent] = ()) -> list[dict[str, Any]]:
     """Severe slips the bench cannot cause (the machine ran nothing, or the host took the
     CPUs): the daemons' inputs really went missing, but not through the bench, and the run
     no longer compares with the simulation."""
@@ -188,16 +189,16 @@ def _beside_slip(source: str, t: float, slips: list[dict[str, Any]]) -> list[dic
              "cause": h["cause"], "load": h["load"]}]
 
 
-def _coincident_fallbacks(run: BenchRun, dbw_events: Sequence[dict[str, Any]],
+def _coincident_fallbacks(run: BenchRun, dbw_events: Sequence[DbwEvent],
                           slips: list[dict[str, Any]]) -> list[dict[str, Any]]:
     """Drive-by-wire fallbacks that no fault caused, next to a slip: the actuator ECU's own
     timeout (its setpoints came too late or not at all), so they share the slip's cause."""
     injected = _injected_windows(run, "setpoint")
     out = []
     for e in dbw_events:
-        name = run.names[e["vehicle"] - 1]
-        if e["code"] in dbw.FALLBACKS and not _within(injected.get(name, []), e["t"]):
-            out += _beside_slip(f"drive-by-wire {name}: {e['event']}", e["t"], slips)
+        name = run.names[e.vehicle - 1]
+        if e.code in dbw.FALLBACKS and not _within(injected.get(name, []), e.t):
+            out += _beside_slip(f"drive-by-wire {name}: {e.event}", e.t, slips)
     return out
 
 

@@ -32,6 +32,7 @@ from cacc_hil.report.parse import (
 from cacc_hil.report.record import BenchReport, ChannelFrames
 from cacc_hil.report.render import markdown
 from cacc_hil.run import BenchRun
+from cacc_hil.summary import HilSummary, SlotDeadline, read_summary
 from caccd.logs import parse
 
 
@@ -56,7 +57,7 @@ def build_report(run: BenchRun, plot: bool = True) -> BenchReport:
     """The report of ``run``, also written as report.json, load.json and report.md;
     ``plot=False`` leaves out the figure (an emulated machine spends a minute on matplotlib
     alone)."""
-    hil = json.loads((run.out / "hil.json").read_text())
+    hil = read_summary(run.out)
     daemons = {n: daemon_log(run.out / "logs" / f"caccd-{n}.out") for n in run.names}
     engaged = engagements(run, daemons)
     bench = load_bench(run)
@@ -67,7 +68,7 @@ def build_report(run: BenchRun, plot: bool = True) -> BenchReport:
         d["missed_unexplained"] = sum(m["missed"] for m in d["missed_ticks"]
                                       if m["cause"] not in load.PLATFORM)
     pngs, no_plot = _plot(run, bench, sim) if plot else ([], None)
-    slips = hiccups(run, daemons, hil["dbw_events"])
+    slips = hiccups(run, daemons, hil.dbw_events)
     stalls, overloads = severe(slips)
     report = BenchReport(
         scenario=run.scenario.name, interface=run.interface, sched_fifo=run.fifo,
@@ -75,8 +76,9 @@ def build_report(run: BenchRun, plot: bool = True) -> BenchReport:
         time_scale=run.time_scale, wall_seconds=round(run.wall_seconds, 2),
         metrics=result_metrics(bench), simulation_metrics=result_metrics(sim),
         agreement=agreement(bench, sim), engagements=[e.as_json() for e in engaged],
-        hil={"deadline": hil_deadline(run, hil["deadline"]),
-             **{k: hil[k] for k in ("dbw_events", "mode_changes")}},
+        hil={"deadline": hil_deadline(run, hil.deadline),
+             "dbw_events": [dataclasses.asdict(e) for e in hil.dbw_events],
+             "mode_changes": [dataclasses.asdict(m) for m in hil.mode_changes]},
         setpoints=_setpoint_timing(run),
         daemons=daemons, frames=_frames(run, hil, daemons), processes=_processes(run),
         memory_locked=memory_locked(run, daemons),
@@ -116,14 +118,14 @@ def engagements(run: BenchRun, daemons: dict[str, dict[str, Any]]
     return engagement.engagements(ticks, frames, expected, ts)
 
 
-def _frames(run: BenchRun, hil: dict[str, Any], daemons: dict[str, dict[str, Any]]
+def _frames(run: BenchRun, hil: HilSummary, daemons: dict[str, dict[str, Any]]
             ) -> dict[str, ChannelFrames]:
     codec = Codec()
     counts = {p.stem: channel_frames(p, codec) for p in run.logs}
     out = {}
     for i, n in enumerate(run.names):
         c = counts.get(n, {})
-        sent = hil["frames"][i]["sent"] + (daemons[n]["sent"] or 0)  # incl. shutdown frames
+        sent = hil.frames[i].sent + (daemons[n]["sent"] or 0)  # incl. shutdown frames
         out[n] = ChannelFrames(c, sum(c.values()), sent, max(0, sent - sum(c.values())))
     return out
 
@@ -182,11 +184,11 @@ def _setpoint_timing(run: BenchRun) -> dict[str, dict[str, Any]]:
                             run.scenario.duration, ts, cause)
 
 
-def hil_deadline(run: BenchRun, deadline: dict[str, Any]) -> dict[str, Any]:
+def hil_deadline(run: BenchRun, deadline: SlotDeadline) -> dict[str, Any]:
     """The HIL's slot timing as the report keeps it: the counts, and of the late slots
     how many the machine's freezes explain (their times stay in hil.json)."""
-    out = {k: v for k, v in deadline.items() if k != "late"}
-    out["late_in_freezes"] = late_in_freezes(deadline.get("late", []), run.freezes,
+    out = {k: v for k, v in dataclasses.asdict(deadline).items() if k != "late"}
+    out["late_in_freezes"] = late_in_freezes([list(x) for x in deadline.late], run.freezes,
                                              run.time_scale)
     return out
 

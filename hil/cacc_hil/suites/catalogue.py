@@ -20,7 +20,7 @@ from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import IO, Any
+from typing import IO
 
 import can
 import numpy as np
@@ -38,6 +38,7 @@ from cacc_hil.report.judge import build_report
 from cacc_hil.report.parse import load_bench
 from cacc_hil.report.record import BenchReport
 from cacc_hil.run import DMA_LATENCY_DEFAULT, BenchRun, run_bench
+from cacc_hil.summary import HilSummary, ModeChange, read_summary
 from cacc_hil.world import dbw
 
 # runs of a fault before a platform stall counts against it, as many as the end-to-end
@@ -84,18 +85,18 @@ class Row:
         return self.supported and not self.problems
 
 
-def _mode_sequence(changes: list[dict[str, Any]], vehicle: int,
+def _mode_sequence(changes: list[ModeChange], vehicle: int,
                    duration: float) -> list[tuple[float, str]]:
     """The vehicle's modes from its first CACC to the end of the scenario (not the bench's
     SIGTERM after it), repeats folded."""
     seq: list[tuple[float, str]] = []
     for m in changes:
-        if m["vehicle"] != vehicle or m["t"] >= duration:
+        if m.vehicle != vehicle or m.t >= duration:
             continue
-        if not seq and m["mode"] != "CACC":
+        if not seq and m.mode != "CACC":
             continue
-        if not seq or seq[-1][1] != m["mode"]:
-            seq.append((m["t"], m["mode"]))
+        if not seq or seq[-1][1] != m.mode:
+            seq.append((m.t, m.mode))
     return seq
 
 
@@ -144,12 +145,12 @@ def evaluate(run: BenchRun, report: BenchReport, sc: Scenario) -> Row:
     ex = sc.expect
     fault = sc.faults[0]
     v = fault.vehicle
-    hil = json.loads((run.out / "hil.json").read_text())
+    hil = read_summary(run.out)
     row = Row(name=sc.name.removeprefix("fault-"), fault=fault.describe(), expected=ex.text,
               reaction=ex.reaction, modes_expected=list(ex.modes), bound_s=ex.within,
               min_spacing_bound_m=ex.min_spacing)
     start = _actual_start(run, fault, hil, row)
-    seq = _mode_sequence(hil["mode_changes"], v, sc.duration)
+    seq = _mode_sequence(hil.mode_changes, v, sc.duration)
     before: list[str] = []  # reactions stamped before the fault began
     row.modes = [m for _, m in seq]
     if row.modes != list(ex.modes):
@@ -158,8 +159,8 @@ def evaluate(run: BenchRun, report: BenchReport, sc: Scenario) -> Row:
         after = [t for t, _ in seq[1:] if t >= start - CLOCK_SKEW]
         row.detection_s = round(max(0.0, after[0] - start), 4) if after else None
     elif ex.reaction == "dbw":
-        reactions = [(e["t"], e["code"]) for e in hil["dbw_events"] if e["vehicle"] == v
-                     and e["code"] in dbw.REACTIONS]
+        reactions = [(e.t, e.code) for e in hil.dbw_events if e.vehicle == v
+                     and e.code in dbw.REACTIONS]
         ev = [t for t, _ in reactions if t >= start - CLOCK_SKEW]
         row.detection_s = round(max(0.0, ev[0] - start), 4) if ev else None
         before = [f"{c} at t = {t:.3f} s" for t, c in reactions if t < start - CLOCK_SKEW]
@@ -172,7 +173,7 @@ def evaluate(run: BenchRun, report: BenchReport, sc: Scenario) -> Row:
             row.problems.append(f"detected after {row.detection_s * 1000:.0f} ms, bound "
                                 f"{ex.within * 1000:.0f} ms")
     else:
-        fallbacks = [e for e in hil["dbw_events"] if e["code"] in dbw.FALLBACK_EVENTS]
+        fallbacks = [e for e in hil.dbw_events if e.code in dbw.FALLBACK_EVENTS]
         if fallbacks:
             row.problems.append(f"unexpected drive-by-wire fallback: {fallbacks[0]}")
     bench = load_bench(run)
@@ -200,7 +201,7 @@ def bench_problems(report: BenchReport) -> list[str]:
     return stall + acceptance.overloads(report)
 
 
-def _actual_start(run: BenchRun, fault: Fault, hil: dict[str, Any], row: Row) -> float:
+def _actual_start(run: BenchRun, fault: Fault, hil: HilSummary, row: Row) -> float:
     """When the fault really began, and the evidence that it did."""
     if fault.kind in PROCESS_KINDS:
         sent = [p for p in run.process_faults if p["kind"] == fault.kind]
@@ -209,7 +210,7 @@ def _actual_start(run: BenchRun, fault: Fault, hil: dict[str, Any], row: Row) ->
             return fault.start
         row.evidence = f"{fault.kind} sent at t = {sent[0]['t']:.3f} s"
         return float(sent[0]["t"])  # type: ignore[arg-type]
-    touched = sum(f["frames_touched"] for f in hil["faults"])
+    touched = sum(f.frames_touched for f in hil.faults)
     row.evidence = f"{touched} frames touched"
     if touched == 0:
         row.problems.append("the fault touched no frame")

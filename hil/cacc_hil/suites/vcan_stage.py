@@ -57,6 +57,7 @@ from cacc_hil.report.judge import build_report
 from cacc_hil.report.parse import started_wall
 from cacc_hil.report.record import BenchReport
 from cacc_hil.run import BenchRun, run_bench
+from cacc_hil.summary import read_summary
 
 SCENARIOS = ("paper-5", "experiment-2")
 INJECT_AT = 5.0  # s of scenario time: vehicle 1 is in CACC by then in both scenarios
@@ -343,7 +344,7 @@ def phases(run: BenchRun, t_run: float, wall_run: float, t_report: float,
 def _checks(run: BenchRun, report: BenchReport, dumps: dict[str, Path], codec: Codec,
             injected: list[str], frame: str, defer_captures: bool) -> dict[str, Any]:
     problems = acceptance.check(run, report)
-    sp = json.loads((run.out / "hil.json").read_text())["frames"][0]["setpoints"]
+    sp = read_summary(run.out).frames[0].setpoints
     if not injected:
         problems.append(f"the corrupted setpoint {frame} was not sent")
     if sp.get("crc", 0) != 1:
