@@ -55,7 +55,7 @@ from cacc_hil.bus.buses import bring_up
 from cacc_hil.platform.load import process_cpu
 from cacc_hil.world.script import SensorScript
 from cacc_hil.world.step import LEAD
-from caccd.logs import parse
+from caccd import events
 from caccd.loop import LoopShell, drain
 from caccd.rt import try_hold_dma_latency
 from caccd.ticker import TimerFd, next_boundary
@@ -96,7 +96,8 @@ def main() -> None:
     held = (args.cpu_dma_latency if try_hold_dma_latency(args.cpu_dma_latency) is not None
             else None)
     cpu, rss, log = drive_daemon(args.seconds, args.bus)
-    rows = figures(cpu, rss, parse([ln for ln in log if "event=summary" in ln][-1]))
+    summaries = [ev for ln in log if isinstance(ev := events.read(ln), events.TickSummary)]
+    rows = figures(cpu, rss, summaries[-1])
     rows["mode_codes"] = mode_codes(log)
     rows["cpu_dma_latency"] = held
     rows["floor_timer_percent"] = idle_floor(args.floor_seconds, datagrams=False)
@@ -250,11 +251,11 @@ def mode_codes(log: list[str]) -> list[str]:
     """The reason code of each mode change the daemon logged, in order: a run measured in
     CACC throughout reads INPUTS_VALID, DRIVER_ENGAGE (the SIGTERM at the end logs none);
     anything after them (an input timeout) changed what was measured."""
-    return [parse(ln)["code"] for ln in log if "event=mode " in ln and "code=" in ln]
+    return [ev.code.value for ln in log if isinstance(ev := events.read(ln), events.ModeChanged)]
 
 
 def figures(cpu: list[tuple[float, float]], rss: list[int],
-            kv: dict[str, str]) -> dict[str, Any]:
+            last: events.TickSummary) -> dict[str, Any]:
     """CPU share and RSS from the samples; latencies from the daemon's last summary line."""
     (t_a, c_a), (t_b, c_b) = cpu[0], cpu[-1]
     rss_arr = np.array(rss)
@@ -265,13 +266,13 @@ def figures(cpu: list[tuple[float, float]], rss: list[int],
         "rss_first_mib": rss_arr[0] / 1024,
         "rss_last_mib": rss_arr[-1] / 1024,
         "rss_growth_second_half_kib": float(rss_arr[-1] - rss_arr[half]),
-        "input_age_p50_ms": float(kv["input_age_p50_ms"]),
-        "input_age_p99_ms": float(kv["input_age_p99_ms"]),
-        "setpoint_latency_p50_ms": float(kv["setpoint_latency_p50_ms"]),
-        "setpoint_latency_p99_ms": float(kv["setpoint_latency_p99_ms"]),
-        "late_p99_ms": float(kv["late_p99_ms"]),
-        "overruns": int(kv["overruns"]),
-        "mode": kv["mode"],
+        "input_age_p50_ms": last.input_age_p50_ms,
+        "input_age_p99_ms": last.input_age_p99_ms,
+        "setpoint_latency_p50_ms": last.setpoint_latency_p50_ms,
+        "setpoint_latency_p99_ms": last.setpoint_latency_p99_ms,
+        "late_p99_ms": last.late_p99_ms,
+        "overruns": last.overruns,
+        "mode": last.mode,
     }
 
 

@@ -34,9 +34,11 @@ import yaml
 
 from cacc.scenario import scenario_dir
 from cacc_hil.report.judge import build_report
+from cacc_hil.report.parse import daemon_events
 from cacc_hil.report.record import BenchReport
 from cacc_hil.run import BenchRun, run_bench
 from cacc_hil.summary import read_summary
+from caccd.events import Overrun
 from caccd.logs import parse
 
 SAMPLE_EVERY = 10  # s of scenario time between memory samples
@@ -142,11 +144,10 @@ def summarise(run: BenchRun, report: BenchReport,
         stops = [(f.start, f.end) for f in run.scenario.faults
                  if f.kind == "sigstop" and f.vehicle == i + 1]
         injected = platform = other = 0
-        for line in (run.out / "logs" / f"caccd-{name}.out").read_text().splitlines():
-            kv = parse(line)
-            if kv.get("event") != "overrun" or "wall" not in kv:
+        for _line, ev in daemon_events(run.out / "logs" / f"caccd-{name}.out"):
+            if not isinstance(ev, Overrun):
                 continue
-            t, missed = float(kv["wall"]) - t0, int(kv["missed"])
+            t, missed = ev.wall - t0, ev.missed
             if any(a - 0.05 <= t <= b + 0.2 for a, b in stops):
                 injected += missed
             elif any(abs(t - m) <= 0.5 for m in machine):

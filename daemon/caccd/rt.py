@@ -11,39 +11,45 @@ import struct
 
 from cacc.config import VehicleConfig
 
-from .logs import event
+from .events import Realtime, emit
 
 DMA_LATENCY = "/dev/cpu_dma_latency"
 _held: list[int] = []  # the PM QoS request lasts as long as the file stays open
+
+
+def _realtime(setting: str, result: object, **details: object) -> None:
+    """A setting's ``realtime`` line (``caccd.events.Realtime``): warned when refused."""
+    emit(logging.INFO if result == "granted" else logging.WARNING,
+         Realtime(setting, str(result), {k: str(v) for k, v in details.items()}))
 
 
 def apply(cfg: VehicleConfig) -> None:
     if cfg.sched_fifo_priority is not None:
         try:
             os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(cfg.sched_fifo_priority))
-            event(logging.INFO, "realtime", setting="SCHED_FIFO",
+            _realtime("SCHED_FIFO",
                   priority=cfg.sched_fifo_priority, result="granted")
         except OSError as err:
-            event(logging.WARNING, "realtime", setting="SCHED_FIFO",
+            _realtime("SCHED_FIFO",
                   priority=cfg.sched_fifo_priority, result="refused",
                   reason=err.strerror or str(err), hint="needs CAP_SYS_NICE")
     if cfg.cpu_affinity is not None:
         try:
             os.sched_setaffinity(0, cfg.cpu_affinity)
-            event(logging.INFO, "realtime", setting="cpu_affinity",
+            _realtime("cpu_affinity",
                   cpus=",".join(map(str, cfg.cpu_affinity)), result="granted")
         except OSError as err:
-            event(logging.WARNING, "realtime", setting="cpu_affinity", result="refused",
+            _realtime("cpu_affinity", result="refused",
                   reason=err.strerror or str(err))
 
 
     if cfg.cpu_dma_latency is not None:
         try:
             _held.append(hold_dma_latency(cfg.cpu_dma_latency))
-            event(logging.INFO, "realtime", setting="cpu_dma_latency",
+            _realtime("cpu_dma_latency",
                   us=cfg.cpu_dma_latency, result="granted")
         except OSError as err:
-            event(logging.WARNING, "realtime", setting="cpu_dma_latency", result="refused",
+            _realtime("cpu_dma_latency", result="refused",
                   reason=err.strerror or str(err))
 
 
@@ -76,7 +82,7 @@ def freeze_gc(cfg: VehicleConfig) -> None:
     if cfg.gc_freeze:
         gc.collect()
         gc.freeze()
-        event(logging.INFO, "realtime", setting="gc_freeze", frozen=gc.get_freeze_count(),
+        _realtime("gc_freeze", frozen=gc.get_freeze_count(),
               result="granted")
 
 
@@ -93,8 +99,7 @@ def lock_memory(cfg: VehicleConfig) -> None:
     if not cfg.lock_memory:
         return
     fields = lock_touched()
-    event(logging.INFO if fields["result"] == "granted" else logging.WARNING, "realtime",
-          setting="lock_memory", **fields)
+    _realtime("lock_memory", **fields)
 
 
 def lock_touched() -> dict[str, str | int]:

@@ -18,6 +18,7 @@ from cacc.control import Controller, initial_state
 from cacc.modes import Code, Mode, Reason
 
 from . import rt, sdnotify
+from .events import ModeChanged, Overrun, Running, TickSummary, emit
 from .inputs import Inputs, sample_inputs, stall_fault
 from .logs import event
 from .loop import LoopShell, drain
@@ -132,8 +133,7 @@ class Service:
         out = self.tick(missed)
         lateness = self.shell.record(self.stats, self.t0 + self.k * self.cfg.ts, woke, missed)
         if missed:
-            event(logging.WARNING, "overrun", tick=self.k, missed=missed,
-                  lateness_ms=lateness * 1000, wall=f"{time.time():.3f}")
+            emit(logging.WARNING, Overrun(self.k, missed, lateness * 1000, time.time()))
         return out
 
     def tick(self, missed: int) -> TickOutput:
@@ -144,13 +144,11 @@ class Service:
             self.input_age.add(self.clock() - self.inputs.radar.rx_time)
         out = tick_in_place(self.ctx, self.state, sample)
         if out.reason:
-            # wall time too, to line the event up with a candump log's timestamps; and the
-            # tick's deadline on CLOCK_MONOTONIC, which puts the change on the bench's tick
-            # grid exactly however late this tick ran
-            event(logging.INFO if out.mode is not Mode.SAFE_STOP else logging.WARNING,
-                  "mode", tick=self.k, previous=before.name, mode=out.mode.name,
-                  reason=out.reason.text, code=out.reason.code.value,
-                  wall=f"{time.time():.3f}", **self._due_mono())
+            # the tick's deadline on CLOCK_MONOTONIC puts the change on the bench's tick grid
+            # exactly however late this tick ran
+            emit(logging.INFO if out.mode is not Mode.SAFE_STOP else logging.WARNING,
+                 ModeChanged(self.k, before.name, out.mode.name, out.reason.text,
+                             out.reason.code, time.time(), self._due_mono()))
             self.sd.notify(f"STATUS=mode={out.mode.name} ({out.reason})")
         ok = self.publish(out)
         if not ok and out.engaged:
@@ -171,11 +169,11 @@ class Service:
             self.log_summary()
         return out
 
-    def _due_mono(self) -> dict[str, str]:
-        """This tick's deadline in seconds of the unscaled clock, as a log field."""
+    def _due_mono(self) -> float | None:
+        """This tick's deadline in seconds of the unscaled clock (None: no timer yet)."""
         if self.t0 is None:
-            return {}
-        return {"due_mono": f"{(self.t0 + self.k * self.cfg.ts) * self.time_scale:.6f}"}
+            return None
+        return (self.t0 + self.k * self.cfg.ts) * self.time_scale
 
     # -- send --------------------------------------------------------------------------------
 
@@ -226,24 +224,24 @@ class Service:
     def log_summary(self) -> None:
         now = self.clock()
         s = self.stats.summary()
-        fields: dict[str, object] = {"tick": self.k, "mode": self.state.mode.name}
+        inputs: dict[str, str] = {}
         for ch in self.inputs.channels:
             key = ch.name.replace(" ", "_").lower()
-            fields[f"{key}_age_ms"] = round(ch.age(now) * 1000, 1) if ch.value else "never"
+            inputs[f"{key}_age_ms"] = f"{ch.age(now) * 1000:.1f}" if ch.value else "never"
             bad = sum(v for k, v in ch.counts.items() if k not in ("frames",))
             if bad:
-                fields[f"{key}_bad"] = bad
-        fields.update(late_p50_ms=s.lateness_p50 * 1000, late_p99_ms=s.lateness_p99 * 1000,
-                      late_max_ms=s.lateness_max * 1000, compute_p99_ms=s.compute_p99 * 1000,
-                      overruns=s.overruns, longest_stall=s.longest_stall, sent=self.sent,
-                      send_failures=self.send_failures,
-                      v2v_filled=self.state.ctrl.pred.filled_count,
-                      major_faults=rt.major_faults())
+                inputs[f"{key}_bad"] = str(bad)
         a50, a99 = self.input_age.percentiles(50, 99)
         l50, l99 = self.setpoint_latency.percentiles(50, 99)
-        fields.update(input_age_p50_ms=a50 * 1000, input_age_p99_ms=a99 * 1000,
-                      setpoint_latency_p50_ms=l50 * 1000, setpoint_latency_p99_ms=l99 * 1000)
-        event(logging.INFO, "summary", **fields)
+        emit(logging.INFO, TickSummary(
+            tick=self.k, mode=self.state.mode.name, late_p50_ms=s.lateness_p50 * 1000,
+            late_p99_ms=s.lateness_p99 * 1000, late_max_ms=s.lateness_max * 1000,
+            compute_p99_ms=s.compute_p99 * 1000, overruns=s.overruns,
+            longest_stall=s.longest_stall, sent=self.sent, send_failures=self.send_failures,
+            v2v_filled=self.state.ctrl.pred.filled_count, major_faults=rt.major_faults(),
+            input_age_p50_ms=a50 * 1000, input_age_p99_ms=a99 * 1000,
+            setpoint_latency_p50_ms=l50 * 1000, setpoint_latency_p99_ms=l99 * 1000,
+            inputs=inputs))
 
     # -- lifecycle ---------------------------------------------------------------------------
 
@@ -256,8 +254,8 @@ class Service:
         ts = self.cfg.ts
         self.t0 = next_boundary(ts, self.clock()) + ts - (self.k + 1) * ts
         self.shell.arm(self.t0 + (self.k + 1) * ts, ts)
-        event(logging.INFO, "running", vehicle=self.cfg.vehicle_id, ts=ts,
-              channel=getattr(self.bus, "channel_info", "?"))
+        emit(logging.INFO, Running(self.cfg.vehicle_id, ts,
+                                   str(getattr(self.bus, "channel_info", "?"))))
 
     def _last_word(self) -> None:
         self.sd.notify("STOPPING=1")

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import functools
 from collections import Counter
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -14,6 +15,7 @@ from cacc.contract import Codec
 from cacc.sim import SimResult
 from cacc_hil.platform.clockmap import ClockMap
 from cacc_hil.run import BenchRun
+from caccd import events
 from caccd.logs import parse
 
 
@@ -22,41 +24,49 @@ def load_bench(run: BenchRun) -> SimResult:
     return SimResult(run.scenario, "bench", d["t"], d["x"], d["v"], d["a"], d["u"], d["s"], ())
 
 
+def daemon_events(path: Path) -> Iterator[tuple[str, events.Event | None]]:
+    """Each line of a daemon's log with its typed event (``caccd.events``; None: an event
+    without a type), the schema checked at its ``running`` line."""
+    for n, line in enumerate(path.read_text(encoding="utf-8", errors="replace").splitlines()):
+        ev = events.read(line, f"{path}:{n + 1}")
+        if isinstance(ev, events.Running):
+            events.check_schema(ev, f"{path}:{n + 1}")
+        yield line, ev
+
+
 def daemon_log(path: Path) -> dict[str, Any]:
-    summaries, modes, errors, overruns = [], [], [], []
+    summaries: list[events.TickSummary] = []
+    modes: list[dict[str, Any]] = []
+    errors: list[str] = []
+    overruns: list[dict[str, Any]] = []
     locked: str | None = None  # its lock_memory result (caccd.rt.lock_memory)
-    for line in path.read_text(encoding="utf-8", errors="replace").splitlines():
-        kv = parse(line)
-        ev = kv.get("event")
-        if ev == "summary":
-            summaries.append(kv)
-        elif ev == "mode":
-            modes.append({"tick": int(kv["tick"]), "from": kv["previous"], "to": kv["mode"],
-                          "reason": kv.get("reason", ""), "code": kv.get("code"),
-                          "wall": float(kv["wall"]) if "wall" in kv else None,
-                          "due_mono": float(kv["due_mono"]) if "due_mono" in kv else None})
-        elif ev == "realtime" and kv.get("setting") == "lock_memory":
-            locked = kv.get("result")
-        elif ev == "overrun" and "wall" in kv:
-            overruns.append({"wall": float(kv["wall"]), "missed": int(kv["missed"])})
-        elif kv.get("level") in ("ERROR", "CRITICAL"):
+    for line, ev in daemon_events(path):
+        if isinstance(ev, events.TickSummary):
+            summaries.append(ev)
+        elif isinstance(ev, events.ModeChanged):
+            modes.append({"tick": ev.tick, "from": ev.previous, "to": ev.mode,
+                          "reason": ev.reason, "code": ev.code.value, "wall": ev.wall,
+                          "due_mono": ev.due_mono})
+        elif isinstance(ev, events.Realtime) and ev.setting == "lock_memory":
+            locked = ev.result
+        elif isinstance(ev, events.Overrun):
+            overruns.append({"wall": ev.wall, "missed": ev.missed})
+        elif parse(line).get("level") in ("ERROR", "CRITICAL"):
             errors.append(line)
 
-    def col(key: str) -> list[float]:
-        return [float(s[key]) for s in summaries if key in s]
-
-    last = summaries[-1] if summaries else {}
+    last = summaries[-1] if summaries else None
     return {
         # each summary line covers its own window of ticks
-        "late_p50_ms": float(np.median(col("late_p50_ms"))) if col("late_p50_ms") else None,
-        "late_p99_ms": max(col("late_p99_ms"), default=None),
-        "late_max_ms": max(col("late_max_ms"), default=None),
-        "compute_p99_ms": max(col("compute_p99_ms"), default=None),
-        "overruns": int(last.get("overruns", 0)) if last else None,
-        "longest_stall": int(last.get("longest_stall", 0)) if last else None,
-        "sent": int(last.get("sent", 0)) if last else None,
-        "send_failures": int(last.get("send_failures", 0)) if last else None,
-        "v2v_filled": int(last.get("v2v_filled", 0)) if last else None,
+        "late_p50_ms": float(np.median([s.late_p50_ms for s in summaries]))
+        if summaries else None,
+        "late_p99_ms": max((s.late_p99_ms for s in summaries), default=None),
+        "late_max_ms": max((s.late_max_ms for s in summaries), default=None),
+        "compute_p99_ms": max((s.compute_p99_ms for s in summaries), default=None),
+        "overruns": last.overruns if last else None,
+        "longest_stall": last.longest_stall if last else None,
+        "sent": last.sent if last else None,
+        "send_failures": last.send_failures if last else None,
+        "v2v_filled": last.v2v_filled if last else None,
         "mode_changes": modes,
         "overruns_at": overruns,
         "errors": errors,
