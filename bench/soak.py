@@ -33,13 +33,12 @@ from typing import Any
 import yaml
 
 from cacc.scenario import scenario_dir
+from cacc_hil.hil_records import Stall, Started, events_of, read_summary
 from cacc_hil.report.judge import build_report
 from cacc_hil.report.parse import daemon_events
 from cacc_hil.report.record import BenchReport
 from cacc_hil.run import BenchRun, run_bench
-from cacc_hil.summary import read_summary
 from caccd.events import Overrun
-from caccd.logs import parse
 
 SAMPLE_EVERY = 10  # s of scenario time between memory samples
 WARMUP = 120.0  # s: rings, caches and allocator arenas fill up before this
@@ -135,9 +134,9 @@ def main(argv: list[str] | None = None) -> int:
 
 def summarise(run: BenchRun, report: BenchReport,
               samples: dict[str, list[tuple[float, int]]], duration: float) -> dict[str, Any]:
-    t0 = next(float(parse(x)["wall"]) for x in run.hil_events if x.startswith("event=started"))
+    t0 = events_of(run.hil_events, Started)[0].wall
     stalls = [s for s in report.platform_stalls if s["t"] is not None]
-    hil_stalls = [float(parse(x)["t"]) for x in run.hil_events if x.startswith("event=stall")]
+    hil_stalls = [s.t for s in events_of(run.hil_events, Stall)]
     machine = [s["t"] for s in stalls] + hil_stalls
     daemons = {}
     for i, name in enumerate(run.names):

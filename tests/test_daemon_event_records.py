@@ -28,7 +28,7 @@ EXAMPLES = [
 
 
 def as_line(ev: events.Event) -> str:
-    return logs.line(level="INFO", event=ev.EVENT, **events.fields(ev))
+    return logs.line(level="INFO", event=ev.EVENT, **logs.record_fields(ev))
 
 
 @pytest.mark.parametrize("ev", EXAMPLES, ids=lambda e: type(e).__name__)

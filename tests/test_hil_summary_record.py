@@ -1,4 +1,4 @@
-"""hil.json is one typed record (``cacc_hil.summary.HilSummary``): the HIL writes it through
+"""hil.json is one typed record (``cacc_hil.hil_records.HilSummary``): the HIL writes it through
 the type, every consumer reads it through the same type, and a record that is not the one
 the reader knows (another version, a renamed, missing or extra field, a wrong type) fails in
 one line naming what and where, instead of reading as absent."""
@@ -16,9 +16,9 @@ import pytest
 from cacc.errors import RecordError
 from cacc.records import to_doc
 from cacc.scenario import load_scenario
-from cacc_hil import summary
+from cacc_hil import hil_records
 from cacc_hil.hil import Hil
-from cacc_hil.summary import HilSummary, read_summary
+from cacc_hil.hil_records import HilSummary, read_summary
 
 ROOT = Path(__file__).resolve().parents[1]
 # every module that reads a HIL run's hil.json
@@ -41,7 +41,7 @@ def written(tmp_path: Path) -> Path:
 
 
 def edit(out: Path, change) -> None:  # type: ignore[no-untyped-def]
-    path = out / summary.NAME
+    path = out / hil_records.NAME
     doc = json.loads(path.read_text())
     change(doc)
     path.write_text(json.dumps(doc))
@@ -51,7 +51,7 @@ def test_what_the_hil_writes_reads_back_as_the_same_record(written):
     record = read_summary(written)
     assert isinstance(record, HilSummary) and record.scenario == "paper-5"
     assert len(record.frames) == 4 and record.frames[3].vehicle == 4
-    assert to_doc(record) == json.loads((written / summary.NAME).read_text())
+    assert to_doc(record) == json.loads((written / hil_records.NAME).read_text())
 
 
 def rename(doc: dict, at: list[str], old: str, new: str) -> None:
@@ -75,7 +75,7 @@ def test_a_record_the_reader_does_not_know_fails_in_one_line(written, change, sa
     with pytest.raises(RecordError) as err:
         read_summary(written)
     line = str(err.value)
-    assert said in line and str(written / summary.NAME) in line and "\n" not in line
+    assert said in line and str(written / hil_records.NAME) in line and "\n" not in line
 
 
 @pytest.mark.parametrize("path", CONSUMERS)
@@ -85,5 +85,5 @@ def test_every_consumer_reads_hil_json_through_the_record(path):
     source = (ROOT / path).read_text()
     assert '"hil.json"' not in source
     names = {a.name for n in ast.walk(ast.parse(source)) if isinstance(n, ast.ImportFrom)
-             and n.module == "cacc_hil.summary" for a in n.names}
+             and n.module == "cacc_hil.hil_records" for a in n.names}
     assert "read_summary" in names

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from cacc.contract import Codec
-from cacc_hil.summary import DbwEvent, ModeChange, read_summary
+from cacc_hil.hil_records import DbwEvent, ModeChange, read_summary
 from cacc_hil.world.journal import DATA_BYTES, Journal, replay
 from cacc_hil.world.step import TRAJECTORIES
 

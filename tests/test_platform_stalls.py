@@ -20,11 +20,11 @@ import pytest
 from cacc.contract import AccelSetpoint, Codec, RadarTarget
 from cacc.modes import Code, Mode
 from cacc.scenario import load_scenario, scenario_dir
+from cacc_hil.hil_records import DbwEvent
 from cacc_hil.platform import load
 from cacc_hil.report import acceptance
 from cacc_hil.report.forensics import hiccups, missed_ticks, platform_stalls
 from cacc_hil.run import BenchRun
-from cacc_hil.summary import DbwEvent
 
 FAULTS = scenario_dir() / "faults"
 T0 = 1_000_000.0  # wall time of scenario t = 0
@@ -79,7 +79,7 @@ def run_with(tmp_path, gaps, hil_lines, samples=None, setpoint_gaps=None,
     log = tmp_path / "vcan1.log"
     recording(log, gaps, setpoint_gaps)
     return BenchRun(load_scenario(scenario), tmp_path, "cacc-relay", ["vcan1"],
-                    logs=[log], hil_events=[f"event=started wall={T0}", *hil_lines],
+                    logs=[log], hil_events=[f"event=started wall={T0} mono=0.0", *hil_lines],
                     load=machine() if samples is None else samples)
 
 

@@ -13,13 +13,14 @@ import time
 import pytest
 
 from cacc_hil.bus.buses import Channels, first_line
+from caccd.events import Realtime
 
 SERVER = """
 import signal, sys, time
 print("@cacc-relay-1-1", flush=True)
 print("event=realtime setting=lock_memory result=granted", flush=True)
 def done(*_):
-    print("event=relay_summary channel=vcan1 dropped=0", flush=True)
+    print("event=relay_summary channel=vcan1 frames=0 dropped=0", flush=True)
     sys.exit(0)
 signal.signal(signal.SIGTERM, done)
 time.sleep(60)
@@ -36,8 +37,7 @@ def test_the_lines_after_the_address_are_kept(wait_s):
     finally:
         codes = chans.close()
     assert codes == [0]
-    assert chans.realtime == [{"event": "realtime", "setting": "lock_memory",
-                               "result": "granted"}]
+    assert chans.realtime == [Realtime("lock_memory", "granted")]
     assert chans.dropped == {"vcan1": 0}
 
 

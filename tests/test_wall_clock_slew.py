@@ -58,7 +58,7 @@ def test_through_the_start_alone_the_slew_drifts():
 
 
 def test_a_step_back_of_the_wall_clock_keeps_the_map_monotonic():
-    lines = ["event=started wall=100.0", "event=progress t=1 duration=3 wall=101.0",
+    lines = ["event=started wall=100.0 mono=0.0", "event=progress t=1 duration=3 wall=101.0",
              "event=progress t=2 duration=3 wall=100.5", "event=progress t=3 duration=3 "
              "wall=102.5"]
     cm = ClockMap.of(lines, 1.0)

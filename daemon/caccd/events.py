@@ -13,8 +13,6 @@ stay ``key=value`` text; ``read`` returns None for them.
 
 from __future__ import annotations
 
-import dataclasses
-import types
 import typing
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
@@ -23,7 +21,7 @@ from cacc.errors import RecordError
 from cacc.modes import Code
 from cacc.records import Schema
 
-from .logs import event, parse
+from .logs import event, read_record, record_fields
 
 LOG_SCHEMA = Schema("caccd-log", 1)
 
@@ -91,6 +89,7 @@ class TickSummary:
     setpoint_latency_p99_ms: float
     # per input channel: "<name>_age_ms" (a number or "never") and "<name>_bad"
     inputs: dict[str, str] = field(default_factory=dict)
+    OPEN: ClassVar[str] = "inputs"  # the field that takes the keys not named above
 
 
 @dataclass(frozen=True)
@@ -103,73 +102,25 @@ class Realtime:
     setting: str  # SCHED_FIFO, cpu_affinity, cpu_dma_latency, gc_freeze, lock_memory
     result: str  # granted or refused
     details: dict[str, str] = field(default_factory=dict)  # priority, reason, hint, ...
+    OPEN: ClassVar[str] = "details"
 
 
 Event = Running | ModeChanged | Overrun | TickSummary | Realtime
 TYPES: dict[str, type[Any]] = {t.EVENT: t for t in typing.get_args(Event)}
-OPEN = {TickSummary: "inputs", Realtime: "details"}  # the field that takes the other keys
-
-
-def fields(ev: Event) -> dict[str, Any]:
-    """The line's ``key=value`` fields of ``ev``, formatted as its type says."""
-    out: dict[str, Any] = {}
-    for f in dataclasses.fields(ev):
-        value = getattr(ev, f.name)
-        if f.name == OPEN.get(type(ev)):
-            out.update(value)
-        elif value is not None:
-            spec = ev.FORMATS.get(f.name)
-            out[f.name] = format(value, spec) if spec else value
-    return out
 
 
 def emit(level: int, ev: Event) -> None:
-    event(level, ev.EVENT, **fields(ev))
+    event(level, ev.EVENT, **record_fields(ev))
 
 
 def read(line: str, where: str = "a caccd log line") -> Event | None:
     """The typed event of one line; None for a line of an event without a type here."""
-    kv = parse(line)
-    cls = TYPES.get(kv.get("event", ""))
-    if cls is None:
-        return None
-    kv = {k: v for k, v in kv.items() if k not in ("level", "event")}
-    return typing.cast(Event, _build(cls, kv, f"{where}: event={cls.EVENT}"))
+    return typing.cast(Event | None, read_record(line, TYPES, where))
 
 
 def check_schema(ev: Running, where: str) -> None:
     if ev.schema != str(LOG_SCHEMA):
         raise RecordError(f"{where}: log schema {ev.schema!r}, this reader knows "
                           f"{str(LOG_SCHEMA)!r}: read it with the version that wrote it")
-
-
-def _build(cls: type[Any], kv: dict[str, str], where: str) -> Any:
-    hints = typing.get_type_hints(cls)
-    names = [f.name for f in dataclasses.fields(cls)]
-    open_field = OPEN.get(cls)
-    known = {k: v for k, v in kv.items() if k in names and k != open_field}
-    rest = {k: v for k, v in kv.items() if k not in known}
-    missing = [f.name for f in dataclasses.fields(cls) if f.name not in known
-               and f.name != open_field and f.default is dataclasses.MISSING]
-    if missing or (rest and open_field is None):
-        said = "; ".join(([f"missing {', '.join(missing)}"] if missing else [])
-                         + ([f"unknown {', '.join(sorted(rest))}"]
-                            if rest and open_field is None else []))
-        raise RecordError(f"{where}: fields {said}: written by another version of caccd?")
-    values = {k: _value(hints[k], v, f"{where}: {k}") for k, v in known.items()}
-    if open_field is not None:
-        values[open_field] = rest
-    return cls(**values)
-
-
-def _value(hint: Any, text: str, where: str) -> Any:
-    if typing.get_origin(hint) in (typing.Union, types.UnionType):
-        hint = next(a for a in typing.get_args(hint) if a is not type(None))
-    try:
-        if hint is Code:
-            return Code(text)
-        return hint(text) if hint in (int, float) else text
-    except ValueError:
-        raise RecordError(f"{where}: {text!r} is not a {hint.__name__}") from None
 
 

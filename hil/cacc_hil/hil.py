@@ -35,19 +35,26 @@ from cacc import records
 from cacc.contract import Codec
 from cacc.modes import Code
 from cacc.scenario import Scenario
-from cacc_hil import summary
-from cacc_hil.summary import (
+from cacc_hil import hil_records
+from cacc_hil.hil_records import (
     ChannelCounts,
+    Complete,
     DbwEvent,
     FaultCount,
+    HilEvent,
     HilSummary,
     ModeChange,
     PlantCounts,
+    Progress,
     SlotDeadline,
+    Stall,
+    Started,
+    event_line,
 )
 from cacc_hil.world.journal import Journal
 from cacc_hil.world.step import Happened, Happening, World
 from caccd import logs
+from caccd.events import Realtime
 from caccd.loop import LoopShell, drain
 from caccd.rt import leave_realtime, lock_touched
 from caccd.stats import DeadlineStats
@@ -59,7 +66,13 @@ WALL_READINGS = 3  # wall readings, each between two monotonic ones, for the sta
 
 
 def say(event: str, **fields: Any) -> None:
+    """A line for people (waiting, error): the orchestrator shows it, nothing parses it."""
     print(logs.line(event=event, **fields), flush=True)
+
+
+def tell(ev: HilEvent) -> None:
+    """An event line the bench and the report read (``cacc_hil.hil_records``)."""
+    print(event_line(ev), flush=True)
 
 
 def wall_at(t: float, clock: Callable[[], float], time_scale: float,
@@ -198,21 +211,17 @@ class Hil:
         if h.what is Happened.STARTED:
             assert t_start is not None
             self.timing.cpu_at_start = time.process_time()
-            # the report lines the recordings' wall stamps up with the tick grid through this
-            wall = wall_at(t_start, self.clock, self.time_scale)
-            # t = 0 on CLOCK_MONOTONIC itself, read off no other clock: the bench times its
-            # process faults on it, as this process times the reactions
-            say("started", wall=f"{wall:.6f}", mono=f"{t_start * self.time_scale:.6f}")
+            tell(Started(wall_at(t_start, self.clock, self.time_scale),
+                         t_start * self.time_scale))
         elif h.what is Happened.COMPLETE:
             self.timing.cpu_scenario = time.process_time() - self.timing.cpu_at_start
-            say("complete", t=f"{self.sc.duration:.2f}")
+            tell(Complete(self.sc.duration))
         elif h.what is Happened.SECOND:
-            # the wall clock at this scenario second: the report maps wall stamps through
-            # these pairs (``cacc_hil.platform.clockmap``), however the wall clock was
+            # the report maps wall stamps through these pairs however the wall clock was
             # slewed meanwhile
             assert t_start is not None
-            wall = wall_at(t_start + h.second, self.clock, self.time_scale)
-            say("progress", t=h.second, duration=f"{self.sc.duration:g}", wall=f"{wall:.6f}")
+            tell(Progress(h.second, self.sc.duration,
+                          wall_at(t_start + h.second, self.clock, self.time_scale)))
         else:
             say("error", reason=f"vehicles {list(h.waiting)} not in STANDBY with V2V after "
                 f"{self.sc.hil.start_timeout:g} s")
@@ -227,8 +236,8 @@ class Hil:
                 wall = wall_at(woke, self.clock, self.time_scale)
                 self.timing.late.append((round(wall, 4), round(lateness * 1000, 3)))
         if lateness > STALL_REPORT:
-            say("stall", t=f"{self.world.scenario_time(woke):.3f}",
-                ms=f"{lateness * 1000:.1f}", slots=skipped, gc_ms=f"{self.timing.gc_ms:.1f}")
+            tell(Stall(self.world.scenario_time(woke), lateness * 1000, skipped,
+                       self.timing.gc_ms))
         self.timing.gc_ms = 0.0
 
     # -- the timer -----------------------------------------------------------------------------
@@ -259,7 +268,9 @@ class Hil:
             gc.callbacks.append(self._gc_watch)
             # the plant is real-time as the daemons are: none of its pages read back from
             # disk mid-run (a refusal is logged and the run goes on)
-            say("realtime", setting="lock_memory", **lock_touched())
+            locked = lock_touched()
+            tell(Realtime("lock_memory", str(locked.pop("result")),
+                          {k: str(v) for k, v in locked.items()}))
             self.timing.timer_start = self.clock()
             self._arm(self.world.first_wake(self.timing.timer_start))
             say("waiting", vehicles=self.world.n - 1, slot=self.world.grid.slot)
@@ -304,7 +315,7 @@ class Hil:
         tr = self.world.trajectories()
         np.savez(out / "hil_trajectories.npz", t=tr["t"], x=tr["x"], v=tr["v"], a=tr["a"],
                  u=tr["u"], s=tr["s"])
-        records.write(self.summary(), out / summary.NAME)
+        records.write(self.summary(), out / hil_records.NAME)
         self.journal.save(out)
 
 

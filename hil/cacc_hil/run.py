@@ -25,9 +25,10 @@ from cacc.errors import BenchError
 from cacc.scenario import Scenario, load_scenario
 from cacc_hil.bus.buses import Channels, bring_up
 from cacc_hil.bus.recorder import Recorder
+from cacc_hil.hil_records import Progress, read_event
 from cacc_hil.platform.clockmap import started_mono
 from cacc_hil.platform.load import LoadMonitor, MachineSample
-from caccd.logs import parse
+from caccd.events import Realtime
 from caccd.rt import hold_dma_latency
 
 STOP_GRACE = 3.0  # s a process may take to exit after SIGTERM
@@ -118,7 +119,7 @@ class BenchRun:
     time_scale: float = 1.0  # wall seconds per scenario second
     process_faults: list[dict[str, object]] = field(default_factory=list)  # as applied
     relay_dropped: dict[str, int] = field(default_factory=dict)  # frames a slow reader lost
-    relay_realtime: list[dict[str, str]] = field(default_factory=list)  # its realtime lines
+    relay_realtime: list[Realtime] = field(default_factory=list)  # its realtime lines
     load: list[MachineSample] = field(default_factory=list)  # the machine, every LoadMonitor.period
     fifo: int | None = None  # the SCHED_FIFO priority the bench's processes ran at
     # the cpu_dma_latency held while the bench ran (us), or why none was: "off" or refused
@@ -390,8 +391,8 @@ def _follow_hil(run: BenchRun, hil: Proc, sc: Scenario, progress: IO[str] | None
         run.hil_events = lines
         poll()
         for line in lines[seen:]:
-            if line.startswith("event=progress"):
-                t = float(parse(line)["t"])
+            if isinstance(ev := read_event(line), Progress):
+                t = float(ev.t)
                 if progress is not None:
                     _progress(t, sc.duration, progress)
                 for when in sorted(w for w in actions if w <= t):

@@ -19,8 +19,9 @@ from pathlib import Path
 from cacc.contract import channel_name
 from cacc.errors import BusError
 from cacc.extras import missing_extra
-from cacc_hil.bus import wire
-from caccd.logs import parse
+from cacc_hil.bus import relay, wire
+from caccd.events import Realtime
+from caccd.logs import read_record
 
 SERVER_START_TIMEOUT = 10.0  # s
 
@@ -45,8 +46,8 @@ class Channels:
     channels: list[str]  # what python-can's Bus(channel=...) takes
     servers: list[subprocess.Popen[str]] = field(default_factory=list)
     recorded: list[Path] = field(default_factory=list)  # logs the transport itself writes
-    summaries: list[dict[str, str]] = field(default_factory=list)  # the relay's, at close
-    realtime: list[dict[str, str]] = field(default_factory=list)  # its realtime lines too
+    summaries: list[relay.ChannelSummary] = field(default_factory=list)  # at the relay's close
+    realtime: list[Realtime] = field(default_factory=list)  # its realtime lines too
 
     def close(self) -> list[int | None]:
         codes: list[int | None] = []
@@ -60,14 +61,15 @@ class Channels:
                 out, _ = p.communicate()
             codes.append(p.returncode)
             lines = (out or "").splitlines()
-            self.summaries += [parse(ln) for ln in lines if ln.startswith("event=relay_summary")]
-            self.realtime += [parse(ln) for ln in lines if ln.startswith("event=realtime")]
+            said = [read_record(ln, relay.LINES, "the relay's output") for ln in lines]
+            self.summaries += [s for s in said if isinstance(s, relay.ChannelSummary)]
+            self.realtime += [s for s in said if isinstance(s, Realtime)]
         return codes
 
     @property
     def dropped(self) -> dict[str, int]:
         """Frames the relay refused to a reader that lagged behind, per channel."""
-        return {s["channel"]: int(s["dropped"]) for s in self.summaries}
+        return {s.channel: s.dropped for s in self.summaries}
 
 
 def first_line(p: subprocess.Popen[str], limit: int = 512) -> str:

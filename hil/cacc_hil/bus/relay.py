@@ -40,10 +40,11 @@ import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import IO
+from typing import IO, Any, ClassVar
 
 from cacc_hil.bus import wire
 from caccd import logs
+from caccd.events import Realtime
 from caccd.rt import lock_touched
 
 QUEUE_LIMIT = 1024 * wire.SIZE  # bytes a receiver may lag behind before frames drop
@@ -293,10 +294,24 @@ class Relay:
         if self.writer is not None:
             self.writer.close()
 
-    def summary(self) -> list[dict[str, object]]:
-        return [{"channel": ch.name, "frames": ch.frames,
-                 "dropped": ch.dropped + sum(c.dropped for c in ch.clients)}
+    def summary(self) -> list[ChannelSummary]:
+        return [ChannelSummary(ch.name, ch.frames,
+                               ch.dropped + sum(c.dropped for c in ch.clients))
                 for ch in self.channels.values()]
+
+
+@dataclass(frozen=True)
+class ChannelSummary:
+    """One channel at the relay's close: its ``relay_summary`` line, which the bench reads
+    (``buses.Channels``) through this type."""
+
+    EVENT: ClassVar[str] = "relay_summary"
+    channel: str
+    frames: int  # frames the relay carried on it
+    dropped: int  # frames refused to a reader that lagged behind
+
+
+LINES: dict[str, type[Any]] = {ChannelSummary.EVENT: ChannelSummary, Realtime.EVENT: Realtime}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -316,14 +331,17 @@ def main(argv: list[str] | None = None) -> int:
     signal.signal(signal.SIGINT, lambda *_: relay.stop())
     print(relay.address, flush=True)
     # it carries every frame of the bench: none of its pages read back from disk mid-run
-    print(logs.line(event="realtime", setting="lock_memory", **lock_touched()), flush=True)
+    locked = lock_touched()
+    print(logs.line(event=Realtime.EVENT, **logs.record_fields(Realtime(
+        "lock_memory", str(locked.pop("result")), {k: str(v) for k, v in locked.items()}))),
+          flush=True)
     try:
         relay.serve()
     finally:
         summary = relay.summary()
         relay.close()
         for row in summary:
-            print(logs.line(event="relay_summary", **row), flush=True)
+            print(logs.line(event=row.EVENT, **logs.record_fields(row)), flush=True)
     return 0
 
 

@@ -21,15 +21,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from caccd.logs import parse
+from cacc_hil.hil_records import Progress, Started, read_event
 
 
 def started_mono(line: str) -> float | None:
     """CLOCK_MONOTONIC at scenario t = 0 from the HIL's ``started`` line; None for any
-    other line (or one from before the HIL printed it)."""
-    if not line.startswith("event=started") or " mono=" not in line:
-        return None
-    return float(parse(line)["mono"])
+    other line."""
+    ev = read_event(line)
+    return ev.mono if isinstance(ev, Started) else None
 
 
 def first_started_mono(hil_events: Sequence[str]) -> float | None:
@@ -48,11 +47,11 @@ class ClockMap:
         """From the HIL's event lines; None before it started."""
         pairs: dict[float, float] = {}
         for line in hil_events:
-            if line.startswith("event=started"):
-                pairs[0.0] = float(parse(line)["wall"])
-            elif line.startswith("event=progress") and " wall=" in line:
-                kv = parse(line)
-                pairs.setdefault(float(kv["t"]), float(kv["wall"]))
+            ev = read_event(line)
+            if isinstance(ev, Started):
+                pairs[0.0] = ev.wall
+            elif isinstance(ev, Progress):
+                pairs.setdefault(float(ev.t), ev.wall)
         if 0.0 not in pairs:
             return None
         t = np.array(sorted(pairs))

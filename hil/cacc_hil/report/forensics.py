@@ -12,13 +12,12 @@ import numpy as np
 from cacc.contract import Codec
 from cacc.faults import PROCESS_KINDS
 from cacc.modes import INPUT_OF, TIMEOUTS, Code
+from cacc_hil.hil_records import DbwEvent, Stall, events_of
 from cacc_hil.platform import load
 from cacc_hil.platform.clockmap import ClockMap
 from cacc_hil.report.parse import capture_index, clock_map
 from cacc_hil.run import BenchRun
-from cacc_hil.summary import DbwEvent
 from cacc_hil.world import dbw
-from caccd.logs import parse
 
 PLATFORM_STALL = 0.035  # s: a gap this long pushes a 10 ms input past a 50 ms timeout
 HICCUP_GAP = 0.025  # s: sensor gap that, with delivery delays, can add up to a timeout
@@ -112,13 +111,10 @@ def _gaps_in(stamps: np.ndarray, cm: ClockMap, source: str,
 
 def _hil_late(run: BenchRun) -> list[dict[str, Any]]:
     out = []
-    for line in run.hil_events:
-        if line.startswith("event=stall"):
-            kv = parse(line)
-            ms = float(kv["ms"])
-            if ms >= HICCUP_LATE:
-                out.append({"source": "HIL publication", "t": float(kv["t"]), "ms": ms,
-                            "severe": ms >= PLATFORM_STALL * 1000})
+    for stall in events_of(run.hil_events, Stall):
+        if stall.ms >= HICCUP_LATE:
+            out.append({"source": "HIL publication", "t": stall.t, "ms": stall.ms,
+                        "severe": stall.ms >= PLATFORM_STALL * 1000})
     return out
 
 

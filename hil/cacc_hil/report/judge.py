@@ -16,6 +16,7 @@ from cacc.errors import MissingExtra
 from cacc.extras import load_plots
 from cacc.metrics import result_metrics
 from cacc.sim import SimResult, driver_ticks, simulate
+from cacc_hil.hil_records import HilSummary, SlotDeadline, events_of, read_summary
 from cacc_hil.platform import load
 from cacc_hil.platform.clockmap import first_started_mono
 from cacc_hil.platform.retry import run_spoiled
@@ -32,8 +33,7 @@ from cacc_hil.report.parse import (
 from cacc_hil.report.record import BenchReport, ChannelFrames
 from cacc_hil.report.render import markdown
 from cacc_hil.run import BenchRun
-from cacc_hil.summary import HilSummary, SlotDeadline, read_summary
-from caccd.logs import parse
+from caccd.events import Realtime
 
 
 def agreement(bench: SimResult, sim: SimResult) -> list[dict[str, Any]]:
@@ -143,16 +143,14 @@ def memory_locked(run: BenchRun, daemons: dict[str, dict[str, Any]]
     output."""
     out = {f"caccd {n}": d["lock_memory"] for n, d in daemons.items()}
     if any(p.name == "hil" for p in run.procs):
-        out["hil"] = _lock_result(parse(x) for x in run.hil_events
-                                  if x.startswith("event=realtime"))
+        out["hil"] = _lock_result(events_of(run.hil_events, Realtime))
     if run.interface == "cacc-relay":
         out["relay"] = _lock_result(run.relay_realtime)
     return out
 
 
-def _lock_result(events: Iterable[dict[str, str]]) -> str | None:
-    return next((kv.get("result") for kv in events
-                 if kv.get("event") == "realtime" and kv.get("setting") == "lock_memory"), None)
+def _lock_result(said: Iterable[Realtime]) -> str | None:
+    return next((r.result for r in said if r.setting == "lock_memory"), None)
 
 
 def late_in_freezes(late: list[list[float]], gaps: list[tuple[float, float]] | None,

@@ -31,6 +31,7 @@ from cacc.errors import FrameError
 from cacc.faults import PROCESS_KINDS, UNSUPPORTED_KINDS, Fault
 from cacc.scenario import Scenario, load_scenario, scenario_dir
 from cacc_hil.bus.buses import native_vcan
+from cacc_hil.hil_records import HilSummary, ModeChange, read_summary
 from cacc_hil.platform import settle
 from cacc_hil.platform.retry import until_valid
 from cacc_hil.report import acceptance
@@ -38,7 +39,6 @@ from cacc_hil.report.judge import build_report
 from cacc_hil.report.parse import load_bench
 from cacc_hil.report.record import BenchReport
 from cacc_hil.run import DMA_LATENCY_DEFAULT, BenchRun, run_bench
-from cacc_hil.summary import HilSummary, ModeChange, read_summary
 from cacc_hil.world import dbw
 
 # runs of a fault before a platform stall counts against it, as many as the end-to-end

@@ -50,6 +50,7 @@ from cacc.errors import BenchError
 from cacc.modes import Mode
 from cacc.scenario import Scenario, load_scenario
 from cacc_hil.bus.buses import native_vcan
+from cacc_hil.hil_records import read_summary
 from cacc_hil.platform import pace
 from cacc_hil.platform.retry import until_valid
 from cacc_hil.report import acceptance
@@ -57,7 +58,6 @@ from cacc_hil.report.judge import build_report
 from cacc_hil.report.parse import started_wall
 from cacc_hil.report.record import BenchReport
 from cacc_hil.run import BenchRun, run_bench
-from cacc_hil.summary import read_summary
 
 SCENARIOS = ("paper-5", "experiment-2")
 INJECT_AT = 5.0  # s of scenario time: vehicle 1 is in CACC by then in both scenarios
