@@ -23,7 +23,7 @@ With ``--cpu-dma-latency US`` this process holds /dev/cpu_dma_latency at US micr
 through the daemon's run and both floors, as ``cacc bench`` holds it for its daemons by
 default and as ``realtime.cpu_dma_latency`` in a vehicle's config does: an idle CPU then
 polls instead of halting, and a process woken every few milliseconds may find its caches
-warmer (how much depends on the host's hour: ``bench/step.py``'s paced rows, with and
+warmer (how much depends on the host's hour: ``bench/control_step.py``'s paced rows, with and
 without the hold). Without it the idle states are left alone.
 
     python bench/footprint.py --shell-child INTERFACE CHANNEL   # the shell floor's process
@@ -53,8 +53,8 @@ from cacc.config import load_config
 from cacc.contract import Codec
 from cacc_hil.bus.buses import bring_up
 from cacc_hil.platform.load import process_cpu
+from cacc_hil.world.model import LEAD
 from cacc_hil.world.script import SensorScript
-from cacc_hil.world.step import LEAD
 from caccd import events
 from caccd.loop import LoopShell, drain
 from caccd.rt import try_hold_dma_latency

@@ -70,7 +70,7 @@ def previous_took() -> str:
 def measure() -> dict[str, dict[str, Any]]:
     """Every benchmark's JSON (run now, or read back with --table-only)."""
     return {
-        "step": run("step.py"), "tick": run("tick.py"),
+        "step": run("control_step.py"), "tick": run("tick.py"),
         "foot": run("footprint.py", "--seconds", "60"),
         "foot_tcp": run("footprint.py", "--seconds", "30", "--bus", "relay-tcp",
                         "--shell-seconds", "0", tag="-tcp"),

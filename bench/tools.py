@@ -21,10 +21,10 @@ from offline import best_of  # the same best-of-n timing as the other offline fi
 from cacc.cli.identify import read_record
 from cacc.config import load_config
 from cacc.gate import assess
-from cacc.identify import identify
+from cacc.identification import identify
 from cacc.scenario import scenario_dir
 from cacc.simlog import Actuator, write_actuator_log
-from cacc.tune import tune
+from cacc.tuning import tune
 
 
 def main() -> None:

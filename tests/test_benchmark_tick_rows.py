@@ -1,5 +1,5 @@
 """BENCHMARKS.md's whole-tick rows (``bench/run_all.py``'s ``step_rows``): the tick sending
-on python-can's virtual bus, and, where ``bench/step.py`` measured it, the same tick sending
+on python-can's virtual bus, and, where ``bench/control_step.py`` measured it, the same tick sending
 on the bench relay's socket, each judged against the same p99 target; results from before
 the relay rows existed give none."""
 

@@ -10,8 +10,8 @@ import pytest
 from cacc.contract import AccelSetpoint, Codec, V2vState
 from cacc.scenario import load_scenario
 from cacc_hil.world.dbw import DbwEvent, DbwState, DriveByWire
+from cacc_hil.world.model import World
 from cacc_hil.world.radio import V2vRadio
-from cacc_hil.world.step import World
 
 CODEC = Codec()
 SP = CODEC.frame_id("ACC_SETPOINT")
@@ -104,7 +104,7 @@ def test_radio_jitter_stays_within_its_bound():
     assert r.due(0.0199) == [] and len(r.due(0.0301)) == 200
 
 
-# the world's parts need no bus: the world is a pure step (cacc_hil.world.step)
+# the world's parts need no bus: the world is a pure step (cacc_hil.world.model)
 SC = load_scenario("experiment-2")
 
 

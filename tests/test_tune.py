@@ -17,7 +17,7 @@ from cacc.config import load_config
 from cacc.control import law_params
 from cacc.exact import Loop, closed_loop_matrix, sup_exact
 from cacc.gate import EXACT_STRING_TOLERANCE
-from cacc.tune import EPS_MAX, TAU_FACTORS, _Grid, settling_radius, tune
+from cacc.tuning import EPS_MAX, TAU_FACTORS, _Grid, settling_radius, tune
 
 from .conftest import CONFIG
 

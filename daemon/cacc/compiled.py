@@ -4,7 +4,7 @@ The codec's general path (``Codec.decode``/``_pack``) walks per-signal tables: t
 ``_Bits`` objects, the range and type tables, ``zip`` and a list of arguments. Warm that is
 a few microseconds a frame. But the daemon runs once every 10 ms, and between two ticks an
 idle CPU loses what its caches held: run so, the same code costs several times as much
-(``bench/step.py``'s paced rows), and a path costs by how much memory it touches more than
+(``bench/control_step.py``'s paced rows), and a path costs by how much memory it touches more than
 by how many operations it runs. A generated function touches one code object whose
 constants are the message's shifts, masks, scalings and ranges, as ``dataclasses`` and
 ``namedtuple`` generate theirs.

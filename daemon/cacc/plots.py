@@ -115,7 +115,7 @@ def fig3(ts: np.ndarray, rho: np.ndarray, limit: float, path: Path) -> Path:
 
 
 def identification_figure(fit: Any, path: Path) -> Path:
-    """The IMU's acceleration beside the identified model's (``cacc.identify.Fit``), and
+    """The IMU's acceleration beside the identified model's (``cacc.identification.Fit``), and
     the residual."""
     fig, (top, bottom) = plt.subplots(2, 1, figsize=(10, 6), sharex=True,
                                       gridspec_kw={"height_ratios": [3, 1]})
@@ -138,7 +138,7 @@ def identification_figure(fit: Any, path: Path) -> Path:
 
 
 def tune_figure(r: Any, cfg: Any, out: Path) -> Path:
-    """Fig. 2 for one vehicle (``cacc.tune.Tuning``): each (alpha, b) coloured by its delay
+    """Fig. 2 for one vehicle (``cacc.tuning.Tuning``): each (alpha, b) coloured by its delay
     margin at the recommended c, the recommended and the config's gains marked."""
     import numpy as np
 

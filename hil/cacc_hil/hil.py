@@ -1,4 +1,4 @@
-"""The HIL process: the emulated world (``cacc_hil.world.step``) in real time on the followers'
+"""The HIL process: the emulated world (``cacc_hil.world.model``) in real time on the followers'
 CAN buses.
 
 Vehicle i >= 1 has its own channel. On it the world publishes, at their DBC cycle times, the
@@ -52,7 +52,7 @@ from cacc_hil.hil_records import (
     event_line,
 )
 from cacc_hil.world.journal import Journal
-from cacc_hil.world.step import Happened, Happening, World
+from cacc_hil.world.model import Happened, Happening, World
 from caccd import logs
 from caccd.events import Realtime
 from caccd.loop import LoopShell, drain

@@ -2,7 +2,7 @@
 
 LOG is a candump -L log (the bench's, the logger unit's, a vehicle's; ``.gz`` too) holding the
 controller's ACC_SETPOINT frames and the IMU_ACCEL frames of one vehicle. The longest stretch
-in which the controller drove the actuator is fitted (``cacc.identify``). ``--write`` puts
+in which the controller drove the actuator is fitted (``cacc.identification``). ``--write`` puts
 D (rounded to the config's tick) and tau into the config's ``vehicle`` section, keeping its
 comments, and checks the config.
 """
@@ -18,7 +18,7 @@ import numpy as np
 
 from ..config import VehicleConfig, load_config
 from ..errors import ConfigError
-from ..identify import (
+from ..identification import (
     DELAY_MAX,
     GAIN_TOLERANCE,
     Fit,

@@ -1,6 +1,6 @@
 """``cacc tune CONFIG``: the CACC gains (alpha, b, c) with the largest robustness margin.
 
-Searched on the exact sampled-loop test (``cacc.tune``): among the gains that settle within
+Searched on the exact sampled-loop test (``cacc.tuning``): among the gains that settle within
 ``SETTLE``, those that stay string stable for the widest band of actuator delays around the
 config's D_i, with the lag 20 % off either way. Prints the recommendation beside the
 config's own gains; ``--write`` puts it into the config's ``controller`` section.
@@ -30,7 +30,7 @@ def add_subparser(sub: argparse._SubParsersAction) -> None:
 
 
 def _do_tune(args: argparse.Namespace) -> int:
-    from ..tune import EPS_MAX, SETTLE, TAU_SPREAD, tune
+    from ..tuning import EPS_MAX, SETTLE, TAU_SPREAD, tune
 
     cfg = load_config(args.config)
     r = tune(cfg)

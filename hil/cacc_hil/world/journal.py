@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from cacc.scenario import Scenario
-from cacc_hil.world.step import World
+from cacc_hil.world.model import World
 
 FRAME, WAKE = 0, 1  # what a row is
 DATA_BYTES = 8  # a classic CAN frame's payload at most

@@ -1,6 +1,6 @@
 """The controller step and the daemon's whole tick, in-process.
 
-    python bench/step.py [--json FILE]
+    python bench/control_step.py [--json FILE]
 
 1. predictor law with the precomputed gains vs the naive form of eq. (8) (matrix exponentials
    and sums recomputed each tick), same inputs;
