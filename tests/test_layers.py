@@ -127,3 +127,10 @@ def test_the_daemon_and_the_core_load_without_the_bench_or_its_extras(entry):
             "bench = sorted(m for m in sys.modules if m.split('.')[0] == 'cacc_hil')\n"
             "assert not bench, bench\n")
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_no_module_name_is_used_twice():
+    """One name for each thing: two modules of one name (two ``modes``, two ``step``) make
+    every reader ask which one is meant."""
+    stems = sorted(p.stem for p in ALL.values() if p.name != "__init__.py")
+    assert sorted({s for s in stems if stems.count(s) > 1}) == []
