@@ -18,6 +18,7 @@ from .schema import (
     Checker,
     Field,
     between,
+    expect_kind,
     negative,
     non_negative,
     positive,
@@ -215,6 +216,7 @@ def _cross_checks(chk: Checker, v: dict[str, Any]) -> None:
 
 
 def parse_config(doc: Any, source: str = "<config>") -> VehicleConfig:
+    expect_kind(doc, source, "vehicle config")
     chk = Checker(source)
     v = chk.walk(doc, SCHEMA)
     _durations_in_ticks(chk, v)

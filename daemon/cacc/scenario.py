@@ -19,7 +19,7 @@ import numpy as np
 from .config import VehicleConfig, load_config
 from .errors import ConfigError
 from .faults import Expectation, Fault, parse_expect, parse_faults
-from .schema import Checker, Field, between, non_negative, positive, read_yaml
+from .schema import Checker, Field, between, expect_kind, non_negative, positive, read_yaml
 from .units import ticks_of
 
 PROFILE_KINDS = ("constant", "segments", "sine", "csv")
@@ -255,6 +255,7 @@ def _merge(under: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
 
 def parse_scenario(doc: Any, path: Path) -> Scenario:
     src = str(path)
+    expect_kind(doc, src, "scenario")
     chk = Checker(src)
     v = chk.walk(doc, SCHEMA)
     configs = _follower_configs(chk, v["followers"], path)

@@ -161,3 +161,26 @@ def read_yaml(path: str | Path) -> Any:
         mark = getattr(err, "problem_mark", None)
         where = f"line {mark.line + 1}" if mark is not None else "somewhere"
         raise ConfigError(f"{p}: {where}: not valid YAML: {getattr(err, 'problem', err)}") from err
+
+
+# the top-level keys that only a vehicle config has, and only a scenario
+VEHICLE_KEYS = frozenset({"vehicle", "preceding", "controller"})
+SCENARIO_KEYS = frozenset({"leader", "followers"})
+
+
+def expect_kind(doc: Any, source: str, kind: str) -> None:
+    """One line, not one per key, when a file of the other kind is given: a scenario where a
+    vehicle config is expected (``kind="vehicle config"``) or the other way round."""
+    if not isinstance(doc, dict):
+        return
+    keys = set(doc)
+    scenario = ", ".join(sorted(keys & SCENARIO_KEYS))
+    vehicle = ", ".join(sorted(keys & VEHICLE_KEYS))
+    if kind == "vehicle config" and scenario and not vehicle:
+        raise ConfigError(f"{source}: a scenario (it has {scenario}), not a vehicle config: "
+                          "give a vehicle's file, such as config/vehicle1.yaml, or run the "
+                          "scenario with cacc simulate, cacc hil or cacc bench")
+    if kind == "scenario" and vehicle and not scenario:
+        raise ConfigError(f"{source}: a vehicle config (it has {vehicle}), not a scenario: "
+                          "give a scenario, such as paper-5 or config/scenarios/paper-5.yaml, "
+                          "or check the file with cacc check-config")
