@@ -53,7 +53,7 @@ from cacc.config import load_config
 from cacc.contract import Codec
 from cacc_hil.bus.buses import bring_up
 from cacc_hil.platform.load import process_cpu
-from cacc_hil.world.model import LEAD
+from cacc_hil.world.parts import LEAD
 from cacc_hil.world.script import SensorScript
 from caccd import events
 from caccd.loop import LoopShell, drain

@@ -13,7 +13,7 @@ import pytest
 
 from cacc.scenario import load_scenario
 from cacc_hil.hil import LATE, Hil
-from cacc_hil.world.model import FIRST_SLOTS
+from cacc_hil.world.parts import FIRST_SLOTS
 
 
 class StubTimer:

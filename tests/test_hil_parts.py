@@ -113,15 +113,15 @@ def test_sensor_model_noise_bias_quantum():
     sensors = dataclasses.replace(sc.hil.sensors, noise=(0.0, 0.1, 0.0), bias=(0.5, 0.0, 0.0),
                                   quantum=(0.0, 0.0, 0.05))
     h = World(dataclasses.replace(sc, hil=dataclasses.replace(sc.hil, sensors=sensors)))
-    assert h._sense(20.0, 0) == 20.5  # bias on spacing
-    assert h._sense(0.123, 2) == pytest.approx(0.10)  # quantised accel
-    speeds = np.array([h._sense(10.0, 1) for _ in range(2000)])
+    assert h.sense(20.0, 0) == 20.5  # bias on spacing
+    assert h.sense(0.123, 2) == pytest.approx(0.10)  # quantised accel
+    speeds = np.array([h.sense(10.0, 1) for _ in range(2000)])
     assert abs(speeds.mean() - 10.0) < 0.01 and 0.09 < speeds.std() < 0.11
 
 
 def test_noise_is_off_by_default():
     h = World(SC)
-    assert [h._sense(1.2345, w) for w in range(3)] == [1.2345] * 3
+    assert [h.sense(1.2345, w) for w in range(3)] == [1.2345] * 3
 
 
 def test_driver_script_engages_then_brakes():

@@ -12,7 +12,7 @@ import pytest
 from cacc.contract import Codec
 from cacc_hil.hil_records import DbwEvent, ModeChange, read_summary
 from cacc_hil.world.journal import DATA_BYTES, Journal, replay
-from cacc_hil.world.model import TRAJECTORIES
+from cacc_hil.world.parts import TRAJECTORIES
 
 pytestmark = [pytest.mark.processes, pytest.mark.slow]
 

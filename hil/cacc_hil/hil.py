@@ -52,7 +52,8 @@ from cacc_hil.hil_records import (
     event_line,
 )
 from cacc_hil.world.journal import Journal
-from cacc_hil.world.model import Happened, Happening, World
+from cacc_hil.world.model import World
+from cacc_hil.world.parts import Happened, Happening
 from caccd import logs
 from caccd.events import Realtime
 from caccd.loop import LoopShell, drain

@@ -27,8 +27,6 @@ then the vehicles stand still in their initial state.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
-from enum import StrEnum
 
 import can
 import numpy as np
@@ -41,75 +39,18 @@ from cacc.scenario import DRIVER_BRAKE, ENGAGE_PRESS, Scenario
 from cacc.sim import initial_positions
 from cacc_hil.world.dbw import DriveByWire
 from cacc_hil.world.injector import Injector
+from cacc_hil.world.parts import (
+    FIRST_SLOTS,
+    LEAD,
+    TRAJECTORIES,
+    FollowerEcus,
+    Grid,
+    Happened,
+    Happening,
+    Published,
+    Sensors,
+)
 from cacc_hil.world.radio import V2vRadio
-
-LEAD = 0.002  # s (scenario time) a slot's frames go out before the tick they are for
-FIRST_SLOTS = 10  # slots between the world's first wake-up and its first publication
-SENSOR_FRAMES = ("RADAR_TARGET", "WHEEL_SPEED", "IMU_ACCEL", "DRIVER_HMI")
-TRAJECTORIES = ("x", "v", "a", "u")  # per tick and vehicle: position, speed, accel, command
-
-
-def _ms(seconds: float) -> int:
-    return round(seconds * 1000)
-
-
-@dataclass(frozen=True)
-class Grid:
-    """Publication slots: every ``slot`` seconds of the (scaled) monotonic clock."""
-
-    slot: float  # s, the largest period that divides Ts and every published frame's cycle
-    every: dict[str, int]  # frame -> slots between two of its frames
-    tick: int  # slots per tick Ts
-    sync: int  # slots in which every frame's phase repeats: the scenario starts on one
-
-    @classmethod
-    def of(cls, codec: Codec, ts: float) -> Grid:
-        cycles = {n: _ms(codec.cycle_time(n)) for n in SENSOR_FRAMES}
-        slot = math.gcd(_ms(ts), *cycles.values())
-        every = {n: c // slot for n, c in cycles.items()}
-        tick = _ms(ts) // slot
-        return cls(slot / 1000, every, tick, math.lcm(tick, *every.values()))
-
-
-@dataclass(eq=False)
-class FollowerEcus:
-    """The ECUs the world emulates for one follower, and what it saw of its daemon."""
-
-    dbw: DriveByWire
-    radio: V2vRadio  # carries the predecessor's V2V to this follower
-    radius: float  # m, wheel radius
-    command: float = 0.0  # the drive-by-wire's output as last given to the plant
-    acted: float = -math.inf  # clock time up to which the drive-by-wire has run
-    mode: int | None = None  # as the daemon's CACC_STATUS says
-    v2v_ok: bool = False
-    counters: dict[str, int] = field(default_factory=dict)  # frame -> next alive counter
-    received: int = 0
-    bad: int = 0  # frames that failed to decode
-
-
-class Happened(StrEnum):
-    """What the world tells its shell, as a code: the shell reports it."""
-
-    STARTED = "started"  # the scenario clock started (t = 0 at ``World.t_start``)
-    SECOND = "progress"  # a whole scenario second was reached
-    COMPLETE = "complete"  # past the last tick's instant
-    NOT_READY = "not_ready"  # the daemons were not all in STANDBY with V2V in time
-
-
-@dataclass(frozen=True)
-class Happening:
-    what: Happened
-    second: int = 0  # SECOND: which one
-    waiting: tuple[int, ...] = ()  # NOT_READY: the vehicles not ready
-
-
-@dataclass(frozen=True)
-class Published:
-    """A wake-up that published slots: the oldest one's publication time, and how many
-    slots before the one published now were skipped (the shell's lateness figures)."""
-
-    due: float
-    skipped: int
 
 
 class World:
@@ -119,6 +60,7 @@ class World:
         self.grid = Grid.of(self.codec, sc.ts)
         self.n = len(sc.followers) + 1
         self.rng = np.random.default_rng(sc.hil.seed)
+        self.sense = Sensors(sc.hil.sensors, self.rng)
         self.followers = self._make_followers()
         # its own generator: faults never shift the noise and loss draws of a run
         self.injector = Injector(sc.faults, self.codec, np.random.default_rng(sc.hil.seed + 1))
@@ -313,15 +255,6 @@ class World:
 
     # -- publication slots ---------------------------------------------------------------------
 
-    def _sense(self, value: float, which: int) -> float:
-        s = self.sc.hil.sensors
-        if s.noise[which]:
-            value += s.noise[which] * float(self.rng.standard_normal())
-        value += s.bias[which]
-        if s.quantum[which]:
-            value = round(value / s.quantum[which]) * s.quantum[which]
-        return value
-
     def driver(self, t: float) -> DriverHmi:
         """The driver's HMI at scenario time ``t``."""
         if not self.running:
@@ -343,12 +276,12 @@ class World:
             if n % every["RADAR_TARGET"] == 0:
                 spacing = st[i - 1, 0] - st[i, 0] - self.lengths[i - 1]
                 self._send(j, "RADAR_TARGET", RadarTarget(
-                    True, self._sense(spacing, 0), self._sense(st[i - 1, 1] - st[i, 1], 1)), t)
+                    True, self.sense(spacing, 0), self.sense(st[i - 1, 1] - st[i, 1], 1)), t)
             if n % every["WHEEL_SPEED"] == 0:
                 self._send(j, "WHEEL_SPEED",
-                           WheelSpeed(self._sense(st[i, 1], 1) / self.followers[j].radius), t)
+                           WheelSpeed(self.sense(st[i, 1], 1) / self.followers[j].radius), t)
             if n % every["IMU_ACCEL"] == 0:
-                self._send(j, "IMU_ACCEL", ImuAccel(self._sense(st[i, 2], 2)), t)
+                self._send(j, "IMU_ACCEL", ImuAccel(self.sense(st[i, 2], 2)), t)
             if n % every["DRIVER_HMI"] == 0:
                 self._send(j, "DRIVER_HMI", self.driver(t), t)
 
