@@ -9,6 +9,7 @@ the machine froze is discarded and run again, and the test says so.
 
 from __future__ import annotations
 
+import json
 import os
 import signal
 import subprocess
@@ -20,9 +21,11 @@ import pytest
 import yaml
 
 from cacc.contract import default_dbc_path
+from cacc.records import from_doc
 from cacc.scenario import scenario_dir
 from cacc_hil.report import acceptance
 from cacc_hil.report.parse import load_bench
+from cacc_hil.report.record import BenchReport
 from cacc_hil.report.render import summary_text
 from cacc_hil.world.dbw import DbwEvent
 from caccd import rt
@@ -134,3 +137,11 @@ def test_killed_daemon_makes_the_drive_by_wire_coast_then_brake(tmp_path):
     assert np.nanmin(bench.s[:, 1]) > 9.9
     assert run.daemon(1).exit_code == -signal.SIGKILL
     assert all(gone(p.popen.pid) for p in run.procs)
+
+
+def test_report_json_is_the_report_record_with_its_schema(paper5):
+    """report.json reads back, through the record's type, as the report the run built."""
+    run, report = paper5
+    doc = json.loads((run.out / "report.json").read_text())
+    assert doc["schema"] == "bench-report/1"
+    assert from_doc(BenchReport, doc, "report.json") == report

@@ -1,11 +1,13 @@
-"""The bench report as a record: what ``judge.build_report`` writes to report.json and
-every consumer reads."""
+"""The bench report as a record: what ``judge.build_report`` writes to report.json, with
+its schema (``cacc.records``), and hands every in-process consumer (``render``, the
+acceptance checks, the suites, the benchmarks)."""
 
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
+
+from cacc.records import Schema, to_doc
 
 
 @dataclass(frozen=True)
@@ -22,6 +24,8 @@ class ChannelFrames:
 class BenchReport:
     """A bench run judged: metrics, agreement with the simulation, timing, frames, slips.
     Nested parts that are read as tables (metrics, per-daemon figures) stay mappings."""
+
+    SCHEMA: ClassVar[Schema] = Schema("bench-report", 1)
 
     scenario: str
     interface: str
@@ -61,4 +65,5 @@ class BenchReport:
     machine_spoiled: bool
 
     def as_json(self) -> dict[str, Any]:
-        return dataclasses.asdict(self)
+        """report.json: the schema first, then every field."""
+        return to_doc(self)
