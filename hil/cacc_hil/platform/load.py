@@ -32,11 +32,11 @@ OVERLOAD_BUSY = 0.5  # fraction of all CPUs busy
 OVERLOAD_PRESSURE = 0.2  # fraction of the time some runnable task waited for a CPU
 BENCH_SHARE = 0.5  # of the busy CPU time: above it, the bench starved itself
 # The host can take the CPUs in slices shorter than the probe's gap: no probe sees a stop,
-# yet a process waits for its CPU slice after slice. Seen here (a bad spell, 2026-12-20): a
-# window 11 % busy, the bench at 0.14 cores, 25 % of the CPUs stolen, and an HIL slot 62 ms
-# late. The bench cannot starve itself on CPUs it leaves idle, so where the host took a
-# tenth of the CPUs or more, and more CPU time than the bench used, while the machine's own
-# work (busy less steal, at least the bench's) stayed under OVERLOAD_BUSY, the host took it
+# yet a process waits for its CPU slice after slice (a window a tenth busy, a quarter of the
+# CPUs stolen, an HIL slot tens of ms late). The bench cannot starve itself on CPUs it
+# leaves idle, so where the host took a tenth of the CPUs or more, and more CPU time than
+# the bench used, while the machine's own work (busy less steal, at least the bench's)
+# stayed under OVERLOAD_BUSY, the host took it
 HOST_STEAL = 0.1  # fraction of all CPUs stolen by the hypervisor
 
 

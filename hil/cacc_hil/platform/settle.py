@@ -1,12 +1,12 @@
 """Before a run the machine spoiled is made again: wait until the machine is calm.
 
-A host's bad spell lasts minutes (a fresh-clone CI run here: the end-to-end fixture's five
-paper-5 runs froze one after the other, three minutes in all), so a repeat started at once
-starts inside the same spell. The freeze probe (``load.FreezeProbe``: a SCHED_FIFO thread
-per CPU that only sleeps) watches the machine CALM seconds at a time; the first window in
-which it saw no stop, and the host stole less than ``load.HOST_STEAL`` of the CPUs (it can
-take them in slices too short for the probe), ends the wait, LIMIT ends it anyway. Without
-SCHED_FIFO the probe proves nothing, and nothing is waited for.
+A host's bad spell can last minutes (every run of a fixture's repeats can freeze one after
+the other), so a repeat started at once starts inside the same spell. The freeze probe
+(``load.FreezeProbe``: a SCHED_FIFO thread per CPU that only sleeps) watches the machine
+CALM seconds at a time; the first window in which it saw no stop, and the host stole less
+than ``load.HOST_STEAL`` of the CPUs (it can take them in slices too short for the probe),
+ends the wait, LIMIT ends it anyway. Without SCHED_FIFO the probe proves nothing, and
+nothing is waited for.
 
 Waiting changes only when the repeat starts: which runs are repeated, and how each is
 judged, stay with ``retry`` and the report.

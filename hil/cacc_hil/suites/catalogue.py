@@ -42,10 +42,10 @@ from cacc_hil.run import DMA_LATENCY_DEFAULT, BenchRun, run_bench
 from cacc_hil.world import dbw
 
 # runs of a fault before a platform stall counts against it, as many as the end-to-end
-# tests make (tests/benchruns.py). In a bad hour of this host 7 of 29 catalogue runs froze;
-# at that rate 3 attempts fail one catalogue of 22 faults in four (imu-duplicate froze three
-# times in a row), 5 one in sixty. Only a run that froze and did nothing else wrong is
-# repeated (``report.machine_spoiled``).
+# tests make (tests/benchruns.py). A shared host can freeze a quarter of the runs for a
+# while; with p the share frozen, a catalogue of n faults fails by the machine alone with
+# about n p^ATTEMPTS: 5 keeps that near one in sixty at p = 1/4, n = 22. Only a run that
+# froze and did nothing else wrong is repeated (``report.machine_spoiled``).
 ATTEMPTS = 5
 JERK_SLACK = 0.0015  # m/s^2 per step: two DBC resolution steps of rounding
 # s: a signal's instant (the bench's CLOCK_MONOTONIC) against its reaction's as the HIL
