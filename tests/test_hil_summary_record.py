@@ -62,10 +62,10 @@ def rename(doc: dict, at: list[str], old: str, new: str) -> None:
 
 @pytest.mark.parametrize(("change", "said"), [
     (lambda d: rename(d, ["deadline"], "late_slots", "late_slot"),
-     "SlotDeadline fields missing late_slots; unknown late_slot"),
+     "SlotDeadline: fields missing late_slots; unknown late_slot"),
     (lambda d: rename(d, [], "dbw_events", "drive_by_wire_events"),
-     "HilSummary fields missing dbw_events; unknown drive_by_wire_events"),
-    (lambda d: d["frames"][0].pop("sent"), "ChannelCounts fields missing sent"),
+     "HilSummary: fields missing dbw_events; unknown drive_by_wire_events"),
+    (lambda d: d["frames"][0].pop("sent"), "ChannelCounts: fields missing sent"),
     (lambda d: d.update(schema="hil/2"), "schema 'hil/2', this reader knows 'hil/1'"),
     (lambda d: d.pop("schema"), "schema None"),
     (lambda d: d.update(complete="yes"), "HilSummary.complete: expected bool"),

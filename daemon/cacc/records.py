@@ -15,6 +15,7 @@ import dataclasses
 import json
 import types
 import typing
+from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, ClassVar, Protocol, TypeVar
@@ -68,19 +69,27 @@ def read(cls: type[R], path: Path) -> R:
     return from_doc(cls, doc, str(path))
 
 
-def fields_of(cls: type, doc: dict[str, Any], where: str) -> dict[str, Any]:
-    """The fields of dataclass ``cls`` in ``doc``, each converted to its declared type."""
-    hints = typing.get_type_hints(cls)
-    names = [f.name for f in dataclasses.fields(cls) if f.init]
-    missing = [n for n in names if n not in doc and not _has_default(cls, n)]
-    unknown = sorted(set(doc) - set(names))
+def check_fields(cls: type, keys: Iterable[str], where: str,
+                 open_field: str | None = None) -> None:
+    """RecordError, one line, where ``keys`` lack a field of dataclass ``cls`` that has no
+    default, or hold one it does not have (a renamed field is both); ``open_field`` takes
+    the keys not named, when the type has one."""
+    names = [f.name for f in dataclasses.fields(cls) if f.init and f.name != open_field]
+    given = set(keys)
+    missing = [n for n in names if n not in given and not _has_default(cls, n)]
+    unknown = sorted(given - set(names)) if open_field is None else []
     if missing or unknown:
         said = "; ".join(([f"missing {', '.join(missing)}"] if missing else [])
                          + ([f"unknown {', '.join(unknown)}"] if unknown else []))
-        raise RecordError(f"{where}: {cls.__name__} fields {said}: written by another "
-                          f"version of its producer?")
-    return {n: _value(hints[n], doc[n], f"{where}: {cls.__name__}.{n}")
-            for n in names if n in doc}
+        raise RecordError(f"{where}: fields {said}: written by another version of its "
+                          "producer?")
+
+
+def fields_of(cls: type, doc: dict[str, Any], where: str) -> dict[str, Any]:
+    """The fields of dataclass ``cls`` in ``doc``, each converted to its declared type."""
+    check_fields(cls, doc, f"{where}: {cls.__name__}")
+    hints = typing.get_type_hints(cls)
+    return {n: _value(hints[n], v, f"{where}: {cls.__name__}.{n}") for n, v in doc.items()}
 
 
 def _build(cls: type[R], doc: dict[str, Any], where: str) -> R:

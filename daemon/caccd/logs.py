@@ -12,6 +12,7 @@ import typing
 from typing import Any
 
 from cacc.errors import RecordError
+from cacc.records import check_fields
 
 LOGGER = logging.getLogger("caccd")
 
@@ -86,18 +87,12 @@ def read_record(line: str, types: dict[str, type[Any]], where: str) -> Any:
 
 
 def _build(cls: type[Any], kv: dict[str, str], where: str) -> Any:
-    hints = typing.get_type_hints(cls)
-    names = [f.name for f in dataclasses.fields(cls)]
     open_field = getattr(cls, "OPEN", None)
-    known = {k: v for k, v in kv.items() if k in names and k != open_field}
+    check_fields(cls, kv, where, open_field)
+    hints = typing.get_type_hints(cls)
+    names = {f.name for f in dataclasses.fields(cls)} - {open_field}
+    known = {k: v for k, v in kv.items() if k in names}
     rest = {k: v for k, v in kv.items() if k not in known}
-    missing = [f.name for f in dataclasses.fields(cls) if f.name not in known
-               and f.name != open_field and f.default is dataclasses.MISSING]
-    if missing or (rest and open_field is None):
-        said = "; ".join(([f"missing {', '.join(missing)}"] if missing else [])
-                         + ([f"unknown {', '.join(sorted(rest))}"]
-                            if rest and open_field is None else []))
-        raise RecordError(f"{where}: fields {said}: written by another version of its producer?")
     values = {k: _value(hints[k], v, f"{where}: {k}") for k, v in known.items()}
     if open_field is not None:
         values[open_field] = rest
