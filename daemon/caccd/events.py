@@ -31,7 +31,6 @@ class Running:
     """The tick loop started: the first line of a run's events."""
 
     EVENT: ClassVar[str] = "running"
-    FORMATS: ClassVar[dict[str, str]] = {}
     vehicle: int
     ts: float  # s
     channel: str
@@ -70,7 +69,6 @@ class TickSummary:
     """One window of ticks (``summary_period_ticks``); counters are since start."""
 
     EVENT: ClassVar[str] = "summary"
-    FORMATS: ClassVar[dict[str, str]] = {}
     tick: int
     mode: str
     late_p50_ms: float
@@ -98,11 +96,14 @@ class Realtime:
     write the same line for their own memory lock."""
 
     EVENT: ClassVar[str] = "realtime"
-    FORMATS: ClassVar[dict[str, str]] = {}
     setting: str  # SCHED_FIFO, cpu_affinity, cpu_dma_latency, gc_freeze, lock_memory
     result: str  # granted or refused
     details: dict[str, str] = field(default_factory=dict)  # priority, reason, hint, ...
     OPEN: ClassVar[str] = "details"
+
+    @classmethod
+    def of(cls, setting: str, result: str, **details: object) -> Realtime:
+        return cls(setting, result, {k: str(v) for k, v in details.items()})
 
 
 Event = Running | ModeChanged | Overrun | TickSummary | Realtime

@@ -17,40 +17,37 @@ DMA_LATENCY = "/dev/cpu_dma_latency"
 _held: list[int] = []  # the PM QoS request lasts as long as the file stays open
 
 
-def _realtime(setting: str, result: object, **details: object) -> None:
-    """A setting's ``realtime`` line (``caccd.events.Realtime``): warned when refused."""
-    emit(logging.INFO if result == "granted" else logging.WARNING,
-         Realtime(setting, str(result), {k: str(v) for k, v in details.items()}))
+def _said(said: Realtime) -> None:
+    """A setting's ``realtime`` line: warned when refused."""
+    emit(logging.INFO if said.result == "granted" else logging.WARNING, said)
+
+
+def _realtime(setting: str, result: str, **details: object) -> None:
+    _said(Realtime.of(setting, result, **details))
 
 
 def apply(cfg: VehicleConfig) -> None:
     if cfg.sched_fifo_priority is not None:
         try:
             os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(cfg.sched_fifo_priority))
-            _realtime("SCHED_FIFO",
-                  priority=cfg.sched_fifo_priority, result="granted")
+            _realtime("SCHED_FIFO", "granted", priority=cfg.sched_fifo_priority)
         except OSError as err:
-            _realtime("SCHED_FIFO",
-                  priority=cfg.sched_fifo_priority, result="refused",
-                  reason=err.strerror or str(err), hint="needs CAP_SYS_NICE")
+            _realtime("SCHED_FIFO", "refused", priority=cfg.sched_fifo_priority,
+                      reason=err.strerror or str(err), hint="needs CAP_SYS_NICE")
     if cfg.cpu_affinity is not None:
         try:
             os.sched_setaffinity(0, cfg.cpu_affinity)
-            _realtime("cpu_affinity",
-                  cpus=",".join(map(str, cfg.cpu_affinity)), result="granted")
+            _realtime("cpu_affinity", "granted", cpus=",".join(map(str, cfg.cpu_affinity)))
         except OSError as err:
-            _realtime("cpu_affinity", result="refused",
-                  reason=err.strerror or str(err))
+            _realtime("cpu_affinity", "refused", reason=err.strerror or str(err))
 
 
     if cfg.cpu_dma_latency is not None:
         try:
             _held.append(hold_dma_latency(cfg.cpu_dma_latency))
-            _realtime("cpu_dma_latency",
-                  us=cfg.cpu_dma_latency, result="granted")
+            _realtime("cpu_dma_latency", "granted", us=cfg.cpu_dma_latency)
         except OSError as err:
-            _realtime("cpu_dma_latency", result="refused",
-                  reason=err.strerror or str(err))
+            _realtime("cpu_dma_latency", "refused", reason=err.strerror or str(err))
 
 
 def hold_dma_latency(us: int) -> int:
@@ -82,8 +79,7 @@ def freeze_gc(cfg: VehicleConfig) -> None:
     if cfg.gc_freeze:
         gc.collect()
         gc.freeze()
-        _realtime("gc_freeze", frozen=gc.get_freeze_count(),
-              result="granted")
+        _realtime("gc_freeze", "granted", frozen=gc.get_freeze_count())
 
 
 # mlockall(2)'s flags as Linux defines them for x86, arm and riscv (asm-generic): what is
@@ -98,13 +94,12 @@ def lock_memory(cfg: VehicleConfig) -> None:
     Called once start-up is done, so its pages are the ones locked now (``lock_touched``)."""
     if not cfg.lock_memory:
         return
-    fields = lock_touched()
-    _realtime("lock_memory", **fields)
+    _said(lock_touched())
 
 
-def lock_touched() -> dict[str, str | int]:
-    """mlockall(2) of this process's pages as they are touched, now and later; the fields of
-    its ``realtime setting=lock_memory`` line: ``result`` granted (with the page faults
+def lock_touched() -> Realtime:
+    """mlockall(2) of this process's pages as they are touched, now and later; its
+    ``realtime setting=lock_memory`` record: ``result`` granted (with the page faults
     that read from disk so far) or refused (why, and what would grant it). The daemon
     (``lock_memory``) and the bench's emulated hardware (the HIL, the relay) call it.
     MCL_ONFAULT locks the pages as they are touched instead of reading in every mapping whole
@@ -113,9 +108,10 @@ def lock_touched() -> dict[str, str | int]:
     try:
         _mlockall(MCL_CURRENT | MCL_FUTURE | MCL_ONFAULT)
     except OSError as err:
-        return {"result": "refused", "reason": err.strerror or str(err),
-                "hint": "needs CAP_IPC_LOCK, or LimitMEMLOCK above the process's mapped size"}
-    return {"result": "granted", "major_faults": major_faults()}
+        return Realtime.of("lock_memory", "refused", reason=err.strerror or str(err),
+                           hint="needs CAP_IPC_LOCK, or LimitMEMLOCK above the process's "
+                           "mapped size")
+    return Realtime.of("lock_memory", "granted", major_faults=major_faults())
 
 
 def _mlockall(flags: int) -> None:

@@ -55,7 +55,6 @@ from cacc_hil.world.journal import Journal
 from cacc_hil.world.model import World
 from cacc_hil.world.parts import Happened, Happening
 from caccd import logs
-from caccd.events import Realtime
 from caccd.loop import LoopShell, drain
 from caccd.rt import leave_realtime, lock_touched
 from caccd.stats import DeadlineStats
@@ -269,9 +268,7 @@ class Hil:
             gc.callbacks.append(self._gc_watch)
             # the plant is real-time as the daemons are: none of its pages read back from
             # disk mid-run (a refusal is logged and the run goes on)
-            locked = lock_touched()
-            tell(Realtime("lock_memory", str(locked.pop("result")),
-                          {k: str(v) for k, v in locked.items()}))
+            tell(lock_touched())
             self.timing.timer_start = self.clock()
             self._arm(self.world.first_wake(self.timing.timer_start))
             say("waiting", vehicles=self.world.n - 1, slot=self.world.grid.slot)

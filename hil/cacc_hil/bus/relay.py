@@ -332,9 +332,7 @@ def main(argv: list[str] | None = None) -> int:
     print(relay.address, flush=True)
     # it carries every frame of the bench: none of its pages read back from disk mid-run
     locked = lock_touched()
-    print(logs.line(event=Realtime.EVENT, **logs.record_fields(Realtime(
-        "lock_memory", str(locked.pop("result")), {k: str(v) for k, v in locked.items()}))),
-          flush=True)
+    print(logs.line(event=locked.EVENT, **logs.record_fields(locked)), flush=True)
     try:
         relay.serve()
     finally:
