@@ -18,7 +18,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import platform
 import time
@@ -26,7 +25,9 @@ from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
+from result_records import Spread, StepResult
 
+from cacc import records
 from cacc.config import load_config
 from cacc.control import build_controller, law_params
 from cacc.predictor import naive_command, predictor_gains
@@ -34,12 +35,12 @@ from cacc.scenario import scenario_dir
 from caccd.rt import try_hold_dma_latency
 
 VEHICLE = "vehicle2.yaml"  # the longest delays of Table 2: 60 ego and 30 predecessor terms
-# (figure key, paced at 100 Hz, cpu_dma_latency held at 0, bus the tick sends on)
-TICK_CASES = (("tick_back_to_back", False, False, "virtual"),
-              ("tick_100hz", True, False, "virtual"),
-              ("tick_100hz_dma0", True, True, "virtual"),
-              ("tick_relay_back_to_back", False, False, "relay"),
-              ("tick_relay_100hz", True, False, "relay"))
+# (case, paced at 100 Hz, cpu_dma_latency held at 0, bus the tick sends on)
+TICK_CASES = (("back_to_back", False, False, "virtual"),
+              ("100hz", True, False, "virtual"),
+              ("100hz_dma0", True, True, "virtual"),
+              ("relay_back_to_back", False, False, "relay"),
+              ("relay_100hz", True, False, "relay"))
 
 
 def per_call(fn: Callable[[], object], n: int) -> float:
@@ -91,12 +92,7 @@ def main() -> None:
     st = initial_state(ctrl)
     x = StepInputs(21.0, 10.0, 10.0, 0.0, 0.0, 100)
     step = per_call(lambda: control_step(ctrl, st, x), 20000)
-    rows: dict[str, float] = {
-        "naive_eq8_us": naive * 1e6,
-        "precomputed_dot_us": fast * 1e6,
-        "control_step_us": step * 1e6,
-        "speedup_naive_over_precomputed": naive / fast,
-    }
+    ticks: dict[str, Spread] = {}
     for key, paced, dma, bus_kind in TICK_CASES:
         # /dev/cpu_dma_latency = 0, as caccd's realtime.cpu_dma_latency: 0 does
         held = try_hold_dma_latency(0) if dma else None
@@ -105,18 +101,20 @@ def main() -> None:
         t = tick_times(paced, args.ticks, bus_kind) * 1e6
         if held is not None:
             os.close(held)
-        rows.update({f"{key}_p50_us": float(np.percentile(t, 50)),
-                     f"{key}_p99_us": float(np.percentile(t, 99)),
-                     f"{key}_max_us": float(t.max())})
+        ticks[key] = Spread(float(np.percentile(t, 50)), float(np.percentile(t, 99)),
+                            float(t.max()))
+    result = StepResult(platform.platform(), naive * 1e6, fast * 1e6, step * 1e6,
+                        naive / fast, ticks)
     print(f"machine: {platform.machine()}, python {platform.python_version()}, "
           f"numpy {np.__version__}; {VEHICLE}: {p.delay_ticks} ego + {p.prev_delay_ticks} "
           "predecessor terms")
-    for k, v in rows.items():
-        print(f"{k:<36} {v:>12.2f}")
+    for k in ("naive_eq8_us", "precomputed_dot_us", "control_step_us",
+              "speedup_naive_over_precomputed"):
+        print(f"{k:<36} {getattr(result, k):>12.2f}")
+    for k, sp in ticks.items():
+        print(f"{k + ' p50 / p99 / max us':<36} {sp.p50:>8.1f} {sp.p99:>8.1f} {sp.max:>8.1f}")
     if args.json:
-        Path(args.json).write_text(json.dumps({"machine": platform.platform(), **rows},
-                                              indent=2))
-
+        records.write(result, Path(args.json))
 
 if __name__ == "__main__":
     main()

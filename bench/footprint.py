@@ -34,7 +34,7 @@ from __future__ import annotations
 import argparse
 import asyncio
 import contextlib
-import json
+import dataclasses
 import multiprocessing as mp
 import os
 import platform
@@ -48,7 +48,9 @@ from typing import Any
 
 import can
 import numpy as np
+from result_records import FootprintResult
 
+from cacc import records
 from cacc.config import load_config
 from cacc.contract import Codec
 from cacc_hil.bus.buses import bring_up
@@ -97,26 +99,25 @@ def main() -> None:
             else None)
     cpu, rss, log = drive_daemon(args.seconds, args.bus)
     summaries = [ev for ln in log if isinstance(ev := events.read(ln), events.TickSummary)]
-    rows = figures(cpu, rss, summaries[-1])
-    rows["mode_codes"] = mode_codes(log)
-    rows["cpu_dma_latency"] = held
-    rows["floor_timer_percent"] = idle_floor(args.floor_seconds, datagrams=False)
-    rows["floor_percent"] = idle_floor(args.floor_seconds, datagrams=True)
+    floor_timer = idle_floor(args.floor_seconds, datagrams=False)
+    floor = idle_floor(args.floor_seconds, datagrams=True)
+    floor_shell = None
     if args.shell_seconds:
         shell, _, _ = drive_daemon(args.shell_seconds, args.bus, shell=True)
         (t_a, c_a), (t_b, c_b) = shell[0], shell[-1]
-        rows["floor_shell_percent"] = 100.0 * (c_b - c_a) / (t_b - t_a)
+        floor_shell = 100.0 * (c_b - c_a) / (t_b - t_a)
+    result = figures(cpu, rss, summaries[-1], bus=args.bus, mode_codes=mode_codes(log),
+                     cpu_dma_latency=held, floor_timer_percent=floor_timer,
+                     floor_percent=floor, floor_shell_percent=floor_shell)
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores; caccd at 100 Hz, "
           f"{CONFIG.name}, {args.bus} bus, "
           + (f"cpu_dma_latency {held} us held" if held is not None else
              "no cpu_dma_latency hold" + (" (refused here)"
                                           if args.cpu_dma_latency is not None else "")))
-    for k, v in rows.items():
+    for k, v in dataclasses.asdict(result).items():
         print(f"{k:<32} {v:>12.3f}" if isinstance(v, float) else f"{k:<32} {v!s:>12}")
     if args.json:
-        Path(args.json).write_text(json.dumps({"machine": platform.platform(),
-                                               "bus": args.bus, **rows}, indent=2))
-
+        records.write(result, Path(args.json))
 
 def drive_daemon(seconds: float, bus: str, shell: bool = False
                  ) -> tuple[list[tuple[float, float]], list[int], list[str]]:
@@ -254,27 +255,22 @@ def mode_codes(log: list[str]) -> list[str]:
     return [ev.code.value for ln in log if isinstance(ev := events.read(ln), events.ModeChanged)]
 
 
-def figures(cpu: list[tuple[float, float]], rss: list[int],
-            last: events.TickSummary) -> dict[str, Any]:
-    """CPU share and RSS from the samples; latencies from the daemon's last summary line."""
+def figures(cpu: list[tuple[float, float]], rss: list[int], last: events.TickSummary,
+            **floors: Any) -> FootprintResult:
+    """CPU share and RSS from the samples; latencies from the daemon's last summary line;
+    the bus, mode codes and floors as given."""
     (t_a, c_a), (t_b, c_b) = cpu[0], cpu[-1]
     rss_arr = np.array(rss)
     half = len(rss_arr) // 2
-    return {
-        "seconds": t_b - t_a,
-        "cpu_share_percent": 100.0 * (c_b - c_a) / (t_b - t_a),
-        "rss_first_mib": rss_arr[0] / 1024,
-        "rss_last_mib": rss_arr[-1] / 1024,
-        "rss_growth_second_half_kib": float(rss_arr[-1] - rss_arr[half]),
-        "input_age_p50_ms": last.input_age_p50_ms,
-        "input_age_p99_ms": last.input_age_p99_ms,
-        "setpoint_latency_p50_ms": last.setpoint_latency_p50_ms,
-        "setpoint_latency_p99_ms": last.setpoint_latency_p99_ms,
-        "late_p99_ms": last.late_p99_ms,
-        "overruns": last.overruns,
-        "mode": last.mode,
-    }
-
+    return FootprintResult(
+        machine=platform.platform(), seconds=t_b - t_a,
+        cpu_share_percent=100.0 * (c_b - c_a) / (t_b - t_a),
+        rss_first_mib=float(rss_arr[0] / 1024), rss_last_mib=float(rss_arr[-1] / 1024),
+        rss_growth_second_half_kib=float(rss_arr[-1] - rss_arr[half]),
+        input_age_p50_ms=last.input_age_p50_ms, input_age_p99_ms=last.input_age_p99_ms,
+        setpoint_latency_p50_ms=last.setpoint_latency_p50_ms,
+        setpoint_latency_p99_ms=last.setpoint_latency_p99_ms,
+        late_p99_ms=last.late_p99_ms, overruns=last.overruns, mode=last.mode, **floors)
 
 if __name__ == "__main__":
     main()

@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
 import math
 import random
 import sys
@@ -31,7 +30,9 @@ from pathlib import Path
 
 import can
 import numpy as np
+from result_records import FuzzResult
 
+from cacc import records
 from cacc.config import load_config
 from cacc.contract import Codec, DriverHmi, ImuAccel, RadarTarget, V2vState, WheelSpeed
 from cacc.control import build_controller
@@ -86,7 +87,7 @@ def check_value(codec: Codec, name: str, value: object) -> str | None:
     return None
 
 
-def run(seconds: float, seed: int) -> dict[str, object]:
+def run(seconds: float, seed: int) -> FuzzResult:
     rng = random.Random(seed)
     codec = Codec()
     cfg = load_config(ROOT / "config" / "vehicle1.yaml")
@@ -133,10 +134,8 @@ def run(seconds: float, seed: int) -> dict[str, object]:
             if len(failures) > 20:
                 break
     bus.shutdown()
-    return {"seconds": seconds, "seed": seed, "inputs": tried, "decoded": decoded,
-            "rejected": dict(reasons.most_common()), "ticks": ticks,
-            "failures": len(failures), "failure_examples": failures[:5],
-            "inputs_per_s": round(tried / seconds)}
+    return FuzzResult(seconds, seed, tried, decoded, dict(reasons.most_common()), ticks,
+                      len(failures), failures[:5], round(tried / seconds))
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -147,14 +146,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--json")
     args = ap.parse_args(argv)
     r = run(args.seconds, args.seed)
-    print(f"fuzz: {r['inputs']} inputs in {r['seconds']:g} s ({r['inputs_per_s']}/s), "
-          f"{r['decoded']} decoded, {r['ticks']} ticks; rejected by reason: {r['rejected']}")
-    print(f"failures: {r['failures']}")
-    for ex in r["failure_examples"]:  # type: ignore[attr-defined]
+    print(f"fuzz: {r.inputs} inputs in {r.seconds:g} s ({r.inputs_per_s}/s), "
+          f"{r.decoded} decoded, {r.ticks} ticks; rejected by reason: {r.rejected}")
+    print(f"failures: {r.failures}")
+    for ex in r.failure_examples:
         print(f"  {ex}")
     if args.json:
-        Path(args.json).write_text(json.dumps(r, indent=2) + "\n")
-    return 1 if r["failures"] else 0
+        records.write(r, Path(args.json))
+    return 1 if r.failures else 0
 
 
 if __name__ == "__main__":

@@ -27,9 +27,11 @@ hold, beside the busy process, before the busy runs.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import multiprocessing as mp
 import os
+import platform
 import select
 import subprocess
 import sys
@@ -38,6 +40,9 @@ import time
 from pathlib import Path
 from typing import Any
 
+from result_records import HeadroomResult, HeadroomRun, WakeFloor
+
+from cacc import records
 from cacc_hil.hil import LATE  # a slot later than this counts as late
 from cacc_hil.platform import settle
 from cacc_hil.platform.retry import machine_spoiled, until_valid
@@ -53,48 +58,43 @@ SPIN = "import time\nend = time.monotonic() + 1800\nwhile time.monotonic() < end
 
 
 def one_run(bus: str, out: Path,
-            dma_latency: int | None = DMA_LATENCY_DEFAULT) -> dict[str, Any]:
+            dma_latency: int | None = DMA_LATENCY_DEFAULT) -> HeadroomRun:
     run = run_bench("paper-5", out, progress=None, bus=bus, dma_latency=dma_latency)
     r = build_report(run, plot=False)
     hd = r.hil["deadline"]
     problems = acceptance.check(run, r)
-    return {
-        "bus": bus, "sched_fifo": r.sched_fifo, "cpu_dma_latency": r.cpu_dma_latency,
-        "cpu_dma_latency_note": r.cpu_dma_latency_note,
-        "bench_cores": r.load["bench_cores"], "cpu_seconds": r.load["cpu_seconds"],
-        "machine_busy": r.load["machine_busy"],
-        "steal": r.load.get("steal"),  # share of the CPUs' time the host took
-        "hil_late_slots": hd["late_slots"], "hil_slots": hd["slots"],
-        "hil_late_percent": 100.0 * hd["late_fraction"],
-        "hil_late_in_freezes": hd.get("late_in_freezes"),
-        "missed_ticks": sum(d["missed_in_scenario"] for d in r.daemons.values()),
-        # of them, ticks missed in a platform stall (a CPU ran nothing, or the host took it)
-        "missed_ticks_frozen": sum(d["missed_in_scenario"] - d["missed_unexplained"]
-                                   for d in r.daemons.values()),
-        "machine_froze": bool(r.platform_stalls),
-        "overloads": len(r.overloads),
-        "problems": problems,
-        "valid": not problems and not r.platform_stalls,
-    }
+    return HeadroomRun(
+        bus=bus, sched_fifo=r.sched_fifo, cpu_dma_latency=r.cpu_dma_latency,
+        cpu_dma_latency_note=r.cpu_dma_latency_note,
+        bench_cores=r.load["bench_cores"], cpu_seconds=r.load["cpu_seconds"],
+        machine_busy=r.load["machine_busy"], steal=r.load.get("steal"),
+        hil_late_slots=hd["late_slots"], hil_slots=hd["slots"],
+        hil_late_percent=100.0 * hd["late_fraction"],
+        hil_late_in_freezes=hd.get("late_in_freezes"),
+        missed_ticks=sum(d["missed_in_scenario"] for d in r.daemons.values()),
+        missed_ticks_frozen=sum(d["missed_in_scenario"] - d["missed_unexplained"]
+                                for d in r.daemons.values()),
+        machine_froze=bool(r.platform_stalls), overloads=len(r.overloads),
+        problems=problems, valid=not problems and not r.platform_stalls)
 
 
-def spoiled(run: dict[str, Any]) -> bool:
+def spoiled(run: HeadroomRun) -> bool:
     """A run the machine spoiled (``cacc_hil.platform.retry.machine_spoiled``): run again."""
-    return machine_spoiled(run["machine_froze"], run["overloads"], run["missed_ticks"],
-                           run["missed_ticks_frozen"])
+    return machine_spoiled(run.machine_froze, run.overloads, run.missed_ticks,
+                           run.missed_ticks_frozen)
 
 
-def busy_runs(count: int, extra: int, out: Path) -> tuple[list[dict[str, Any]],
-                                                          list[dict[str, Any]]]:
+def busy_runs(count: int, extra: int, out: Path) -> tuple[list[HeadroomRun],
+                                                          list[HeadroomRun]]:
     """``count`` paper-5 runs on the relay (the caller keeps the busy process running),
     each run again while the machine spoiled it, ``extra`` repeats in all at most: the
     runs that count, and the discarded ones."""
-    counted: list[dict[str, Any]] = []
-    discarded: list[dict[str, Any]] = []
+    counted: list[HeadroomRun] = []
+    discarded: list[HeadroomRun] = []
     for i in range(count):
-        def attempt(k: int, i: int = i) -> dict[str, Any]:
+        def attempt(k: int, i: int = i) -> HeadroomRun:
             got = one_run("relay", out / f"busy-{i}-{k}")
-            print(json.dumps(got), flush=True)
+            print(said(got), flush=True)
             return got
 
         run, gone = until_valid(attempt, lambda r: not spoiled(r),
@@ -102,6 +102,11 @@ def busy_runs(count: int, extra: int, out: Path) -> tuple[list[dict[str, Any]],
         counted.append(run)
         discarded += gone
     return counted, discarded
+
+
+def said(record: Any) -> str:
+    """A run or floor as one JSON line on stdout, while the benchmark goes on."""
+    return json.dumps(dataclasses.asdict(record))
 
 
 def _lone_loop(seconds: float, dma_latency: int | None, q: Any) -> None:
@@ -125,22 +130,22 @@ def _lone_loop(seconds: float, dma_latency: int | None, q: Any) -> None:
             k += passed
             wakes += 1
             late += woke - (timer.start + k * SLOT) > LATE
-    q.put({"wakes": wakes, "late": late, "sched_fifo": fifo, "cpu_dma_latency": held})
+    q.put(WakeFloor(wakes, late, fifo, held))
 
 
-def wake_floor(seconds: float, dma_latency: int | None = None) -> dict[str, Any]:
+def wake_floor(seconds: float, dma_latency: int | None = None) -> WakeFloor:
     """Wake-ups of a lone do-nothing SCHED_FIFO timerfd loop that came > 1 ms late, with
     ``dma_latency`` held on /dev/cpu_dma_latency as the bench can (None: without)."""
     q: Any = mp.get_context("fork").Queue()
     child = mp.get_context("fork").Process(target=_lone_loop, args=(seconds, dma_latency, q))
     child.start()
     try:
-        out: dict[str, Any] = q.get(timeout=seconds + 30)
+        floor: WakeFloor = q.get(timeout=seconds + 30)
     finally:
         child.join(5)
         if child.is_alive():
             child.kill()
-    return {**out, "late_percent": 100.0 * out["late"] / max(1, out["wakes"])}
+    return floor
 
 
 def main() -> None:
@@ -150,56 +155,38 @@ def main() -> None:
                     help="busy runs made again at most, in all, when the machine froze")
     ap.add_argument("--json")
     args = ap.parse_args()
-    rows: dict[str, Any] = {"idle": [], "busy": []}
     with tempfile.TemporaryDirectory() as tmp:
+        idle = []
         for bus in ("relay", "relay-tcp", "remote"):
-            rows["idle"].append(one_run(bus, Path(tmp) / f"idle-{bus}"))
-            print(json.dumps(rows["idle"][-1]), flush=True)
+            idle.append(one_run(bus, Path(tmp) / f"idle-{bus}"))
+            print(said(idle[-1]), flush=True)
         # beside it: the same idle run without the hold (--cpu-dma-latency off)
-        rows["idle_unheld"] = one_run("relay", Path(tmp) / "idle-unheld", None)
-        print(json.dumps(rows["idle_unheld"]), flush=True)
-        rows["wake_floor"] = wake_floor(30.0)
-        rows["wake_floor_held"] = wake_floor(30.0, 0)
-        print(json.dumps([rows["wake_floor"], rows["wake_floor_held"]]), flush=True)
+        unheld = one_run("relay", Path(tmp) / "idle-unheld", None)
+        print(said(unheld), flush=True)
+        floor, floor_held = wake_floor(30.0), wake_floor(30.0, 0)
+        print(said(floor), said(floor_held), sep="\n", flush=True)
         spin = subprocess.Popen([sys.executable, "-c", SPIN])
         try:
             # the same floor beside the busy process, held as the busy runs hold it: what
             # the machine leaves a woken SCHED_FIFO process there before the bench runs
-            rows["wake_floor_busy"] = wake_floor(30.0, DMA_LATENCY_DEFAULT)
-            print(json.dumps(rows["wake_floor_busy"]), flush=True)
-            rows["busy"], rows["busy_discarded"] = busy_runs(args.busy_runs,
-                                                             args.extra_runs, Path(tmp))
+            floor_busy = wake_floor(30.0, DMA_LATENCY_DEFAULT)
+            print(said(floor_busy), flush=True)
+            busy, discarded = busy_runs(args.busy_runs, args.extra_runs, Path(tmp))
         finally:
             spin.kill()
             spin.wait()
-    busy = rows["busy"]
-    every = busy + rows["busy_discarded"]  # the HIL's lateness: over every run, spoiled too
-    summary = {
-        "busy_runs": len(busy),
-        "busy_valid": sum(r["valid"] for r in busy),
-        "busy_froze": sum(r["machine_froze"] for r in busy),
-        "busy_missed_ticks": sum(r["missed_ticks"] for r in busy),
-        "busy_missed_ticks_frozen": sum(r["missed_ticks_frozen"] for r in busy),
-        "busy_discarded": len(rows["busy_discarded"]),
-        "busy_discarded_runs": rows["busy_discarded"],  # ("busy_discarded" is their count)
-        "busy_discarded_missed_ticks": sum(r["missed_ticks"] for r in rows["busy_discarded"]),
-        "busy_hil_late_slots": sum(r["hil_late_slots"] for r in every),
-        "busy_hil_late_in_freezes": sum(r["hil_late_in_freezes"] or 0 for r in every),
-        "busy_hil_slots": sum(r["hil_slots"] for r in every),
-        # what the host took of the CPUs in each of those runs, beside their late slots
-        "busy_steal": [r["steal"] for r in every if r.get("steal") is not None],
-    }
-    for r in rows["idle"]:
-        print(f"{r['bus']:>7}: bench {r['bench_cores']:.2f} cores, HIL slots late > 1 ms "
-              f"{r['hil_late_slots']} of {r['hil_slots']}, missed ticks {r['missed_ticks']}")
-    print(f"beside a busy process: {summary['busy_valid']} of {summary['busy_runs']} runs "
-          f"valid ({summary['busy_froze']} with a platform stall), "
-          f"{summary['busy_missed_ticks']} missed ticks "
-          f"({summary['busy_missed_ticks_frozen']} in a platform stall); "
-          f"{summary['busy_discarded']} more run(s) made again, the machine stalled in them")
+    result = HeadroomResult(platform.platform(), idle, unheld, floor, floor_held, floor_busy,
+                            busy, discarded)
+    for r in result.idle:
+        print(f"{r.bus:>9}: bench {r.bench_cores:.2f} cores, HIL slots late > 1 ms "
+              f"{r.hil_late_slots} of {r.hil_slots}, missed ticks {r.missed_ticks}")
+    print(f"beside a busy process: {result.busy_valid} of {len(busy)} runs "
+          f"valid ({result.busy_froze} with a platform stall), "
+          f"{result.busy_missed_ticks} missed ticks "
+          f"({result.busy_missed_ticks_frozen} in a platform stall); "
+          f"{len(discarded)} more run(s) made again, the machine stalled in them")
     if args.json:
-        Path(args.json).write_text(json.dumps({**rows, **summary}, indent=2))
-
+        records.write(result, Path(args.json))
 
 if __name__ == "__main__":
     main()

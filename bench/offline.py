@@ -8,13 +8,16 @@ Prints one table; each figure is measured several times and the best run is kept
 from __future__ import annotations
 
 import argparse
-import json
+import dataclasses
 import platform
 import time
 from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
+from result_records import OfflineResult
 
+from cacc import records
 from cacc.config import load_config
 from cacc.scenario import load_scenario, scenario_dir
 from cacc.sim import simulate
@@ -83,24 +86,25 @@ def main() -> None:
     theirs = control_sweep(p, alpha, b)
     control_s = time.perf_counter() - t0
     theirs_s = control_sweep_s_form(p, alpha, b)
-    rows = {
-        "simulator_paper5_wall_s": sim_s,
-        "simulator_paper5_times_real_time": sc.duration / sim_s,
-        "fig2_sweep_wall_s": sweep_s,
-        "fig2_sweep_points_per_s": SWEEP_ALPHA * SWEEP_B * SWEEP_OMEGA / sweep_s,
-        "fig2_sweep_python_control_wall_s": control_s,
-        "fig2_sweep_speedup_vs_python_control": control_s / sweep_s,
-        "fig2_sweep_max_abs_diff_printed_z_form": float(np.max(np.abs(ours - theirs))),
-        "fig2_sweep_max_abs_diff_s_form": float(np.max(np.abs(ours - theirs_s))),
-    }
+    result = OfflineResult(
+        machine=platform.platform(),
+        simulator_paper5_wall_s=sim_s,
+        simulator_paper5_times_real_time=sc.duration / sim_s,
+        fig2_sweep_wall_s=sweep_s,
+        fig2_sweep_points_per_s=SWEEP_ALPHA * SWEEP_B * SWEEP_OMEGA / sweep_s,
+        fig2_sweep_python_control_wall_s=control_s,
+        fig2_sweep_speedup_vs_python_control=control_s / sweep_s,
+        fig2_sweep_max_abs_diff_printed_z_form=float(np.max(np.abs(ours - theirs))),
+        fig2_sweep_max_abs_diff_s_form=float(np.max(np.abs(ours - theirs_s))),
+    )
     print(f"machine: {platform.processor() or platform.machine()}, "
           f"python {platform.python_version()}, numpy {np.__version__}")
     print(f"{'figure':<38} {'value':>14}")
-    for k, v in rows.items():
-        print(f"{k:<38} {v:>14.4g}")
+    for k, v in dataclasses.asdict(result).items():
+        if k != "machine":
+            print(f"{k:<38} {v:>14.4g}")
     if args.json:
-        with open(args.json, "w", encoding="utf-8") as fh:
-            json.dump({"machine": platform.platform(), **rows}, fh, indent=2)
+        records.write(result, Path(args.json))
 
 
 if __name__ == "__main__":

@@ -17,6 +17,7 @@ to three times; ``attempts`` says how many.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import os
 import platform
@@ -24,10 +25,11 @@ import sys
 import tempfile
 import time
 from pathlib import Path
-from typing import Any
 
 import yaml
+from result_records import Discarded, ScaleFailure, ScaleResult, ScaleRow
 
+from cacc import records
 from cacc.contract import channel_name
 from cacc.errors import BenchError
 from cacc_hil.platform import settle
@@ -69,7 +71,7 @@ def cpu_times() -> tuple[float, float]:
     return sum(vals) - idle, sum(vals)
 
 
-def measure(n: int, seconds: float, where: Path, attempt: int) -> dict[str, Any]:
+def measure(n: int, seconds: float, where: Path, attempt: int) -> ScaleRow:
     """One run of an n-follower platoon: the row of the scale table."""
     path = platoon(n, seconds, where)
     busy0, tot0 = cpu_times()
@@ -86,38 +88,32 @@ def measure(n: int, seconds: float, where: Path, attempt: int) -> dict[str, Any]
     for d in daemons:
         for m in d["missed_ticks"]:
             causes[m["cause"]] = causes.get(m["cause"], 0) + m["missed"]
-    return {
-        "followers": n,
-        "missed_ticks": sum(d["missed_in_scenario"] for d in daemons),
+    return ScaleRow(
+        followers=n,
+        missed_ticks=sum(d["missed_in_scenario"] for d in daemons),
         # whose doing each missed tick was (cacc_hil.platform.load): "machine froze" or the load
-        "missed_by_cause": causes,
-        "hil_longest_skip": hd["longest_skip"],
-        "worst_daemon_late_p99_ms": max(d["late_p99_ms"] or 0 for d in daemons),
-        "hil_late_slots": hd["late_slots"],
-        "hil_slots": hd["slots"],
-        "hil_skipped_slots": hd["skipped_slots"],
-        "bench_cores": rep.load["bench_cores"],
-        "cpu_percent_of_machine": 100 * (busy1 - busy0) / (tot1 - tot0),
-        "bus_load_percent": 100 * frames * FRAME_BITS / (wall * BITRATE),
-        "left_cacc": any(m in ("SAFE_STOP", "ACC_FALLBACK") for m in modes),
-        "platform_stalls": len(rep.platform_stalls),
-        "overloads": len(rep.overloads),
-        "wall_s": wall,
-    }
+        missed_by_cause=causes,
+        hil_longest_skip=hd["longest_skip"],
+        worst_daemon_late_p99_ms=max(d["late_p99_ms"] or 0 for d in daemons),
+        hil_late_slots=hd["late_slots"], hil_slots=hd["slots"],
+        hil_skipped_slots=hd["skipped_slots"],
+        bench_cores=rep.load["bench_cores"],
+        cpu_percent_of_machine=100 * (busy1 - busy0) / (tot1 - tot0),
+        bus_load_percent=100 * frames * FRAME_BITS / (wall * BITRATE),
+        left_cacc=any(m in ("SAFE_STOP", "ACC_FALLBACK") for m in modes),
+        platform_stalls=len(rep.platform_stalls), overloads=len(rep.overloads), wall_s=wall)
 
-
-def froze(row: dict[str, Any]) -> bool:
+def froze(row: ScaleRow) -> bool:
     """The machine, and only the machine, spoiled this run (``cacc_hil.platform.retry.
     machine_spoiled``): a platform stall or a tick missed while the freeze probe saw a
     virtual CPU stop or the host took the CPUs (``load.PLATFORM``), every missed tick
     missed so, no overload. A run that also missed
     a tick for another cause is the bench's, and is not run again."""
-    return machine_spoiled(bool(row["platform_stalls"]), row["overloads"],
-                           row["missed_ticks"],
-                           sum(row["missed_by_cause"].get(c, 0) for c in PLATFORM))
+    return machine_spoiled(bool(row.platform_stalls), row.overloads, row.missed_ticks,
+                           sum(row.missed_by_cause.get(c, 0) for c in PLATFORM))
 
 
-def measured(n: int, seconds: float, where: Path) -> dict[str, Any]:
+def measured(n: int, seconds: float, where: Path) -> ScaleRow:
     """The row of size n: run again while the machine froze (the freeze probe saw a
     virtual CPU stop, which says nothing of the bench), at most ATTEMPTS times; the row
     says how many runs it took, what the discarded ones missed (``discarded``), and keeps
@@ -125,9 +121,8 @@ def measured(n: int, seconds: float, where: Path) -> dict[str, Any]:
     row, frozen = until_valid(lambda k: measure(n, seconds, where, k + 1),
                               lambda r: not froze(r), ATTEMPTS,
                               settle=settle.before_repeat(sys.stderr))
-    discarded = [{"missed_by_cause": r["missed_by_cause"],
-                  "platform_stalls": r["platform_stalls"]} for r in frozen]
-    return {**row, "attempts": len(frozen) + 1, "discarded": discarded}
+    discarded = [Discarded(r.missed_by_cause, r.platform_stalls) for r in frozen]
+    return dataclasses.replace(row, attempts=len(frozen) + 1, discarded=discarded)
 
 
 def main() -> None:
@@ -136,31 +131,36 @@ def main() -> None:
     ap.add_argument("--seconds", type=float, default=15.0)
     ap.add_argument("--json")
     args = ap.parse_args()
-    rows = []
+    rows: list[ScaleRow] = []
+    failure = None
     with tempfile.TemporaryDirectory() as tmp:
         for n in (int(x) for x in args.sizes.split(",")):
             try:
                 rows.append(measured(n, args.seconds, Path(tmp)))
             except BenchError as err:
-                rows.append({"followers": n, "failed": str(err).split(" (see")[0]})
-                print(json.dumps(rows[-1]), flush=True)
+                failure = ScaleFailure(n, str(err).split(" (see")[0])
+                print(json.dumps(dataclasses.asdict(failure)), flush=True)
                 break
-            print(json.dumps(rows[-1]), flush=True)
+            print(json.dumps(dataclasses.asdict(rows[-1])), flush=True)
+    result = ScaleResult(platform.platform(), args.seconds, rows, failure)
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores, {args.seconds:g} s runs")
-    print(f"{'N':>3} {'missed':>7} {'late p99':>9} {'HIL late':>11} {'bench':>6} "
-          f"{'CPU %':>6} {'bus %':>6} {'left CACC':>9} {'plat.stalls':>11}")
-    for r in rows:
-        if "failed" in r:
-            print(f"{r['followers']:>3} did not run: {r['failed']}")
-            continue
-        print(f"{r['followers']:>3} {r['missed_ticks']:>7} {r['worst_daemon_late_p99_ms']:>7.2f}ms "
-              f"{r['hil_late_slots']:>4}/{r['hil_slots']:<6} {r['bench_cores']:>6.2f} "
-              f"{r['cpu_percent_of_machine']:>6.1f} {r['bus_load_percent']:>6.1f} "
-              f"{'yes' if r['left_cacc'] else 'no':>9} {r['platform_stalls']:>11}")
+    print("\n".join(table(result)))
     if args.json:
-        Path(args.json).write_text(json.dumps({"machine": platform.platform(), "rows": rows},
-                                              indent=2))
+        records.write(result, Path(args.json))
 
+
+def table(result: ScaleResult) -> list[str]:
+    """The scale table as text, one line per platoon size (BENCHMARKS.md quotes it)."""
+    lines = [f"{'N':>3} {'missed':>7} {'late p99':>9} {'HIL late':>11} {'bench':>6} "
+             f"{'CPU %':>6} {'bus %':>6} {'left CACC':>9} {'plat.stalls':>11}"]
+    for r in result.rows:
+        lines.append(f"{r.followers:>3} {r.missed_ticks:>7} {r.worst_daemon_late_p99_ms:>7.2f}ms "
+                     f"{r.hil_late_slots:>4}/{r.hil_slots:<6} {r.bench_cores:>6.2f} "
+                     f"{r.cpu_percent_of_machine:>6.1f} {r.bus_load_percent:>6.1f} "
+                     f"{'yes' if r.left_cacc else 'no':>9} {r.platform_stalls:>11}")
+    if result.failed is not None:
+        lines.append(f"{result.failed.followers:>3} did not run: {result.failed.why}")
+    return lines
 
 if __name__ == "__main__":
     main()

@@ -23,15 +23,15 @@ Not part of the test suite (it takes its full time); the closing notes quote a r
 from __future__ import annotations
 
 import argparse
-import dataclasses
-import json
 import sys
 import time
 from pathlib import Path
 from typing import Any
 
 import yaml
+from result_records import SoakDaemon, SoakFrames, SoakMemory, SoakResult
 
+from cacc import records
 from cacc.scenario import scenario_dir
 from cacc_hil.hil_records import Stall, Started, events_of, read_summary
 from cacc_hil.report.judge import build_report
@@ -120,20 +120,18 @@ def main(argv: list[str] | None = None) -> int:
     t0 = time.monotonic()
     run = run_bench(str(path), args.out / "run", progress=sys.stderr, actions=actions)
     report = build_report(run)
-    result = summarise(run, report, samples, duration)
-    result["wall_seconds"] = round(time.monotonic() - t0, 1)
+    result = summarise(run, report, samples, duration, round(time.monotonic() - t0, 1))
     print_result(result)
-    (args.out / "soak.json").write_text(json.dumps(result, indent=2) + "\n")
+    records.write(result, args.out / "soak.json")
     if args.json:
-        Path(args.json).write_text(json.dumps(result, indent=2) + "\n")
-    ok = all(d["missed_other"] == 0 for d in result["daemons"].values()) and all(
-        m["growth_kb"] is None or m["growth_kb"] <= MEMORY_BOUND_KB
-        for m in result["memory"].values())
+        records.write(result, Path(args.json))
+    ok = all(d.missed_other == 0 for d in result.daemons.values()) and all(
+        m.growth_kb is None or m.growth_kb <= MEMORY_BOUND_KB for m in result.memory.values())
     return 0 if ok else 1
 
 
-def summarise(run: BenchRun, report: BenchReport,
-              samples: dict[str, list[tuple[float, int]]], duration: float) -> dict[str, Any]:
+def summarise(run: BenchRun, report: BenchReport, samples: dict[str, list[tuple[float, int]]],
+              duration: float, wall_seconds: float) -> SoakResult:
     t0 = events_of(run.hil_events, Started)[0].wall
     stalls = [s for s in report.platform_stalls if s["t"] is not None]
     hil_stalls = [s.t for s in events_of(run.hil_events, Stall)]
@@ -154,49 +152,43 @@ def summarise(run: BenchRun, report: BenchReport,
             else:
                 other += missed
         d = report.daemons[name]
-        daemons[name] = {"missed_injected": injected, "missed_platform": platform,
-                         "missed_other": other, "late_p99_ms": d["late_p99_ms"],
-                         "late_max_ms": d["late_max_ms"], "modes": [m["to"] for m in
-                                                                    d["mode_changes"]]}
+        daemons[name] = SoakDaemon(injected, platform, other, d["late_p99_ms"],
+                                   d["late_max_ms"], [m["to"] for m in d["mode_changes"]])
     memory = {}
     for proc, pts in samples.items():
         early = [kb for t, kb in pts if WARMUP <= t < WARMUP + 60.0]
         late = [kb for t, kb in pts if t >= duration - 60.0]
         growth = (sorted(late)[len(late) // 2] - sorted(early)[len(early) // 2]
                   if early and late else None)
-        memory[proc] = {"first_kb": pts[0][1] if pts else None,
-                        "after_warmup_kb": sorted(early)[len(early) // 2] if early else None,
-                        "last_kb": pts[-1][1] if pts else None, "growth_kb": growth}
+        memory[proc] = SoakMemory(pts[0][1] if pts else None,
+                                  sorted(early)[len(early) // 2] if early else None,
+                                  pts[-1][1] if pts else None, growth)
     hil = read_summary(run.out)
-    frames = {n: {"missing_from_recording": f.missing,
-                  "dbw_setpoints_lost": hil.frames[i].setpoints.get("lost", 0),
-                  "v2v_lost_by_radio": hil.frames[i].v2v_in_lost}
+    frames = {n: SoakFrames(f.missing, hil.frames[i].setpoints.get("lost", 0),
+                            hil.frames[i].v2v_in_lost)
               for i, (n, f) in enumerate(report.frames.items())}
-    return {"minutes": duration / 60.0, "faults": len(run.scenario.faults),
-            "platform_stalls": stalls, "hil_stall_events": len(hil_stalls),
-            "daemons": daemons, "memory": memory, "frames": frames,
-            "hil_deadline": dataclasses.asdict(hil.deadline)}
+    return SoakResult(duration / 60.0, len(run.scenario.faults), [s["t"] for s in stalls],
+                      len(hil_stalls), daemons, memory, frames, hil.deadline, wall_seconds)
 
 
-def print_result(r: dict[str, Any]) -> None:
-    print(f"soak: {r['minutes']:g} min, {r['faults']} faults injected, wall {r['wall_seconds']} s")
+def print_result(r: SoakResult) -> None:
+    print(f"soak: {r.minutes:g} min, {r.faults} faults injected, wall {r.wall_seconds} s")
     print(f"{'daemon':<8} {'missed: injected':>16} {'platform':>9} {'other':>6} "
           f"{'late p99':>9} {'late max':>9}")
-    for n, d in r["daemons"].items():
-        print(f"{n:<8} {d['missed_injected']:>16} {d['missed_platform']:>9} "
-              f"{d['missed_other']:>6} {d['late_p99_ms']:>7.2f}ms {d['late_max_ms']:>7.2f}ms")
+    for n, d in r.daemons.items():
+        print(f"{n:<8} {d.missed_injected:>16} {d.missed_platform:>9} {d.missed_other:>6} "
+              f"{d.late_p99_ms or 0:>7.2f}ms {d.late_max_ms or 0:>7.2f}ms")
     print(f"{'process':<14} {'RSS first':>10} {'after 2 min':>12} {'last':>8} {'growth':>8}")
-    for p, m in r["memory"].items():
-        g = "?" if m["growth_kb"] is None else f"{m['growth_kb']:+d}"
-        print(f"{p:<14} {m['first_kb']:>8}kB {m['after_warmup_kb'] or 0:>10}kB "
-              f"{m['last_kb']:>6}kB {g:>6}kB")
-    for n, f in r["frames"].items():
-        print(f"{n}: {f['missing_from_recording']} frames sent but not recorded, "
-              f"{f['dbw_setpoints_lost']} setpoints lost, {f['v2v_lost_by_radio']} V2V frames "
+    for p, m in r.memory.items():
+        g = "?" if m.growth_kb is None else f"{m.growth_kb:+d}"
+        print(f"{p:<14} {m.first_kb:>8}kB {m.after_warmup_kb or 0:>10}kB "
+              f"{m.last_kb:>6}kB {g:>6}kB")
+    for n, f in r.frames.items():
+        print(f"{n}: {f.missing_from_recording} frames sent but not recorded, "
+              f"{f.dbw_setpoints_lost} setpoints lost, {f.v2v_lost_by_radio} V2V frames "
               "lost by the radio (injected)")
-    print(f"platform stalls of the machine: {len(r['platform_stalls'])}; HIL stall events: "
-          f"{r['hil_stall_events']}")
-
+    print(f"platform stalls of the machine: {len(r.platform_stall_times)}; HIL stall events: "
+          f"{r.hil_stall_events}")
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -13,15 +13,18 @@ from __future__ import annotations
 import argparse
 import asyncio
 import contextlib
-import json
 import multiprocessing as mp
 import os
 import platform
 import time
 import uuid
+from pathlib import Path
 from typing import Any
 
 import numpy as np
+from result_records import Spread, TickResult, WakeCase
+
+from cacc import records
 
 TS = 0.01  # s, 100 Hz
 FIFO_PRIORITY = 50
@@ -116,11 +119,15 @@ class _Wakes:
         self.comp = np.zeros(n)
         self.missed = 0
 
-    def figures(self) -> dict[str, Any]:
+    def case(self, mechanism: str, load: str, fifo: bool, seconds: float,
+             compute: bool) -> WakeCase:
         p = np.percentile(self.late, [50, 99, 99.9]) * 1000
-        return {"ticks": self.n, "missed": self.missed, "late_p50_ms": p[0],
-                "late_p99_ms": p[1], "late_p999_ms": p[2],
-                "late_max_ms": self.late.max() * 1000}
+        c = np.percentile(self.comp, [50, 99]) * 1e6
+        return WakeCase(mechanism, load, fifo, seconds, ticks=self.n, missed=self.missed,
+                        late_ms=Spread(float(p[0]), float(p[1]), float(self.late.max() * 1000)),
+                        late_p999_ms=float(p[2]),
+                        compute_us=(Spread(float(c[0]), float(c[1]),
+                                           float(self.comp.max() * 1e6)) if compute else None))
 
 
 async def _run_timerfd(w: _Wakes, step: Any) -> None:
@@ -168,14 +175,12 @@ async def _run_sleep(w: _Wakes) -> None:
         k += 1 + max(0, behind)
 
 
-def _measure(mechanism: str, fifo: bool, seconds: float, q: Any) -> None:
-    granted = False
+def _measure(mechanism: str, load: str, fifo: bool, seconds: float, q: Any) -> None:
     if fifo:
         try:
             os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(FIFO_PRIORITY))
-            granted = True
         except OSError:
-            q.put({"mechanism": mechanism, "fifo": "refused"})
+            q.put(WakeCase(mechanism, load, fifo, seconds, refused=True))
             return
     w = _Wakes(int(seconds / TS))
     if mechanism == "timerfd":
@@ -183,14 +188,10 @@ def _measure(mechanism: str, fifo: bool, seconds: float, q: Any) -> None:
             asyncio.run(_run_timerfd(w, step))
     else:
         asyncio.run(_run_sleep(w))
-    res = {"mechanism": mechanism, "fifo": granted, **w.figures()}
-    if mechanism == "timerfd":
-        c = np.percentile(w.comp, [50, 99]) * 1e6
-        res.update(compute_p50_us=c[0], compute_p99_us=c[1], compute_max_us=w.comp.max() * 1e6)
-    q.put(res)
+    q.put(w.case(mechanism, load, fifo, seconds, compute=mechanism == "timerfd"))
 
 
-def run_case(mechanism: str, load: bool, fifo: bool, seconds: float) -> dict[str, Any]:
+def run_case(mechanism: str, load: bool, fifo: bool, seconds: float) -> WakeCase:
     ctx = mp.get_context("spawn")
     burners = []
     if load:
@@ -199,15 +200,15 @@ def run_case(mechanism: str, load: bool, fifo: bool, seconds: float) -> dict[str
         for b in burners:
             b.start()
     q = ctx.Queue()
-    p = ctx.Process(target=_measure, args=(mechanism, fifo, seconds, q))
+    p = ctx.Process(target=_measure,
+                    args=(mechanism, "2 busy" if load else "idle", fifo, seconds, q))
     p.start()
-    res = q.get()
+    case: WakeCase = q.get()
     p.join()
     for b in burners:
         b.terminate()
         b.join()
-    res["load"] = "2 busy" if load else "idle"
-    return res
+    return case
 
 
 def main() -> None:
@@ -224,11 +225,10 @@ def main() -> None:
           f"({args.long_seconds:g} s for SCHED_FIFO + 2 busy)")
     print_table(rows)
     if args.json:
-        with open(args.json, "w", encoding="utf-8") as fh:
-            json.dump({"machine": platform.platform(), "rows": rows}, fh, indent=2)
+        records.write(TickResult(platform.platform(), rows), Path(args.json))
 
 
-def run_cases(seconds: float, long_seconds: float, fifo: bool) -> list[dict[str, Any]]:
+def run_cases(seconds: float, long_seconds: float, fifo: bool) -> list[WakeCase]:
     """Every mechanism, idle and loaded, without and (where asked) with SCHED_FIFO; the
     target case, SCHED_FIFO beside two busy processes, for ``long_seconds``."""
     rows = []
@@ -236,22 +236,22 @@ def run_cases(seconds: float, long_seconds: float, fifo: bool) -> list[dict[str,
         for load in (False, True):
             for mech in ("timerfd", "asyncio.sleep"):
                 secs = long_seconds if (with_fifo and load) else seconds
-                rows.append(run_case(mech, load, with_fifo, secs) | {"seconds": secs})
+                rows.append(run_case(mech, load, with_fifo, secs))
     return rows
 
 
-def print_table(rows: list[dict[str, Any]]) -> None:
+def print_table(rows: list[WakeCase]) -> None:
     print(f"{'mechanism':<14} {'load':<7} {'fifo':<8} {'p50 ms':>7} {'p99 ms':>7} "
           f"{'p99.9 ms':>8} {'max ms':>7} {'missed':>6} {'tick p50 us':>11} {'p99 us':>7}")
     for r in rows:
-        if r.get("fifo") == "refused":
-            print(f"{r['mechanism']:<14} {r['load']:<7} refused")
+        if r.late_ms is None or r.late_p999_ms is None:
+            print(f"{r.mechanism:<14} {r.load:<7} refused")
             continue
-        tick = (f"{r['compute_p50_us']:>11.0f} {r['compute_p99_us']:>7.0f}"
-                if "compute_p50_us" in r else f"{'':>11} {'':>7}")
-        print(f"{r['mechanism']:<14} {r['load']:<7} {r['fifo']!s:<8} "
-              f"{r['late_p50_ms']:>7.3f} {r['late_p99_ms']:>7.3f} {r['late_p999_ms']:>8.3f} "
-              f"{r['late_max_ms']:>7.3f} {r['missed']:>6} {tick}")
+        tick = (f"{r.compute_us.p50:>11.0f} {r.compute_us.p99:>7.0f}"
+                if r.compute_us is not None else f"{'':>11} {'':>7}")
+        print(f"{r.mechanism:<14} {r.load:<7} {r.fifo!s:<8} "
+              f"{r.late_ms.p50:>7.3f} {r.late_ms.p99:>7.3f} {r.late_p999_ms:>8.3f} "
+              f"{r.late_ms.max:>7.3f} {r.missed:>6} {tick}")
 
 
 if __name__ == "__main__":

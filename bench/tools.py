@@ -10,14 +10,15 @@ simulated log of a known actuator (``cacc.simlog``). Each is timed the best of a
 from __future__ import annotations
 
 import argparse
-import json
 import platform
 import tempfile
 from functools import partial
 from pathlib import Path
 
 from offline import best_of  # the same best-of-n timing as the other offline figures
+from result_records import ToolsResult
 
+from cacc import records
 from cacc.cli.identify import read_record
 from cacc.config import load_config
 from cacc.gate import assess
@@ -32,27 +33,25 @@ def main() -> None:
     ap.add_argument("--json", help="also write the figures here")
     args = ap.parse_args()
     configs = sorted(scenario_dir().parent.glob("vehicle*.yaml"))
-    rows: dict[str, float] = {}
+    tune_s: dict[str, float] = {}
+    exact_s: dict[str, float] = {}
     for path in configs:
         cfg = load_config(path)
-        rows[f"tune_{path.stem}_s"] = best_of(partial(tune, cfg), 2)
-        rows[f"exact_analysis_{path.stem}_s"] = best_of(
-            partial(assess, cfg, with_ts_limit=False), 3)
+        tune_s[path.stem] = best_of(partial(tune, cfg), 2)
+        exact_s[path.stem] = best_of(partial(assess, cfg, with_ts_limit=False), 3)
     with tempfile.TemporaryDirectory() as tmp:
         log = write_actuator_log(Path(tmp) / "run.log", Actuator(0.1, 0.6))
         rec = read_record(log, None, 0.01)
-        rows["identify_60s_log_s"] = best_of(lambda: identify(rec), 3)
-    rows["tune_max_s"] = max(v for k, v in rows.items() if k.startswith("tune_vehicle"))
-    rows["exact_analysis_max_s"] = max(v for k, v in rows.items()
-                                       if k.startswith("exact_analysis_vehicle"))
+        identify_s = best_of(lambda: identify(rec), 3)
+    result = ToolsResult(platform.platform(), tune_s, exact_s, identify_s)
     print(f"machine: {platform.processor() or platform.machine()}, "
           f"python {platform.python_version()}")
-    for k, v in rows.items():
-        print(f"{k:<34} {v:>8.3f}")
+    for what, secs in (("tune", tune_s), ("exact_analysis", exact_s)):
+        for stem, v in secs.items():
+            print(f"{what + '_' + stem + '_s':<34} {v:>8.3f}")
+    print(f"{'identify_60s_log_s':<34} {identify_s:>8.3f}")
     if args.json:
-        Path(args.json).write_text(json.dumps({"machine": platform.platform(), **rows},
-                                              indent=2))
-
+        records.write(result, Path(args.json))
 
 if __name__ == "__main__":
     main()

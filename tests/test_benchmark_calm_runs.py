@@ -1,19 +1,22 @@
 """BENCHMARKS.md's baseline under the busy runs' late HIL slots (``bench/run_all.py``'s
 ``calm_busy_row``): the same count over only the runs the host stole less than 1 % of the
 CPUs' time from, saying how many runs those were; the judged row still counts every run,
-and results without per-run steal give no row."""
+and runs without a steal figure give no row."""
 
 from __future__ import annotations
 
-import pytest
+import dataclasses
 
-from .benchtools import tool
+import pytest
+from result_records import FootprintResult, ScaleResult
+
+from .benchtools import headroom, headroom_run, tool
 
 ROW = "  same, only the busy runs the host stole < 1 % of the CPUs from"
 
 
-def run(steal: float | None, late: int, slots: int = 3000) -> dict[str, object]:
-    return {"steal": steal, "hil_late_slots": late, "hil_slots": slots}
+def run(steal: float | None, late: int, slots: int = 3000):
+    return headroom_run(steal=steal, hil_late_slots=late, hil_slots=slots)
 
 
 @pytest.mark.parametrize(("busy", "discarded", "expected"), [
@@ -27,29 +30,20 @@ def run(steal: float | None, late: int, slots: int = 3000) -> dict[str, object]:
     ([run(0.01, 9), run(0.0, 0)], [], "0 of 3000 (0.00 %) in 1 of 2 runs"),
 ], ids=["no-runs", "no-steal-figures", "some-calm", "none-calm", "discarded-too", "bound"])
 def test_the_calm_runs_are_counted_apart(busy, discarded, expected):
-    head = {"busy": busy, "busy_discarded": len(discarded), "busy_discarded_runs": discarded}
-    rows = tool("run_all").calm_busy_row(head)
+    rows = tool("run_all").calm_busy_row(headroom(busy, discarded))
     assert rows == ([] if expected is None else [(ROW, expected, "baseline")])
-
-
-def test_without_the_made_again_runs_figures_there_is_no_row():
-    # results from before headroom.py kept them: the count is known, their steal is not
-    head = {"busy": [run(0.0, 0)], "busy_discarded": 1}
-    assert tool("run_all").calm_busy_row(head) == []
-    assert tool("run_all").calm_busy_row({"busy": [run(0.0, 0)], "busy_discarded": 0}) == [
-        (ROW, "0 of 3000 (0.00 %) in 1 of 1 runs", "baseline")]
 
 
 def test_the_judged_row_still_counts_every_run():
     run_all = tool("run_all")
     busy = [run(0.09, 150), run(0.0, 0)]
-    head = {"idle": [{"bus": b, "bench_cores": 0.5, "hil_late_slots": 0, "hil_slots": 3000,
-                      "hil_late_percent": 0.0, "steal": 0.0} for b in ("relay", "remote")],
-            "busy": busy, "busy_discarded": [], "busy_hil_late_slots": 150,
-            "busy_hil_slots": 6000, "busy_steal": [0.09, 0.0], "busy_valid": 2,
-            "busy_runs": 2, "busy_froze": 0, "busy_missed_ticks": 0}
-    foot = {"cpu_share_percent": 7.0}
-    rows = run_all.headroom_rows(head, foot, foot, {"rows": []}, [])
+    fields = {f.name: 1.0 for f in dataclasses.fields(FootprintResult)} | {
+        "machine": "test", "bus": "relay", "overruns": 0, "mode": "CACC",
+        "mode_codes": ["INPUTS_VALID", "DRIVER_ENGAGE"], "cpu_dma_latency": None,
+        "cpu_share_percent": 7.0}
+    f = FootprintResult(**fields)
+    scale = ScaleResult("test", 15.0, [])
+    rows = run_all.headroom_rows(headroom(busy), f, f, scale, [], f, f)
     name, value, _target = next(r for r in rows if r[0].startswith("  same, beside a busy"))
     assert value.startswith("150 of 6000 (2.50 %)") and run_all.JUDGED[name] is False
     assert (ROW, "0 of 3000 (0.00 %) in 1 of 2 runs", "baseline") in rows

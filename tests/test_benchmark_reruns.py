@@ -7,11 +7,12 @@ freeze counts."""
 from __future__ import annotations
 
 import pytest
+from result_records import ScaleRow
 
 from cacc_hil.platform import load, settle
 from cacc_hil.platform.settle import Settled
 
-from .benchtools import tool
+from .benchtools import headroom_run, tool
 
 CALM = Settled(5.0, 1, 0, 0.0, calm=True)
 
@@ -33,10 +34,11 @@ KINDS = {
 }
 
 
-def run(kind: str) -> dict:
+def run(kind: str):
+    """A run labelled by its kind (in its ``bus`` field)."""
     froze, overloads, missed, frozen = KINDS[kind]
-    return {"kind": kind, "machine_froze": froze, "overloads": overloads,
-            "missed_ticks": missed, "missed_ticks_frozen": frozen, "valid": kind == "ok"}
+    return headroom_run(bus=kind, machine_froze=froze, overloads=overloads,
+                        missed_ticks=missed, missed_ticks_frozen=frozen, valid=kind == "ok")
 
 
 @pytest.mark.parametrize(("script", "count", "extra", "counted", "discarded"), [
@@ -61,8 +63,8 @@ def test_only_the_machine_spoils_a_run(headroom, monkeypatch, tmp_path, script, 
     monkeypatch.setattr(settle, "wait_for_calm",
                         lambda time_scale: waits.append(len(queue)) or CALM)
     got, gone = headroom.busy_runs(count, extra, tmp_path)
-    assert [r["kind"] for r in got] == counted
-    assert [r["kind"] for r in gone] == discarded
+    assert [r.bus for r in got] == counted
+    assert [r.bus for r in gone] == discarded
     assert not queue  # no run more than the rule asks for
     assert len(waits) == len(discarded)  # calm again before each repeat
 
@@ -77,6 +79,9 @@ def test_scale_makes_again_what_headroom_does(kind, again):
     again, however much the machine froze besides."""
     froze, overloads, missed, frozen = KINDS[kind]
     by_cause = {k: v for k, v in ((load.FROZE, frozen), (load.BENCH, missed - frozen)) if v}
-    row = {"platform_stalls": int(froze), "overloads": overloads, "missed_ticks": missed,
-           "missed_by_cause": by_cause}
+    row = ScaleRow(followers=4, missed_ticks=missed, missed_by_cause=by_cause,
+                   hil_longest_skip=0, worst_daemon_late_p99_ms=0.2, hil_late_slots=0,
+                   hil_slots=1500, hil_skipped_slots=0, bench_cores=0.5,
+                   cpu_percent_of_machine=40.0, bus_load_percent=3.0, left_cacc=False,
+                   platform_stalls=int(froze), overloads=overloads, wall_s=15.0)
     assert tool("scale").froze(row) is again

@@ -1,7 +1,6 @@
 """BENCHMARKS.md's whole-tick rows (``bench/run_all.py``'s ``step_rows``): the tick sending
 on python-can's virtual bus, and, where ``bench/control_step.py`` measured it, the same tick sending
-on the bench relay's socket, each judged against the same p99 target; results from before
-the relay rows existed give none."""
+on the bench relay's socket, each judged against the same p99 target."""
 
 from __future__ import annotations
 
@@ -12,25 +11,22 @@ from .benchtools import tool
 RELAY = "  same, {}, sending on the bench relay's socket (as caccd in cacc bench)"
 
 
-def step_results(relay_p99: float | None) -> dict[str, float]:
-    out = {"speedup_naive_over_precomputed": 2000.0, "precomputed_dot_us": 3.4}
-    for key in ("tick_back_to_back", "tick_100hz"):
-        out.update({f"{key}_p50_us": 100.0, f"{key}_p99_us": 150.0, f"{key}_max_us": 300.0})
-    if relay_p99 is not None:
-        for key in ("tick_relay_back_to_back", "tick_relay_100hz"):
-            out.update({f"{key}_p50_us": 120.0, f"{key}_p99_us": relay_p99,
-                        f"{key}_max_us": 400.0})
-    return out
+def step_results(relay_p99: float):
+    from result_records import Spread, StepResult
+
+    ticks = {k: Spread(100.0, 150.0, 300.0) for k in ("back_to_back", "100hz")}
+    ticks |= {k: Spread(120.0, relay_p99, 400.0)
+              for k in ("relay_back_to_back", "relay_100hz")}
+    return StepResult("test", 7000.0, 3.4, 20.0, 2000.0, ticks)
 
 
 @pytest.mark.parametrize(("relay_p99", "expected"), [
-    (None, []),
     (180.0, [(RELAY.format("100 Hz"), "120 / 180 / 400 us", "p99 < 200 us", "yes"),
              (RELAY.format("back to back"), "120 / 180 / 400 us", "p99 < 200 us", "yes")]),
     (250.0, [(RELAY.format("100 Hz"), "120 / 250 / 400 us", "p99 < 200 us", "**no**"),
              (RELAY.format("back to back"), "120 / 250 / 400 us", "p99 < 200 us",
               "**no**")]),
-], ids=["before-the-relay-rows", "met", "missed"])
+], ids=["met", "missed"])
 def test_the_relay_rows_follow_the_virtual_bus_rows_and_are_judged(relay_p99, expected):
     run_all = tool("run_all")
     rows = run_all.step_rows(step_results(relay_p99))
