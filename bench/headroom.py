@@ -43,7 +43,7 @@ from typing import Any
 from result_records import HeadroomResult, HeadroomRun, WakeFloor
 
 from cacc import records
-from cacc_hil.hil import LATE  # a slot later than this counts as late
+from cacc_hil.hil_timing import LATE  # a slot later than this counts as late
 from cacc_hil.platform import settle
 from cacc_hil.platform.retry import machine_spoiled, until_valid
 from cacc_hil.report import acceptance

@@ -12,7 +12,8 @@ import can
 import pytest
 
 from cacc.scenario import load_scenario
-from cacc_hil.hil import LATE, Hil
+from cacc_hil.hil import Hil
+from cacc_hil.hil_timing import LATE
 from cacc_hil.world.parts import FIRST_SLOTS
 
 

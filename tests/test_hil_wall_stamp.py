@@ -8,7 +8,7 @@ import types
 
 import pytest
 
-from cacc_hil import hil
+from cacc_hil import hil_timing
 
 OFFSET = 1000.0  # s: the wall clock minus the monotonic one, in these cases
 STALL = 0.025  # s: a preemption between two readings
@@ -33,9 +33,9 @@ def _readings(pairs: list[tuple[float, float]]):  # type: ignore[no-untyped-def]
 def test_a_preemption_between_two_readings_does_not_move_the_start_stamp(
         monkeypatch, pairs, time_scale):
     clock, wall = _readings(pairs)
-    monkeypatch.setattr(hil, "time", types.SimpleNamespace(time=lambda: next(wall)))
+    monkeypatch.setattr(hil_timing, "time", types.SimpleNamespace(time=lambda: next(wall)))
     t_start = 10.1  # clock time of scenario t = 0
-    stamp = hil.wall_at(t_start, lambda: next(clock), time_scale, readings=len(pairs))
+    stamp = hil_timing.wall_at(t_start, lambda: next(clock), time_scale, readings=len(pairs))
     # the tight pair's wall reading lies within 5 us of its clock readings' midpoint
     tight = min(pairs, key=lambda p: p[1] - p[0])
     expected = tight[0] + OFFSET + (t_start - tight[0]) * time_scale

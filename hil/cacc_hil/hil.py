@@ -20,11 +20,10 @@ from __future__ import annotations
 import asyncio
 import gc
 import logging
-import math
 import sys
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -51,18 +50,15 @@ from cacc_hil.hil_records import (
     Started,
     event_line,
 )
+from cacc_hil.hil_timing import LATE, LATE_KEPT, SlotTiming, wall_at
 from cacc_hil.world.journal import Journal
 from cacc_hil.world.model import World
 from cacc_hil.world.parts import Happened, Happening
 from caccd import logs
 from caccd.loop import LoopShell, drain
 from caccd.rt import leave_realtime, lock_touched
-from caccd.stats import DeadlineStats
 
-LATE = 0.001  # s: a slot published later than this counts as late
-LATE_KEPT = 1000  # late slots whose times the summary keeps
 STALL_REPORT = 0.015  # s a wake-up may be late before it is worth a line on stdout
-WALL_READINGS = 3  # wall readings, each between two monotonic ones, for the start's stamp
 
 
 def say(event: str, **fields: Any) -> None:
@@ -75,21 +71,6 @@ def tell(ev: HilEvent) -> None:
     print(event_line(ev), flush=True)
 
 
-def wall_at(t: float, clock: Callable[[], float], time_scale: float,
-            readings: int = WALL_READINGS) -> float:
-    """The wall-clock time at ``clock`` time ``t``: of ``readings`` wall readings each taken
-    between two of ``clock``, the one in the tightest pair (a preemption between two
-    readings widens their pair, which is then passed over)."""
-    best = (math.inf, 0.0)
-    for _ in range(readings):
-        before = clock()
-        wall = time.time()
-        after = clock()
-        if after - before < best[0]:
-            best = (after - before, wall + (t - (before + after) / 2) * time_scale)
-    return best[1]
-
-
 @dataclass(eq=False)
 class Channel:
     """One follower's bus, and what the shell put on it."""
@@ -97,25 +78,6 @@ class Channel:
     bus: can.BusABC
     sent: int = 0
     send_errors: int = 0
-
-
-@dataclass
-class SlotTiming:
-    """How the HIL kept its slots: lateness and compute per published slot, the late ones,
-    wake-ups, the armed wake-up, the CPU it spent on the scenario, collector pauses."""
-
-    stats: DeadlineStats = field(default_factory=lambda: DeadlineStats(window=100_000))
-    late_slots: int = 0  # published more than LATE after their time
-    # the late ones' (wall time of the wake-up, lateness in ms), the first LATE_KEPT: the
-    # report lines them up with the freeze probe's stops, which are in wall time
-    late: list[tuple[float, float]] = field(default_factory=list)
-    wakes: int = 0
-    armed: float = math.inf  # clock time the timer is set for
-    timer_start: float = 0.0  # clock time the timer started
-    cpu_at_start: float = 0.0  # process CPU s when the scenario started
-    cpu_scenario: float = 0.0  # process CPU s the scenario took
-    gc_ms: float = 0.0  # collector pauses since the last slot
-    gc_t0: float = 0.0
 
 
 class Hil:

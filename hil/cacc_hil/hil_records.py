@@ -30,7 +30,7 @@ class SlotDeadline:
     """How the HIL kept its publication slots (ms where it says so)."""
 
     slots: int
-    late_slots: int  # published more than cacc_hil.hil.LATE after their time
+    late_slots: int  # published more than cacc_hil.hil_timing.LATE after their time
     late_fraction: float
     skipped_slots: int
     longest_skip: int

@@ -4,7 +4,7 @@ The HIL keeps scenario time on CLOCK_MONOTONIC. The recordings (the relay's stam
 candump's on kernel vcan), the daemons' log lines, the load monitor and the freeze probe
 stamp with the wall clock. The HIL prints a wall reading for scenario t = 0 (``started``)
 and for each scenario second (``progress``), each taken between two monotonic readings
-(``hil.wall_at``); a wall stamp maps to scenario time by interpolating between those pairs.
+(``hil_timing.wall_at``); a wall stamp maps to scenario time by interpolating between those pairs.
 
 Through the start's pair alone, a wall clock that is slewed during the run would carry the
 slew's whole drift into every later stamp: this machine's virtual clock, catching up after

@@ -9,48 +9,34 @@ in order, and ``happened``, what the shell reports (the scenario started or comp
 scenario second passed, the daemons never got ready). ``next_wake`` says when it next has
 something to do. Given the same inputs it gives the same trajectories, bit for bit: that is
 how ``cacc_hil.world.journal`` replays a bench run's HIL without a bus.
-
-Event-driven and exact: the plant (``cacc.plant.ExactPlatoon``) is integrated in closed form
-from one input change to the next, and the world only acts when something falls due: a
-publication slot, a V2V delivery, a drive-by-wire deadline (stale setpoint, end of the
-coast), a driver action or a fault's frame.
-
-Publication slots lie on the daemons' tick grid (multiples of Ts, as ``caccd`` arms its
-timerfd). Each slot is published ``LEAD`` before its instant and carries the state *at* that
-instant, which is already determined then: every input acting before it was commanded more
-than D_i earlier. So a daemon's tick samples the plant at the tick instant, as the paper's
-zero-order hold assumes and the offline simulator computes. The scenario clock starts on a
-slot that is a whole number of every frame's cycle, once every daemon reports STANDBY; until
-then the vehicles stand still in their initial state.
+The world's timing (event-driven, slots on the daemons' tick grid) is in the package's
+docstring (``cacc_hil.world``).
 """
 
 from __future__ import annotations
 
 import math
 
-import can
 import numpy as np
 
-from cacc.contract import Codec, DriverHmi, ImuAccel, RadarTarget, V2vState, WheelSpeed
+from cacc.contract import Codec, DriverHmi, V2vState
 from cacc.errors import FrameError
 from cacc.modes import Mode
-from cacc.plant import Array, ExactPlatoon
-from cacc.scenario import DRIVER_BRAKE, ENGAGE_PRESS, Scenario
-from cacc.sim import initial_positions
-from cacc_hil.world.dbw import DriveByWire
+from cacc.plant import Array
+from cacc.scenario import DRIVER_BRAKE, Scenario
+from cacc_hil.world.build import follower_ecus, platoon_plant
+from cacc_hil.world.driver import ScriptedDriver
 from cacc_hil.world.injector import Injector
+from cacc_hil.world.outbound import Outbound
 from cacc_hil.world.parts import (
     FIRST_SLOTS,
-    LEAD,
-    TRAJECTORIES,
-    FollowerEcus,
     Grid,
     Happened,
     Happening,
     Published,
-    Sensors,
 )
-from cacc_hil.world.radio import V2vRadio
+from cacc_hil.world.sensing import Sensors, sensor_frames
+from cacc_hil.world.trajectory import Trajectories
 
 
 class World:
@@ -61,13 +47,15 @@ class World:
         self.n = len(sc.followers) + 1
         self.rng = np.random.default_rng(sc.hil.seed)
         self.sense = Sensors(sc.hil.sensors, self.rng)
-        self.followers = self._make_followers()
+        self.followers = follower_ecus(sc, self.codec, self.rng)
+        self.drv = ScriptedDriver(sc)
         # its own generator: faults never shift the noise and loss draws of a run
         self.injector = Injector(sc.faults, self.codec, np.random.default_rng(sc.hil.seed + 1))
-        self.plant = self._make_plant()
+        self.plant, self.gains, self.lead = platoon_plant(sc)
         self.lengths = np.array([sc.leader.length] + [f.config.length for f in sc.followers])
-        self.rec = {k: np.full((sc.ticks, self.n), np.nan) for k in TRAJECTORIES}
-        self.outbox: list[tuple[int, can.Message]] = []  # (follower index, frame), in order
+        self.tracks = Trajectories(sc.ticks, sc.ts, self.lengths)
+        self.out = Outbound(self.codec, self.injector, self.followers)
+        self.outbox = self.out.outbox  # the shell empties it after each input
         self.happened: list[Happening] = []
         self.t_start: float | None = None  # clock time of scenario t = 0, once chosen
         self.n0 = 0  # slot index of scenario t = 0
@@ -78,26 +66,6 @@ class World:
         self._last_second = -1
         self._driver_seen = -math.inf  # clock time up to which driver events were applied
         self._sooner = math.inf  # the earliest deadline the current input made
-
-    def _make_followers(self) -> list[FollowerEcus]:
-        h = self.sc.hil
-        return [FollowerEcus(DriveByWire(self.codec, h.setpoint_timeout, h.coast_time,
-                                         h.fallback_decel),
-                             V2vRadio(f.config.comm_delay_ticks * f.config.ts, h.v2v_loss,
-                                      h.v2v_jitter, self.rng), f.config.wheel_radius)
-                for f in self.sc.followers]
-
-    def _make_plant(self) -> ExactPlatoon:
-        sc = self.sc
-        # the vehicles as they are (a scenario's plant:), which their controllers may not know
-        acts = [f.plant for f in sc.followers]
-        self.gains = [1.0] + [p.gain for p in acts]
-        delays = [sc.leader.delay_ticks * sc.ts] + [p.delay_ticks * sc.ts for p in acts]
-        self.lead = min(LEAD, 0.5 * min(delays)) if min(delays) > 0 else 0.0
-        plant = ExactPlatoon([sc.leader.tau] + [p.tau for p in acts], delays, sc.plant_step)
-        v0 = np.array([sc.leader.speed] + [f.speed for f in sc.followers])
-        plant.set_state(initial_positions(sc), v0, np.zeros(self.n))
-        return plant
 
     # -- time ----------------------------------------------------------------------------------
 
@@ -127,7 +95,7 @@ class World:
             when = min(when, f.radio.next_due(), f.dbw.next_deadline())
             if self.injector.faults and self.t_start is not None:
                 when = min(when, self.t_start + self.injector.next_due(i, t_now))
-        return min([when, *(w for w in self._driver_events() if w > self._driver_seen)])
+        return min([when, *(w for w in self.drv.events(self.t_start) if w > self._driver_seen)])
 
     # -- the two inputs ------------------------------------------------------------------------
 
@@ -173,22 +141,7 @@ class World:
             self._check_start(slot, waited)
         return Published(self.slot_time(first) - self.lead, slot - first)
 
-    # -- frames out ----------------------------------------------------------------------------
-
-    def _send(self, i: int, name: str, value: object, t: float) -> None:
-        f = self.followers[i]
-        c = f.counters.get(name, 0)
-        f.counters[name] = c + 1
-        inj = self.injector
-        if inj.faults:
-            value = inj.value(i, name, value, t)
-            c = inj.counter(i, name, c, t)
-        data = self.codec.encode(name, value, c)
-        if inj.faults:
-            data = inj.payload(i, name, data, t)
-        msg = self.codec.message(name, data)
-        for m in inj.route(i, name, msg, t) if inj.faults else (msg,):
-            self.outbox.append((i, m))
+    # -- frames in ------------------------------------------------------------------------------
 
     def _arrival(self, now: float, age: float | None) -> float:
         """When a frame reached the bus: an ECU acts on a frame as it comes, this world's
@@ -225,16 +178,12 @@ class World:
 
     # -- the drive-by-wire and the plant's inputs ---------------------------------------------
 
-    def _driver_brake(self, t: float) -> bool:
-        b = self.sc.brake_tick
-        return self.running and b is not None and t >= b * self.sc.ts - 1e-9
-
     def _actuate(self, i: int, now: float) -> None:
         """Give the plant follower i's drive-by-wire output at ``now`` if it changed."""
         f = self.followers[i]
         f.acted = max(f.acted, now)
         t = self.scenario_time(now)
-        u = f.dbw.output(now, DRIVER_BRAKE if self._driver_brake(t) else 0.0,
+        u = f.dbw.output(now, DRIVER_BRAKE if self.drv.brakes(t, self.running) else 0.0,
                          float(self.plant.state[i + 1, 1]))
         if u != f.command:
             f.command = u
@@ -247,43 +196,27 @@ class World:
         while (when := dbw.next_deadline()) <= now:
             self._actuate(i, when)
 
-    def _driver_events(self) -> list[float]:
-        """Clock times at which the scripted driver changes the drive-by-wire's input."""
-        if self.t_start is None or self.sc.brake_tick is None:
-            return []
-        return [self.t_start + self.sc.brake_tick * self.sc.ts]
-
     # -- publication slots ---------------------------------------------------------------------
 
     def driver(self, t: float) -> DriverHmi:
         """The driver's HMI at scenario time ``t``."""
-        if not self.running:
-            return DriverHmi(False, False, False, 0.0)
-        engage_t = self.sc.engage_tick * self.sc.ts
-        return DriverHmi(engage_t - 1e-9 <= t < engage_t + ENGAGE_PRESS - 1e-9, False,
-                         self._driver_brake(t), 0.0)
+        return self.drv.hmi(t, self.running)
 
     def _publish_sensors(self, n: int, t: float, now: float) -> None:
         """Slot n's frames: the V2V frames due, then the sensor and HMI frames with the state
         at scenario time ``t``, the slot's; channel by channel, so that each daemon gets its
         slot as one burst (one wake-up, not one per frame)."""
         st = self.plant.state
-        every = self.grid.every
         for i in range(1, self.n):
-            j = i - 1
-            for v in self.followers[j].radio.due(now):
-                self._send(j, "V2V_IN", v, t)
-            if n % every["RADAR_TARGET"] == 0:
-                spacing = st[i - 1, 0] - st[i, 0] - self.lengths[i - 1]
-                self._send(j, "RADAR_TARGET", RadarTarget(
-                    True, self.sense(spacing, 0), self.sense(st[i - 1, 1] - st[i, 1], 1)), t)
-            if n % every["WHEEL_SPEED"] == 0:
-                self._send(j, "WHEEL_SPEED",
-                           WheelSpeed(self.sense(st[i, 1], 1) / self.followers[j].radius), t)
-            if n % every["IMU_ACCEL"] == 0:
-                self._send(j, "IMU_ACCEL", ImuAccel(self.sense(st[i, 2], 2)), t)
-            if n % every["DRIVER_HMI"] == 0:
-                self._send(j, "DRIVER_HMI", self.driver(t), t)
+            j, f = i - 1, self.followers[i - 1]
+            for v in f.radio.due(now):
+                self.out.send(j, "V2V_IN", v, t)
+            gap = st[i - 1, 0] - st[i, 0] - self.lengths[i - 1]
+            for name, value in sensor_frames(n, self.grid.every, st, i, gap, self.sense,
+                                             f.radius):
+                self.out.send(j, name, value, t)
+            if n % self.grid.every["DRIVER_HMI"] == 0:
+                self.out.send(j, "DRIVER_HMI", self.driver(t), t)
 
     def _leader_tick(self, k: int, at: float) -> None:
         """The leader's tick k at clock time ``at``: its command and its V2V frame."""
@@ -297,15 +230,6 @@ class World:
                                        float(st[0, 2]), u0), at)
         self.leader_seq += 1
 
-    def _record(self, k: int) -> None:
-        """Tick k's row of the trajectories (the state now is the state at t = k Ts)."""
-        if 0 <= k < self.sc.ticks:
-            st = self.plant.state
-            self.rec["x"][k], self.rec["v"][k], self.rec["a"][k] = st[:, 0], st[:, 1], st[:, 2]
-        if 1 <= k <= self.sc.ticks:  # the setpoints of tick k-1 have arrived by now
-            self.rec["u"][k - 1, 1:] = [f.command for f in self.followers]
-            self.rec["u"][k - 1, 0] = self.sc.leader.commands[k - 1]
-
     def _publish_slot(self, n: int, now: float) -> None:
         """Slot n (and the ticks of any slots skipped before it): plant, records, frames."""
         g = self.grid
@@ -317,7 +241,8 @@ class World:
             k = (m - self.n0) // g.tick if self.running else -1
             if self.running and k >= 0:
                 self.plant.advance_to(k * self.sc.ts)
-                self._record(k)
+                self.tracks.record(k, self.plant.state, [f.command for f in self.followers],
+                                   self.sc.leader.commands)
                 self._progress(k)
             self._leader_tick(k, at)
         # from the slot index, not the clock: a fault window's ends fall exactly on slots
@@ -342,12 +267,10 @@ class World:
         t = self.scenario_time(now)
         for i, f in enumerate(self.followers):
             for v in f.radio.due(now):
-                self._send(i, "V2V_IN", v, t)
-            if self.injector.faults:
-                for m in self.injector.due(i, t):
-                    self.outbox.append((i, m))
+                self.out.send(i, "V2V_IN", v, t)
+            self.out.fault_traffic(i, t)
             self._dbw_due(i, now)
-        for when in self._driver_events():
+        for when in self.drv.events(self.t_start):
             if self._driver_seen < when <= now:
                 for i in range(len(self.followers)):
                     self._actuate(i, when)
@@ -375,7 +298,4 @@ class World:
 
     def trajectories(self) -> dict[str, Array]:
         """Per tick and vehicle: t, and x, v, a, u as recorded, and the spacing s."""
-        x = self.rec["x"]
-        s = np.full_like(x, np.nan)
-        s[:, 1:] = x[:, :-1] - x[:, 1:] - self.lengths[:-1]
-        return {"t": np.arange(self.sc.ticks) * self.sc.ts, **self.rec, "s": s}
+        return self.tracks.arrays()

@@ -7,10 +7,7 @@ import math
 from dataclasses import dataclass, field
 from enum import StrEnum
 
-import numpy as np
-
 from cacc.contract import Codec
-from cacc.scenario import SensorModel
 from cacc_hil.world.dbw import DriveByWire
 from cacc_hil.world.radio import V2vRadio
 
@@ -81,20 +78,3 @@ class Published:
 
     due: float
     skipped: int
-
-
-class Sensors:
-    """What a sensor reports of a true value: noise (seeded, the world's one generator, so a
-    run's draws never shift), then bias, then the sensor's resolution."""
-
-    def __init__(self, model: SensorModel, rng: np.random.Generator) -> None:
-        self.model, self.rng = model, rng
-
-    def __call__(self, value: float, which: int) -> float:
-        s = self.model
-        if s.noise[which]:
-            value += s.noise[which] * float(self.rng.standard_normal())
-        value += s.bias[which]
-        if s.quantum[which]:
-            value = round(value / s.quantum[which]) * s.quantum[which]
-        return value

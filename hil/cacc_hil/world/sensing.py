@@ -1,0 +1,46 @@
+"""What each follower's sensors measure of the platoon and send in a publication slot: the
+radar's spacing and closing speed to its predecessor, the wheel speed, the IMU's
+acceleration; each through the sensor model (noise, bias, resolution), each frame on its
+own cycle (a multiple of the slot, ``Grid.every``)."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+
+import numpy as np
+
+from cacc.contract import ImuAccel, RadarTarget, WheelSpeed
+from cacc.scenario import SensorModel
+
+SPACING, SPEED, ACCEL = 0, 1, 2  # the sensor model's quantities
+
+
+class Sensors:
+    """What a sensor reports of a true value: noise (seeded, the world's one generator, so a
+    run's draws never shift), then bias, then the sensor's resolution."""
+
+    def __init__(self, model: SensorModel, rng: np.random.Generator) -> None:
+        self.model, self.rng = model, rng
+
+    def __call__(self, value: float, which: int) -> float:
+        s = self.model
+        if s.noise[which]:
+            value += s.noise[which] * float(self.rng.standard_normal())
+        value += s.bias[which]
+        if s.quantum[which]:
+            value = round(value / s.quantum[which]) * s.quantum[which]
+        return value
+
+
+def sensor_frames(n: int, every: dict[str, int], state: np.ndarray, i: int,
+                  gap_ahead: float, sense: Sensors,
+                  wheel_radius: float) -> Iterator[tuple[str, object]]:
+    """Vehicle i's sensor frames due in slot n, from the plant's ``state`` (rows: vehicles;
+    columns: x, v, a) and the true bumper-to-bumper gap to its predecessor."""
+    if n % every["RADAR_TARGET"] == 0:
+        yield "RADAR_TARGET", RadarTarget(True, sense(gap_ahead, SPACING),
+                                          sense(state[i - 1, 1] - state[i, 1], SPEED))
+    if n % every["WHEEL_SPEED"] == 0:
+        yield "WHEEL_SPEED", WheelSpeed(sense(state[i, 1], SPEED) / wheel_radius)
+    if n % every["IMU_ACCEL"] == 0:
+        yield "IMU_ACCEL", ImuAccel(sense(state[i, 2], ACCEL))
