@@ -48,6 +48,7 @@ from cacc_hil.platform import settle
 from cacc_hil.platform.retry import machine_spoiled, until_valid
 from cacc_hil.report import acceptance
 from cacc_hil.report.judge import build_report
+from cacc_hil.report.tables import LoadSummary
 from cacc_hil.run import BENCH_FIFO, DMA_LATENCY_DEFAULT, run_bench
 from caccd.rt import try_hold_dma_latency
 from caccd.ticker import TimerFd, next_boundary
@@ -61,18 +62,19 @@ def one_run(bus: str, out: Path,
             dma_latency: int | None = DMA_LATENCY_DEFAULT) -> HeadroomRun:
     run = run_bench("paper-5", out, progress=None, bus=bus, dma_latency=dma_latency)
     r = build_report(run, plot=False)
-    hd = r.hil["deadline"]
+    hd, ld = r.hil.deadline, r.load
     problems = acceptance.check(run, r)
+    if ld is None:  # the HIL never started: nothing was sampled
+        ld = LoadSummary(0.0, {}, 0.0, None, None, None, {})
     return HeadroomRun(
         bus=bus, sched_fifo=r.sched_fifo, cpu_dma_latency=r.cpu_dma_latency,
         cpu_dma_latency_note=r.cpu_dma_latency_note,
-        bench_cores=r.load["bench_cores"], cpu_seconds=r.load["cpu_seconds"],
-        machine_busy=r.load["machine_busy"], steal=r.load.get("steal"),
-        hil_late_slots=hd["late_slots"], hil_slots=hd["slots"],
-        hil_late_percent=100.0 * hd["late_fraction"],
-        hil_late_in_freezes=hd.get("late_in_freezes"),
-        missed_ticks=sum(d["missed_in_scenario"] for d in r.daemons.values()),
-        missed_ticks_frozen=sum(d["missed_in_scenario"] - d["missed_unexplained"]
+        bench_cores=ld.bench_cores, cpu_seconds=ld.cpu_seconds,
+        machine_busy=ld.machine_busy, steal=ld.steal,
+        hil_late_slots=hd.late_slots, hil_slots=hd.slots,
+        hil_late_percent=100.0 * hd.late_fraction, hil_late_in_freezes=hd.late_in_freezes,
+        missed_ticks=sum(d.missed_in_scenario for d in r.daemons.values()),
+        missed_ticks_frozen=sum(d.missed_in_scenario - d.missed_unexplained
                                 for d in r.daemons.values()),
         machine_froze=bool(r.platform_stalls), overloads=len(r.overloads),
         problems=problems, valid=not problems and not r.platform_stalls)

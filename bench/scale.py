@@ -82,22 +82,21 @@ def measure(n: int, seconds: float, where: Path, attempt: int) -> ScaleRow:
     rep = build_report(run, plot=False)
     daemons = rep.daemons.values()
     frames = max(f.recorded for f in rep.frames.values())
-    hd = rep.hil["deadline"]
-    modes = [m["to"] for d in daemons for m in d["mode_changes"]]
+    hd = rep.hil.deadline
+    modes = [m.to for d in daemons for m in d.mode_changes]
     causes: dict[str, int] = {}
     for d in daemons:
-        for m in d["missed_ticks"]:
-            causes[m["cause"]] = causes.get(m["cause"], 0) + m["missed"]
+        for m in d.missed_ticks:
+            causes[m.cause] = causes.get(m.cause, 0) + m.missed
     return ScaleRow(
         followers=n,
-        missed_ticks=sum(d["missed_in_scenario"] for d in daemons),
+        missed_ticks=sum(d.missed_in_scenario for d in daemons),
         # whose doing each missed tick was (cacc_hil.platform.load): "machine froze" or the load
         missed_by_cause=causes,
-        hil_longest_skip=hd["longest_skip"],
-        worst_daemon_late_p99_ms=max(d["late_p99_ms"] or 0 for d in daemons),
-        hil_late_slots=hd["late_slots"], hil_slots=hd["slots"],
-        hil_skipped_slots=hd["skipped_slots"],
-        bench_cores=rep.load["bench_cores"],
+        hil_longest_skip=hd.longest_skip,
+        worst_daemon_late_p99_ms=max(d.late_p99_ms or 0 for d in daemons),
+        hil_late_slots=hd.late_slots, hil_slots=hd.slots, hil_skipped_slots=hd.skipped_slots,
+        bench_cores=rep.load.bench_cores if rep.load else 0.0,
         cpu_percent_of_machine=100 * (busy1 - busy0) / (tot1 - tot0),
         bus_load_percent=100 * frames * FRAME_BITS / (wall * BITRATE),
         left_cacc=any(m in ("SAFE_STOP", "ACC_FALLBACK") for m in modes),

@@ -133,9 +133,9 @@ def main(argv: list[str] | None = None) -> int:
 def summarise(run: BenchRun, report: BenchReport, samples: dict[str, list[tuple[float, int]]],
               duration: float, wall_seconds: float) -> SoakResult:
     t0 = events_of(run.hil_events, Started)[0].wall
-    stalls = [s for s in report.platform_stalls if s["t"] is not None]
+    stalls = [s.t for s in report.platform_stalls]
     hil_stalls = [s.t for s in events_of(run.hil_events, Stall)]
-    machine = [s["t"] for s in stalls] + hil_stalls
+    machine = stalls + hil_stalls
     daemons = {}
     for i, name in enumerate(run.names):
         stops = [(f.start, f.end) for f in run.scenario.faults
@@ -152,8 +152,8 @@ def summarise(run: BenchRun, report: BenchReport, samples: dict[str, list[tuple[
             else:
                 other += missed
         d = report.daemons[name]
-        daemons[name] = SoakDaemon(injected, platform, other, d["late_p99_ms"],
-                                   d["late_max_ms"], [m["to"] for m in d["mode_changes"]])
+        daemons[name] = SoakDaemon(injected, platform, other, d.late_p99_ms, d.late_max_ms,
+                                   [m.to for m in d.mode_changes])
     memory = {}
     for proc, pts in samples.items():
         early = [kb for t, kb in pts if WARMUP <= t < WARMUP + 60.0]
@@ -167,7 +167,7 @@ def summarise(run: BenchRun, report: BenchReport, samples: dict[str, list[tuple[
     frames = {n: SoakFrames(f.missing, hil.frames[i].setpoints.get("lost", 0),
                             hil.frames[i].v2v_in_lost)
               for i, (n, f) in enumerate(report.frames.items())}
-    return SoakResult(duration / 60.0, len(run.scenario.faults), [s["t"] for s in stalls],
+    return SoakResult(duration / 60.0, len(run.scenario.faults), stalls,
                       len(hil_stalls), daemons, memory, frames, hil.deadline, wall_seconds)
 
 

@@ -6,16 +6,17 @@ the check failing on lists of unequal length (a VM-stage run overloaded at 6x di
 from __future__ import annotations
 
 from types import SimpleNamespace
-from typing import Any
 
 import pytest
 
+from cacc.metrics import Ratio, RunMetrics, VehicleMetrics
 from cacc_hil.report import acceptance
 
 
-def metrics(l2: list[float], ratios: dict[int, float]) -> dict[str, Any]:
-    return {"vehicles": [{"id": i, "speed_error_l2": x} for i, x in enumerate(l2)],
-            "accel_ratios": [{"id": i, "ratio": r} for i, r in ratios.items()]}
+def metrics(l2: list[float], ratios: dict[int, float]) -> RunMetrics:
+    return RunMetrics("paper-5", "predictor", 30.0,
+                      [VehicleMetrics(i, x, 0.0) for i, x in enumerate(l2)], [],
+                      [Ratio(i, r) for i, r in ratios.items()], {})
 
 
 SIM = metrics([0.0, 1.225, 1.0, 0.9, 0.8], {2: 0.793, 3: 0.805, 4: 0.881})

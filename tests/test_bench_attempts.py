@@ -7,24 +7,24 @@ from __future__ import annotations
 import io
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
 
 import pytest
 
 from cacc_hil.cli_bench import first_valid
 from cacc_hil.platform import settle
 from cacc_hil.platform.settle import Settled
+from cacc_hil.report.tables import Slip, SlipLoad
 
 CALM = Settled(15.0, 3, 2, 0.03, calm=True)
 
-STALL = {"source": "sensor frames on vcan1", "t": 19.26, "ms": 45.0, "cause": "machine froze",
-         "load": {"busy": 0.45, "pressure": None, "bench_cores": 0.64}}
+STALL = Slip("sensor frames on vcan1", 19.26, 45.0, True, "machine froze",
+             SlipLoad(0.45, None, 0.64, 0.0, 0))
 
 
 @dataclass
 class Verdict:  # what first_valid reads of a BenchReport
     valid: bool
-    platform_stalls: list[dict[str, Any]] = field(default_factory=list)
+    platform_stalls: list[Slip] = field(default_factory=list)
     machine_spoiled: bool = False
 
 

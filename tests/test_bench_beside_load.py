@@ -30,8 +30,9 @@ def test_paper5_passes_beside_a_busy_process(paper5_beside_load):
 def test_no_daemon_misses_a_tick_beside_a_busy_process(paper5_beside_load):
     run, report = paper5_beside_load
     assert run.freezes is not None  # the probe ran at the top priority: it can tell
-    missed = {n: [m for m in d["missed_ticks"] if m["cause"] not in load.PLATFORM]
+    missed = {n: [m for m in d.missed_ticks if m.cause not in load.PLATFORM]
               for n, d in report.daemons.items()}
     assert missed == {n: [] for n in report.daemons}
-    assert not [e for e in report.hil["dbw_events"] if e["code"] in dbw.FALLBACK_EVENTS]
-    assert report.load["machine_busy"] >= 0.45  # the neighbour really kept a CPU busy
+    assert not [e for e in report.hil.dbw_events if e.code in dbw.FALLBACK_EVENTS]
+    assert report.load is not None and report.load.machine_busy is not None
+    assert report.load.machine_busy >= 0.45  # the neighbour really kept a CPU busy

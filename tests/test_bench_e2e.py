@@ -21,6 +21,7 @@ import pytest
 import yaml
 
 from cacc.contract import default_dbc_path
+from cacc.errors import RecordError
 from cacc.records import from_doc
 from cacc.scenario import scenario_dir
 from cacc_hil.report import acceptance
@@ -53,7 +54,7 @@ def test_paper5_daemons_spoke_sd_notify_as_systemd_expects(paper5):
     run, report = paper5
     assert acceptance.processes(run, report) == []
     for w in report.sd_notify.values():
-        assert w["watchdog_pings"] >= 2 * report.metrics["duration"]  # every 0.5 s
+        assert w.watchdog_pings >= 2 * report.metrics.duration  # every 0.5 s
 
 
 def test_paper5_every_process_exited_cleanly(paper5):
@@ -125,7 +126,7 @@ def test_killed_daemon_makes_the_drive_by_wire_coast_then_brake(tmp_path):
         killed_at.append(6.0)
 
     run, report = clean_run(str(path), lambda a: tmp_path / f"out-{a}", {6.0: kill})
-    events = [(e["t"], e["code"]) for e in report.hil["dbw_events"] if e["vehicle"] == 1]
+    events = [(e.t, e.code) for e in report.hil.dbw_events if e.vehicle == 1]
     stale = [t for t, c in events if c == DbwEvent.FALLBACK_STALE]
     braking = [t for t, c in events if c == DbwEvent.FALLBACK_BRAKING]
     assert killed_at and stale and braking, events
@@ -143,5 +144,19 @@ def test_report_json_is_the_report_record_with_its_schema(paper5):
     """report.json reads back, through the record's type, as the report the run built."""
     run, report = paper5
     doc = json.loads((run.out / "report.json").read_text())
-    assert doc["schema"] == "bench-report/1"
+    assert doc["schema"] == "bench-report/2"
     assert from_doc(BenchReport, doc, "report.json") == report
+
+
+@pytest.mark.parametrize(("old", "new"), [
+    ("missed_unexplained", "missed_other"),  # inside each daemon's table
+    ("late_in_freezes", "late_frozen"),  # inside the HIL's deadline
+])
+def test_report_json_with_a_renamed_table_field_fails_its_reader_in_one_line(paper5, old,
+                                                                              new):
+    run, _report = paper5
+    doc = json.loads((run.out / "report.json").read_text().replace(f'"{old}"', f'"{new}"'))
+    with pytest.raises(RecordError) as err:
+        from_doc(BenchReport, doc, "report.json")
+    text = str(err.value)
+    assert "\n" not in text and "report.json" in text and old in text and new in text

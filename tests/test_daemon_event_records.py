@@ -12,6 +12,7 @@ import pytest
 from cacc.errors import RecordError
 from cacc.modes import Code
 from cacc_hil.report.parse import daemon_log
+from cacc_hil.report.tables import OverrunAt
 from caccd import events, logs
 from caccd.events import ModeChanged, Overrun, Realtime, Running, TickSummary
 
@@ -69,9 +70,9 @@ def write_log(tmp_path: Path, lines: list[str]) -> Path:
 
 def test_the_report_reads_a_daemon_log_through_the_records(tmp_path):
     d = daemon_log(write_log(tmp_path, [as_line(e) for e in EXAMPLES]))
-    assert [m["code"] for m in d["mode_changes"]] == ["DRIVER_ENGAGE", "INPUTS_VALID"]
-    assert d["overruns_at"] == [{"wall": 1766530004.25, "missed": 2}]
-    assert (d["late_max_ms"], d["sent"]) == (1.5, 1000)
+    assert [m.code for m in d.mode_changes] == ["DRIVER_ENGAGE", "INPUTS_VALID"]
+    assert d.overruns_at == [OverrunAt(1766530004.25, 2)]
+    assert (d.late_max_ms, d.sent) == (1.5, 1000)
 
 
 @pytest.mark.parametrize(("change", "said"), [

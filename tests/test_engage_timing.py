@@ -22,6 +22,7 @@ from cacc_hil.report.engagement import HOP, Engagement, engage_tick, engagements
 from caccd.logs import LOGGER
 
 from .harness import Harness
+from .reporttools import daemon_log, mode
 
 TS = 0.01
 
@@ -56,8 +57,8 @@ def test_the_mode_line_carries_the_ticks_deadline_however_late_the_tick_ran():
     assert float(engaged[0]["due_mono"]) == pytest.approx(h.clock.t - 0.004, abs=1e-6)
 
 
-def change(code: str, due: float | None = None, wall: float | None = None) -> dict:
-    return {"code": code, "due_mono": due, "wall": wall}
+def change(code: str, due: float | None = None, wall: float | None = None):
+    return mode("CACC", Code(code), wall, due_mono=due)
 
 
 @pytest.mark.parametrize(("changes", "scale", "expected"), [
@@ -119,9 +120,9 @@ def test_a_tick_late_passes_only_when_the_frame_came_too_late_for_the_tick(tick,
 
 def test_the_acceptance_names_an_engagement_it_cannot_explain():
     judged = engagements([0, 1, 1], [-0.0013, -0.0013, 0.0022], 0, TS)
-    modes = {"mode_changes": [{"to": "STANDBY"}, {"to": "CACC"}]}
+    modes = daemon_log([mode("STANDBY", Code.INPUTS_VALID), mode("CACC", Code.DRIVER_ENGAGE)])
     report = SimpleNamespace(daemons={channel_name(i): modes for i in (1, 2, 3)},
-                             engagements=[e.as_json() for e in judged])
+                             engagements=[e.row() for e in judged])
     problems = acceptance.engaged_in_cacc(report)  # type: ignore[arg-type]
     assert len(problems) == 1
     assert problems[0].startswith("vehicle 2: engaged at tick 1, 1 tick late")

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import io
 from dataclasses import dataclass
-from typing import Any
 
 import pytest
 
@@ -20,6 +19,7 @@ from cacc_hil.cli_bench import first_valid
 from cacc_hil.platform import load, settle
 from cacc_hil.report.forensics import hiccups, platform_stalls
 from cacc_hil.report.render import stall_line
+from cacc_hil.report.tables import Slip
 
 from .test_platform_stalls import LATE_HIL, T0, daemon, run_with
 
@@ -66,15 +66,15 @@ def test_a_slip_the_host_took_is_a_platform_stall_not_an_overload(tmp_path, stea
     run = run_with(tmp_path, {4.85: 0.033}, [LATE_HIL], window_of(0.11, steal, bench, 0.2))
     run.freezes = []  # the probe ran under SCHED_FIFO and saw no stop
     d = daemon("radar timeout (55 ms)", 4.95)
-    severe = [h for h in hiccups(run, d) if h["severe"]]
+    severe = [h for h in hiccups(run, d) if h.severe]
     assert severe
     assert bool(platform_stalls(run, d)) is stall
-    assert {h["cause"] for h in severe} == {load.STOLEN if stall else load.BENCH}
+    assert {h.cause for h in severe} == {load.STOLEN if stall else load.BENCH}
 
 
 @dataclass
 class Verdict:  # what first_valid reads of a BenchReport
-    platform_stalls: list[dict[str, Any]]
+    platform_stalls: list[Slip]
     machine_spoiled: bool = True
 
 

@@ -53,13 +53,13 @@ def _sample(wall: float, tbs: int, flushes: int) -> JitSample:
 ])
 def test_the_summary_counts_flushes_and_when_they_were_first_seen(counts, flushes, when):
     doc = summary([_sample(float(i + 1), t, f) for i, (t, f) in enumerate(counts)])
-    assert doc["flushes"] == flushes and doc["flushed_by_wall"] == when
-    assert doc["peak_translations"] == max(t for t, _ in counts)
+    assert doc.flushes == flushes and doc.flushed_by_wall == when
+    assert doc.peak_translations == max(t for t, _ in counts)
 
 
 def test_no_answer_is_no_count():
     doc = summary([], unanswered=4)
-    assert doc["flushes"] is None and doc["unanswered"] == 4
+    assert doc.flushes is None and doc.unanswered == 4
 
 
 @pytest.mark.skipif(shutil.which("qemu-system-x86_64") is None,
@@ -78,8 +78,8 @@ def test_a_running_qemu_answers_the_watch(tmp_path):
     finally:
         qemu.kill()
         qemu.wait()
-    assert doc["answers"] >= 2 and doc["flushes"] == 0, doc
-    assert doc["last"]["buffer_bytes"] > 0
+    assert doc.answers >= 2 and doc.flushes == 0, doc
+    assert doc.last is not None and doc.last.buffer_bytes > 0
 
 
 def test_the_vm_opens_the_monitor_and_fixes_the_guests_layout(tmp_path):

@@ -24,7 +24,6 @@ from cacc_hil.suites.vcan_stage import scenario_pace
 def test_the_scale_stretches_by_how_much_slower_the_cpus_run(rate, scale, capped):
     p = pace.time_scale_for(rate, reference=1200.0, base=12.0, cap=40.0)
     assert (p.time_scale, p.capped) == (scale, capped)
-    assert p.as_dict()["time_scale"] == scale
 
 
 @given(st.floats(1.0, 1e5), st.floats(1.0, 1e5))

@@ -11,7 +11,6 @@ from __future__ import annotations
 import os
 import signal
 import time
-from dataclasses import asdict
 from types import SimpleNamespace
 
 import can
@@ -24,7 +23,10 @@ from cacc_hil.hil_records import DbwEvent
 from cacc_hil.platform import load
 from cacc_hil.report import acceptance
 from cacc_hil.report.forensics import hiccups, missed_ticks, platform_stalls
+from cacc_hil.report.tables import MissedTicks, OverrunAt
 from cacc_hil.run import BenchRun
+
+from .reporttools import daemon_log, mode
 
 FAULTS = scenario_dir() / "faults"
 T0 = 1_000_000.0  # wall time of scenario t = 0
@@ -69,9 +71,7 @@ def machine(busy: float = 0.1, bench: float = 0.2, at: tuple[float, float] = (0.
 
 
 def daemon(reason: str, at: float, code: Code = Code.RADAR_TIMEOUT) -> dict:
-    return {"vcan1": {"overruns_at": [], "mode_changes": [
-        {"tick": 1, "from": "CACC", "to": "SAFE_STOP", "reason": reason, "code": code.value,
-         "wall": T0 + at}]}}
+    return {"vcan1": daemon_log([mode("SAFE_STOP", code, T0 + at, reason)])}
 
 
 def run_with(tmp_path, gaps, hil_lines, samples=None, setpoint_gaps=None,
@@ -83,16 +83,16 @@ def run_with(tmp_path, gaps, hil_lines, samples=None, setpoint_gaps=None,
                     load=machine() if samples is None else samples)
 
 
-NO_DAEMON_EVENTS: dict = {"vcan1": {"overruns_at": [], "mode_changes": []}}
+NO_DAEMON_EVENTS: dict = {"vcan1": daemon_log()}
 LATE_HIL = "event=stall t=4.850 ms=23.0 slots=2 gc_ms=0.0"
 
 
 def test_timeout_while_the_machine_ran_nothing_is_a_platform_stall(tmp_path):
     run = run_with(tmp_path, {4.85: 0.033}, [LATE_HIL])
     stalls = platform_stalls(run, daemon("radar timeout (55 ms)", 4.95))
-    assert [s["source"] for s in stalls] == [
+    assert [s.source for s in stalls] == [
         "caccd vcan1: radar timeout (55 ms) during a slip"]
-    assert stalls[0]["cause"] == load.FROZE
+    assert stalls[0].cause == load.FROZE
 
 
 @pytest.mark.parametrize(("bench_then", "cause"), [(1.9, load.BENCH), (0.3, load.OTHER)])
@@ -102,21 +102,21 @@ def test_timeout_while_the_cpus_were_busy_is_an_overload_not_a_stall(tmp_path, b
     run = run_with(tmp_path, {4.85: 0.033}, [LATE_HIL], samples)
     d = daemon("radar timeout (55 ms)", 4.95)
     assert platform_stalls(run, d) == []
-    severe = [h for h in hiccups(run, d) if h["severe"]]
-    assert severe and {h["cause"] for h in severe} == {cause}
+    severe = [h for h in hiccups(run, d) if h.severe]
+    assert severe and {h.cause for h in severe} == {cause}
 
 
 def test_long_sensor_gap_is_a_slip_by_itself(tmp_path):
     run = run_with(tmp_path, {3.0: 0.08}, [])
-    stalls = platform_stalls(run, {"vcan1": {"overruns_at": [], "mode_changes": []}})
-    assert stalls and stalls[0]["ms"] == 80.0 and stalls[0]["t"] == 3.0
+    stalls = platform_stalls(run, NO_DAEMON_EVENTS)
+    assert stalls and stalls[0].ms == 80.0 and stalls[0].t == 3.0
 
 
 def test_a_gap_in_the_setpoints_is_a_slip_by_itself(tmp_path):
     """The drive-by-wire's input: the daemon's setpoints, as recorded where they passed."""
     run = run_with(tmp_path, {}, [], setpoint_gaps={6.0: 0.045})
-    stalls = platform_stalls(run, {"vcan1": {"overruns_at": [], "mode_changes": []}})
-    assert [(s["source"], s["t"], s["ms"]) for s in stalls] == [("setpoints on vcan1", 6.0,
+    stalls = platform_stalls(run, NO_DAEMON_EVENTS)
+    assert [(s.source, s.t, s.ms) for s in stalls] == [("setpoints on vcan1", 6.0,
                                                                  45.0)]
 
 
@@ -135,8 +135,8 @@ def test_frames_recorded_out_of_time_order_are_no_gap(tmp_path):
 
 def test_a_burst_of_missed_ticks_is_a_slip(tmp_path):
     run = run_with(tmp_path, {}, [])
-    d = {"vcan1": {"overruns_at": [{"wall": T0 + 2.0, "missed": 5}], "mode_changes": []}}
-    assert [h["source"] for h in platform_stalls(run, d)] == ["caccd vcan1 missed 5 ticks"]
+    d = {"vcan1": daemon_log(overruns_at=[(T0 + 2.0, 5)])}
+    assert [h.source for h in platform_stalls(run, d)] == ["caccd vcan1 missed 5 ticks"]
 
 
 @pytest.mark.parametrize(("text", "code", "excused"), [
@@ -145,7 +145,7 @@ def test_a_burst_of_missed_ticks_is_a_slip(tmp_path):
 ])
 def test_the_verdict_reads_the_code_not_the_sentence(tmp_path, text, code, excused):
     run = run_with(tmp_path, {4.85: 0.033}, [LATE_HIL])
-    sources = [s["source"] for s in platform_stalls(run, daemon(text, 4.95, code))]
+    sources = [s.source for s in platform_stalls(run, daemon(text, 4.95, code))]
     assert (f"caccd vcan1: {text} during a slip" in sources) is excused
 
 
@@ -181,8 +181,8 @@ def test_the_freeze_probe_decides_where_it_ran(tmp_path, freezes, busy_then, cau
     samples = machine(at=(4.5, 5.2), busy_then=busy_then, bench_then=0.2)
     run = run_with(tmp_path, {4.85: 0.033}, [LATE_HIL], samples)
     run.freezes = freezes
-    slips = [h for h in hiccups(run, daemon("radar timeout (55 ms)", 4.95)) if h["severe"]]
-    assert slips and {h["cause"] for h in slips} == {cause}
+    slips = [h for h in hiccups(run, daemon("radar timeout (55 ms)", 4.95)) if h.severe]
+    assert slips and {h.cause for h in slips} == {cause}
 
 
 def test_the_freeze_probe_says_where_the_machine_stopped():
@@ -204,16 +204,14 @@ def test_the_freeze_probe_says_where_the_machine_stopped():
 def test_a_missed_tick_is_excused_only_by_a_freeze_across_it(tmp_path, freezes, cause):
     run = run_with(tmp_path, {}, [], machine(bench=0.3))
     run.freezes = freezes
-    assert missed_ticks(run, [{"wall": T0 + 6.0, "missed": 1}]) == [
-        {"t": 6.0, "missed": 1, "cause": cause}]
+    assert missed_ticks(run, [OverrunAt(T0 + 6.0, 1)]) == [MissedTicks(6.0, 1, cause)]
 
 
 def test_ticks_missed_outside_the_scenario_are_not_counted(tmp_path):
     run = run_with(tmp_path, {}, [], machine())
     run.freezes = []
     end = T0 + run.scenario.duration
-    assert missed_ticks(run, [{"wall": T0 - 1.0, "missed": 3},
-                              {"wall": end + 1.0, "missed": 2}]) == []
+    assert missed_ticks(run, [OverrunAt(T0 - 1.0, 3), OverrunAt(end + 1.0, 2)]) == []
 
 
 def test_the_probe_sees_its_own_process_stopped():
@@ -251,17 +249,17 @@ def test_a_drive_by_wire_fallback_shares_the_cause_of_a_slip_beside_it(
                    setpoint_gaps=setpoint_gaps)
     run.freezes = [(T0 + 4.84, T0 + 4.88)]
     stalls = platform_stalls(run, NO_DAEMON_EVENTS, fallback(at))
-    sources = [s["source"] for s in stalls]
+    sources = [s.source for s in stalls]
     assert ("drive-by-wire vcan1: fallback: setpoint stale (51 ms) during a slip"
             in sources) is excused
-    assert all(s["cause"] == load.FROZE for s in stalls)
+    assert all(s.cause == load.FROZE for s in stalls)
 
 
 def test_a_fallback_the_bench_caused_is_an_overload(tmp_path):
     samples = machine(at=(4.7, 5.0), busy_then=1.0, bench_then=1.9)
     run = run_with(tmp_path, {}, [], samples, setpoint_gaps={4.85: 0.028})
-    slips = [h for h in hiccups(run, NO_DAEMON_EVENTS, fallback(4.9)) if h["severe"]]
-    assert [(h["source"].split(":")[0], h["cause"]) for h in slips] == [
+    slips = [h for h in hiccups(run, NO_DAEMON_EVENTS, fallback(4.9)) if h.severe]
+    assert [(h.source.split(":")[0], h.cause) for h in slips] == [
         ("drive-by-wire vcan1", load.BENCH)]
 
 
@@ -272,13 +270,13 @@ def test_a_fallback_a_setpoint_fault_caused_is_not_a_slip(tmp_path):
     run = run_with(tmp_path, {}, [late], scenario=str(FAULTS / "setpoint-crc.yaml"))
     run.freezes = [(T0 + 5.0, T0 + 5.03)]
     slips = hiccups(run, NO_DAEMON_EVENTS, fallback(5.03, "FALLBACK_INVALID"))
-    assert [s["source"] for s in slips] == ["HIL publication"]
+    assert [s.source for s in slips] == ["HIL publication"]
 
 
 @pytest.mark.parametrize(("code", "named"), [
     ("FALLBACK_STALE", True), ("FALLBACK_INVALID", True), ("DISENGAGED", False)])
 def test_acceptance_names_every_fallback_by_its_code(code, named):
-    report = SimpleNamespace(hil={"dbw_events": [asdict(e) for e in fallback(33.9, code)]})
+    report = SimpleNamespace(hil=SimpleNamespace(dbw_events=fallback(33.9, code)))
     problems = acceptance.drive_by_wire(report)
     assert (problems == [f"vehicle 1: drive-by-wire {code} at t = 33.900 s "
                          "(fallback: setpoint stale (51 ms))"]) is named

@@ -2,13 +2,12 @@
 
 from __future__ import annotations
 
-import json
-
 import numpy as np
 import pytest
 
+from cacc import records
 from cacc.cli.main import main
-from cacc.metrics import result_metrics
+from cacc.metrics import RunMetrics, result_metrics
 from cacc.scenario import load_scenario
 from cacc.sim import simulate
 
@@ -23,30 +22,30 @@ def test_paper5_converges_to_leader_speed_and_desired_spacing(paper5):
     r, _ = paper5
     m = result_metrics(r)
     assert np.all(np.abs(r.v[-1] - 9.0) < 1e-3)
-    for v in m["vehicles"][1:]:
-        assert abs(v["final_spacing_error"]) < 0.01
+    for v in m.vehicles[1:]:
+        assert abs(v.final_spacing_error) < 0.01
 
 
 def test_paper5_does_not_amplify_down_the_string(paper5):
     r, _ = paper5
     m = result_metrics(r)
-    assert all(d["ratio"] < 1.0 for d in m["accel_ratios"])
+    assert all(d.ratio < 1.0 for d in m.accel_ratios)
     undershoot = 9.0 - r.v.min(axis=0)[1:]
     assert np.all(np.diff(undershoot) < 0)  # smaller overshoot further down
-    assert all(v["speed_error_peak"] <= 1.0 + 1e-9 for v in m["vehicles"])
+    assert all(v.speed_error_peak <= 1.0 + 1e-9 for v in m.vehicles)
 
 
 def test_nominal_law_degrades(paper5):
     r, nominal = paper5
     mp, mn = result_metrics(r), result_metrics(nominal)
-    for p, n in zip(mp["vehicles"][2:], mn["vehicles"][2:], strict=True):
-        assert n["speed_error_l2"] > 2 * p["speed_error_l2"]
-    assert any(d["ratio"] > 1.5 for d in mn["accel_ratios"])
+    for p, n in zip(mp.vehicles[2:], mn.vehicles[2:], strict=True):
+        assert n.speed_error_l2 > 2 * p.speed_error_l2
+    assert any(d.ratio > 1.5 for d in mn.accel_ratios)
 
 
 def test_nominal_without_limits_is_string_unstable():
     r = simulate(load_scenario("paper-5"), "nominal", limited=False)
-    ratios = [d["ratio"] for d in result_metrics(r)["accel_ratios"]]
+    ratios = [d.ratio for d in result_metrics(r).accel_ratios]
     assert all(x > 1.0 for x in ratios)
 
 
@@ -85,11 +84,10 @@ def test_seeded_noise_is_reproducible_and_bounded():
 def test_simulate_cli_writes_trajectories_and_metrics(tmp_path, capsys):
     assert main(["simulate", "--scenario", "paper-5", "--out", str(tmp_path),
                  "--no-plots"]) == 0
-    m = json.loads((tmp_path / "metrics.json").read_text())
-    assert [v["id"] for v in m["vehicles"]] == [0, 1, 2, 3, 4]
-    for v in m["vehicles"]:
-        assert {"speed_error_l2", "speed_error_peak"} <= set(v)
-    assert "final_spacing_error" in m["vehicles"][1] and "string_ratios" in m
+    m = records.read(RunMetrics, tmp_path / "metrics.json")  # read back through its type
+    assert [v.id for v in m.vehicles] == [0, 1, 2, 3, 4]
+    assert m.vehicles[0].final_spacing_error is None  # the leader has no spacing
+    assert m.vehicles[1].final_spacing_error is not None and m.string_ratios
     lines = (tmp_path / "trajectories.csv").read_text().splitlines()
     assert lines[0].startswith("t,x0,v0,a0,u0,x1") and len(lines) == 3001
 

@@ -13,6 +13,7 @@ import pytest
 
 from cacc_hil.platform import load
 from cacc_hil.report.render import _faults_text, slip_text
+from cacc_hil.report.tables import Slip, SlipLoad
 
 
 def sample(wall: float, faults: dict[str, int]) -> load.MachineSample:
@@ -34,15 +35,12 @@ def test_faults_between_two_samples(a, b, window_faults, by_process):
 
 
 @pytest.mark.parametrize(("ld", "shown", "absent"), [
-    ({"busy": 0.27, "bench_cores": 0.39, "steal": 0.0, "major_faults": 4},
+    (SlipLoad(0.27, None, 0.39, 0.0, 4),
      "(CPUs 27% busy, bench 0.39 cores, 4 page faults read from disk)", None),
-    ({"busy": 0.27, "bench_cores": 0.39, "steal": 0.0, "major_faults": 0},
-     "(CPUs 27% busy, bench 0.39 cores)", "page faults"),
-    ({"busy": 0.27, "bench_cores": 0.39, "steal": 0.0},  # a report from before the count
-     "(CPUs 27% busy, bench 0.39 cores)", "page faults"),
+    (SlipLoad(0.27, None, 0.39, 0.0, 0), "(CPUs 27% busy, bench 0.39 cores)", "page faults"),
 ])
 def test_the_slip_line_shows_page_faults_when_there_were_any(ld, shown, absent):
-    text = slip_text({"source": "sensor frames on vcan2", "ms": 39.0, "t": 7.51, "load": ld})
+    text = slip_text(Slip("sensor frames on vcan2", 7.51, 39.0, True, "bench overload", ld))
     assert shown in text
     if absent:
         assert absent not in text

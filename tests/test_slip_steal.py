@@ -10,20 +10,18 @@ import pytest
 
 from cacc_hil.platform import load
 from cacc_hil.report.render import slip_text
+from cacc_hil.report.tables import Slip, SlipLoad
 
 CASES = [  # (load around the slip, expected part, part that must not appear)
-    ({"busy": 0.82, "pressure": None, "bench_cores": 0.77, "steal": 0.4},
+    (SlipLoad(0.82, None, 0.77, 0.4, 0),
      "(CPUs 82% busy, 40% stolen by the host, bench 0.77 cores)", None),
-    ({"busy": 0.45, "pressure": None, "bench_cores": 0.64, "steal": 0.0},
-     "(CPUs 45% busy, bench 0.64 cores)", "stolen"),
-    ({"busy": 0.45, "pressure": None, "bench_cores": 0.64},  # a report from before steal
-     "(CPUs 45% busy, bench 0.64 cores)", "stolen"),
+    (SlipLoad(0.45, None, 0.64, 0.0, 0), "(CPUs 45% busy, bench 0.64 cores)", "stolen"),
 ]
 
 
 @pytest.mark.parametrize(("ld", "shown", "absent"), CASES)
 def test_the_slip_line_shows_steal_when_there_was_any(ld, shown, absent):
-    text = slip_text({"source": "sensor frames on vcan1", "ms": 45.0, "t": 0.93, "load": ld})
+    text = slip_text(Slip("sensor frames on vcan1", 0.93, 45.0, True, load.STOLEN, ld))
     assert shown in text
     if absent:
         assert absent not in text

@@ -14,13 +14,12 @@ import pytest
 from cacc.scenario import load_scenario
 from cacc_hil.platform import settle
 from cacc_hil.platform.retry import run_spoiled
+from cacc_hil.report.tables import Slip
 from cacc_hil.suites import catalogue
 from cacc_hil.suites.catalogue import Row, bench_problems, catalogue_files
 
-STALL = {"source": "sensor frames on vcan1", "t": 4.2, "ms": 61.0, "severe": True,
-         "cause": "machine froze"}
-OVERLOAD = {"source": "radar timeout on vcan1", "t": 4.3, "ms": 55.0, "severe": True,
-            "cause": "bench overload"}
+STALL = Slip("sensor frames on vcan1", 4.2, 61.0, True, "machine froze")
+OVERLOAD = Slip("radar timeout on vcan1", 4.3, 55.0, True, "bench overload")
 
 
 @pytest.mark.parametrize(("stalls", "overloads", "spoiled"), [

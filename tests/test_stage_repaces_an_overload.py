@@ -9,11 +9,14 @@ from typing import Any
 import pytest
 
 from cacc_hil.platform import pace
+from cacc_hil.report.tables import Slip
+from cacc_hil.suites.stage_record import ScenarioResult
 from cacc_hil.suites.vcan_stage import _verdict
 
+from .reporttools import scenario_result, stage
+
 REFERENCE, BASE, CAP = 700.0, 12.0, 40.0
-OVERLOAD = {"cause": "bench overload", "source": "setpoints on vcan2", "t": 15.19,
-            "severe": True}
+OVERLOAD = Slip("setpoints on vcan2", 15.19, 40.0, True, "bench overload")
 
 
 def scripted(rates: list[float], outcomes: list[str]) -> tuple[Any, Any, list[Any]]:
@@ -28,12 +31,13 @@ def scripted(rates: list[float], outcomes: list[str]) -> tuple[Any, Any, list[An
         calls.append(("measure", rate))
         return pace.time_scale_for(rate, REFERENCE, BASE, CAP)
 
-    def run(scale: float, first: int) -> dict[str, Any]:
+    def run(scale: float, first: int) -> ScenarioResult:
         outcome = next(outcome_iter)
         calls.append(("run", scale, first))
-        return {"attempt": first, "time_scale": scale, "wall_seconds": 300.0 * scale / BASE,
-                "problems": [] if outcome == "pass" else [f"{outcome} at {scale:g}x"],
-                "overloads": [OVERLOAD] if outcome == "overload" else []}
+        return scenario_result(
+            attempt=first, time_scale=scale, wall_seconds=300.0 * scale / BASE,
+            problems=[] if outcome == "pass" else [f"{outcome} at {scale:g}x"],
+            overloads=[OVERLOAD] if outcome == "overload" else [])
 
     return measure, run, calls
 
@@ -65,35 +69,34 @@ def test_only_an_overload_the_cpus_slowed_under_is_made_again(rates, outcomes, r
     r = pace.run_paced(measure, run, BASE)
     assert [c[1:] for c in calls if c[0] == "run"] == runs
     assert [c[1] for c in calls if c[0] == "measure"] == rates
-    assert r["time_scale"] == r["pace"]["time_scale"] == scale
-    assert (r.get("replaced") or {}).get("time_scale") == replaced
+    assert r.pace is not None and r.time_scale == r.pace.time_scale == scale
+    assert (None if r.replaced is None else r.replaced.time_scale) == replaced
 
 
 def test_the_replaced_run_is_kept_with_both_rates():
     measure, run, _ = scripted([710.9, 310.7], ["overload", "pass"])
     r = pace.run_paced(measure, run, BASE)
-    old = r["replaced"]
-    assert old["pace"]["rate"] == 710.9 and old["pace_after"]["rate"] == 310.7
-    assert r["pace"]["rate"] == 310.7
-    assert old["overloads"] == [OVERLOAD] and old["problems"] == ["overload at 12x"]
-    assert set(old) == set(pace.REPLACED_KEYS)
+    old = r.replaced
+    assert old is not None and old.pace is not None and old.pace_after is not None
+    assert old.pace.rate == 710.9 and old.pace_after.rate == 310.7
+    assert r.pace is not None and r.pace.rate == 310.7
+    assert old.overloads == [OVERLOAD] and old.problems == ["overload at 12x"]
 
 
 def test_without_a_reference_nothing_is_measured_or_repeated():
     calls = []
 
-    def run(scale: float, first: int) -> dict[str, Any]:
+    def run(scale: float, first: int) -> ScenarioResult:
         calls.append((scale, first))
-        return {"attempt": first, "time_scale": scale, "problems": ["x"],
-                "overloads": [OVERLOAD]}
+        return scenario_result(attempt=first, time_scale=scale, problems=["x"],
+                               overloads=[OVERLOAD])
 
     r = pace.run_paced(lambda: None, run, BASE)
-    assert calls == [(BASE, 0)] and r["pace"] is None and "pace_after" not in r
+    assert calls == [(BASE, 0)] and r.pace is None and r.pace_after is None
 
 
-def _doc(result: dict[str, Any]) -> dict[str, Any]:
-    return {"scenarios": {"paper-5": result}, "raw_can_socket_without_capabilities":
-            {"ok": True}}
+def _doc(result: ScenarioResult) -> Any:
+    return stage({"paper-5": result})
 
 
 @pytest.mark.parametrize(("outcomes", "code", "says"), [

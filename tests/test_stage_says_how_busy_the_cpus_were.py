@@ -3,29 +3,27 @@ time scale (``cacc_hil.platform.pace``) is meant to bound, read beside the scale
 
 from __future__ import annotations
 
-from typing import Any
-
 import pytest
 
+from cacc_hil.platform.pace import Pace
+from cacc_hil.suites.stage_record import StageLoad
 from cacc_hil.suites.vcan_stage import _verdict
 
-RAW_OK = {"ok": True, "output": "ok"}
+from .reporttools import scenario_result, stage
 
 
-def _doc(load: dict[str, Any] | None) -> dict[str, Any]:
-    result: dict[str, Any] = {"problems": [], "wall_seconds": 450.2, "time_scale": 22.5,
-                              "pace": {"rate": 378.3, "reference": 700.0, "capped": False}}
-    if load is not None:
-        result["load"] = load
-    return {"scenarios": {"paper-5": result}, "raw_can_socket_without_capabilities": RAW_OK}
+def _doc(load: StageLoad | None):
+    return stage({"paper-5": scenario_result(
+        wall_seconds=450.2, time_scale=22.5, pace=Pace(378.3, 700.0, 12.0, 22.5, False),
+        load=load)})
 
 
 @pytest.mark.parametrize(("load", "says"), [
-    ({"machine_busy": 0.326, "bench_cores": 0.443, "steal": 0.0},
+    (StageLoad(0.326, 0.443, 0.0),
      "paper-5: ok (450 s wall at 22.5x: CPUs at 378.3 rounds/s, reference 700; "
      "CPUs 33% busy in the scenario)"),
     # a run the report could not map to the clock has no load figure: nothing is made up
-    ({"machine_busy": None, "bench_cores": None, "steal": None},
+    (StageLoad(None, None, None),
      "paper-5: ok (450 s wall at 22.5x: CPUs at 378.3 rounds/s, reference 700)"),
     (None, "paper-5: ok (450 s wall at 22.5x: CPUs at 378.3 rounds/s, reference 700)"),
 ])

@@ -5,37 +5,38 @@ error ended the whole stage and no later scenario ran."""
 
 from __future__ import annotations
 
-import json
 from types import SimpleNamespace
 
 import pytest
 
+from cacc import records
 from cacc.errors import BenchError
 from cacc_hil.suites import vcan_stage
+from cacc_hil.suites.stage_record import ScenarioResult, Stage
 from cacc_hil.suites.vcan_stage import _verdict, finish_captures, not_run
+
+from .reporttools import scenario_result, stage
 
 SCENARIO = SimpleNamespace(name="experiment-2", duration=30.0)
 ERROR = BenchError("experiment-2: the HIL exited early (see run0/logs/hil.log and "
                    "logs/caccd-*.out)")
 
 
-def failed() -> dict:  # type: ignore[type-arg]
+def failed() -> ScenarioResult:
     return not_run(SCENARIO, 12.0, 95.678, ERROR)  # type: ignore[arg-type]
 
 
 def test_the_error_is_the_scenarios_problem():
     r = failed()
-    assert r["problems"] == ["the bench could not run it: experiment-2: the HIL exited early "
+    assert r.problems == ["the bench could not run it: experiment-2: the HIL exited early "
                              "(see run0/logs/hil.log and logs/caccd-*.out)"]
-    assert not r["machine_spoiled"] and r["overloads"] == [] and r["platform_stalls"] == []
-    assert (r["wall_seconds"], r["time_scale"], r["duration"]) == (95.68, 12.0, 30.0)
+    assert not r.machine_spoiled and r.overloads == [] and r.platform_stalls == []
+    assert (r.wall_seconds, r.time_scale, r.duration) == (95.68, 12.0, 30.0)
 
 
 def test_the_verdict_fails_the_stage_and_names_it():
-    doc = {"scenarios": {"paper-5": {"problems": [], "wall_seconds": 300.0, "time_scale": 8.0,
-                                     "pace": None},
-                         "experiment-2": {**failed(), "pace": None}},
-           "raw_can_socket_without_capabilities": {"ok": True}}
+    doc = stage({"paper-5": scenario_result(wall_seconds=300.0, time_scale=8.0),
+                 "experiment-2": failed()})
     code, text = _verdict(doc)
     assert code == 1
     assert text.splitlines()[:3] == [
@@ -45,13 +46,10 @@ def test_the_verdict_fails_the_stage_and_names_it():
 
 
 def test_the_host_leaves_its_captures_alone(tmp_path):
-    doc = {"scenarios": {"experiment-2": {**failed(), "pace": None}},
-           "raw_can_socket_without_capabilities": {"ok": True}}
-    (tmp_path / "stage.json").write_text(json.dumps(doc))
+    records.write(stage({"experiment-2": failed()}), tmp_path / "stage.json")
     code, _text = finish_captures(tmp_path)
     assert code == 1
-    assert json.loads((tmp_path / "stage.json").read_text())["scenarios"]["experiment-2"][
-        "captures"] == {}
+    assert records.read(Stage, tmp_path / "stage.json").scenarios["experiment-2"].captures == {}
 
 
 class FakeDump:
@@ -77,6 +75,6 @@ def test_run_scenario_returns_the_failure_and_does_not_run_it_again(tmp_path, mo
     monkeypatch.setattr(vcan_stage, "run_bench", bench)
     r = vcan_stage.run_scenario("experiment-2", tmp_path, 12.0, attempts=attempts)
     assert runs == [1]
-    assert r["problems"] == [f"the bench could not run it: {ERROR}"]
-    assert r["attempt"] == 0 and r["discarded_runs"] == []
-    assert set(r["capture_logs"]) == {"vcan1"}
+    assert r.problems == [f"the bench could not run it: {ERROR}"]
+    assert r.attempt == 0 and r.discarded_runs == []
+    assert set(r.capture_logs) == {"vcan1"}

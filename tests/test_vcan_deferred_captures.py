@@ -4,13 +4,16 @@ scenario's problems and to the stage's exit code, and leaves checked scenarios a
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import pytest
 
+from cacc import records
 from cacc.contract import AccelSetpoint, Codec
+from cacc_hil.suites.stage_record import CaptureCheck, Stage
 from cacc_hil.suites.vcan_stage import corrupted_setpoint, finish_captures
+
+from .reporttools import scenario_result, stage
 
 CODEC = Codec()
 SID = CODEC.frame_id("ACC_SETPOINT")
@@ -31,18 +34,14 @@ def capture(last: AccelSetpoint, with_corrupted: bool) -> str:
     return "\n".join(lines) + "\n"
 
 
-def stage(out: Path, last: AccelSetpoint, with_corrupted: bool,
-          checked: dict[str, object] | None = None) -> None:
+def write_stage(out: Path, last: AccelSetpoint, with_corrupted: bool,
+                checked: dict[str, CaptureCheck] | None = None) -> None:
     logs = out / "paper-5" / "run0" / "logs"
     logs.mkdir(parents=True)
     (logs / "vcan1.log").write_text(capture(last, with_corrupted))
-    scenario = {"problems": [], "wall_seconds": 300.0, "time_scale": 12.0,
-                "corrupted_frame": CORRUPTED,
-                "captures": checked, "decode_seconds": None,
-                "capture_logs": {"vcan1": "paper-5/run0/logs/vcan1.log"}}
-    doc = {"scenarios": {"paper-5": scenario},
-           "raw_can_socket_without_capabilities": {"ok": True}}
-    (out / "stage.json").write_text(json.dumps(doc))
+    scenario = scenario_result(time_scale=12.0, corrupted_frame=CORRUPTED, captures=checked,
+                               capture_logs={"vcan1": "paper-5/run0/logs/vcan1.log"})
+    records.write(stage({"paper-5": scenario}), out / "stage.json")
 
 
 CASES = [
@@ -58,23 +57,24 @@ CASES = [
 def test_the_host_checks_what_the_guest_left(tmp_path: Path, last: AccelSetpoint,
                                             with_corrupted: bool, code: int,
                                             problem: str | None):
-    stage(tmp_path, last, with_corrupted)
+    write_stage(tmp_path, last, with_corrupted)
     got, summary = finish_captures(tmp_path)
-    r = json.loads((tmp_path / "stage.json").read_text())["scenarios"]["paper-5"]
-    assert got == code
-    c = r["captures"]["vcan1"]
-    assert (c["lines"], c["undecoded"]) == (LINES + 1 + with_corrupted, 0)
-    assert r["decode_seconds"] is not None
+    r = records.read(Stage, tmp_path / "stage.json").scenarios["paper-5"]
+    assert got == code and r.captures is not None
+    c = r.captures["vcan1"]
+    assert (c.lines, c.undecoded) == (LINES + 1 + with_corrupted, 0)
+    assert r.decode_seconds is not None
     if problem is None:
-        assert r["problems"] == [] and "paper-5: ok" in summary
+        assert r.problems == [] and "paper-5: ok" in summary
     else:
-        assert any(problem in p for p in r["problems"]), r["problems"]
+        assert any(problem in p for p in r.problems), r.problems
         assert "paper-5: FAILED" in summary
 
 
 def test_a_scenario_checked_in_the_stage_is_left_alone(tmp_path: Path):
     # an engaged last setpoint would be a problem if it were checked again
-    stage(tmp_path, ENGAGED, True, checked={"vcan1": {"lines": 7}})
+    checked = {"vcan1": CaptureCheck(7, 0, [], 1, 1, 0, [], None, None)}
+    write_stage(tmp_path, ENGAGED, True, checked=checked)
     assert finish_captures(tmp_path)[0] == 0
-    r = json.loads((tmp_path / "stage.json").read_text())["scenarios"]["paper-5"]
-    assert r["captures"] == {"vcan1": {"lines": 7}} and r["problems"] == []
+    r = records.read(Stage, tmp_path / "stage.json").scenarios["paper-5"]
+    assert r.captures == checked and r.problems == []

@@ -15,7 +15,6 @@ corrupted setpoint rejected by the drive-by-wire, sd_notify and clean SIGTERM ex
 
 from __future__ import annotations
 
-import json
 import os
 import socket
 import subprocess
@@ -24,11 +23,13 @@ import time
 
 import pytest
 
+from cacc import records
 from cacc.contract import channel_name
 from cacc_hil.bus.buses import native_vcan
 from cacc_hil.platform.load import PROBE_FIFO
 from cacc_hil.run import BENCH_FIFO
 from cacc_hil.suites import vm
+from cacc_hil.suites.stage_record import Stage
 from cacc_hil.suites.vcan_stage import SOFTIRQ_FIFO
 
 pytestmark = [pytest.mark.processes, pytest.mark.slow, pytest.mark.vcan]
@@ -70,51 +71,51 @@ def stage(tmp_path_factory):  # type: ignore[no-untyped-def]
     path = out / "stage.json"
     assert path.exists(), f"{mode} stage wrote no result:\n{done.stdout[-3000:]}\n" \
                           f"{done.stderr[-3000:]}"
-    doc = json.loads(path.read_text())
-    print(f"vcan stage ({mode}, kernel {doc['kernel']}, time scales {doc['time_scales']}): "
+    doc = records.read(Stage, path)  # through the record's type, as the host reads it
+    print(f"vcan stage ({mode}, kernel {doc.kernel}, time scales {doc.time_scales}): "
           f"{wall:.0f} s wall\n{done.stdout}")
     return mode, doc, done
 
 
 def test_both_reference_scenarios_pass_on_kernel_socketcan(stage):
     _mode, doc, done = stage
-    assert set(doc["scenarios"]) == {"paper-5", "experiment-2"}
-    for name, r in doc["scenarios"].items():
-        assert r["problems"] == [], (name, r["problems"])
+    assert set(doc.scenarios) == {"paper-5", "experiment-2"}
+    for name, r in doc.scenarios.items():
+        assert r.problems == [], (name, r.problems)
     assert done.returncode == 0, done.stdout[-2000:]
 
 
 def test_the_corrupted_setpoint_was_sent_and_rejected(stage):
     _mode, doc, _done = stage
-    for r in doc["scenarios"].values():
-        assert r["dbw_setpoints_vehicle1"]["crc"] == 1
-        assert r["dbw_setpoints_vehicle1"]["valid"] > 1000
+    for r in doc.scenarios.values():
+        assert r.dbw_setpoints_vehicle1.crc == 1
+        assert r.dbw_setpoints_vehicle1.valid > 1000
 
 
 def test_captures_decode_and_end_with_the_shutdown_setpoint(stage):
     _mode, doc, _done = stage
-    for r in doc["scenarios"].values():
-        for c in r["captures"].values():
-            assert c["undecoded"] == 0 and c["lines"] > 1000
-            assert "Engaged: 0" in c["last_setpoint"]
+    for r in doc.scenarios.values():
+        for c in r.captures.values():
+            assert c.undecoded == 0 and c.lines > 1000
+            assert "Engaged: 0" in c.last_setpoint
 
 
 def test_every_daemon_was_watched_and_stopped_cleanly(stage):
     _mode, doc, _done = stage
-    for r in doc["scenarios"].values():
-        for n, w in r["sd_notify"].items():
-            assert w["ready"] and w["stopping"], n
-            assert w["max_ping_gap_s"] < w["watchdog_sec"], n
-        for p in r["processes"]:
-            assert p["exit_code"] == 0 and not p["killed"], p
+    for r in doc.scenarios.values():
+        for n, w in r.sd_notify.items():
+            assert w.ready and w.stopping, n
+            assert w.max_ping_gap_s < w.watchdog_sec, n
+        for p in r.processes:
+            assert p.exit_code == 0 and not p.killed, p
 
 
 def test_a_raw_can_socket_needs_no_capability(stage):
     _mode, doc, _done = stage
-    raw = doc["raw_can_socket_without_capabilities"]
-    if raw["ok"] is None:
-        pytest.skip(raw["why"])
-    assert raw["ok"], raw["output"]
+    raw = doc.raw_can_socket_without_capabilities
+    if raw.ok is None:
+        pytest.skip(raw.why)
+    assert raw.ok, raw.output
 
 
 def test_the_vm_runs_the_kernels_softirq_threads_above_the_bench(stage):
@@ -123,7 +124,7 @@ def test_the_vm_runs_the_kernels_softirq_threads_above_the_bench(stage):
     mode, doc, _done = stage
     if mode != "vm":
         pytest.skip("natively the stage leaves the kernel's threads as the machine has them")
-    threads = doc["softirq_fifo"]
+    threads = doc.softirq_fifo
     assert threads and set(threads.values()) == {SOFTIRQ_FIFO}, threads
     assert BENCH_FIFO < SOFTIRQ_FIFO < PROBE_FIFO
 
@@ -134,12 +135,12 @@ def test_the_vm_paces_each_scenario_to_its_cpus(stage):
     mode, doc, _done = stage
     if mode != "vm":
         pytest.skip("natively the stage runs in real time")
-    for name, r in doc["scenarios"].items():
-        p = r["pace"]
-        assert p["rate"] > 0 and p["reference"] == vm.PACE_REFERENCE, (name, p)
-        assert r["time_scale"] == p["time_scale"] >= vm.TIME_SCALES[name], (name, p)
-        old = r.get("replaced")  # made again slower after the CPUs slowed under an overload
-        assert old is None or old["time_scale"] < r["time_scale"], (name, old)
+    for name, r in doc.scenarios.items():
+        p = r.pace
+        assert p.rate > 0 and p.reference == vm.PACE_REFERENCE, (name, p)
+        assert r.time_scale == p.time_scale >= vm.TIME_SCALES[name], (name, p)
+        old = r.replaced  # made again slower after the CPUs slowed under an overload
+        assert old is None or old.time_scale < r.time_scale, (name, old)
 
 
 def test_the_emulators_code_cache_never_filled(stage):
@@ -148,9 +149,9 @@ def test_the_emulators_code_cache_never_filled(stage):
     mode, doc, _done = stage
     if mode != "vm":
         pytest.skip("natively there is no emulator")
-    cache = doc["emulator"]["code_cache"]
-    assert cache["answers"] > 0, cache
-    assert cache["flushes"] == 0, cache
+    cache = doc.emulator.code_cache
+    assert cache.answers > 0, cache
+    assert cache.flushes == 0, cache
 
 
 def test_the_guest_read_its_runtime_through_the_cached_mount(stage):
@@ -159,7 +160,7 @@ def test_the_guest_read_its_runtime_through_the_cached_mount(stage):
     mode, doc, _done = stage
     if mode != "vm":
         pytest.skip("natively there is no guest")
-    bound = doc["emulator"]["host_files"]
+    bound = doc.emulator.host_files
     assert bound and all(line.startswith("bound /") for line in bound), bound
 
 
@@ -167,7 +168,7 @@ def test_each_scenario_says_how_busy_it_kept_the_cpus(stage):
     """The load over each scenario is in the result (``load``), as the bench's report
     measured it: the share of the CPUs its time scale left busy."""
     _mode, doc, _done = stage
-    for name, r in doc["scenarios"].items():
-        busy = r["load"]["machine_busy"]
-        assert busy is not None and 0.0 < busy <= 1.0, (name, r["load"])
-        assert r["load"]["bench_cores"] > 0.0, (name, r["load"])
+    for name, r in doc.scenarios.items():
+        busy = r.load.machine_busy
+        assert busy is not None and 0.0 < busy <= 1.0, (name, r.load)
+        assert r.load.bench_cores > 0.0, (name, r.load)

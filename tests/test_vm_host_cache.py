@@ -3,7 +3,6 @@ of the host's files (``cacc_hil.suites.vm.cached_dirs``), and never over the out
 
 from __future__ import annotations
 
-import json
 import sys
 import sysconfig
 from pathlib import Path
@@ -11,7 +10,12 @@ from pathlib import Path
 import pytest
 
 import cacc
+from cacc import records
+from cacc_hil.platform import jitwatch
 from cacc_hil.suites import vm
+from cacc_hil.suites.stage_record import Stage
+
+from .reporttools import stage
 
 DAEMON = Path(cacc.__file__).resolve().parents[1]
 HIL = Path(vm.__file__).resolve().parents[1]
@@ -60,18 +64,20 @@ def test_the_guest_binds_each_cached_folder_and_says_what_it_did(tmp_path):
 
 
 def test_the_stage_record_keeps_what_the_guest_bound(tmp_path):
-    stage = tmp_path / "stage.json"
-    stage.write_text(json.dumps({"scenarios": {}}))
+    path = tmp_path / "stage.json"
+    records.write(stage({}), path)
     (tmp_path / vm.HOST_FILES).write_text(f"bound {DAEMON}\nnot bound {HIL}\n")
-    jit = {"flushes": 0}
-    vm.record_emulator(stage, jit)
-    emulator = json.loads(stage.read_text())["emulator"]
-    assert emulator["host_files"] == [f"bound {DAEMON}", f"not bound {HIL}"]
-    assert emulator["code_cache"] == jit
+    jit = jitwatch.summary([])
+    vm.record_emulator(path, jit)
+    emulator = records.read(Stage, path).emulator
+    assert emulator is not None
+    assert emulator.host_files == [f"bound {DAEMON}", f"not bound {HIL}"]
+    assert emulator.code_cache == jit
 
     (tmp_path / vm.HOST_FILES).unlink()
-    vm.record_emulator(stage, jit)
-    assert json.loads(stage.read_text())["emulator"]["host_files"] == ["no record"]
+    vm.record_emulator(path, jit)
+    emulator = records.read(Stage, path).emulator
+    assert emulator is not None and emulator.host_files == ["no record"]
 
 
 @pytest.mark.parametrize("top", [False, True], ids=["plain", "CACC_VM_TOP"])

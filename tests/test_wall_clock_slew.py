@@ -21,6 +21,8 @@ from cacc_hil.report.forensics import hiccups
 from cacc_hil.report.parse import clock_map
 from cacc_hil.run import BenchRun
 
+from .reporttools import daemon_log
+
 T0 = 1_000_000.0  # wall time of scenario t = 0
 SLEW = 0.005  # the wall clock runs 0.5 % fast...
 SLEW_FROM = 3.0  # ...from this scenario second on
@@ -106,9 +108,9 @@ def test_a_freeze_late_in_a_slewed_run_explains_the_slot_it_delayed(tmp_path, pr
                    load=samples())
     run.freezes = [(float(wall(late_at)) - 0.04, float(wall(late_at)) - 0.001)]
     assert clock_map(run) is not None
-    [slip] = hiccups(run, {"vcan1": {"overruns_at": [], "mode_changes": []}})
-    assert slip["source"] == "HIL publication" and slip["t"] == late_at
+    [slip] = hiccups(run, {"vcan1": daemon_log()})
+    assert slip.source == "HIL publication" and slip.t == late_at
     if progress:
-        assert slip["cause"] == load.FROZE  # a platform stall: the run is made again
+        assert slip.cause == load.FROZE  # a platform stall: the run is made again
     else:  # mapped through the start alone, the freeze sits 235 ms from its slot
-        assert slip["cause"] != load.FROZE
+        assert slip.cause != load.FROZE

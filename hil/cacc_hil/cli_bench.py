@@ -105,7 +105,7 @@ def first_valid(run: Callable[[], BenchReport], out: Path, attempts: int,
         shutil.rmtree(kept, ignore_errors=True)
         out.rename(kept)
         stall = report.platform_stalls[0]
-        what, evidence = load.STALLED[stall["cause"]]
+        what, evidence = load.STALLED[stall.cause]
         say.write(f"{what} during run {k + 1} ({slip_text(stall)}; {evidence}): it is kept "
                   f"in {kept}; running the scenario again\n")
 

@@ -39,7 +39,6 @@ from cacc_hil.hil_records import (
     ChannelCounts,
     Complete,
     DbwEvent,
-    FaultCount,
     HilEvent,
     HilSummary,
     ModeChange,
@@ -268,7 +267,7 @@ class Hil:
             dbw_events=[DbwEvent(i + 1, round(at - (w.t_start or 0.0), 3), code.value, e)
                         for i, f in enumerate(w.followers) for at, code, e in f.dbw.events],
             mode_changes=[ModeChange(round(at, 3), v, m) for at, v, m in w.mode_changes],
-            faults=[FaultCount(**x) for x in w.injector.summary()])
+            faults=w.injector.summary())
 
     def write(self, out: Path) -> None:
         out.mkdir(parents=True, exist_ok=True)

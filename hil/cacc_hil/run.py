@@ -43,6 +43,16 @@ SINGLE_THREADED = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
 _NOTIFY_NUMBERS = itertools.count()
 
 
+
+@dataclass(frozen=True)
+class NotifySummary:
+    """A daemon's sd_notify messages as systemd would see them."""
+    ready: bool
+    watchdog_pings: int
+    max_ping_gap_s: float | None  # wall s; None: fewer than two pings
+    watchdog_sec: float  # WatchdogSec= the bench gives it, at the run's time scale
+    stopping: bool
+
 class NotifyListener:
     """systemd's side of sd_notify for one daemon: a datagram socket and what arrived when."""
 
@@ -78,17 +88,16 @@ class NotifyListener:
         """time.monotonic() at which ``field_`` (e.g. READY=1) first came; None: never."""
         return next((t for t, m in self.messages if field_ in m.split("\n")), None)
 
-    def summary(self, time_scale: float = 1.0) -> dict[str, object]:
+    def summary(self, time_scale: float = 1.0) -> NotifySummary:
         """READY, the largest gap between watchdog pings (wall s) and STOPPING."""
         def times(field_: str) -> list[float]:
             return [t for t, m in self.messages if field_ in m.split("\n")]
 
         pings = times("WATCHDOG=1")
         gaps = [b - a for a, b in itertools.pairwise(pings)]
-        return {"ready": bool(times("READY=1")), "watchdog_pings": len(pings),
-                "max_ping_gap_s": round(max(gaps), 3) if gaps else None,
-                "watchdog_sec": WATCHDOG_USEC / 1e6 * time_scale,
-                "stopping": bool(times("STOPPING=1"))}
+        return NotifySummary(bool(times("READY=1")), len(pings),
+                             round(max(gaps), 3) if gaps else None,
+                             WATCHDOG_USEC / 1e6 * time_scale, bool(times("STOPPING=1")))
 
 
 @dataclass

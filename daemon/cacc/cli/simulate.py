@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import argparse
 import csv
-import json
 from pathlib import Path
 
+from .. import records
 from ..errors import MissingExtra
 from ..extras import load_plots
 from ..metrics import result_metrics
@@ -51,18 +51,17 @@ def _do_simulate(args: argparse.Namespace) -> int:
     r = simulate(sc, args.controller, limited=not args.unlimited)
     write_trajectories(r, out / "trajectories.csv")
     metrics = result_metrics(r)
-    (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
+    records.write(metrics, out / "metrics.json")
     print(f"{sc.name}: {sc.description}")
     print(f"controller {args.controller}, {sc.duration:g} s, {len(sc.followers)} followers")
     print(f"{'vehicle':>8} {'|e|_2':>8} {'peak|e|':>8} {'final ds':>9} {'min s':>8}")
-    for v in metrics["vehicles"]:
-        fs = v.get("final_spacing_error")
-        ms = v.get("min_spacing")
-        print(f"{v['id']:>8} {v['speed_error_l2']:>8.3f} {v['speed_error_peak']:>8.3f} "
+    for v in metrics.vehicles:
+        fs, ms = v.final_spacing_error, v.min_spacing
+        print(f"{v.id:>8} {v.speed_error_l2:>8.3f} {v.speed_error_peak:>8.3f} "
               f"{'' if fs is None else f'{fs:9.3f}':>9} {'' if ms is None else f'{ms:8.2f}':>8}")
-    if metrics["accel_ratios"]:
+    if metrics.accel_ratios:
         print("||a_i||/||a_i-1||: " + ", ".join(
-            f"{d['id']}: {d['ratio']:.3f}" for d in metrics["accel_ratios"]))
+            f"{d.id}: {d.ratio:.3f}" for d in metrics.accel_ratios))
     print(f"wrote {out / 'trajectories.csv'} and {out / 'metrics.json'}")
     if args.candump:
         from ..simlog import write_result_logs

@@ -18,9 +18,8 @@ import re
 import socket
 import threading
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 POLL = 5.0  # s between two questions to the monitor
 TIMEOUT = 3.0  # s the monitor has to answer one
@@ -93,20 +92,32 @@ class JitWatch:
             else:
                 self.samples.append(sample)
 
-    def stop(self) -> dict[str, Any]:
+    def stop(self) -> JitSummary:
         self._done.set()
         self._thread.join(TIMEOUT + 1.0)
         return summary(self.samples, self.unanswered)
 
 
-def summary(samples: list[JitSample], unanswered: int = 0) -> dict[str, Any]:
+@dataclass(frozen=True)
+class JitSummary:
     """The flushes seen (with the host times of the answers that first showed each) and the
     largest translation count; ``flushes`` is None when the monitor never answered."""
+    flushes: int | None
+    flushed_by_wall: list[float]
+    peak_translations: int | None
+    peak_buffer_share: float | None
+    answers: int
+    unanswered: int
+    last: JitSample | None
+
+
+def summary(samples: list[JitSample], unanswered: int = 0) -> JitSummary:
     grew = [b.wall for a, b in itertools.pairwise(samples) if b.flushes > a.flushes]
-    return {"flushes": samples[-1].flushes if samples else None,
-            "flushed_by_wall": [round(w, 1) for w in grew],
-            "peak_translations": max((s.translations for s in samples), default=None),
-            "peak_buffer_share": max((round(s.code_bytes / s.buffer_bytes, 3)
-                                      for s in samples if s.buffer_bytes), default=None),
-            "answers": len(samples), "unanswered": unanswered,
-            "last": asdict(samples[-1]) if samples else None}
+    return JitSummary(
+        flushes=samples[-1].flushes if samples else None,
+        flushed_by_wall=[round(w, 1) for w in grew],
+        peak_translations=max((s.translations for s in samples), default=None),
+        peak_buffer_share=max((round(s.code_bytes / s.buffer_bytes, 3)
+                               for s in samples if s.buffer_bytes), default=None),
+        answers=len(samples), unanswered=unanswered,
+        last=samples[-1] if samples else None)

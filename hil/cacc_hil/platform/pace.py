@@ -33,9 +33,10 @@ import os
 import subprocess
 import sys
 import time
-from collections.abc import Callable
-from dataclasses import asdict, dataclass
-from typing import Any
+import typing
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any, Protocol, TypeVar
 
 PERIOD = 0.02  # s between a worker's wake-ups: a guest tick (10 ms) at a time scale of 2
 ROUNDS = 5  # rounds of the loop per wake-up: 4 ms of the guest's CPU, 0.3 ms of the host's
@@ -79,9 +80,6 @@ class Pace:
     base: float  # wall seconds per scenario second at ``reference`` or faster
     time_scale: float  # what was chosen
     capped: bool  # the rate asked for more than ``cap``
-
-    def as_dict(self) -> dict[str, float | bool]:
-        return asdict(self)
 
 
 def cpu_rate(workers: int | None = None, wakes: int = WAKES) -> float:
@@ -136,34 +134,45 @@ def time_scale_for(rate: float, reference: float, base: float, cap: float) -> Pa
 # run to be made again: the idle guest's own measurements spread over 673-817 rounds/s, and a
 # drop within that spread is the measurement, not a slower machine (ci13's was to 0.44)
 SLOWED = 0.8
-# what the result of a run replaced by a slower one keeps (``run_paced``)
-REPLACED_KEYS = ("attempt", "time_scale", "pace", "pace_after", "problems", "overloads",
-                 "wall_seconds")
+class PacedRun(Protocol):
+    """What ``run_paced`` reads of a run's result, and how it adds the rates to it."""
+
+    @property
+    def attempt(self) -> int: ...
+
+    @property
+    def problems(self) -> Sequence[str]: ...
+
+    @property
+    def overloads(self) -> Sequence[object]: ...
+
+    def paced(self, pace: Pace | None, pace_after: Pace | None = None,
+              replaced: Any = None) -> Any: ...
 
 
-def run_paced(measure: Callable[[], Pace | None], run: Callable[[float, int], dict[str, Any]],
-              base: float) -> dict[str, Any]:
+R = TypeVar("R", bound=PacedRun)
+
+
+def run_paced(measure: Callable[[], Pace | None], run: Callable[[float, int], R],
+              base: float) -> R:
     """``run(scale, first_attempt)`` at the scale ``measure()`` gives (``base`` when it gives
-    None), its ``pace`` added. A run that failed (``problems``) with an overload
+    None), with that ``pace``. A run that failed (``problems``) with an overload
     (``overloads``) is measured again (``pace_after``); when the rate fell below SLOWED of
     the first and asks for a larger scale, the CPUs slowed down under the run and its scale
-    was too small for them, so it is run
-    once more, at the larger scale, and that result is returned with the replaced one's
-    summary as ``replaced``. Any other run, passed or failed, is returned as it is."""
+    was too small for them, so it is run once more, at the larger scale, and that result is
+    returned with the one it replaced (``replaced``). Any other run, passed or failed, is
+    returned as it is."""
     paced = measure()
     scale = paced.time_scale if paced else base
     result = run(scale, 0)
-    result["pace"] = paced.as_dict() if paced else None
-    if paced is None or not (result["problems"] and result["overloads"]):
-        return result
+    if paced is None or not (result.problems and result.overloads):
+        return typing.cast(R, result.paced(paced))
     after = measure()
-    result["pace_after"] = after.as_dict() if after else None
+    first = typing.cast(R, result.paced(paced, after))
     if after is None or after.rate >= SLOWED * paced.rate or after.time_scale <= scale:
-        return result
-    again = run(after.time_scale, result["attempt"] + 1)
-    again["pace"] = after.as_dict()
-    again["replaced"] = {k: result.get(k) for k in REPLACED_KEYS}
-    return again
+        return first
+    again = run(after.time_scale, result.attempt + 1)
+    return typing.cast(R, again.paced(after, replaced=first))
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -12,14 +12,13 @@ process too), and its summary metrics to 0.001; the bounds allow three times tha
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 
 from cacc.contract import channel_name
 from cacc_hil.report import setpoints
 from cacc_hil.report.parse import load_bench
 from cacc_hil.report.record import BenchReport
+from cacc_hil.report.tables import Agreement
 from cacc_hil.run import BenchRun
 from cacc_hil.world import dbw
 
@@ -44,17 +43,17 @@ def processes(run: BenchRun, report: BenchReport) -> list[str]:
             problems.append(f"{p.name}: exit code {p.exit_code}"
                             + (" (killed after SIGTERM grace)" if p.killed else ""))
     for n, w in report.sd_notify.items():
-        if not w["ready"] or not w["stopping"]:
-            problems.append(f"caccd {n}: sd_notify READY={w['ready']} STOPPING={w['stopping']}")
-        gap = w["max_ping_gap_s"]
-        if gap is None or gap >= w["watchdog_sec"]:
+        if not w.ready or not w.stopping:
+            problems.append(f"caccd {n}: sd_notify READY={w.ready} STOPPING={w.stopping}")
+        gap = w.max_ping_gap_s
+        if gap is None or gap >= w.watchdog_sec:
             problems.append(f"caccd {n}: largest watchdog ping gap {gap} s, "
-                            f"WatchdogSec {w['watchdog_sec']} s")
+                            f"WatchdogSec {w.watchdog_sec} s")
     return problems
 
 
 def frames(report: BenchReport) -> list[str]:
-    need = MIN_SETPOINTS_PER_S * report.metrics["duration"]
+    need = MIN_SETPOINTS_PER_S * report.metrics.duration
     out = []
     for name, f in report.frames.items():
         if f.missing:
@@ -64,14 +63,14 @@ def frames(report: BenchReport) -> list[str]:
     return out
 
 
-def _late_before(report: BenchReport, a: dict[str, Any]) -> str:
+def _late_before(report: BenchReport, a: Agreement) -> str:
     """Where the acceleration differed most, and which of the vehicle's setpoints had
     reached its drive-by-wire late before then (the plant took them in a delay later)."""
-    timing = report.setpoints.get(channel_name(a['id']))
-    where = f"; |da| largest at t = {a['accel_worst_t']:.2f} s"
+    timing = report.setpoints.get(channel_name(a.id))
+    where = f"; |da| largest at t = {a.accel_worst_t:.2f} s"
     if timing is None:
         return where
-    late = setpoints.before_worst(timing, a["accel_worst_t"], a["input_delay_s"])
+    late = setpoints.before_worst(timing, a.accel_worst_t, a.input_delay_s)
     return where + (f", setpoints late before it: {', '.join(late)}" if late else
                     f", no setpoint {setpoints.SETPOINT_LATE * 1000:g} ms late or more "
                     "before it")
@@ -79,21 +78,21 @@ def _late_before(report: BenchReport, a: dict[str, Any]) -> str:
 
 def agreement(report: BenchReport) -> list[str]:
     """The trajectories and the summary metrics, bench against the offline simulation."""
-    out = [f"vehicle {a['id']}: bench differs from the simulation by "
-           f"{a['spacing_max_abs_m']:.4f} m / {a['speed_max_abs_mps']:.4f} m/s / "
-           f"{a['accel_max_abs_mps2']:.4f} m/s^2 (bounds {SPACING_BOUND} m / {SPEED_BOUND} "
+    out = [f"vehicle {a.id}: bench differs from the simulation by "
+           f"{a.spacing_max_abs_m:.4f} m / {a.speed_max_abs_mps:.4f} m/s / "
+           f"{a.accel_max_abs_mps2:.4f} m/s^2 (bounds {SPACING_BOUND} m / {SPEED_BOUND} "
            f"m/s / {ACCEL_BOUND} m/s^2){_late_before(report, a)}"
            for a in report.agreement
-           if not (a["spacing_max_abs_m"] < SPACING_BOUND
-                   and a["speed_max_abs_mps"] < SPEED_BOUND
-                   and a["accel_max_abs_mps2"] < ACCEL_BOUND)]
+           if not (a.spacing_max_abs_m < SPACING_BOUND
+                   and a.speed_max_abs_mps < SPEED_BOUND
+                   and a.accel_max_abs_mps2 < ACCEL_BOUND)]
     bench, sim = report.metrics, report.simulation_metrics
-    pairs = [(f"||e_{b['id']}||_2", b["speed_error_l2"], s["speed_error_l2"])
-             for b, s in zip(bench["vehicles"][1:], sim["vehicles"][1:], strict=True)]
+    pairs = [(f"||e_{b.id}||_2", b.speed_error_l2, s.speed_error_l2)
+             for b, s in zip(bench.vehicles[1:], sim.vehicles[1:], strict=True)]
     # by vehicle: a ratio exists only where the predecessor moved (a follower that never
     # engaged stands still on the bench and leaves its successor's ratio out)
-    ratios = {r["id"]: r["ratio"] for r in bench["accel_ratios"]}
-    sims = {r["id"]: r["ratio"] for r in sim["accel_ratios"]}
+    ratios = {r.id: r.ratio for r in bench.accel_ratios}
+    sims = {r.id: r.ratio for r in sim.accel_ratios}
     out += [f"||a_{i}||/||a_{i - 1}||: bench {_ratio(ratios.get(i))}, simulation "
             f"{_ratio(sims.get(i))} (its predecessor stood still in one of them)"
             for i in sorted(ratios.keys() ^ sims.keys())]
@@ -109,8 +108,7 @@ def _ratio(x: float | None) -> str:
 
 def overloads(report: BenchReport) -> list[str]:
     """A bench that starved its own daemons, or was starved, has failed: not a stall."""
-    return [f"{h['cause']}: {h['source']} at t = {h['t']:.2f} s"
-            for h in report.overloads]
+    return [f"{h.cause}: {h.source} at t = {h.t:.2f} s" for h in report.overloads]
 
 
 def engaged_in_cacc(report: BenchReport) -> list[str]:
@@ -118,16 +116,16 @@ def engaged_in_cacc(report: BenchReport) -> list[str]:
     tick, or a tick later where its engage frame reached the bus too late for that one."""
     out = []
     for name, d in report.daemons.items():
-        modes = [m["to"] for m in d["mode_changes"]]
+        modes = [m.to for m in d.mode_changes]
         if modes[:2] != ["STANDBY", "CACC"] or {"SAFE_STOP", "ACC_FALLBACK"} & set(modes):
             out.append(f"{name}: mode sequence {modes}")
-    return out + [e["text"] for e in report.engagements if not e["ok"]]
+    return out + [e.text for e in report.engagements if not e.ok]
 
 
 def drive_by_wire(report: BenchReport) -> list[str]:
     """A reference run's actuators never fall back: each fallback is named with its code."""
-    return [f"vehicle {e['vehicle']}: drive-by-wire {e['code']} at t = {e['t']:.3f} s "
-            f"({e['event']})" for e in report.hil["dbw_events"] if e["code"] in dbw.FALLBACKS]
+    return [f"vehicle {e.vehicle}: drive-by-wire {e.code} at t = {e.t:.3f} s ({e.event})"
+            for e in report.hil.dbw_events if e.code in dbw.FALLBACKS]
 
 
 def paper5(run: BenchRun, report: BenchReport) -> list[str]:
@@ -137,12 +135,12 @@ def paper5(run: BenchRun, report: BenchReport) -> list[str]:
     if not np.all(dv < FINAL_SPEED_TOL):
         out.append(f"final speeds {np.round(bench.v[-1], 3).tolist()}, expected "
                    f"{PAPER5_SPEED} +- {FINAL_SPEED_TOL}")
-    for v in report.metrics["vehicles"][1:]:
-        if abs(v["final_spacing_error"]) >= FINAL_SPACING_TOL:
-            out.append(f"vehicle {v['id']}: final spacing error {v['final_spacing_error']:.3f} m")
-    for r in report.metrics["accel_ratios"]:
-        if r["ratio"] >= 1.0:
-            out.append(f"vehicle {r['id']}: |a_i|/|a_i-1| = {r['ratio']:.3f} (string-unstable)")
+    for v in report.metrics.vehicles[1:]:
+        if v.final_spacing_error is None or abs(v.final_spacing_error) >= FINAL_SPACING_TOL:
+            out.append(f"vehicle {v.id}: final spacing error {v.final_spacing_error} m")
+    for r in report.metrics.accel_ratios:
+        if r.ratio >= 1.0:
+            out.append(f"vehicle {r.id}: |a_i|/|a_i-1| = {r.ratio:.3f} (string-unstable)")
     return out + agreement(report) + engaged_in_cacc(report) + drive_by_wire(report)
 
 

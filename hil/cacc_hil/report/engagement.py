@@ -17,12 +17,12 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 
 from cacc.modes import Code
 from cacc_hil.report.setpoints import EARLY  # a stamp this much before a tick is that tick's
+from cacc_hil.report.tables import DaemonMode, EngagementRow
 
 HOP = 0.001  # s of scenario time from a frame's bus stamp until the daemon can read it: the
 # relay forwards it after stamping (on kernel vcan the same softirq delivers it); half the
@@ -68,24 +68,25 @@ class Engagement:
         return (f"vehicle {self.vehicle}: engaged at tick {self.tick}, {when} ({frame}: "
                 f"{verdict})")
 
-    def as_json(self) -> dict[str, Any]:
-        return {"vehicle": self.vehicle, "tick": self.tick, "expected": self.expected,
-                "frame_t": None if self.frame_t is None else round(self.frame_t, 5),
-                "latest": self.latest, "ok": self.ok, "text": self.text()}
+    def row(self) -> EngagementRow:
+        """As the report keeps it."""
+        return EngagementRow(self.vehicle, self.tick, self.expected,
+                             None if self.frame_t is None else round(self.frame_t, 5),
+                             self.latest, self.ok, self.text())
 
 
-def engage_tick(mode_changes: Sequence[dict[str, Any]], mono0: float | None,
+def engage_tick(mode_changes: Sequence[DaemonMode], mono0: float | None,
                 to_scenario: Callable[[float], float] | None, ts: float,
                 time_scale: float) -> int | None:
     """The scenario tick of a daemon's first DRIVER_ENGAGE: exactly from the tick's deadline
     on CLOCK_MONOTONIC (``due_mono``) and the HIL's t = 0 on it, else from the wall stamp."""
     for m in mode_changes:
-        if m["code"] != Code.DRIVER_ENGAGE.value:
+        if m.code != Code.DRIVER_ENGAGE.value:
             continue
-        if m.get("due_mono") is not None and mono0 is not None:
-            return round((m["due_mono"] - mono0) / (ts * time_scale))
-        if m.get("wall") is not None and to_scenario is not None:
-            return math.floor((to_scenario(m["wall"]) + EARLY) / ts)
+        if m.due_mono is not None and mono0 is not None:
+            return round((m.due_mono - mono0) / (ts * time_scale))
+        if m.wall is not None and to_scenario is not None:
+            return math.floor((to_scenario(m.wall) + EARLY) / ts)
         return None
     return None
 

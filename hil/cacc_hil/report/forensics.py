@@ -4,8 +4,8 @@ terms are ``cacc_hil.platform``'s."""
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
-from typing import Any
 
 import numpy as np
 
@@ -16,6 +16,7 @@ from cacc_hil.hil_records import DbwEvent, Stall, events_of
 from cacc_hil.platform import load
 from cacc_hil.platform.clockmap import ClockMap
 from cacc_hil.report.parse import capture_index, clock_map
+from cacc_hil.report.tables import DaemonLog, MissedTicks, OverrunAt, Slip, SlipLoad
 from cacc_hil.run import BenchRun
 from cacc_hil.world import dbw
 
@@ -26,8 +27,8 @@ HICCUP_TICKS = 4  # daemon ticks missed at once that are worth a look
 COINCIDENT = 0.3  # s: a timeout this close to a hiccup is the hiccup's doing
 
 
-def hiccups(run: BenchRun, daemons: dict[str, dict[str, Any]],
-            dbw_events: Sequence[DbwEvent] = ()) -> list[dict[str, Any]]:
+def hiccups(run: BenchRun, daemons: dict[str, DaemonLog],
+            dbw_events: Sequence[DbwEvent] = ()) -> list[Slip]:
     """Every moment the bench's timing slipped during the scenario, each with its cause.
 
     Slips: a gap in a channel's recorded sensor frames or setpoints, an HIL publication slot
@@ -42,33 +43,32 @@ def hiccups(run: BenchRun, daemons: dict[str, dict[str, Any]],
     if cm is None:
         return []
     k = run.time_scale
-    slips = _frame_gaps(run, cm) + _hil_late(run) + _daemon_bursts(run, daemons, cm)
-    for h in slips:
-        h["cause"], w = load.cause(run.load, cm.to_wall(h["t"]), run.freezes,
-                                   before=load.WINDOW_BEFORE * k, after=load.WINDOW_AFTER * k)
-        h["load"] = None if w is None else {
-            "busy": round(w.busy, 2), "pressure": None if w.pressure is None
-            else round(w.pressure, 2), "bench_cores": round(w.bench, 2),
-            "steal": round(w.steal, 2), "major_faults": w.faults}
+    slips = []
+    for h in _frame_gaps(run, cm) + _hil_late(run) + _daemon_bursts(run, daemons, cm):
+        cause, w = load.cause(run.load, cm.to_wall(h.t), run.freezes,
+                              before=load.WINDOW_BEFORE * k, after=load.WINDOW_AFTER * k)
+        slips.append(dataclasses.replace(h, cause=cause, load=None if w is None else SlipLoad(
+            round(w.busy, 2), None if w.pressure is None else round(w.pressure, 2),
+            round(w.bench, 2), round(w.steal, 2), w.faults)))
     timeouts = (_coincident_timeouts(run, daemons, cm, slips)
                 + _coincident_fallbacks(run, dbw_events, slips))
-    return sorted(slips + timeouts, key=lambda h: h["t"])
+    return sorted(slips + timeouts, key=lambda h: h.t)
 
 
-def platform_stalls(run: BenchRun, daemons: dict[str, dict[str, Any]],
-                    dbw_events: Sequence[DbwEvent] = ()) -> list[dict[str, Any]]:
+def platform_stalls(run: BenchRun, daemons: dict[str, DaemonLog],
+                    dbw_events: Sequence[DbwEvent] = ()) -> list[Slip]:
     """Severe slips the bench cannot cause (the machine ran nothing, or the host took the
     CPUs): the daemons' inputs really went missing, but not through the bench, and the run
     no longer compares with the simulation."""
     return severe(hiccups(run, daemons, dbw_events))[0]
 
 
-def severe(slips: list[dict[str, Any]]) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
+def severe(slips: list[Slip]) -> tuple[list[Slip], list[Slip]]:
     """The severe slips, as (platform stalls, overloads): a cause in ``load.PLATFORM``, or
     any other."""
-    bad = [h for h in slips if h["severe"]]
-    return ([h for h in bad if h["cause"] in load.PLATFORM],
-            [h for h in bad if h["cause"] not in load.PLATFORM])
+    bad = [h for h in slips if h.severe]
+    return ([h for h in bad if h.cause in load.PLATFORM],
+            [h for h in bad if h.cause not in load.PLATFORM])
 
 
 # the recorded frames whose gaps are slips: the daemon's radar input and its setpoints, the
@@ -77,7 +77,7 @@ _GAP_FRAMES = {"RADAR_TARGET": ("sensor frames", "radar"), "ACC_SETPOINT": ("set
                                                                            "setpoint")}
 
 
-def _frame_gaps(run: BenchRun, cm: ClockMap) -> list[dict[str, Any]]:
+def _frame_gaps(run: BenchRun, cm: ClockMap) -> list[Slip]:
     t0, t1 = cm.t0, cm.to_wall(run.scenario.duration)
     codec = Codec()
     ids = {codec.frame_id(n): n for n in _GAP_FRAMES}
@@ -95,7 +95,7 @@ def _frame_gaps(run: BenchRun, cm: ClockMap) -> list[dict[str, Any]]:
 
 
 def _gaps_in(stamps: np.ndarray, cm: ClockMap, source: str,
-             injected: list[tuple[float, float]]) -> list[dict[str, Any]]:
+             injected: list[tuple[float, float]]) -> list[Slip]:
     if stamps.size < 2:
         return []
     gaps = np.diff(stamps) / cm.time_scale
@@ -104,37 +104,32 @@ def _gaps_in(stamps: np.ndarray, cm: ClockMap, source: str,
         t = cm.to_scenario(float(stamps[j]))
         if _within(injected, t):
             continue  # the gap a fault made on purpose
-        out.append({"source": source, "t": round(t, 3), "ms": round(float(gaps[j]) * 1000, 1),
-                    "severe": bool(gaps[j] >= PLATFORM_STALL)})
+        out.append(Slip(source, round(t, 3), round(float(gaps[j]) * 1000, 1),
+                        bool(gaps[j] >= PLATFORM_STALL)))
     return out
 
 
-def _hil_late(run: BenchRun) -> list[dict[str, Any]]:
-    out = []
-    for stall in events_of(run.hil_events, Stall):
-        if stall.ms >= HICCUP_LATE:
-            out.append({"source": "HIL publication", "t": stall.t, "ms": stall.ms,
-                        "severe": stall.ms >= PLATFORM_STALL * 1000})
-    return out
+def _hil_late(run: BenchRun) -> list[Slip]:
+    return [Slip("HIL publication", stall.t, stall.ms, stall.ms >= PLATFORM_STALL * 1000)
+            for stall in events_of(run.hil_events, Stall) if stall.ms >= HICCUP_LATE]
 
 
-def _daemon_bursts(run: BenchRun, daemons: dict[str, dict[str, Any]],
-                   cm: ClockMap) -> list[dict[str, Any]]:
+def _daemon_bursts(run: BenchRun, daemons: dict[str, DaemonLog], cm: ClockMap) -> list[Slip]:
     ts = run.scenario.ts
     stopped = {run.names[f.vehicle - 1] for f in run.scenario.faults if f.kind == "sigstop"}
     out = []
     for name, d in daemons.items():
-        for o in d.get("overruns_at", []):
-            if name in stopped or o["missed"] < HICCUP_TICKS or o["wall"] < cm.t0:
+        for o in d.overruns_at:
+            if name in stopped or o.missed < HICCUP_TICKS or o.wall < cm.t0:
                 continue
-            ms = o["missed"] * ts * 1000
-            out.append({"source": f"caccd {name} missed {o['missed']} ticks",
-                        "t": round(cm.to_scenario(o["wall"]), 3), "ms": round(ms, 1),
-                        "severe": ms >= PLATFORM_STALL * 1000})
+            ms = o.missed * ts * 1000
+            out.append(Slip(f"caccd {name} missed {o.missed} ticks",
+                            round(cm.to_scenario(o.wall), 3), round(ms, 1),
+                            ms >= PLATFORM_STALL * 1000))
     return out
 
 
-def missed_ticks(run: BenchRun, overruns: list[dict[str, Any]]) -> list[dict[str, Any]]:
+def missed_ticks(run: BenchRun, overruns: list[OverrunAt]) -> list[MissedTicks]:
     """Each time a daemon missed ticks while the scenario ran, and why.
 
     The daemon logs an overrun when it wakes: it could not run from one tick before the
@@ -146,47 +141,45 @@ def missed_ticks(run: BenchRun, overruns: list[dict[str, Any]]) -> list[dict[str
     k, ts = run.time_scale, run.scenario.ts
     out = []
     for o in overruns:
-        t = cm.to_scenario(o["wall"])
+        t = cm.to_scenario(o.wall)
         if not 0.0 <= t <= run.scenario.duration:
             continue
-        why, _ = load.cause(run.load, o["wall"], run.freezes,
-                            before=(o["missed"] + 2) * ts * k, after=0.0)
-        out.append({"t": round(t, 3), "missed": o["missed"],
-                    "cause": why})
+        why, _ = load.cause(run.load, o.wall, run.freezes,
+                            before=(o.missed + 2) * ts * k, after=0.0)
+        out.append(MissedTicks(round(t, 3), o.missed, why))
     return out
 
 
-def _coincident_timeouts(run: BenchRun, daemons: dict[str, dict[str, Any]], cm: ClockMap,
-                         slips: list[dict[str, Any]]) -> list[dict[str, Any]]:
+def _coincident_timeouts(run: BenchRun, daemons: dict[str, DaemonLog], cm: ClockMap,
+                         slips: list[Slip]) -> list[Slip]:
     """Input timeouts in the run that a fault did not cause, next to a slip: the slip's
     doing, so they share its cause."""
     by_input = {w: _injected_windows(run, w) for w in (*_STARVES.values(), "tick loop")}
     out = []
     for name, d in daemons.items():
-        for m in d["mode_changes"]:
-            if m["code"] not in TIMEOUTS or m["wall"] is None:
+        for m in d.mode_changes:
+            if m.code not in TIMEOUTS or m.wall is None:
                 continue
-            t = cm.to_scenario(m["wall"])
-            starved = INPUT_OF.get(Code(m["code"]), "")
+            t = cm.to_scenario(m.wall)
+            starved = INPUT_OF.get(Code(m.code), "")
             if _within(by_input.get(starved, {}).get(name, []), t):
                 continue
-            out += _beside_slip(f"caccd {name}: {m['reason']}", round(t, 3), slips)
+            out += _beside_slip(f"caccd {name}: {m.reason}", round(t, 3), slips)
     return out
 
 
-def _beside_slip(source: str, t: float, slips: list[dict[str, Any]]) -> list[dict[str, Any]]:
+def _beside_slip(source: str, t: float, slips: list[Slip]) -> list[Slip]:
     """A timeout at scenario time ``t`` as a severe slip with the cause of the slip nearest
     to it within COINCIDENT; none if no slip is that near."""
-    near = [h for h in slips if abs(t - h["t"]) <= COINCIDENT]
+    near = [h for h in slips if abs(t - h.t) <= COINCIDENT]
     if not near:
         return []
-    h = min(near, key=lambda h: abs(t - h["t"]))
-    return [{"source": f"{source} during a slip", "t": t, "ms": None, "severe": True,
-             "cause": h["cause"], "load": h["load"]}]
+    h = min(near, key=lambda h: abs(t - h.t))
+    return [Slip(f"{source} during a slip", t, None, True, h.cause, h.load)]
 
 
 def _coincident_fallbacks(run: BenchRun, dbw_events: Sequence[DbwEvent],
-                          slips: list[dict[str, Any]]) -> list[dict[str, Any]]:
+                          slips: list[Slip]) -> list[Slip]:
     """Drive-by-wire fallbacks that no fault caused, next to a slip: the actuator ECU's own
     timeout (its setpoints came too late or not at all), so they share the slip's cause."""
     injected = _injected_windows(run, "setpoint")

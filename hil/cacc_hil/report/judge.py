@@ -7,7 +7,6 @@ from __future__ import annotations
 import dataclasses
 import json
 from collections.abc import Iterable
-from typing import Any
 
 import numpy as np
 
@@ -32,24 +31,32 @@ from cacc_hil.report.parse import (
 )
 from cacc_hil.report.record import BenchReport, ChannelFrames
 from cacc_hil.report.render import markdown
+from cacc_hil.report.tables import (
+    Agreement,
+    DaemonLog,
+    Freeze,
+    HilDeadline,
+    HilPart,
+    LoadSummary,
+    ProcessExit,
+    SetpointTiming,
+)
 from cacc_hil.run import BenchRun
 from caccd.events import Realtime
 
 
-def agreement(bench: SimResult, sim: SimResult) -> list[dict[str, Any]]:
+def agreement(bench: SimResult, sim: SimResult) -> list[Agreement]:
     rows = []
     for i in range(1, bench.v.shape[1]):
         ok = np.isfinite(bench.s[:, i]) & np.isfinite(sim.s[:, i])
         da = np.abs(bench.a[ok, i] - sim.a[ok, i])
-        rows.append({
-            "id": i,
-            "spacing_max_abs_m": float(np.max(np.abs(bench.s[ok, i] - sim.s[ok, i]))),
-            "speed_max_abs_mps": float(np.max(np.abs(bench.v[ok, i] - sim.v[ok, i]))),
-            "accel_max_abs_mps2": float(np.max(da)),
-            # when, and the input delay before it: the setpoints that led there
-            "accel_worst_t": round(float(bench.t[ok][np.argmax(da)]), 3),
-            "input_delay_s": sim.scenario.followers[i - 1].plant.delay_ticks * sim.scenario.ts,
-        })
+        rows.append(Agreement(
+            id=i,
+            spacing_max_abs_m=float(np.max(np.abs(bench.s[ok, i] - sim.s[ok, i]))),
+            speed_max_abs_mps=float(np.max(np.abs(bench.v[ok, i] - sim.v[ok, i]))),
+            accel_max_abs_mps2=float(np.max(da)),
+            accel_worst_t=round(float(bench.t[ok][np.argmax(da)]), 3),
+            input_delay_s=sim.scenario.followers[i - 1].plant.delay_ticks * sim.scenario.ts))
     return rows
 
 
@@ -62,11 +69,7 @@ def build_report(run: BenchRun, plot: bool = True) -> BenchReport:
     engaged = engagements(run, daemons)
     bench = load_bench(run)
     sim = simulate(run.scenario, engage_ticks=[e.model_tick() for e in engaged])
-    for d in daemons.values():  # ticks missed while the scenario ran (not at start-up or exit)
-        d["missed_ticks"] = missed_ticks(run, d["overruns_at"])
-        d["missed_in_scenario"] = sum(m["missed"] for m in d["missed_ticks"])
-        d["missed_unexplained"] = sum(m["missed"] for m in d["missed_ticks"]
-                                      if m["cause"] not in load.PLATFORM)
+    daemons = {n: judged_ticks(run, d) for n, d in daemons.items()}
     pngs, no_plot = _plot(run, bench, sim) if plot else ([], None)
     slips = hiccups(run, daemons, hil.dbw_events)
     stalls, overloads = severe(slips)
@@ -75,10 +78,8 @@ def build_report(run: BenchRun, plot: bool = True) -> BenchReport:
         cpu_dma_latency=run.dma_latency, cpu_dma_latency_note=run.dma_latency_note,
         time_scale=run.time_scale, wall_seconds=round(run.wall_seconds, 2),
         metrics=result_metrics(bench), simulation_metrics=result_metrics(sim),
-        agreement=agreement(bench, sim), engagements=[e.as_json() for e in engaged],
-        hil={"deadline": hil_deadline(run, hil.deadline),
-             "dbw_events": [dataclasses.asdict(e) for e in hil.dbw_events],
-             "mode_changes": [dataclasses.asdict(m) for m in hil.mode_changes]},
+        agreement=agreement(bench, sim), engagements=[e.row() for e in engaged],
+        hil=HilPart(hil_deadline(run, hil.deadline), hil.dbw_events, hil.mode_changes),
         setpoints=_setpoint_timing(run),
         daemons=daemons, frames=_frames(run, hil, daemons), processes=_processes(run),
         memory_locked=memory_locked(run, daemons),
@@ -96,8 +97,16 @@ def build_report(run: BenchRun, plot: bool = True) -> BenchReport:
     return report
 
 
-def engagements(run: BenchRun, daemons: dict[str, dict[str, Any]]
-                ) -> list[engagement.Engagement]:
+def judged_ticks(run: BenchRun, d: DaemonLog) -> DaemonLog:
+    """``d`` with the ticks it missed while the scenario ran (not at start-up or exit),
+    each with its cause, and how many of them no platform stall explains."""
+    missed = missed_ticks(run, d.overruns_at)
+    return dataclasses.replace(
+        d, missed_ticks=missed, missed_in_scenario=sum(m.missed for m in missed),
+        missed_unexplained=sum(m.missed for m in missed if m.cause not in load.PLATFORM))
+
+
+def engagements(run: BenchRun, daemons: dict[str, DaemonLog]) -> list[engagement.Engagement]:
     """Each follower's engagement on the scenario's tick grid (``cacc_hil.report.engagement``),
     with the time its engage frame reached the bus from the channel's recording."""
     cm = clock_map(run)
@@ -107,7 +116,7 @@ def engagements(run: BenchRun, daemons: dict[str, dict[str, Any]]
     hmi = Codec().frame_id("DRIVER_HMI")
     ticks, frames = [], []
     for n in run.names:
-        ticks.append(engagement.engage_tick(daemons[n]["mode_changes"], mono0,
+        ticks.append(engagement.engage_tick(daemons[n].mode_changes, mono0,
                                             None if cm is None else cm.to_scenario, ts,
                                             run.time_scale))
         frame = None
@@ -118,30 +127,29 @@ def engagements(run: BenchRun, daemons: dict[str, dict[str, Any]]
     return engagement.engagements(ticks, frames, expected, ts)
 
 
-def _frames(run: BenchRun, hil: HilSummary, daemons: dict[str, dict[str, Any]]
+def _frames(run: BenchRun, hil: HilSummary, daemons: dict[str, DaemonLog]
             ) -> dict[str, ChannelFrames]:
     codec = Codec()
     counts = {p.stem: channel_frames(p, codec) for p in run.logs}
     out = {}
     for i, n in enumerate(run.names):
         c = counts.get(n, {})
-        sent = hil.frames[i].sent + (daemons[n]["sent"] or 0)  # incl. shutdown frames
+        sent = hil.frames[i].sent + (daemons[n].sent or 0)  # incl. shutdown frames
         out[n] = ChannelFrames(c, sum(c.values()), sent, max(0, sent - sum(c.values())))
     return out
 
 
-def _processes(run: BenchRun) -> list[dict[str, Any]]:
-    return [{"name": p.name, "exit_code": p.exit_code,
-             "exit_seconds": None if p.exit_seconds is None else round(p.exit_seconds, 3),
-             "killed": p.killed} for p in run.procs]
+def _processes(run: BenchRun) -> list[ProcessExit]:
+    return [ProcessExit(p.name, p.exit_code,
+                        None if p.exit_seconds is None else round(p.exit_seconds, 3), p.killed)
+            for p in run.procs]
 
 
-def memory_locked(run: BenchRun, daemons: dict[str, dict[str, Any]]
-                  ) -> dict[str, str | None]:
+def memory_locked(run: BenchRun, daemons: dict[str, DaemonLog]) -> dict[str, str | None]:
     """Each process's ``realtime setting=lock_memory`` result (``caccd.rt.lock_touched``):
     the daemons' as ``daemon_log`` read it, the HIL's from its events, the relay's from its
     output."""
-    out = {f"caccd {n}": d["lock_memory"] for n, d in daemons.items()}
+    out = {f"caccd {n}": d.lock_memory for n, d in daemons.items()}
     if any(p.name == "hil" for p in run.procs):
         out["hil"] = _lock_result(events_of(run.hil_events, Realtime))
     if run.interface == "cacc-relay":
@@ -165,7 +173,7 @@ def late_in_freezes(late: list[list[float]], gaps: list[tuple[float, float]] | N
     return sum(load.stopped(gaps, wall - ms / 1000 * time_scale, wall) for wall, ms in late)
 
 
-def _setpoint_timing(run: BenchRun) -> dict[str, dict[str, Any]]:
+def _setpoint_timing(run: BenchRun) -> dict[str, SetpointTiming]:
     """Each channel's setpoints against their ticks (``cacc_hil.report.setpoints``), the late ones
     with the cause of their lateness."""
     cm = clock_map(run)
@@ -182,20 +190,19 @@ def _setpoint_timing(run: BenchRun) -> dict[str, dict[str, Any]]:
                             run.scenario.duration, ts, cause)
 
 
-def hil_deadline(run: BenchRun, deadline: SlotDeadline) -> dict[str, Any]:
+def hil_deadline(run: BenchRun, deadline: SlotDeadline) -> HilDeadline:
     """The HIL's slot timing as the report keeps it: the counts, and of the late slots
     how many the machine's freezes explain (their times stay in hil.json)."""
-    out = {k: v for k, v in dataclasses.asdict(deadline).items() if k != "late"}
-    out["late_in_freezes"] = late_in_freezes([list(x) for x in deadline.late], run.freezes,
-                                             run.time_scale)
-    return out
+    counts = {k: v for k, v in dataclasses.asdict(deadline).items() if k != "late"}
+    return HilDeadline(**counts, late_in_freezes=late_in_freezes(
+        [list(x) for x in deadline.late], run.freezes, run.time_scale))
 
 
-def _freezes(run: BenchRun) -> list[dict[str, Any]] | None:
+def _freezes(run: BenchRun) -> list[Freeze] | None:
     cm = clock_map(run)
     if run.freezes is None or cm is None:
         return None
-    return [{"t": round(cm.to_scenario(a), 3), "ms": round((b - a) * 1000, 1)}
+    return [Freeze(round(cm.to_scenario(a), 3), round((b - a) * 1000, 1))
             for a, b in run.freezes]
 
 
@@ -212,18 +219,20 @@ def _plot(run: BenchRun, bench: SimResult, sim: SimResult) -> tuple[list[str], s
         overlay=sim, overlay_name="offline simulation").name], None
 
 
-def load_summary(run: BenchRun) -> dict[str, Any]:
-    """CPU per process and of the whole bench over the scenario, and the machine's load."""
+def load_summary(run: BenchRun) -> LoadSummary | None:
+    """CPU per process and of the whole bench over the scenario, and the machine's load
+    (None: the run never started, or no load was sampled)."""
     cm = clock_map(run)
     if cm is None or not run.load:
-        return {}
+        return None
     t0, t1 = cm.t0, cm.to_wall(run.scenario.duration)
     cpu = load.cpu_seconds(run.load, t0, t1)
     w = load.window(run.load, t0, t1)
     seconds = w.seconds if w is not None else run.scenario.duration * run.time_scale
-    return {"seconds": round(seconds, 2), "cpu_seconds": cpu,
-            "bench_cores": round(sum(cpu.values()) / seconds, 3),
-            "machine_busy": None if w is None else round(w.busy, 3),
-            "pressure": None if w is None or w.pressure is None else round(w.pressure, 3),
-            "steal": None if w is None else round(w.steal, 4),
-            "major_faults": load.major_faults(run.load, t0, t1)}
+    return LoadSummary(
+        seconds=round(seconds, 2), cpu_seconds=cpu,
+        bench_cores=round(sum(cpu.values()) / seconds, 3),
+        machine_busy=None if w is None else round(w.busy, 3),
+        pressure=None if w is None or w.pressure is None else round(w.pressure, 3),
+        steal=None if w is None else round(w.steal, 4),
+        major_faults=load.major_faults(run.load, t0, t1))

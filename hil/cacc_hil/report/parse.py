@@ -7,13 +7,13 @@ import functools
 from collections import Counter
 from collections.abc import Iterator
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
 from cacc.contract import Codec
 from cacc.sim import SimResult
 from cacc_hil.platform.clockmap import ClockMap
+from cacc_hil.report.tables import DaemonLog, DaemonMode, OverrunAt
 from cacc_hil.run import BenchRun
 from caccd import events
 from caccd.logs import parse
@@ -34,44 +34,37 @@ def daemon_events(path: Path) -> Iterator[tuple[str, events.Event | None]]:
         yield line, ev
 
 
-def daemon_log(path: Path) -> dict[str, Any]:
+def daemon_log(path: Path) -> DaemonLog:
     summaries: list[events.TickSummary] = []
-    modes: list[dict[str, Any]] = []
+    modes: list[DaemonMode] = []
     errors: list[str] = []
-    overruns: list[dict[str, Any]] = []
+    overruns: list[OverrunAt] = []
     locked: str | None = None  # its lock_memory result (caccd.rt.lock_memory)
     for line, ev in daemon_events(path):
         if isinstance(ev, events.TickSummary):
             summaries.append(ev)
         elif isinstance(ev, events.ModeChanged):
-            modes.append({"tick": ev.tick, "from": ev.previous, "to": ev.mode,
-                          "reason": ev.reason, "code": ev.code.value, "wall": ev.wall,
-                          "due_mono": ev.due_mono})
+            modes.append(DaemonMode(ev.tick, ev.previous, ev.mode, ev.reason, ev.code.value,
+                                    ev.wall, ev.due_mono))
         elif isinstance(ev, events.Realtime) and ev.setting == "lock_memory":
             locked = ev.result
         elif isinstance(ev, events.Overrun):
-            overruns.append({"wall": ev.wall, "missed": ev.missed})
+            overruns.append(OverrunAt(ev.wall, ev.missed))
         elif parse(line).get("level") in ("ERROR", "CRITICAL"):
             errors.append(line)
-
     last = summaries[-1] if summaries else None
-    return {
+    return DaemonLog(
         # each summary line covers its own window of ticks
-        "late_p50_ms": float(np.median([s.late_p50_ms for s in summaries]))
-        if summaries else None,
-        "late_p99_ms": max((s.late_p99_ms for s in summaries), default=None),
-        "late_max_ms": max((s.late_max_ms for s in summaries), default=None),
-        "compute_p99_ms": max((s.compute_p99_ms for s in summaries), default=None),
-        "overruns": last.overruns if last else None,
-        "longest_stall": last.longest_stall if last else None,
-        "sent": last.sent if last else None,
-        "send_failures": last.send_failures if last else None,
-        "v2v_filled": last.v2v_filled if last else None,
-        "mode_changes": modes,
-        "overruns_at": overruns,
-        "errors": errors,
-        "lock_memory": locked,
-    }
+        late_p50_ms=float(np.median([s.late_p50_ms for s in summaries])) if summaries else None,
+        late_p99_ms=max((s.late_p99_ms for s in summaries), default=None),
+        late_max_ms=max((s.late_max_ms for s in summaries), default=None),
+        compute_p99_ms=max((s.compute_p99_ms for s in summaries), default=None),
+        overruns=last.overruns if last else None,
+        longest_stall=last.longest_stall if last else None,
+        sent=last.sent if last else None,
+        send_failures=last.send_failures if last else None,
+        v2v_filled=last.v2v_filled if last else None,
+        mode_changes=modes, overruns_at=overruns, errors=errors, lock_memory=locked)
 
 
 CAN_ERR_FLAG, CAN_ERR_BUSERROR = 0x20000000, 0x80  # linux/can.h, as python-can reads them

@@ -7,7 +7,20 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
+from cacc.metrics import RunMetrics
 from cacc.records import Schema, to_doc
+from cacc_hil.report.tables import (
+    Agreement,
+    DaemonLog,
+    EngagementRow,
+    Freeze,
+    HilPart,
+    LoadSummary,
+    ProcessExit,
+    SetpointTiming,
+    Slip,
+)
+from cacc_hil.run import NotifySummary
 
 
 @dataclass(frozen=True)
@@ -22,10 +35,10 @@ class ChannelFrames:
 
 @dataclass
 class BenchReport:
-    """A bench run judged: metrics, agreement with the simulation, timing, frames, slips.
-    Nested parts that are read as tables (metrics, per-daemon figures) stay mappings."""
+    """A bench run judged: metrics, agreement with the simulation, timing, frames, slips;
+    every table a record of its own (``cacc_hil.report.tables``)."""
 
-    SCHEMA: ClassVar[Schema] = Schema("bench-report", 1)
+    SCHEMA: ClassVar[Schema] = Schema("bench-report", 2)
 
     scenario: str
     interface: str
@@ -34,31 +47,31 @@ class BenchReport:
     cpu_dma_latency_note: str  # "held", "off" or "refused (...)"
     time_scale: float
     wall_seconds: float
-    metrics: dict[str, Any]
-    simulation_metrics: dict[str, Any]
-    agreement: list[dict[str, Any]]
+    metrics: RunMetrics
+    simulation_metrics: RunMetrics
+    agreement: list[Agreement]
     # per follower, the tick its daemon engaged at against the script's (``engagement``):
     # the simulation above engages each vehicle when its daemon did
-    engagements: list[dict[str, Any]]
-    hil: dict[str, Any]  # deadline, dbw_events, mode_changes
-    setpoints: dict[str, dict[str, Any]]  # channel -> when its setpoints reached the bus
-    daemons: dict[str, dict[str, Any]]  # channel -> daemon_log() and its missed ticks
+    engagements: list[EngagementRow]
+    hil: HilPart
+    setpoints: dict[str, SetpointTiming]  # channel -> when its setpoints reached the bus
+    daemons: dict[str, DaemonLog]  # channel -> its log, and its missed ticks
     frames: dict[str, ChannelFrames]
-    processes: list[dict[str, Any]]
+    processes: list[ProcessExit]
     # process -> its lock_memory result as it logged it: granted, refused, None (none logged)
     memory_locked: dict[str, str | None]
     all_processes_exited: bool
-    sd_notify: dict[str, dict[str, Any]]
+    sd_notify: dict[str, NotifySummary]
     plots: list[str]
     no_plot: str | None  # why there is no figure
     started_wall: float | None
-    load: dict[str, Any]
-    hiccups: list[dict[str, Any]]
+    load: LoadSummary | None  # None: the run never started, or no load was sampled
+    hiccups: list[Slip]
     # a frozen machine cannot be compared with the simulation: such a run is discarded;
     # a bench that starved its own daemons (or was starved) has failed
-    platform_stalls: list[dict[str, Any]]
-    overloads: list[dict[str, Any]]
-    machine_freezes: list[dict[str, Any]] | None
+    platform_stalls: list[Slip]
+    overloads: list[Slip]
+    machine_freezes: list[Freeze] | None
     valid: bool  # no platform stall: the run compares with the simulation
     # a platform stall and nothing the bench did (``retry.run_spoiled``): the one kind of
     # run made again; one with a stall and an overload fails as it is

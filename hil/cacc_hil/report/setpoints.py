@@ -15,9 +15,10 @@ and a failed agreement names those that came before its worst moment, with their
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any
 
 import numpy as np
+
+from cacc_hil.report.tables import LateSetpoint, SetpointTiming
 
 SETPOINT_LATE = 0.003  # s after its tick: twice the slowest normal wake-up, tick and bus
 LISTED = 20  # late setpoints kept per channel, the most late
@@ -32,27 +33,26 @@ def lateness(t: np.ndarray, ts: float) -> np.ndarray:
 
 
 def channel_timing(t: np.ndarray, ts: float,
-                   cause: Callable[[float, float], str]) -> dict[str, Any]:
+                   cause: Callable[[float, float], str]) -> SetpointTiming:
     """One channel's setpoints at scenario times ``t`` (sorted): percentiles of their
     lateness, and the late ones, each with ``cause(t, late)``."""
     if t.size == 0:
-        return {"setpoints": 0, "late_p50_ms": None, "late_p99_ms": None,
-                "late_max_ms": None, "late_count": 0, "late": []}
+        return SetpointTiming(0, None, None, None, 0, [])
     late = lateness(t, ts)
     p50, p99 = np.percentile(late, [50, 99])
     over = np.nonzero(late >= SETPOINT_LATE)[0]
     worst = over[np.argsort(-late[over], kind="stable")][:LISTED]
-    return {"setpoints": int(t.size), "late_p50_ms": round(float(p50) * 1000, 3),
-            "late_p99_ms": round(float(p99) * 1000, 3),
-            "late_max_ms": round(float(late.max()) * 1000, 3), "late_count": int(over.size),
-            "late": [{"t": round(float(t[j]), 4), "ms": round(float(late[j]) * 1000, 2),
-                      "cause": cause(float(t[j]), float(late[j]))}
-                     for j in sorted(worst, key=lambda j: t[j])]}
+    return SetpointTiming(
+        int(t.size), round(float(p50) * 1000, 3), round(float(p99) * 1000, 3),
+        round(float(late.max()) * 1000, 3), int(over.size),
+        [LateSetpoint(round(float(t[j]), 4), round(float(late[j]) * 1000, 2),
+                      cause(float(t[j]), float(late[j])))
+         for j in sorted(worst, key=lambda j: t[j])])
 
 
 def timing(captures: dict[str, tuple[np.ndarray, np.ndarray]], setpoint_id: int,
            scenario_of: Callable[[np.ndarray], np.ndarray], duration: float, ts: float,
-           cause: Callable[[float, float], str]) -> dict[str, dict[str, Any]]:
+           cause: Callable[[float, float], str]) -> dict[str, SetpointTiming]:
     """Per channel, from its capture's (ids, wall stamps): the setpoints sent while the
     scenario ran, in scenario seconds (``scenario_of`` maps wall stamps to them)."""
     out = {}
@@ -62,13 +62,8 @@ def timing(captures: dict[str, tuple[np.ndarray, np.ndarray]], setpoint_id: int,
     return out
 
 
-def before_worst(timing_of: dict[str, Any], worst_t: float, delay: float) -> list[str]:
+def before_worst(timing_of: SetpointTiming, worst_t: float, delay: float) -> list[str]:
     """The late setpoints that the plant's input had taken in by ``worst_t``, from
     BEFORE_WORST before then, as text."""
     last = worst_t - delay
-    return [late_text(s) for s in timing_of["late"] if last - BEFORE_WORST <= s["t"] <= last]
-
-
-def late_text(s: dict[str, Any]) -> str:
-    """One late setpoint of ``channel_timing``'s list, as the report and the checks say it."""
-    return f"t = {s['t']:.2f} s {s['ms']:.1f} ms ({s['cause']})"
+    return [s.text() for s in timing_of.late if last - BEFORE_WORST <= s.t <= last]

@@ -30,7 +30,7 @@ took a minute and a half of the stage.
 from __future__ import annotations
 
 import argparse
-import json
+import dataclasses
 import os
 import shutil
 import signal
@@ -41,10 +41,10 @@ import traceback
 from dataclasses import dataclass, field
 from functools import partial
 from pathlib import Path
-from typing import Any
 
 import cantools
 
+from cacc import records
 from cacc.contract import AccelSetpoint, Codec, channel_name, default_dbc_path
 from cacc.errors import BenchError
 from cacc.modes import Mode
@@ -58,6 +58,15 @@ from cacc_hil.report.judge import build_report
 from cacc_hil.report.parse import started_wall
 from cacc_hil.report.record import BenchReport
 from cacc_hil.run import BenchRun, run_bench
+from cacc_hil.suites.stage_record import (
+    CaptureCheck,
+    Phases,
+    RawSocketProbe,
+    ScenarioResult,
+    Stage,
+    StageLoad,
+    TickFigures,
+)
 
 SCENARIOS = ("paper-5", "experiment-2")
 INJECT_AT = 5.0  # s of scenario time: vehicle 1 is in CACC by then in both scenarios
@@ -156,7 +165,7 @@ def cantools_decode(lines: list[str]) -> list[str]:
     return [x for x in out.splitlines() if x.strip()]
 
 
-def decode_captures(paths: dict[str, Path], codec: Codec) -> dict[str, dict[str, Any]]:
+def decode_captures(paths: dict[str, Path], codec: Codec) -> dict[str, CaptureCheck]:
     """Each capture decoded line by line with the DBC, and, through the ``cantools decode``
     command itself, one line of every frame id it holds and its newest setpoint: the
     command takes a minute for a paper-5 run on an emulated machine, the same decoding in
@@ -167,13 +176,14 @@ def decode_captures(paths: dict[str, Path], codec: Codec) -> dict[str, dict[str,
     told = cantools_decode([x for lines in asked.values() for x in lines])
     out = {}
     for n, s in scans.items():
-        cli = _decoded(n, [x for x in told if f") {n} " in x], codec)
-        out[n] = {"lines": s.lines, "undecoded": len(s.undecoded),
-                  "undecoded_examples": s.undecoded[:3], "frame_ids": len(s.samples),
-                  "cantools_lines": cli["lines"], "cantools_undecoded": cli["undecoded"],
-                  "cantools_undecoded_examples": cli["undecoded_examples"],
-                  "last_setpoint": cli["last_setpoint"],
-                  "last_setpoint_line": s.newest_setpoint[1] if s.newest_setpoint else None}
+        lines = [x for x in told if f") {n} " in x]
+        undecoded, last = _cantools_view(lines, codec)
+        out[n] = CaptureCheck(
+            lines=s.lines, undecoded=len(s.undecoded), undecoded_examples=s.undecoded[:3],
+            frame_ids=len(s.samples), cantools_lines=len(lines),
+            cantools_undecoded=len(undecoded), cantools_undecoded_examples=undecoded[:3],
+            last_setpoint=last,
+            last_setpoint_line=s.newest_setpoint[1] if s.newest_setpoint else None)
     return out
 
 
@@ -185,7 +195,7 @@ def setpoint_of(line: str, codec: Codec) -> AccelSetpoint:
     return value
 
 
-def _decoded(name: str, lines: list[str], codec: Codec) -> dict[str, Any]:
+def _cantools_view(lines: list[str], codec: Codec) -> tuple[list[str], str | None]:
     """What ``cantools decode`` made of a channel's lines: the ones it could not decode (no
     message after " :: ", or not one of the DBC's), and its text of the newest setpoint."""
     names = {m.name for m in codec.db.messages}
@@ -195,9 +205,7 @@ def _decoded(name: str, lines: list[str], codec: Codec) -> dict[str, Any]:
     setpoints = [x for x in lines if sid in x and " :: " in x]
     # the newest by timestamp, "(1797334963.213343) vcan4 100#...": see scan_capture
     newest = max(setpoints, key=lambda x: float(x[1:x.index(")")]), default=None)
-    last = None if newest is None else newest.split(" :: ", 1)[1]
-    return {"lines": len(lines), "undecoded": len(undecoded),
-            "undecoded_examples": undecoded[:3], "last_setpoint": last}
+    return undecoded, None if newest is None else newest.split(" :: ", 1)[1]
 
 
 # --short: what an emulated machine runs, each scenario as far as its checks need. paper-5
@@ -209,7 +217,7 @@ SHORT = {"paper-5": 20.0, "experiment-2": 23.0}
 
 def run_scenario(name: str, out: Path, time_scale: float, short: bool = False,
                  attempts: int = ATTEMPTS, plot: bool = True,
-                 defer_captures: bool = False, first_attempt: int = 0) -> dict[str, Any]:
+                 defer_captures: bool = False, first_attempt: int = 0) -> ScenarioResult:
     """``name`` at ``time_scale`` into ``out/name/runK`` (K from ``first_attempt``), made
     again only after a platform stall, up to ``attempts`` runs: the last run's checks."""
     codec = Codec()
@@ -225,7 +233,7 @@ def run_scenario(name: str, out: Path, time_scale: float, short: bool = False,
         subprocess.run(["cansend", "vcan1", frame], check=True)
         injected.append(frame)
 
-    def attempt(k: int) -> dict[str, Any]:
+    def attempt(k: int) -> ScenarioResult:
         where = out / name / f"run{k}"
         (where / "logs").mkdir(parents=True, exist_ok=True)
         # candump records the channels (in place of the bench's Python recorder, which
@@ -243,9 +251,8 @@ def run_scenario(name: str, out: Path, time_scale: float, short: bool = False,
                             hil_fifo=HIL_FIFO if os.geteuid() == 0 else None,
                             dma_latency=None)
         except BenchError as err:  # fails this scenario, not the stage
-            result = not_run(sc, time_scale, time.monotonic() - t_run, err)
-            result.update(capture_logs=capture_logs, attempt=k)
-            return result
+            return dataclasses.replace(not_run(sc, time_scale, time.monotonic() - t_run, err),
+                                       capture_logs=capture_logs, attempt=k)
         finally:
             for cd in cds:
                 cd.send_signal(signal.SIGINT)
@@ -253,15 +260,14 @@ def run_scenario(name: str, out: Path, time_scale: float, short: bool = False,
         run.logs = list(dumps.values())
         result = _judged(run, dumps, codec, injected, frame, plot, defer_captures,
                          (t_run, wall_run))
-        result.update(capture_logs=capture_logs, attempt=k)
-        return result
+        return dataclasses.replace(result, capture_logs=capture_logs, attempt=k)
 
     final, discarded = until_valid(lambda k: attempt(first_attempt + k),
-                                   lambda r: not r["machine_spoiled"], attempts)
-    final["discarded_runs"] = [a["platform_stalls"] for a in discarded]
-    if final["machine_spoiled"]:
-        final["problems"].append(f"every one of {attempts} run(s) had a platform stall")
-    return final
+                                   lambda r: not r.machine_spoiled, attempts)
+    spoiled = ([f"every one of {attempts} run(s) had a platform stall"]
+               if final.machine_spoiled else [])
+    return dataclasses.replace(final, discarded_runs=[a.platform_stalls for a in discarded],
+                               problems=final.problems + spoiled)
 
 
 def _scenario_source(name: str, sc: Scenario, out: Path, short: bool) -> str:
@@ -286,7 +292,7 @@ def _start_candumps(dumps: dict[str, Path]) -> list[subprocess.Popen[bytes]]:
 
 def _judged(run: BenchRun, dumps: dict[str, Path], codec: Codec, injected: list[str],
             frame: str, plot: bool, defer_captures: bool,
-            started: tuple[float, float]) -> dict[str, Any]:
+            started: tuple[float, float]) -> ScenarioResult:
     """The report and the stage's checks of a finished run, with the time each phase took
     (``started``: the run's start on the monotonic and the wall clock)."""
     t_report = t_checks = time.monotonic()
@@ -296,11 +302,10 @@ def _judged(run: BenchRun, dumps: dict[str, Path], codec: Codec, injected: list[
         result = _checks(run, report, dumps, codec, injected, frame, defer_captures)
     except Exception as err:  # a fault of the checks fails this scenario, not the stage
         result = unjudged(run, err)
-    result["phases_s"] = phases(run, *started, t_report, t_checks)
-    return result
+    return dataclasses.replace(result, phases_s=phases(run, *started, t_report, t_checks))
 
 
-def unjudged(run: BenchRun, err: Exception) -> dict[str, Any]:
+def unjudged(run: BenchRun, err: Exception) -> ScenarioResult:
     """The result of a run whose report or checks raised: a failure that names the error,
     its traceback on stderr, so that the stage goes on with its other scenarios and writes
     ``stage.json``. Never made again: neither a platform stall nor an overload."""
@@ -311,7 +316,7 @@ def unjudged(run: BenchRun, err: Exception) -> dict[str, Any]:
 
 
 def not_run(sc: Scenario, time_scale: float, wall_seconds: float,
-            err: BenchError) -> dict[str, Any]:
+            err: BenchError) -> ScenarioResult:
     """The result of a run that the bench could not finish (its HIL exited early or ran
     out of time): this scenario fails with the bench's line, which names the log to read,
     and the stage goes on. Never made again: nothing was measured to call a stall."""
@@ -320,29 +325,29 @@ def not_run(sc: Scenario, time_scale: float, wall_seconds: float,
 
 
 def failed(name: str, duration: float, wall_seconds: float, time_scale: float,
-           problem: str) -> dict[str, Any]:
-    return {"scenario": name, "valid": False, "machine_spoiled": False, "problems": [problem],
-            "platform_stalls": [], "overloads": [], "wall_seconds": round(wall_seconds, 2),
-            "time_scale": time_scale, "duration": duration,
-            "captures": {}}  # nothing left for finish_captures
+           problem: str) -> ScenarioResult:
+    return ScenarioResult(name, valid=False, machine_spoiled=False, problems=[problem],
+                          platform_stalls=[], overloads=[],
+                          wall_seconds=round(wall_seconds, 2), time_scale=time_scale,
+                          duration=duration, captures={})  # nothing left for finish_captures
 
 
 def phases(run: BenchRun, t_run: float, wall_run: float, t_report: float,
-           t_checks: float) -> dict[str, float | None]:
+           t_checks: float) -> Phases:
     """Wall seconds of a run's parts, from its start: where an emulated machine's time goes."""
     ready = [p.notify.first("READY=1") for p in run.procs if p.notify is not None]
     known = [r for r in ready if r is not None]
     started = started_wall(run)
     now = time.monotonic()
-    return {"daemons_ready": (round(max(known) - t_run, 1)
-                              if known and len(known) == len(ready) else None),
-            "hil_started": None if started is None else round(started - wall_run, 1),
-            "run": round(t_report - t_run, 1), "report": round(t_checks - t_report, 1),
-            "checks": round(now - t_checks, 1)}
+    return Phases(daemons_ready=(round(max(known) - t_run, 1)
+                                 if known and len(known) == len(ready) else None),
+                  hil_started=None if started is None else round(started - wall_run, 1),
+                  run=round(t_report - t_run, 1), report=round(t_checks - t_report, 1),
+                  checks=round(now - t_checks, 1))
 
 
 def _checks(run: BenchRun, report: BenchReport, dumps: dict[str, Path], codec: Codec,
-            injected: list[str], frame: str, defer_captures: bool) -> dict[str, Any]:
+            injected: list[str], frame: str, defer_captures: bool) -> ScenarioResult:
     problems = acceptance.check(run, report)
     sp = read_summary(run.out).frames[0].setpoints
     if not injected:
@@ -355,45 +360,41 @@ def _checks(run: BenchRun, report: BenchReport, dumps: dict[str, Path], codec: C
         captures, more = capture_checks(dumps, codec, frame)
         problems += more
         decode_s = round(time.monotonic() - t_decode, 1)
-    return {
-        "scenario": run.scenario.name, "valid": report.valid,
-        "machine_spoiled": report.machine_spoiled, "problems": problems,
-        "platform_stalls": report.platform_stalls, "overloads": report.overloads,
-        "wall_seconds": report.wall_seconds,
-        "time_scale": run.time_scale, "duration": run.scenario.duration,
-        "metrics": report.metrics,
-        "agreement": report.agreement, "sd_notify": report.sd_notify,
-        "tick": {n: {k: d[k] for k in ("late_p50_ms", "late_p99_ms", "late_max_ms",
-                                       "compute_p99_ms", "overruns")}
-                 for n, d in report.daemons.items()},
-        "hil_deadline": report.hil["deadline"], "captures": captures,
-        "dbw_setpoints_vehicle1": sp, "corrupted_frame": frame,
-        "processes": report.processes, "decode_seconds": decode_s,
-        # the machine over the scenario: what a time scale left of its CPUs (cacc_hil.platform.pace)
-        "load": {k: report.load.get(k) for k in ("machine_busy", "bench_cores", "steal")},
-    }
+    ld = report.load
+    return ScenarioResult(
+        run.scenario.name, valid=report.valid, machine_spoiled=report.machine_spoiled,
+        problems=problems, platform_stalls=report.platform_stalls,
+        overloads=report.overloads, wall_seconds=report.wall_seconds,
+        time_scale=run.time_scale, duration=run.scenario.duration, captures=captures,
+        metrics=report.metrics, agreement=report.agreement, sd_notify=report.sd_notify,
+        tick={n: TickFigures(d.late_p50_ms, d.late_p99_ms, d.late_max_ms, d.compute_p99_ms,
+                             d.overruns) for n, d in report.daemons.items()},
+        hil_deadline=report.hil.deadline, dbw_setpoints_vehicle1=sp, corrupted_frame=frame,
+        processes=report.processes, decode_seconds=decode_s,
+        # the machine over the scenario: what a time scale left of its CPUs (platform.pace)
+        load=None if ld is None else StageLoad(ld.machine_busy, ld.bench_cores, ld.steal))
 
 
 def capture_checks(dumps: dict[str, Path], codec: Codec,
-                   frame: str) -> tuple[dict[str, dict[str, Any]], list[str]]:
+                   frame: str) -> tuple[dict[str, CaptureCheck], list[str]]:
     """The captures decoded (``decode_captures``) and what is wrong with them: lines the DBC
     or ``cantools decode`` did not decode, a last setpoint that is not the shutdown frame,
     the corrupted setpoint missing from vcan1's capture."""
     problems = []
     captures = decode_captures(dumps, codec)
     for n, c in captures.items():
-        if c["undecoded"] or c["lines"] < 1000:
-            problems.append(f"{n}: the DBC decoded {c['lines'] - c['undecoded']} of "
-                            f"{c['lines']} candump lines ({c['undecoded_examples']})")
-        if c["cantools_undecoded"] or c["cantools_lines"] < c["frame_ids"]:
-            problems.append(f"{n}: `cantools decode` failed on {c['cantools_undecoded']} of "
-                            f"{c['cantools_lines']} lines, one per frame id "
-                            f"({c['cantools_undecoded_examples']})")
-        line = c["last_setpoint_line"]
+        if c.undecoded or c.lines < 1000:
+            problems.append(f"{n}: the DBC decoded {c.lines - c.undecoded} of "
+                            f"{c.lines} candump lines ({c.undecoded_examples})")
+        if c.cantools_undecoded or c.cantools_lines < c.frame_ids:
+            problems.append(f"{n}: `cantools decode` failed on {c.cantools_undecoded} of "
+                            f"{c.cantools_lines} lines, one per frame id "
+                            f"({c.cantools_undecoded_examples})")
+        line = c.last_setpoint_line
         last = None if line is None else setpoint_of(line, codec)
         if last is None or last.engaged or last.mode != Mode.OFF:
             problems.append(f"{n}: last setpoint on the bus is not the shutdown frame: "
-                            f"{last} (cantools: {c['last_setpoint']})")
+                            f"{last} (cantools: {c.last_setpoint})")
     if f" vcan1 {frame}" not in dumps["vcan1"].read_text():
         problems.append(f"the corrupted setpoint {frame} was not captured on vcan1")
     return captures, problems
@@ -404,58 +405,57 @@ def finish_captures(out: Path) -> tuple[int, str]:
     on its capture files; the document updated with them. Returns the stage's exit code
     and its summary lines."""
     path = out / "stage.json"
-    doc = json.loads(path.read_text())
+    doc = records.read(Stage, path)
     codec = Codec()
-    for r in doc["scenarios"].values():
-        if r.get("captures") is not None:
+    for n, r in doc.scenarios.items():
+        if r.captures is not None:
             continue
         t0 = time.monotonic()
-        dumps = {n: out / rel for n, rel in r["capture_logs"].items()}
-        r["captures"], more = capture_checks(dumps, codec, r["corrupted_frame"])
-        r["problems"] += more
-        r["decode_seconds"] = round(time.monotonic() - t0, 1)
-        r["captures_checked"] = "after the stage, outside it"
-    path.write_text(json.dumps(doc, indent=2) + "\n")
+        dumps = {ch: out / rel for ch, rel in r.capture_logs.items()}
+        captures, more = capture_checks(dumps, codec, r.corrupted_frame)
+        doc.scenarios[n] = dataclasses.replace(
+            r, captures=captures, problems=r.problems + more,
+            decode_seconds=round(time.monotonic() - t0, 1),
+            captures_checked="after the stage, outside it")
+    records.write(doc, path)
     return _verdict(doc)
 
 
-def _verdict(doc: dict[str, Any]) -> tuple[int, str]:
+def _verdict(doc: Stage) -> tuple[int, str]:
     lines, failed = [], False
-    for n, r in doc["scenarios"].items():
-        status = "ok" if not r["problems"] else "FAILED"
-        lines.append(f"{n}: {status} ({r['wall_seconds']:.0f} s wall at "
-                     f"{r['time_scale']:g}x{_paced(r.get('pace'))}{_busy(r.get('load'))})")
-        lines += [f"  - {p}" for p in r["problems"]] + _repaced(r)
-        failed |= bool(r["problems"])
-    raw = doc["raw_can_socket_without_capabilities"]
+    for n, r in doc.scenarios.items():
+        status = "ok" if not r.problems else "FAILED"
+        lines.append(f"{n}: {status} ({r.wall_seconds:.0f} s wall at "
+                     f"{r.time_scale:g}x{_paced(r.pace)}{_busy(r.load)})")
+        lines += [f"  - {p}" for p in r.problems] + _repaced(r)
+        failed |= bool(r.problems)
+    raw = doc.raw_can_socket_without_capabilities
     lines.append(f"raw CAN socket as nobody without capabilities: {raw}")
-    return (1 if failed or raw["ok"] is False else 0), "\n".join(lines)
+    return (1 if failed or raw.ok is False else 0), "\n".join(lines)
 
 
-def _paced(p: dict[str, Any] | None) -> str:
+def _paced(p: pace.Pace | None) -> str:
     if not p:
         return ""
-    capped = f", capped at {p['time_scale']:g}x" if p["capped"] else ""
-    return f": CPUs at {p['rate']:g} rounds/s, reference {p['reference']:g}{capped}"
+    capped = f", capped at {p.time_scale:g}x" if p.capped else ""
+    return f": CPUs at {p.rate:g} rounds/s, reference {p.reference:g}{capped}"
 
 
-def _busy(ld: dict[str, Any] | None) -> str:
-    if not ld or ld.get("machine_busy") is None:
+def _busy(ld: StageLoad | None) -> str:
+    if not ld or ld.machine_busy is None:
         return ""
-    return f"; CPUs {ld['machine_busy']:.0%} busy in the scenario"
+    return f"; CPUs {ld.machine_busy:.0%} busy in the scenario"
 
 
-def _repaced(r: dict[str, Any]) -> list[str]:
+def _repaced(r: ScenarioResult) -> list[str]:
     """What a second measurement of the CPUs after an overloaded run did (``run_paced``)."""
-    old, after = r.get("replaced"), r.get("pace_after")
-    if old is not None:
-        was = old["pace"]
-        return [f"  made again: the run at {old['time_scale']:g}x had "
-                f"{len(old['overloads'])} overload(s), its CPUs at {was['rate']:g} rounds/s "
-                f"before it and {r['pace']['rate']:g} after ({old['problems'][0]}; "
-                f"run{old['attempt']})"]
-    if after is not None:
-        return [f"  CPUs at {after['rate']:g} rounds/s after the run, {r['pace']['rate']:g} "
+    old, after, now = r.replaced, r.pace_after, r.pace
+    if old is not None and old.pace is not None and now is not None:
+        return [f"  made again: the run at {old.time_scale:g}x had "
+                f"{len(old.overloads)} overload(s), its CPUs at {old.pace.rate:g} rounds/s "
+                f"before it and {now.rate:g} after ({old.problems[0]}; run{old.attempt})"]
+    if after is not None and now is not None:
+        return [f"  CPUs at {after.rate:g} rounds/s after the run, {now.rate:g} "
                 "before it: not slower by enough for a larger scale (pace.SLOWED), not made "
                 "again"]
     return []
@@ -484,16 +484,16 @@ def raise_softirq_threads(priority: int) -> dict[str, int | None]:
     return out
 
 
-def raw_socket_without_capabilities() -> dict[str, Any]:
+def raw_socket_without_capabilities() -> RawSocketProbe:
     """Open, bind and send on a raw CAN socket as nobody with every capability dropped: what
     the systemd unit relies on when it grants none but CAP_SYS_NICE."""
     if os.geteuid() != 0 or shutil.which("setpriv") is None:
-        return {"ok": None, "why": "needs root and setpriv to drop to nobody"}
+        return RawSocketProbe(None, why="needs root and setpriv to drop to nobody")
     cmd = ["setpriv", "--reuid=65534", "--regid=65534", "--clear-groups", "--inh-caps=-all",
            "--bounding-set=-all", "--no-new-privs", "/usr/bin/python3", "-c", RAW_SOCKET_PROBE]
     done = subprocess.run(cmd, capture_output=True, text=True, timeout=60)
-    return {"ok": done.returncode == 0 and done.stdout.strip() == "ok",
-            "output": (done.stdout + done.stderr).strip()[-500:]}
+    return RawSocketProbe(done.returncode == 0 and done.stdout.strip() == "ok",
+                          output=(done.stdout + done.stderr).strip()[-500:])
 
 
 def _named_scale(text: str) -> tuple[str, float]:
@@ -517,7 +517,7 @@ def scenario_pace(base: float, reference: float | None, cap: float) -> pace.Pace
 
 
 def _run_at(name: str, args: argparse.Namespace, time_scale: float,
-            first_attempt: int) -> dict[str, Any]:
+            first_attempt: int) -> ScenarioResult:
     return run_scenario(name, args.out, time_scale, args.short, args.attempts,
                         plot=not args.short, defer_captures=args.defer_captures,
                         first_attempt=first_attempt)
@@ -562,13 +562,12 @@ def main(argv: list[str] | None = None) -> int:
             partial(_run_at, n, args), base)
     ensure_channels(["vcan1"])
     raw = raw_socket_without_capabilities()
-    doc = {"wall_seconds": round(time.monotonic() - t0, 1), "kernel": os.uname().release,
-           "time_scales": {n: r["time_scale"] for n, r in results.items()},
-           "short": args.short,
-           "raw_can_socket_without_capabilities": raw, "softirq_fifo": softirq,
-           "scenarios": results}
+    doc = Stage(wall_seconds=round(time.monotonic() - t0, 1), kernel=os.uname().release,
+                time_scales={n: r.time_scale for n, r in results.items()}, short=args.short,
+                raw_can_socket_without_capabilities=raw, softirq_fifo=softirq,
+                scenarios=results)
     args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / "stage.json").write_text(json.dumps(doc, indent=2) + "\n")
+    records.write(doc, args.out / "stage.json")
     code, summary = _verdict(doc)
     print(summary)
     if args.defer_captures:

@@ -24,8 +24,8 @@ the guest read through a cached mount of the host's files (``host_files``, see
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import glob
-import json
 import os
 import shlex
 import shutil
@@ -34,11 +34,13 @@ import sys
 import sysconfig
 import tempfile
 from pathlib import Path
-from typing import Any
 
 import cacc
 import caccd
-from cacc_hil.platform.jitwatch import JitWatch
+from cacc import records
+from cacc.errors import RecordError
+from cacc_hil.platform.jitwatch import JitSummary, JitWatch
+from cacc_hil.suites.stage_record import Emulator, Stage
 from cacc_hil.suites.vcan_stage import SOFTIRQ_FIFO, finish_captures
 
 # Inside the TCG guest: wall seconds per scenario second, per scenario, on an idle host. A
@@ -207,21 +209,19 @@ def run(out: Path, scales: dict[str, float] | None = None, timeout: float = BOOT
         done.stderr)
 
 
-def record_emulator(path: Path, jit: dict[str, Any]) -> None:
-    doc = json.loads(path.read_text())
+def record_emulator(path: Path, jit: JitSummary) -> None:
     note = path.parent / HOST_FILES
-    doc["emulator"] = {"tb_size_mib": TB_SIZE, "code_cache": jit,
-                       "host_files": (note.read_text().splitlines() if note.exists()
-                                      else ["no record"])}
-    path.write_text(json.dumps(doc, indent=2) + "\n")
+    stage = records.read(Stage, path)
+    records.write(dataclasses.replace(stage, emulator=Emulator(
+        TB_SIZE, jit, note.read_text().splitlines() if note.exists() else ["no record"])), path)
 
 
-def jit_line(jit: dict[str, Any]) -> str:
-    if jit["flushes"] is None:
+def jit_line(jit: JitSummary) -> str:
+    if jit.flushes is None:
         return "emulator code cache: the qemu monitor never answered"
-    return (f"emulator code cache ({TB_SIZE} MiB): {jit['flushes']} flush(es), at most "
-            f"{jit['peak_translations']} translations, {jit['peak_buffer_share']:.0%} of it "
-            f"used ({jit['answers']} answers)")
+    return (f"emulator code cache ({TB_SIZE} MiB): {jit.flushes} flush(es), at most "
+            f"{jit.peak_translations} translations, {jit.peak_buffer_share or 0:.0%} of it "
+            f"used ({jit.answers} answers)")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -240,8 +240,12 @@ def main(argv: list[str] | None = None) -> int:
         print(f"cacc_hil.suites.vm: cannot run the VM stage: {why}", file=sys.stderr)
         return 2
     scales = None if args.time_scale is None else dict.fromkeys(TIME_SCALES, args.time_scale)
-    done = run(args.out, scales,
-               pace_reference=None if args.fixed_scale else PACE_REFERENCE)
+    try:
+        done = run(args.out, scales,
+                   pace_reference=None if args.fixed_scale else PACE_REFERENCE)
+    except RecordError as err:  # the guest ran another version of the stage
+        print(f"cacc_hil.suites.vm: {err}", file=sys.stderr)
+        return 2
     sys.stdout.write(done.stdout[-4000:])
     sys.stderr.write(done.stderr[-4000:])
     return done.returncode

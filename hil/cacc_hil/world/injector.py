@@ -21,6 +21,7 @@ import numpy as np
 
 from cacc.contract import Codec
 from cacc.faults import DBC_SIGNAL, Fault
+from cacc_hil.hil_records import FaultCount
 
 FLOOD_ID = 0x7F0  # not in the DBC: a babbling node's frames
 CRC_FLIP = 0x5A  # XORed into the E2E CRC byte
@@ -175,7 +176,6 @@ class Injector:
                 data = bytes([data[0] ^ CRC_FLIP]) + data[1:]
         return data
 
-    def summary(self) -> list[dict[str, Any]]:
-        return [{"fault": f.describe(), "kind": f.kind, "vehicle": f.vehicle,
-                 "start": f.start, "duration": f.duration, "frames_touched": c}
+    def summary(self) -> list[FaultCount]:
+        return [FaultCount(f.describe(), f.kind, f.vehicle, f.start, f.duration, c)
                 for f, c in zip(self.faults, self.touched, strict=True)]
