@@ -149,7 +149,7 @@ def test_report_json_is_the_report_record_with_its_schema(paper5):
 
 
 @pytest.mark.parametrize(("old", "new"), [
-    ("missed_unexplained", "missed_other"),  # inside each daemon's table
+    ("lock_memory", "memory_lock"),  # inside each daemon's table
     ("late_in_freezes", "late_frozen"),  # inside the HIL's deadline
 ])
 def test_report_json_with_a_renamed_table_field_fails_its_reader_in_one_line(paper5, old,

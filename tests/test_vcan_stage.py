@@ -88,8 +88,8 @@ def test_both_reference_scenarios_pass_on_kernel_socketcan(stage):
 def test_the_corrupted_setpoint_was_sent_and_rejected(stage):
     _mode, doc, _done = stage
     for r in doc.scenarios.values():
-        assert r.dbw_setpoints_vehicle1.crc == 1
-        assert r.dbw_setpoints_vehicle1.valid > 1000
+        assert r.dbw_setpoints_vehicle1["crc"] == 1
+        assert r.dbw_setpoints_vehicle1["valid"] > 1000
 
 
 def test_captures_decode_and_end_with_the_shutdown_setpoint(stage):

@@ -26,7 +26,7 @@ E = TypeVar("E")
 
 
 @dataclass(frozen=True)
-class SlotDeadline:
+class SlotFigures:
     """How the HIL kept its publication slots (ms where it says so)."""
 
     slots: int
@@ -35,7 +35,6 @@ class SlotDeadline:
     skipped_slots: int
     longest_skip: int
     wakes: int
-    late: list[tuple[float, float]]  # the first late ones: (wall time of the wake-up, ms late)
     lateness_p50: float  # ms
     lateness_p99: float
     lateness_p999: float
@@ -43,6 +42,13 @@ class SlotDeadline:
     compute_p50: float
     compute_p99: float
     compute_max: float
+
+
+@dataclass(frozen=True)
+class SlotDeadline(SlotFigures):
+    """The slots' figures in hil.json, with the times of the first late ones."""
+
+    late: list[tuple[float, float]]  # (wall time of the wake-up, ms late)
 
 
 @dataclass(frozen=True)

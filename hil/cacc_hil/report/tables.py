@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from cacc_hil.hil_records import DbwEvent, ModeChange
+from cacc_hil.hil_records import DbwEvent, ModeChange, SlotFigures
 
 
 @dataclass(frozen=True)
@@ -34,23 +34,10 @@ class EngagementRow:
 
 
 @dataclass(frozen=True)
-class HilDeadline:
-    """The HIL's slot timing as the report keeps it (``hil_records.SlotDeadline`` but the
-    late slots' times, which stay in hil.json), and of the late slots how many the
-    machine's freezes explain (None: no freeze probe)."""
-    slots: int
-    late_slots: int
-    late_fraction: float
-    skipped_slots: int
-    longest_skip: int
-    wakes: int
-    lateness_p50: float  # ms
-    lateness_p99: float
-    lateness_p999: float
-    lateness_max: float
-    compute_p50: float
-    compute_p99: float
-    compute_max: float
+class HilDeadline(SlotFigures):
+    """The HIL's slot timing as the report keeps it (hil.json's ``SlotDeadline`` but the
+    late slots' times, which stay there), and of the late slots how many the machine's
+    freezes explain (None: no freeze probe)."""
     late_in_freezes: int | None
 
 
