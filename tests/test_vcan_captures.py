@@ -6,7 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from cacc.contract import AccelSetpoint, Codec
-from cacc_hil.suites.vcan_stage import _cantools_view, decode_captures, scan_capture, setpoint_of
+from cacc_hil.suites.captures import cantools_view, decode_captures, scan_capture, setpoint_of
 
 CODEC = Codec()
 SID = CODEC.frame_id("ACC_SETPOINT")
@@ -34,7 +34,7 @@ def test_the_reported_cantools_line_is_the_same_frame():
     lines = [line(100.104, ENGAGED, 9) + " :: ACC_SETPOINT(Engaged: 1)",
              line(100.213, SHUTDOWN, 11) + " :: ACC_SETPOINT(Engaged: 0)",
              line(100.180, ENGAGED, 10) + " :: ACC_SETPOINT(Engaged: 1)"]
-    assert _cantools_view(lines, CODEC)[1] == "ACC_SETPOINT(Engaged: 0)"
+    assert cantools_view(lines, CODEC)[1] == "ACC_SETPOINT(Engaged: 0)"
 
 
 def test_a_capture_line_the_dbc_cannot_decode_is_counted(tmp_path: Path):
@@ -66,5 +66,5 @@ def test_decode_captures_runs_cantools_decode_on_one_line_per_frame_id(tmp_path:
 def test_cantools_unknown_frame_ids_are_not_decoded():
     lines = ["(100.000000) vcan4 7F1#00 :: Unknown frame id 2033 (0x7f1)",
              line(100.1, SHUTDOWN, 1) + " :: ACC_SETPOINT(Engaged: 0)"]
-    undecoded, _last = _cantools_view(lines, CODEC)
+    undecoded, _last = cantools_view(lines, CODEC)
     assert undecoded == lines[:1]

@@ -10,6 +10,7 @@ from collections.abc import Iterable
 
 import numpy as np
 
+from cacc import records
 from cacc.contract import Codec
 from cacc.errors import MissingExtra
 from cacc.extras import load_plots
@@ -90,7 +91,7 @@ def build_report(run: BenchRun, plot: bool = True) -> BenchReport:
         load=load_summary(run), hiccups=slips, platform_stalls=stalls, overloads=overloads,
         machine_freezes=_freezes(run), valid=not stalls,
         machine_spoiled=run_spoiled(len(stalls), len(overloads)))
-    (run.out / "report.json").write_text(json.dumps(report.as_json(), indent=2) + "\n")
+    records.write(report, run.out / "report.json")  # the schema first, then every field
     (run.out / "load.json").write_text(json.dumps([dataclasses.asdict(x) for x in run.load])
                                        + "\n")
     (run.out / "report.md").write_text(markdown(report) + "\n")

@@ -5,10 +5,10 @@ acceptance checks, the suites, the benchmarks)."""
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, ClassVar
+from typing import ClassVar
 
 from cacc.metrics import RunMetrics
-from cacc.records import Schema, to_doc
+from cacc.records import Schema
 from cacc_hil.report.tables import (
     Agreement,
     DaemonLog,
@@ -76,7 +76,3 @@ class BenchReport:
     # a platform stall and nothing the bench did (``retry.run_spoiled``): the one kind of
     # run made again; one with a stall and an overload fails as it is
     machine_spoiled: bool
-
-    def as_json(self) -> dict[str, Any]:
-        """report.json: the schema first, then every field."""
-        return to_doc(self)
