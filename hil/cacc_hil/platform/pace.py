@@ -33,10 +33,9 @@ import os
 import subprocess
 import sys
 import time
-import typing
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any, Protocol, TypeVar
+from typing import Protocol, Self, TypeVar
 
 PERIOD = 0.02  # s between a worker's wake-ups: a guest tick (10 ms) at a time scale of 2
 ROUNDS = 5  # rounds of the loop per wake-up: 4 ms of the guest's CPU, 0.3 ms of the host's
@@ -147,7 +146,7 @@ class PacedRun(Protocol):
     def overloads(self) -> Sequence[object]: ...
 
     def paced(self, pace: Pace | None, pace_after: Pace | None = None,
-              replaced: Any = None) -> Any: ...
+              replaced: Self | None = None) -> Self: ...
 
 
 R = TypeVar("R", bound=PacedRun)
@@ -166,13 +165,13 @@ def run_paced(measure: Callable[[], Pace | None], run: Callable[[float, int], R]
     scale = paced.time_scale if paced else base
     result = run(scale, 0)
     if paced is None or not (result.problems and result.overloads):
-        return typing.cast(R, result.paced(paced))
+        return result.paced(paced)
     after = measure()
-    first = typing.cast(R, result.paced(paced, after))
+    first = result.paced(paced, after)
     if after is None or after.rate >= SLOWED * paced.rate or after.time_scale <= scale:
         return first
     again = run(after.time_scale, result.attempt + 1)
-    return typing.cast(R, again.paced(after, replaced=first))
+    return again.paced(after, replaced=first)
 
 
 def main(argv: list[str] | None = None) -> int:
