@@ -7,10 +7,12 @@ OUT ?= out
 
 .PHONY: demo test lint bench clean
 
-$(STAMP): pyproject.toml
+PLUGINS := plugins/cacc-checksum-sedan  # the sedan profile's checksum, a cacc.checksums plug-in
+
+$(STAMP): pyproject.toml $(addsuffix /pyproject.toml,$(PLUGINS))
 	$(PY) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
-	$(BIN)/pip install --quiet -e '.[test]'
+	$(BIN)/pip install --quiet -e '.[test]' $(addprefix -e ./,$(PLUGINS))
 	touch $(STAMP)
 
 demo: $(STAMP)
@@ -18,7 +20,7 @@ demo: $(STAMP)
 	$(BIN)/cacc analyze --plots $(OUT)/figures
 
 lint: $(STAMP)
-	$(BIN)/ruff check daemon hil tests bench
+	$(BIN)/ruff check daemon hil tests bench plugins
 	$(BIN)/mypy
 
 test: $(STAMP) lint

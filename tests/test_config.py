@@ -112,10 +112,10 @@ def test_unparsable_files(tmp_path, text, needle):
 @pytest.mark.parametrize(("content", "line"), [
     (bytes(range(128, 256)), "{p}: not UTF-8 text (byte 0): a YAML file is expected"),
     (b"", "{p}: the file is empty (expected a mapping of vehicle, preceding, controller, "
-          "fallback, limits, timeouts, bus, realtime, logging)"),
+          "fallback, limits, timeouts, bus, realtime, logging, profile, channels)"),
     (b"# only a comment\n", "{p}: the file is empty (expected a mapping of vehicle, "
                              "preceding, controller, fallback, limits, timeouts, bus, "
-                             "realtime, logging)"),
+                             "realtime, logging, profile, channels)"),
     (b"[1, 2, 3]\n", "{p}: (top level): [1, 2, 3]: must be a mapping"),
 ])
 def test_a_bad_file_is_one_line(tmp_path, capsys, content, line):

@@ -7,6 +7,7 @@ object carries them as whole ticks.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass, field, fields
 from pathlib import Path
@@ -137,10 +138,24 @@ SECTIONS: dict[str, type] = {
     "vehicle": VehicleSection, "preceding": PrecedingSection, "controller": ControllerSection,
     "fallback": FallbackSection, "limits": Limits, "timeouts": Timeouts, "bus": BusSection,
     "realtime": RealtimeSection, "logging": LoggingSection}
-SCHEMA: dict[str, dict[str, Field]] = {
+SCHEMA: dict[str, Any] = {
     name: {f.name: f.metadata["schema"] for f in fields(cls)} for name, cls in SECTIONS.items()}
+# the vehicle profile (a shipped profile's name or a path relative to this file; none: the
+# default, our contract on bus:) and each of its logical channels' python-can settings
+SCHEMA["profile"] = Field("str", None, nullable=True)
+SCHEMA["channels"] = Field("map", None, nullable=True)
+BUS_KEYS = ("interface", "channel", "options")
 DELAY_KEYS = tuple(f"{name}.{f.name}" for name, cls in SECTIONS.items() for f in fields(cls)
                    if f.metadata["ticks"])
+
+
+@dataclass(frozen=True)
+class ChannelBinding:
+    """One logical channel's bus: python-can's interface, channel and further settings."""
+
+    interface: str | None
+    channel: str | None
+    options: tuple[tuple[str, Any], ...] = ()
 
 
 @dataclass(frozen=True)
@@ -183,6 +198,8 @@ class VehicleConfig:
     lock_memory: bool
     log_level: str
     summary_period_ticks: int
+    profile: str | None = None  # None: the default profile
+    channels: dict[str, ChannelBinding] = field(default_factory=dict)
 
     def seconds(self, ticks: int) -> float:
         return ticks * self.ts
@@ -223,8 +240,33 @@ def parse_config(doc: Any, source: str = "<config>") -> VehicleConfig:
     _cross_checks(chk, v)
     if chk.problems:
         raise ConfigError(chk.problems)
+    channels = _bindings(chk, v["channels"] or {}, v["bus"])
+    if chk.problems:
+        raise ConfigError(chk.problems)
     sec: dict[str, Any] = {name: cls(**v[name]) for name, cls in SECTIONS.items()}
-    return _assemble(source, **sec)
+    return dataclasses.replace(_assemble(source, **sec), profile=v["profile"],
+                               channels=channels)
+
+
+def _bindings(chk: Checker, doc: dict[str, Any], bus: dict[str, Any]
+              ) -> dict[str, ChannelBinding]:
+    """channels: each logical channel's bus; bus.interface is every channel's default."""
+    out: dict[str, ChannelBinding] = {}
+    for name, spec in doc.items():
+        key = f"channels.{name}"
+        if not isinstance(spec, dict):
+            chk.problem(key, spec, "must be a mapping of interface, channel, options")
+            continue
+        for k in spec:
+            if k not in BUS_KEYS:
+                chk.problem(f"{key}.{k}", spec[k], f"unknown key (known: {', '.join(BUS_KEYS)})")
+        options = spec.get("options") or {}
+        if not isinstance(options, dict):
+            chk.problem(f"{key}.options", options, "must map python-can bus settings")
+            options = {}
+        out[str(name)] = ChannelBinding(spec.get("interface", bus["interface"]),
+                                        spec.get("channel"), tuple(sorted(options.items())))
+    return out
 
 
 def _assemble(source: str, *, vehicle: VehicleSection, preceding: PrecedingSection,

@@ -1,0 +1,165 @@
+"""Vehicle profiles: a vehicle's own DBCs mapped onto the controller's inputs and outputs.
+
+A profile (YAML) names logical channels (``vehicle``, ``radar``, ``v2v``: names of its
+choosing), the DBC files each channel speaks, each mapped message's integrity scheme and
+timeout, and where every input and output lives. The vehicle config binds each logical
+channel to an interface, so one profile serves every car of a model. ``parse_profile``
+checks the whole profile against its DBCs and raises one ConfigError with a line per
+problem; ``cacc check-config`` and ``caccd`` print the same lines.
+
+An input or output may be our own contract's frame (``contract: V2V_IN``): the frames of
+``dbc/cacc.dbc`` with their E2E profile 1 header, decoded by ``cacc.contract.Codec``. The
+default profile is the contract on one channel, byte for byte what the daemon always sent.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+from cantools.database.can import Database, Message, Signal
+
+from .integrity import Integrity
+
+DEFAULT_PROFILE = "default"
+CONTRACT_DBC = "cacc.dbc"
+DEFAULT_TIMEOUT_CYCLES = 5  # cycles of a message's GenMsgCycleTime before it has timed out
+CONTRACT_INPUTS = {"radar": "RADAR_TARGET", "speed": "WHEEL_SPEED", "accel": "IMU_ACCEL",
+                   "driver": "DRIVER_HMI", "v2v": "V2V_IN"}
+CONTRACT_OUTPUTS = {"setpoint": "ACC_SETPOINT", "v2v": "V2V_OUT"}
+STATUS_MESSAGES = ("CACC_STATUS", "CACC_TICK_STATS")
+# what a setpoint frame's other signals may carry, besides a constant
+SETPOINT_WORDS = ("engaged", "takeover", "braking", "mode")
+TOP_KEYS = ("name", "description", "channels", "messages", "inputs", "outputs",
+            "timeout_cycles")
+
+
+def shipped_dir(kind: str) -> Path:
+    """The installed profiles (``profiles``) or DBC files (``dbc``)."""
+    base = Path(str(resources.files("cacc") / "data"))
+    return base / "config" / "profiles" if kind == "profiles" else base / "dbc"
+
+
+@dataclass(frozen=True)
+class ChannelSpec:
+    name: str
+    files: tuple[Path, ...]
+    dbs: tuple[Database, ...]
+    strict: bool
+
+
+@dataclass(frozen=True)
+class SignalRef:
+    """One mapped signal: where it is, in which unit, and, for a flag, which values are on."""
+
+    key: str  # where in the profile, for problem lines
+    channel: str
+    message: Message
+    signal: Signal
+    unit: str | None
+    equals: frozenset[int] | None = None
+    above: float | None = None
+
+    @property
+    def flag(self) -> bool:
+        return self.equals is not None or self.above is not None
+
+    @property
+    def name(self) -> str:
+        return f"{self.message.name}.{self.signal.name}"
+
+
+@dataclass(frozen=True)
+class Contract:
+    channel: str
+    message: str  # a message of dbc/cacc.dbc
+
+
+@dataclass(frozen=True)
+class RadarMap:
+    spacing: SignalRef
+    rel_speed: SignalRef
+    valid: SignalRef | None  # None: a target whenever the frame arrives
+
+
+@dataclass(frozen=True)
+class SpeedMap:
+    signals: tuple[SignalRef, ...]  # their mean is the speed
+
+
+@dataclass(frozen=True)
+class AccelMap:
+    signal: SignalRef
+    sign: float  # +1: the DBC's positive is forward; -1: backward
+
+
+@dataclass(frozen=True)
+class DriverMap:
+    engage: SignalRef
+    cancel: SignalRef
+    brake: SignalRef
+    gas: SignalRef | None  # a level in %, or a flag (100 % while on)
+
+
+@dataclass(frozen=True)
+class SetpointMap:
+    accel: SignalRef
+    bits: tuple[tuple[Signal, str | float], ...]  # signal, a SETPOINT_WORDS word or a constant
+
+
+InputMap = Contract | RadarMap | SpeedMap | AccelMap | DriverMap
+
+
+@dataclass(frozen=True)
+class Used:
+    """A vehicle message the profile maps, with its integrity and (received) timeout."""
+
+    channel: str
+    message: Message
+    integrity: Integrity
+    timeout: float | None  # s; None for a message the controller sends
+
+
+@dataclass(frozen=True)
+class Profile:
+    name: str
+    source: str
+    channels: dict[str, ChannelSpec]
+    inputs: dict[str, InputMap]
+    setpoint: Contract | SetpointMap
+    status_channel: str
+    v2v_out: Contract
+    used: dict[tuple[str, str], Used]  # (channel, message name)
+
+    def refs(self) -> list[SignalRef]:
+        """Every mapped signal, inputs then the setpoint."""
+        out: list[SignalRef] = []
+        for m in self.inputs.values():
+            out.extend(_refs_of(m))
+        if isinstance(self.setpoint, SetpointMap):
+            out.append(self.setpoint.accel)
+        return out
+
+
+def _refs_of(m: object) -> list[SignalRef]:
+    if isinstance(m, RadarMap):
+        return [r for r in (m.spacing, m.rel_speed, m.valid) if r is not None]
+    if isinstance(m, SpeedMap):
+        return list(m.signals)
+    if isinstance(m, AccelMap):
+        return [m.signal]
+    if isinstance(m, DriverMap):
+        return [r for r in (m.engage, m.cancel, m.brake, m.gas) if r is not None]
+    return []
+
+
+class Problems:
+    def __init__(self, source: str) -> None:
+        self.source = source
+        self.lines: list[str] = []
+
+    def add(self, key: str, value: Any, rule: str) -> None:
+        shown = "(missing)" if value is None else repr(value)
+        self.lines.append(f"{self.source}: {key}: {shown}: {rule}")

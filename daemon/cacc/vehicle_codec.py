@@ -1,0 +1,329 @@
+"""A vehicle profile at run time: its frames to the controller's typed inputs and back.
+
+``VehicleCodec(profile, wheel_radius)`` decodes a received vehicle frame (channel, frame ID,
+payload) into its mapped signals in SI units, checking length, integrity and DBC ranges as
+``cacc.contract.Codec`` does for our own frames (``FrameError`` with the same reasons), and
+assembles each input's typed value (``RadarTarget``, ``WheelSpeed``, ...) from the newest
+parts of the messages it spans. The other way, it encodes the setpoint into the car's
+request frame, and, for the bench, the inputs into the car's sensor frames. Contract frames
+(``contract: ...`` in the profile) stay ``Codec``'s. Pure: no I/O, no clock.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from cantools.database.can import Message, Signal
+
+from . import physical
+from .bitfield import BitField
+from .contract import DriverHmi, ImuAccel, RadarTarget, WheelSpeed
+from .errors import FrameError
+from .integrity import Integrity
+from .modes import Mode
+from .profile import (
+    AccelMap,
+    Contract,
+    DriverMap,
+    Profile,
+    RadarMap,
+    SetpointMap,
+    SignalRef,
+    SpeedMap,
+    Used,
+)
+
+
+@dataclass(frozen=True, slots=True)
+class _Bits:
+    """One signal's place in the payload and its scaling (cantools' own conversion)."""
+
+    field: BitField
+    sign: int  # 1 << (width - 1) for a signed signal, 0 for an unsigned one
+    lo: float  # the DBC's range, physical
+    hi: float
+    to_raw: Callable[[float], int | float]
+    to_scaled: Callable[[int], Any]
+
+    @classmethod
+    def of(cls, sig: Signal, length: int) -> _Bits:
+        conv = sig.conversion
+        return cls(BitField.of(sig, length), 1 << (sig.length - 1) if sig.is_signed else 0,
+                   float(sig.minimum) if sig.minimum is not None else -math.inf,
+                   float(sig.maximum) if sig.maximum is not None else math.inf,
+                   conv.numeric_scaled_to_raw,
+                   lambda raw: conv.raw_to_scaled(raw, decode_choices=False))
+
+    def get(self, data: bytes | bytearray) -> float:
+        raw = self.field.get(data)
+        if self.sign and raw & self.sign:
+            raw -= self.sign << 1
+        return float(self.to_scaled(raw))
+
+    def put(self, data: bytearray, value: float) -> None:
+        raw = round(self.to_raw(value))
+        self.field.put(data, raw & self.field.mask)
+
+
+class MessageCodec:
+    """One mapped vehicle message: payload <-> the physical values (DBC units) of the signals
+    the profile uses, each by its own shift and mask, Intel or Motorola. Signals it does not
+    use are sent as zero bits and never read, so a DBC whose unused signals overlap (loaded
+    non-strictly) costs nothing."""
+
+    def __init__(self, used: Used) -> None:
+        self.used = used
+        self.message: Message = used.message
+        self.name = used.message.name
+        self.frame_id = used.message.frame_id
+        self.length = used.message.length
+        self.integrity: Integrity = used.integrity
+        self.bits = {s.name: _Bits.of(s, self.length) for s in self.message.signals
+                     if not s.is_float}
+
+    def decode(self, data: bytes | bytearray, names: tuple[str, ...]) -> tuple[list[float],
+                                                                              int | None]:
+        """The physical values of signals ``names`` and the counter; FrameError when the frame
+        must not be used."""
+        if len(data) != self.length:
+            raise FrameError(f"{self.name}: {len(data)} bytes, its DBC says {self.length}",
+                             "length")
+        why, counter = self.integrity.check(data, self.frame_id)
+        if why is not None:
+            text = "invalid counter" if why == "counter" else "checksum mismatch"
+            raise FrameError(f"{self.name}: {text}", why)
+        out = []
+        for name in names:
+            b = self.bits[name]
+            v = b.get(data)
+            if v < b.lo - 1e-9 * max(1.0, abs(b.lo)) or v > b.hi + 1e-9 * max(1.0, abs(b.hi)):
+                raise FrameError(f"{self.name}.{name}: {v} outside the DBC range", "range")
+            out.append(v)
+        return out, counter
+
+    def encode(self, values: Mapping[str, float], counter: int) -> bytes:
+        """The payload carrying ``values`` (clamped to their ranges), counter and checksum
+        written by the message's integrity scheme."""
+        data = bytearray(self.length)
+        for name, v in values.items():
+            if not math.isfinite(v):
+                raise FrameError(f"{self.name}.{name}: value {v} is not finite", "nonfinite")
+            b = self.bits[name]
+            b.put(data, b.lo if v < b.lo else b.hi if v > b.hi else v)
+        self.integrity.protect(data, counter, self.frame_id)
+        return bytes(data)
+
+
+@dataclass(frozen=True)
+class Part:
+    """Which signals of one message an input reads, and how each becomes its SI value."""
+
+    codec: MessageCodec
+    names: tuple[str, ...]
+    convert: tuple[Callable[[float], float], ...]
+
+
+def _flag(ref: SignalRef) -> Callable[[float], float]:
+    """A flag's physical value -> 1.0 (on) or 0.0: the listed raw values, above a level, or
+    any value but zero."""
+    if ref.equals is not None:
+        scale = float(ref.signal.scale)
+        offset = float(ref.signal.offset)
+        raws = ref.equals
+        return lambda v: 1.0 if round((v - offset) / scale) in raws else 0.0
+    if ref.above is not None:
+        level = float(ref.above)
+        return lambda v: 1.0 if v > level else 0.0
+    return lambda v: 1.0 if v != 0.0 else 0.0
+
+
+def _flag_value(ref: SignalRef, on: bool) -> float:
+    """The physical value that makes flag ``ref`` read ``on`` (the bench's side)."""
+    scale, offset = float(ref.signal.scale), float(ref.signal.offset)
+    if ref.equals is not None:
+        if on:
+            return min(ref.equals) * scale + offset
+        off = next(r for r in range(1 << ref.signal.length) if r not in ref.equals)
+        return off * scale + offset
+    if ref.above is not None:
+        return float(ref.above) + scale if on else float(ref.above)
+    return scale + offset if on else 0.0
+
+
+
+
+@dataclass(frozen=True)
+class Field:
+    """One mapped signal of an input: its key in the profile and its conversions."""
+
+    key: str
+    ref: SignalRef
+    to_si: Callable[[float], float]  # DBC physical -> the controller's SI (a flag: 0 or 1)
+    from_si: Callable[[float], float]  # the other way, for the bench's sensor frames
+
+
+def _level(quantity: str, ref: SignalRef, radius: float, sign: float = 1.0) -> Field:
+    f = sign * physical.factor(quantity, ref.unit or "", radius)
+    return Field(ref.key, ref, lambda v: v * f, lambda v: v / f)
+
+
+def _flagged(ref: SignalRef) -> Field:
+    return Field(ref.key, ref, _flag(ref), lambda on: _flag_value(ref, on >= 0.5))
+
+
+def _gas(ref: SignalRef, radius: float) -> Field:
+    if not ref.flag:
+        return _level("percent", ref, radius)
+    on = _flag(ref)
+    return Field(ref.key, ref, lambda v: 100.0 * on(v), lambda g: _flag_value(ref, g > 0.0))
+
+
+@dataclass(frozen=True)
+class MappedInput:
+    """An input the profile maps signal by signal: its fields and how they make its value."""
+
+    name: str
+    fields: tuple[Field, ...]
+    build: Callable[[list[float]], Any]  # the fields' SI values, in order -> typed value
+    split: Callable[[Any], list[float]]  # typed value -> the fields' SI values (the bench)
+
+    @property
+    def messages(self) -> tuple[tuple[str, str], ...]:
+        """(channel, message) of each message this input spans, in field order."""
+        return tuple(dict.fromkeys((f.ref.channel, f.ref.message.name) for f in self.fields))
+
+
+def _mapped(name: str, m: object, radius: float) -> MappedInput:
+    if isinstance(m, RadarMap):
+        fields = [_level("distance", m.spacing, radius), _level("speed", m.rel_speed, radius)]
+        if m.valid is not None:
+            fields.append(_flagged(m.valid))
+            return MappedInput(name, tuple(fields),
+                               lambda v: RadarTarget(v[2] >= 0.5, v[0], v[1]),
+                               lambda r: [r.spacing, r.rel_speed, float(r.target_valid)])
+        return MappedInput(name, tuple(fields), lambda v: RadarTarget(True, v[0], v[1]),
+                           lambda r: [r.spacing, r.rel_speed])
+    if isinstance(m, SpeedMap):
+        n = len(m.signals)
+        return MappedInput(name, tuple(_level("speed", s, radius) for s in m.signals),
+                           lambda v: WheelSpeed(sum(v) / n / radius),
+                           lambda w: [w.rear_axle_speed * radius] * n)
+    if isinstance(m, AccelMap):
+        return MappedInput(name, (_level("accel", m.signal, radius, m.sign),),
+                           lambda v: ImuAccel(v[0]), lambda a: [a.long_accel])
+    assert isinstance(m, DriverMap)
+    fields = [_flagged(m.engage), _flagged(m.cancel), _flagged(m.brake)]
+    if m.gas is not None:
+        fields.append(_gas(m.gas, radius))
+    return MappedInput(
+        name, tuple(fields),
+        lambda v: DriverHmi(v[0] >= 0.5, v[1] >= 0.5, v[2] >= 0.5, v[3] if len(v) > 3 else 0.0),
+        lambda h: [float(h.engage_request), float(h.disengage_request), float(h.brake_pedal),
+                   *([h.gas_pedal] if len(fields) > 3 else [])])
+
+
+@dataclass(frozen=True)
+class Decoded:
+    message: str
+    counter: int | None
+    values: dict[str, float]  # field key -> SI value, for every input the message feeds
+
+
+@dataclass(frozen=True)
+class Feed:
+    """A received vehicle message: its codec and the fields it carries."""
+
+    codec: MessageCodec
+    fields: tuple[Field, ...]
+    names: tuple[str, ...]  # the fields' signal names, in order
+    inputs: tuple[str, ...]  # the inputs it feeds
+
+
+class VehicleCodec:
+    def __init__(self, profile: Profile, wheel_radius: float) -> None:
+        self.profile = profile
+        self.codecs = {k: MessageCodec(u) for k, u in profile.used.items()}
+        self.inputs = {name: _mapped(name, m, wheel_radius)
+                       for name, m in profile.inputs.items() if not isinstance(m, Contract)}
+        self.feeds: dict[str, dict[int, Feed]] = {}
+        for (channel, msg), codec in self.codecs.items():
+            fields = [f for i in self.inputs.values() for f in i.fields
+                      if (f.ref.channel, f.ref.message.name) == (channel, msg)]
+            if not fields:
+                continue  # a message we send
+            feeds = self.feeds.setdefault(channel, {})
+            feeds[codec.frame_id] = Feed(
+                codec, tuple(fields), tuple(f.ref.signal.name for f in fields),
+                tuple(n for n, i in self.inputs.items() if (channel, msg) in i.messages))
+        self.setpoint = profile.setpoint if isinstance(profile.setpoint, SetpointMap) else None
+
+    # -- receive ------------------------------------------------------------------------------
+
+    def decode(self, channel: str, frame_id: int, data: bytes | bytearray) -> Decoded:
+        feed = self.feeds.get(channel, {}).get(frame_id)
+        if feed is None:
+            raise FrameError(f"frame 0x{frame_id:X} on {channel} is not in the profile",
+                             "unknown")
+        raw, counter = feed.codec.decode(data, feed.names)
+        return Decoded(feed.codec.name, counter,
+                       {f.key: f.to_si(v) for f, v in zip(feed.fields, raw, strict=True)})
+
+    def build(self, name: str, values: Mapping[str, float]) -> Any | None:
+        """Input ``name``'s typed value from its fields' newest SI values; None while a
+        field has none yet."""
+        mapped = self.inputs[name]
+        try:
+            return mapped.build([values[f.key] for f in mapped.fields])
+        except KeyError:
+            return None
+
+    # -- send ---------------------------------------------------------------------------------
+
+    def encode_setpoint(self, mode: Mode, engaged: bool, takeover: bool, command: float,
+                        counter: int) -> tuple[str, int, bytes]:
+        """(channel, frame ID, payload) of the car's acceleration request."""
+        sp = self.setpoint
+        assert sp is not None, "the profile's setpoint is the contract's"
+        codec = self.codecs[(sp.accel.channel, sp.accel.message.name)]
+        words = {"engaged": float(engaged), "takeover": float(takeover),
+                 "braking": float(engaged and command < 0.0), "mode": float(int(mode))}
+        f = physical.factor("accel", sp.accel.unit or "", 1.0)
+        values = {sp.accel.signal.name: command / f}
+        for sig, what in sp.bits:
+            values[sig.name] = words[what] if isinstance(what, str) else float(what)
+        return sp.accel.channel, codec.frame_id, codec.encode(values, counter)
+
+    def decode_setpoint(self, data: bytes | bytearray) -> tuple[float, dict[str, float]]:
+        """The bench's side: (command in m/s^2, the other mapped bits by word or signal)."""
+        sp = self.setpoint
+        assert sp is not None
+        codec = self.codecs[(sp.accel.channel, sp.accel.message.name)]
+        names = (sp.accel.signal.name, *(s.name for s, _w in sp.bits))
+        raw, _counter = codec.decode(data, names)
+        f = physical.factor("accel", sp.accel.unit or "", 1.0)
+        bits = {(w if isinstance(w, str) else s.name): v
+                for (s, w), v in zip(sp.bits, raw[1:], strict=True)}
+        return raw[0] * f, bits
+
+    def encode_inputs(self, values: Mapping[str, Any], counters: Mapping[str, int]
+                      ) -> list[tuple[str, int, bytes]]:
+        """The bench's side: the sensor frames carrying typed ``values`` (by input name), one
+        (channel, frame ID, payload) per received message, each with its counter."""
+        per_message: dict[tuple[str, str], dict[str, float]] = {}
+        for name, value in values.items():
+            mapped = self.inputs[name]
+            for f, si in zip(mapped.fields, mapped.split(value), strict=True):
+                signals = per_message.setdefault((f.ref.channel, f.ref.message.name), {})
+                # flags sharing one value-table signal (SET, CANCEL): an off one leaves
+                # the signal to the others
+                if f.ref.flag and si < 0.5 and f.ref.signal.name in signals:
+                    continue
+                signals[f.ref.signal.name] = f.from_si(si)
+        out = []
+        for key, signals in per_message.items():
+            codec = self.codecs[key]
+            out.append((key[0], codec.frame_id, codec.encode(signals, counters.get(key[1], 0))))
+        return out
