@@ -59,6 +59,7 @@ def test_python_can_configuration_conventions_still_work(tmp_path, monkeypatch):
     names the bus."""
     import caccd.app as app
     from cacc.config import load_config
+    from cacc.profile_load import vehicle_profile
 
     text = (CONFIG / "vehicle1.yaml").read_text()
     text = text.replace("interface: socketcan", "interface: null").replace(
@@ -67,7 +68,8 @@ def test_python_can_configuration_conventions_still_work(tmp_path, monkeypatch):
     p.write_text(text)
     monkeypatch.setenv("CAN_INTERFACE", "virtual")
     monkeypatch.setenv("CAN_CHANNEL", "from-env")
-    bus = app.open_bus(load_config(p), [0x110])
+    _profile, bindings = vehicle_profile(load_config(p))
+    bus = app.open_bus(bindings["vehicle"], [(0x110, False)])
     try:
         assert "from-env" in str(bus.channel_info)
     finally:

@@ -259,6 +259,14 @@ class VehicleCodec:
                 codec, tuple(fields), tuple(f.ref.signal.name for f in fields),
                 tuple(n for n, i in self.inputs.items() if (channel, msg) in i.messages))
         self.setpoint = profile.setpoint if isinstance(profile.setpoint, SetpointMap) else None
+        # the request frame's ID kind, for the frame we build from its payload
+        self.setpoint_extended = bool(self.setpoint and
+                                      self.setpoint.accel.message.is_extended_frame)
+
+    def received_ids(self, channel: str) -> list[tuple[int, bool]]:
+        """(frame ID, extended) of every vehicle message received on ``channel``."""
+        return [(fid, feed.codec.message.is_extended_frame)
+                for fid, feed in self.feeds.get(channel, {}).items()]
 
     # -- receive ------------------------------------------------------------------------------
 

@@ -18,11 +18,14 @@ from typing import Any
 
 import can
 
-from cacc.config import VehicleConfig, load_config
+from cacc.config import ChannelBinding, load_config
 from cacc.contract import Codec
 from cacc.control import build_controller
 from cacc.errors import BusError, CaccError, ConfigError, StabilityError
 from cacc.gate import assess
+from cacc.profile import Contract, Profile
+from cacc.profile_load import vehicle_profile
+from cacc.vehicle_codec import VehicleCodec
 
 from . import logs, rt
 from .logs import event
@@ -48,23 +51,38 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def open_bus(cfg: VehicleConfig, receive_ids: list[int]) -> can.BusABC:
-    """The bus named by the config; python-can's own config fills in what it leaves out."""
-    kwargs: dict[str, Any] = {
-        "can_filters": [{"can_id": i, "can_mask": 0x7FF, "extended": False}
-                        for i in receive_ids],
-    }
-    if cfg.interface:
-        kwargs["interface"] = cfg.interface
-    if cfg.channel:
-        kwargs["channel"] = cfg.channel
-    where = f"{cfg.interface or '(python-can config)'} channel {cfg.channel or '(default)'}"
+def receive_ids(profile: Profile, codec: Codec, vehicle: VehicleCodec | None
+                ) -> dict[str, list[tuple[int, bool]]]:
+    """Each channel's received frames, (frame ID, extended): the buses' filters."""
+    out: dict[str, list[tuple[int, bool]]] = {name: [] for name in profile.channels}
+    for mapping in profile.inputs.values():
+        if isinstance(mapping, Contract):
+            out[mapping.channel].append((codec.frame_id(mapping.message), False))
+    for name in out:
+        out[name] += vehicle.received_ids(name) if vehicle is not None else []
+    return out
+
+
+def open_bus(binding: ChannelBinding, receive: list[tuple[int, bool]],
+             logical: str = "vehicle") -> can.BusABC:
+    """The bus of one logical channel; python-can's own config fills in what it leaves
+    out, and the binding's options are passed as they are."""
+    kwargs: dict[str, Any] = dict(binding.options)
+    kwargs["can_filters"] = [
+        {"can_id": i, "can_mask": 0x1FFFFFFF if ext else 0x7FF, "extended": ext}
+        for i, ext in receive]
+    if binding.interface:
+        kwargs["interface"] = binding.interface
+    if binding.channel:
+        kwargs["channel"] = binding.channel
+    where = (f"{binding.interface or '(python-can config)'} channel "
+             f"{binding.channel or '(default)'} (logical channel {logical})")
     try:
         return can.Bus(**kwargs)
     except OSError as err:
         if err.errno == errno.ENODEV:
             raise BusError(f"cannot open {where}: no such device; "
-                           + VCAN_HINT.format(ch=cfg.channel)) from err
+                           + VCAN_HINT.format(ch=binding.channel)) from err
         if err.errno == errno.EAFNOSUPPORT:
             raise BusError(f"cannot open {where}: this kernel has no SocketCAN (AF_CAN)") from err
         raise BusError(f"cannot open {where}: {err.strerror or err}") from err
@@ -77,9 +95,14 @@ def start(args: argparse.Namespace) -> Service:
         raise ConfigError(f"--time-scale: {args.time_scale}: must be between 1 and 100")
     cfg = load_config(args.config)
     if args.interface:
-        cfg = replace(cfg, interface=args.interface)
+        cfg = replace(cfg, interface=args.interface, channels={
+            n: replace(b, interface=args.interface) for n, b in cfg.channels.items()})
     if args.channel:
+        if cfg.channels:
+            raise ConfigError(f"--channel: {cfg.source} binds its profile's channels "
+                              "(channels:): change them there")
         cfg = replace(cfg, channel=args.channel)
+    profile, bindings = vehicle_profile(cfg)
     logs.setup(args.log_level or cfg.log_level)
     ctrl = build_controller(cfg)
     report = assess(cfg, with_ts_limit=False)
@@ -97,12 +120,22 @@ def start(args: argparse.Namespace) -> Service:
             raise StabilityError(text + "; fix the gains, or pass --allow-unstable on a bench")
         event(logging.CRITICAL, "UNSTABLE_CONFIG_ALLOWED", detail=text)
     codec = Codec()
-    me = codec.sender("ACC_SETPOINT")  # this daemon's node in the DBC
-    bus = open_bus(cfg, [codec.frame_id(n) for n in codec.received_by(me)])
+    vehicle = VehicleCodec(profile, cfg.wheel_radius) if profile.used else None
+    buses: dict[str, can.BusABC] = {}
+    try:
+        for name, frames in receive_ids(profile, codec, vehicle).items():
+            buses[name] = open_bus(bindings[name], frames, name)
+    except BusError:
+        for opened in buses.values():
+            opened.shutdown()
+        raise
+    setpoint = profile.setpoint
+    main = setpoint.channel if isinstance(setpoint, Contract) else setpoint.accel.channel
     event(logging.INFO, "gains", ego_terms=ctrl.ego_len, predecessor_terms=ctrl.pred_len,
           K=" ".join(f"{x:.5g}" for x in ctrl.cacc.K))
     rt.apply(cfg)
-    service = Service(cfg, ctrl, bus, codec, time_scale=args.time_scale)
+    service = Service(cfg, ctrl, buses[main], codec, time_scale=args.time_scale,
+                      profile=profile, buses=buses)
     rt.freeze_gc(cfg)
     rt.lock_memory(cfg)
     return service
@@ -123,7 +156,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         asyncio.run(service.run())
     finally:
-        service.bus.shutdown()
+        for bus in service.buses.values():
+            bus.shutdown()
     if service.failure is not None:
         print(f"caccd: error: {service.failure}; stopped (systemd's Restart=on-failure "
               "starts it again)", file=sys.stderr)

@@ -39,6 +39,9 @@ from cacc.contract import (
 from cacc.control import PredecessorHistory
 from cacc.errors import FrameError
 from cacc.modes import CHANNEL_CODES, Code, Reason
+from cacc.profile import DEFAULT_PROFILE, Contract, Profile
+from cacc.profile_load import load_profile
+from cacc.vehicle_codec import VehicleCodec
 
 from .step import Sample
 
@@ -94,15 +97,70 @@ class InputChannel:
         self.rx_time = now
         return True
 
-    def problem(self, now: float) -> Reason | None:
-        never, invalid, timeout = CHANNEL_CODES[self.name]
+    def problem(self, now: float, label: str | None = None) -> Reason | None:
+        """Why this input is unusable at ``now``, coded as input ``label``'s (default: its
+        own name's); the text names both when they differ (a message of a mapped input)."""
+        key = label or self.name
+        who = self.name if label is None else f"{label} ({self.name})"
+        never, invalid, timeout = CHANNEL_CODES[key]
         if self.value is None:
-            return Reason(never, f"{self.name} never received")
+            return Reason(never, f"{who} never received")
         if self.consecutive_bad >= self.bad_limit:
-            return Reason(invalid,
-                          f"{self.name} invalid ({self.consecutive_bad} bad frames in a row)")
+            return Reason(invalid, f"{who} invalid ({self.consecutive_bad} bad frames in a row)")
         if now - self.rx_time > self.timeout:
-            return Reason(timeout, f"{self.name} timeout ({(now - self.rx_time) * 1000:.0f} ms)")
+            return Reason(timeout, f"{who} timeout ({(now - self.rx_time) * 1000:.0f} ms)")
+        return None
+
+
+class MappedInput:
+    """An input a vehicle profile maps onto signals of one or more messages (the driver from
+    the buttons, the pedals and the ESP): each message keeps its own freshness and sequence
+    (``parts``), and the input is as fresh as its stalest part. Reads like an InputChannel."""
+
+    def __init__(self, name: str, codec: VehicleCodec, key: str,
+                 parts: list[InputChannel]) -> None:
+        self.name = name  # the input's label, CHANNEL_CODES' key
+        self.codec = codec
+        self.key = key  # the profile's input name: radar, speed, accel, driver
+        self.parts = parts
+        self.latest: dict[str, float] = {}  # field key -> newest SI value
+        self.value: Any = None
+
+    @property
+    def rx_time(self) -> float:
+        return min(p.rx_time for p in self.parts)
+
+    @property
+    def timeout(self) -> float:
+        return min(p.timeout for p in self.parts)
+
+    @property
+    def counts(self) -> dict[str, int]:
+        out: dict[str, int] = {}
+        for p in self.parts:
+            for k, v in p.counts.items():
+                out[k] = out.get(k, 0) + v
+        return out
+
+    def candidate(self, values: dict[str, float]) -> Any:
+        """The value this input would have with one part's new ``values``."""
+        return self.codec.build(self.key, {**self.latest, **values})
+
+    def take(self, values: dict[str, float], value: Any) -> None:
+        self.latest.update(values)
+        self.value = value
+
+    def fresh(self, now: float) -> bool:
+        return self.value is not None and all(p.fresh(now) for p in self.parts)
+
+    def age(self, now: float) -> float:
+        return now - self.rx_time
+
+    def problem(self, now: float) -> Reason | None:
+        for p in self.parts:
+            why = p.problem(now, self.name)
+            if why is not None:
+                return why
         return None
 
 
@@ -143,42 +201,115 @@ class V2vAlignment:
         return None if self.offset is None else tick - self.offset
 
 
-class Inputs:
-    """Everything received, ready to be sampled by the tick."""
+# the profile's input names -> this module's inputs: (attribute, label, config timeout key)
+INPUT_NAMES = {"radar": ("radar", "radar", "radar"),
+               "speed": ("wheel", "wheel speed", "wheel_speed"),
+               "accel": ("imu", "IMU", "imu"), "driver": ("hmi", "HMI", "hmi"),
+               "v2v": ("v2v", "V2V", "v2v")}
 
-    def __init__(self, cfg: VehicleConfig, codec: Codec, pred: PredecessorHistory) -> None:
-        t, ts = cfg.timeouts, cfg.ts
+
+@dataclass(frozen=True, slots=True)
+class Route:
+    """Where a received frame goes: its message's bookkeeping, and the mapped inputs it
+    feeds (none for a contract frame, which is its input)."""
+
+    part: InputChannel
+    mapped: tuple[MappedInput, ...] = ()
+
+
+class Inputs:
+    """Everything received, ready to be sampled by the tick: each input our contract's frame
+    or the profile's mapping of the vehicle's own, on the profile's channels."""
+
+    def __init__(self, cfg: VehicleConfig, codec: Codec, pred: PredecessorHistory,
+                 profile: Profile | None = None, vehicle: VehicleCodec | None = None) -> None:
         self.cfg = cfg
         self.codec = codec
         self.pred = pred
-        m = codec.counter_modulo
-        self.radar = InputChannel("radar", t.radar * ts, t.bad_frames, m)
-        self.wheel = InputChannel("wheel speed", t.wheel_speed * ts, t.bad_frames, m)
-        self.imu = InputChannel("IMU", t.imu * ts, t.bad_frames, m)
-        self.v2v = InputChannel("V2V", t.v2v * ts, t.bad_frames, m)
-        self.hmi = InputChannel("HMI", t.hmi * ts, t.bad_frames, m)
-        self.by_message = {"RADAR_TARGET": self.radar, "WHEEL_SPEED": self.wheel,
-                           "IMU_ACCEL": self.imu, "V2V_IN": self.v2v, "DRIVER_HMI": self.hmi}
-        # a received frame's ID straight to its input: one lookup a frame
-        self.by_id = {codec.frame_id(n): ch for n, ch in self.by_message.items()}
+        self.vehicle = vehicle
+        profile = profile or load_profile(DEFAULT_PROFILE)
+        self.routes: dict[str, dict[int, Route]] = {ch: {} for ch in profile.channels}
+        by_input: dict[str, InputChannel | MappedInput] = {}
+        for name, mapping in profile.inputs.items():
+            by_input[name] = self._contract_input(name, mapping) \
+                if isinstance(mapping, Contract) else self._mapped_input(name, profile)
+        self.radar, self.wheel, self.imu, self.v2v, self.hmi = (
+            by_input[n] for n in ("radar", "speed", "accel", "v2v", "driver"))
+        assert isinstance(self.v2v, InputChannel)  # V2V is always the contract's V2V_IN
         self.align = V2vAlignment(codec.modulo("V2V_IN", "SeqNr"))
         self.foreign = 0  # frames on the bus that are not ours to read
         self.tick = 0  # the receiver tick the next sample belongs to
+        # the default profile's one channel: a frame whose listener names none is on it
+        self.default_channel = next(iter(profile.channels))
+
+    def _contract_input(self, name: str, mapping: Contract) -> InputChannel:
+        _attr, label, timeout_key = INPUT_NAMES[name]
+        t = self.cfg.timeouts
+        ch = InputChannel(label, getattr(t, timeout_key) * self.cfg.ts, t.bad_frames,
+                          self.codec.counter_modulo)
+        self.routes[mapping.channel][self.codec.frame_id(mapping.message)] = Route(ch)
+        return ch
+
+    def _mapped_input(self, name: str, profile: Profile) -> MappedInput:
+        assert self.vehicle is not None, "a mapped input needs the profile's VehicleCodec"
+        _attr, label, _key = INPUT_NAMES[name]
+        parts = []
+        for channel, message in self.vehicle.inputs[name].messages:
+            used = profile.used[(channel, message)]
+            fid = used.message.frame_id
+            route = self.routes[channel].get(fid)
+            if route is None:
+                assert used.timeout is not None
+                part = InputChannel(message, used.timeout, self.cfg.timeouts.bad_frames,
+                                    used.integrity.modulo)
+                route = self.routes[channel][fid] = Route(part)
+            parts.append(route.part)
+        mapped = MappedInput(label, self.vehicle, name, parts)
+        for channel, message in self.vehicle.inputs[name].messages:
+            fid = profile.used[(channel, message)].message.frame_id
+            old = self.routes[channel][fid]
+            self.routes[channel][fid] = Route(old.part, (*old.mapped, mapped))
+        return mapped
 
     @property
-    def channels(self) -> list[InputChannel]:
-        return list(self.by_message.values())
+    def channels(self) -> list[InputChannel | MappedInput]:
+        return [self.radar, self.wheel, self.imu, self.v2v, self.hmi]
 
-    def on_frame(self, arbitration_id: int, data: bytes | bytearray, now: float) -> None:
-        channel = self.by_id.get(arbitration_id)
-        if channel is None:
+    def on_frame(self, arbitration_id: int, data: bytes | bytearray, now: float,
+                 channel: str | None = None) -> None:
+        route = self.routes[channel or self.default_channel].get(arbitration_id)
+        if route is None:
             self.foreign += 1
+            return
+        if route.mapped:
+            self._on_mapped(route, channel or self.default_channel, arbitration_id, data, now)
             return
         try:
             rec = self.codec.decode(arbitration_id, data)
         except FrameError as err:
-            channel.reject(err.reason)
+            route.part.reject(err.reason)
             return
+        self._on_contract(route.part, rec, now)
+
+    def _on_mapped(self, route: Route, channel: str, arbitration_id: int,
+                   data: bytes | bytearray, now: float) -> None:
+        assert self.vehicle is not None
+        try:
+            dec = self.vehicle.decode(channel, arbitration_id, data)
+        except FrameError as err:
+            route.part.reject(err.reason)
+            return
+        values = [(m, m.candidate(dec.values)) for m in route.mapped]
+        for m, value in values:
+            if value is not None and (self._implausible(value) or (
+                    self._spacing_jump(value, now) if m is self.radar else None)):
+                route.part.reject("implausible")
+                return
+        if route.part.accept(Received(dec.message, dec, dec.counter), now):
+            for m, value in values:
+                m.take(dec.values, value)
+
+    def _on_contract(self, channel: InputChannel, rec: Received, now: float) -> None:
         problem = self._implausible(rec.value) or (
             self._spacing_jump(rec.value, now) if channel is self.radar else None)
         if problem:
@@ -192,11 +323,11 @@ class Inputs:
             self.align.arrived(seq, self.tick)
             self.pred.place(seq, rec.value.input)
 
-    def on_message(self, msg: can.Message, now: float) -> None:
+    def on_message(self, msg: can.Message, now: float, channel: str | None = None) -> None:
         if msg.is_error_frame or msg.is_remote_frame:
             self.foreign += 1
             return
-        self.on_frame(msg.arbitration_id, msg.data, now)
+        self.on_frame(msg.arbitration_id, msg.data, now, channel)
 
     def _spacing_jump(self, value: RadarTarget, now: float) -> str | None:
         prev = self.radar.value

@@ -31,6 +31,7 @@ DRAIN_LIMIT = 256  # frames read at one wake-up at most
 
 Listener = Callable[[can.Message], None]
 ErrorHandler = Callable[[BaseException], None]
+BusLost = Callable[[can.BusABC, BaseException], None]
 RECEIVE_ERRORS = (can.CanError, OSError)  # what a bus's recv raises when the bus fails
 
 
@@ -71,7 +72,9 @@ class LoopShell:
         self.timer: TimerFd | None = None
         self._stop = asyncio.Event()
         self._notifiers: list[can.Notifier] = []
+        self._by_bus: dict[int, can.Notifier] = {}  # id(bus) -> its Notifier, while it reads
         self._on_receive_error: ErrorHandler | None = None  # the owner's, from serve()
+        self._on_bus_lost: BusLost | None = None
         self.receive_error: BaseException | None = None  # the first, once a bus failed
 
     def arm(self, at: float, period: float = 0.0) -> None:
@@ -97,13 +100,17 @@ class LoopShell:
                     start: Callable[[], None],
                     on_signal: Callable[[str], None] | None = None,
                     last_word: Callable[[], None] | None = None,
-                    on_receive_error: ErrorHandler | None = None) -> None:
+                    on_receive_error: ErrorHandler | None = None,
+                    on_bus_lost: BusLost | None = None) -> None:
         """Run until ``stop()``, a signal or a bus's receive error: ``start`` arms the
         timer, ``on_timer`` runs at each expiry, ``last_word`` after the timer stopped and
         before the buses' readers do (the daemon's shutdown frames), ``on_receive_error``
-        once, at the first receive error of any bus."""
+        once, at the first receive error of any bus. With ``on_bus_lost``, a bus that fails
+        while others still read stops alone and is handed to it; the last one's failure
+        is the receive error."""
         loop = asyncio.get_running_loop()
         self._on_receive_error = on_receive_error
+        self._on_bus_lost = on_bus_lost
         loop.set_exception_handler(self._exception_handler)
         for sig in (signal.SIGTERM, signal.SIGINT):
             # outside the main thread (in-process tests) the caller drives stop()
@@ -112,6 +119,7 @@ class LoopShell:
                                         signal.Signals(sig).name)
         notifiers = [can.Notifier(bus, listeners, loop=loop) for bus, listeners in buses]
         self._notifiers = notifiers
+        self._by_bus = {id(bus): n for (bus, _l), n in zip(buses, notifiers, strict=True)}
         self.timer = TimerFd()
         start()
         loop.add_reader(self.timer.fileno(), on_timer)
@@ -125,10 +133,25 @@ class LoopShell:
             for n in notifiers:
                 n.stop(timeout=0.2)
 
-    def receive_failed(self, err: BaseException) -> None:
+    def reading(self, bus: can.BusABC) -> bool:
+        """Whether ``bus`` is still read (False once it failed and stopped alone)."""
+        return id(bus) in self._by_bus or not self._by_bus
+
+    def receive_failed(self, err: BaseException, bus: can.BusABC | None = None) -> None:
         """A bus failed on receive (a Notifier's read, or a ``drain`` given this as its
         ``on_error``): stop reading every bus now, tell the owner (the first time only),
-        and stop the loop."""
+        and stop the loop; or, with an ``on_bus_lost`` owner and other buses still read,
+        stop reading ``bus`` alone."""
+        if bus is not None and self._on_bus_lost is not None:
+            notifier = self._by_bus.get(id(bus))
+            if notifier is None and self._by_bus:
+                return  # already stopped alone: a late echo of its failure
+            if notifier is not None and len(self._by_bus) > 1:
+                del self._by_bus[id(bus)]
+                notifier.stop(timeout=0.0)
+                self._on_bus_lost(bus, err)
+                return
+        self._by_bus.clear()
         for n in self._notifiers:
             n.stop(timeout=0.0)
         if self.receive_error is None:
@@ -141,6 +164,9 @@ class LoopShell:
                            context: dict[str, Any]) -> None:
         err = context.get("exception")
         if isinstance(err, RECEIVE_ERRORS):  # raised by a Notifier's read of its bus
-            self.receive_failed(err)
+            # the reader's handle carries the bus it was reading (Notifier's add_reader)
+            args = getattr(context.get("handle"), "_args", ()) or ()
+            bus = next((a for a in args if isinstance(a, can.BusABC)), None)
+            self.receive_failed(err, bus)
         else:
             loop.default_exception_handler(context)

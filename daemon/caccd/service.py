@@ -16,6 +16,9 @@ from cacc.config import VehicleConfig
 from cacc.contract import AccelSetpoint, CaccStatus, Codec, TickStats, V2vState
 from cacc.control import Controller, initial_state
 from cacc.modes import Code, Mode, Reason
+from cacc.profile import DEFAULT_PROFILE, Contract, Profile
+from cacc.profile_load import load_profile
+from cacc.vehicle_codec import VehicleCodec
 
 from . import rt, sdnotify
 from .events import ModeChanged, Overrun, Running, TickSummary, emit
@@ -32,7 +35,9 @@ STATS_REFRESH = 100  # ticks between percentile refreshes for the status frame
 class Service:
     def __init__(self, cfg: VehicleConfig, ctrl: Controller, bus: can.BusABC,
                  codec: Codec | None = None, notifier: sdnotify.Notifier | None = None,
-                 clock: Callable[[], float] | None = None, time_scale: float = 1.0) -> None:
+                 clock: Callable[[], float] | None = None, time_scale: float = 1.0,
+                 profile: Profile | None = None,
+                 buses: dict[str, can.BusABC] | None = None) -> None:
         # time_scale K > 1 runs the tick K times slower than Ts, on a clock that runs K times
         # slower too, so the controller's discrete-time behaviour is unchanged: for emulated
         # machines too slow for real time (the VM test stage), never on a vehicle
@@ -40,11 +45,22 @@ class Service:
         self.time_scale = time_scale
         self.shell = LoopShell(time_scale, clock)
         self.clock = self.shell.clock
-        self.bus = bus
+        self.bus = bus  # the setpoint's channel's bus
         self.codec = codec or Codec()
+        self.profile = profile or load_profile(DEFAULT_PROFILE)
+        # each logical channel's bus; the default profile's one channel is ``bus``
+        self.buses = buses or {next(iter(self.profile.channels)): bus}
+        self.vehicle = VehicleCodec(self.profile, cfg.wheel_radius) \
+            if self.profile.used else None
         self.ctx: Context = make_context(cfg, ctrl)
         self.state = DaemonState(ctrl=initial_state(ctrl))
-        self.inputs = Inputs(cfg, self.codec, self.state.ctrl.pred)
+        self.inputs = Inputs(cfg, self.codec, self.state.ctrl.pred, self.profile, self.vehicle)
+        p = self.profile
+        self._bus_of = {"V2V_OUT": self.buses[p.v2v_out.channel],
+                        "CACC_STATUS": self.buses[p.status_channel],
+                        "CACC_TICK_STATS": self.buses[p.status_channel]}
+        if isinstance(p.setpoint, Contract):
+            self._bus_of["ACC_SETPOINT"] = self.buses[p.setpoint.channel]
         self.sd = notifier or sdnotify.Notifier()
         self.stats = DeadlineStats(window=cfg.summary_period_ticks)  # one summary line per window
         # radar frame arrival -> the tick that uses it; wake-up -> setpoint handed to the bus
@@ -61,6 +77,7 @@ class Service:
         self._failing = 0  # failures in the current burst
         self._counters = {name: 0 for name in
                           ("ACC_SETPOINT", "V2V_OUT", "CACC_STATUS", "CACC_TICK_STATS")}
+        self.lost_channels: list[str] = []  # channels that failed on receive, in order
         # the widths of what the frames carry, from the DBC
         self.seq_modulo = self.codec.modulo("V2V_OUT", "SeqNr")
         self.rx_modulo = self.codec.modulo("CACC_STATUS", "RxCount")
@@ -73,18 +90,48 @@ class Service:
 
     # -- receive -----------------------------------------------------------------------------
 
-    def on_message(self, msg: can.Message) -> None:
+    def on_message(self, msg: can.Message, channel: str | None = None) -> None:
         """Notifier listener. An exception here would vanish inside the loop: keep it."""
         self.received += 1
         try:
-            self.inputs.on_message(msg, self.clock())
+            self.inputs.on_message(msg, self.clock(), channel)
         except Exception as err:
             self._listener_errors += 1
             if self._listener_errors == 1:
                 event(logging.ERROR, "listener_error", error=repr(err))
 
+    def _listener(self, channel: str) -> Callable[[can.Message], None]:
+        """Channel ``channel``'s Notifier listener: a frame, then the rest of its burst."""
+        if len(self.buses) == 1:
+            return self.on_burst
+        bus = self.buses[channel]
+
+        def on_burst(msg: can.Message) -> None:
+            self.on_message(msg, channel)
+            self._drain_one(channel, bus)
+
+        return on_burst
+
+    def _drain_one(self, channel: str, bus: can.BusABC) -> None:
+        if self.shell.reading(bus):
+            drain(bus, lambda m: self.on_message(m, channel),
+                  on_error=lambda err: self.shell.receive_failed(err, bus))
+
     def drain(self) -> None:
-        drain(self.bus, self.on_message, on_error=self.shell.receive_failed)
+        if len(self.buses) == 1:
+            drain(self.bus, self.on_message, on_error=self.shell.receive_failed)
+            return
+        for channel, bus in self.buses.items():
+            self._drain_one(channel, bus)
+
+    def bus_lost(self, bus: can.BusABC, err: BaseException) -> None:
+        """One of several channels failed on receive: its inputs age out into their own
+        faults (their typed timeout codes), the other channels' inputs carry on."""
+        channel = next(n for n, b in self.buses.items() if b is bus)
+        self.lost_channels.append(channel)
+        event(logging.ERROR, "channel_lost", code=Code.BUS_RECEIVE_FAILED.value,
+              channel=channel, interface=str(getattr(bus, "channel_info", "?")),
+              error=str(err), tick=self.k, mode=self.state.mode.name)
 
     def receive_failed(self, err: BaseException) -> None:
         """The bus failed on receive: no input can arrive any more, so the daemon says so
@@ -180,8 +227,24 @@ class Service:
     def _send(self, name: str, value: object) -> bool:
         counter = self._counters[name]
         msg = self.codec.message(name, self.codec.encode(name, value, counter))
+        return self._put(name, self._bus_of[name], msg, counter)
+
+    def _send_setpoint(self, mode: Mode, engaged: bool, takeover: bool, command: float
+                       ) -> bool:
+        """The setpoint: our ACC_SETPOINT, or the vehicle's own request frame."""
+        if self.vehicle is None or self.vehicle.setpoint is None:
+            return self._send("ACC_SETPOINT", AccelSetpoint(int(mode), engaged, takeover,
+                                                            command))
+        counter = self._counters["ACC_SETPOINT"]
+        channel, fid, data = self.vehicle.encode_setpoint(mode, engaged, takeover, command,
+                                                          counter)
+        msg = can.Message(arbitration_id=fid, is_extended_id=self.vehicle.setpoint_extended,
+                          data=data)
+        return self._put("ACC_SETPOINT", self.buses[channel], msg, counter)
+
+    def _put(self, name: str, bus: can.BusABC, msg: can.Message, counter: int) -> bool:
         try:
-            self.bus.send(msg, timeout=0)
+            bus.send(msg, timeout=0)
         except (can.CanError, OSError) as err:
             self.send_failures += 1
             self._failing += 1
@@ -196,8 +259,7 @@ class Service:
         return True
 
     def publish(self, out: TickOutput) -> bool:
-        ok = self._send("ACC_SETPOINT", AccelSetpoint(int(out.mode), out.engaged, out.takeover,
-                                                      out.command))
+        ok = self._send_setpoint(out.mode, out.engaged, out.takeover, out.command)
         if ok and self._woke:
             self.setpoint_latency.add(self.clock() - self._woke)
         # a human-driven vehicle's best known "input" is its own acceleration
@@ -269,16 +331,18 @@ class Service:
                 self.stop("max ticks")
 
         try:
-            await self.shell.serve(on_timer, [(self.bus, [self.on_burst])], self._start,
-                                   on_signal=self.stop, last_word=self._last_word,
-                                   on_receive_error=self.receive_failed)
+            await self.shell.serve(on_timer, [(bus, [self._listener(channel)])
+                                              for channel, bus in self.buses.items()],
+                                   self._start, on_signal=self.stop, last_word=self._last_word,
+                                   on_receive_error=self.receive_failed,
+                                   on_bus_lost=self.bus_lost if len(self.buses) > 1 else None)
         finally:
             self.log_summary()
 
     def shutdown_frames(self) -> None:
         """The last word on the bus: disengaged, zero command."""
         self.state.mode = Mode.OFF
-        self._send("ACC_SETPOINT", AccelSetpoint(int(Mode.OFF), False, False, 0.0))
+        self._send_setpoint(Mode.OFF, False, False, 0.0)
         self._failing = 0
         faults = dict.fromkeys((f for f in CaccStatus.__dataclass_fields__
                                 if f.startswith("fault_")), False)
