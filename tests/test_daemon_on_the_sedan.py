@@ -100,7 +100,7 @@ def test_it_engages_from_the_cars_own_buttons_and_sends_the_cars_request(car: Ca
     assert out.mode is Mode.CACC
     requests = [m for m in car.sent("vehicle") if m.arbitration_id == 0x343]
     assert len(requests) == 7  # one per tick, on the vehicle bus
-    command, bits = car.vehicle.decode_setpoint(requests[-1].data)  # checksum checked
+    command, bits, _counter = car.vehicle.decode_setpoint(requests[-1].data)  # checksum checked
     assert bits == {"engaged": 1.0, "takeover": 0.0}
     assert abs(command - out.command) <= 0.0005
     # our own frames are on the gateway, none on the car's buses (the taps hear the

@@ -9,7 +9,7 @@ import pytest
 
 from cacc.contract import AccelSetpoint, Codec, V2vState
 from cacc.scenario import load_scenario
-from cacc_hil.world.dbw import DbwEvent, DbwState, DriveByWire
+from cacc_hil.world.dbw import DbwEvent, DbwState, DriveByWire, contract_setpoints
 from cacc_hil.world.model import World
 from cacc_hil.world.radio import V2vRadio
 
@@ -22,7 +22,8 @@ def setpoint(u: float, counter: int, engaged: bool = True) -> bytes:
 
 
 def dbw() -> DriveByWire:
-    return DriveByWire(CODEC, timeout=0.05, coast_time=0.5, fallback_decel=-3.0)
+    return DriveByWire(*contract_setpoints(CODEC), timeout=0.05, coast_time=0.5,
+                       fallback_decel=-3.0)
 
 
 def test_valid_setpoints_are_applied():

@@ -60,7 +60,7 @@ def test_drop_duplicate_delay_reorder():
     late = inj(kind="delay", frame="RADAR_TARGET", delay=0.2)
     m = msg(1)
     assert late.route(0, "RADAR_TARGET", m, 1.5) == []
-    assert late.due(0, 1.6) == [] and late.due(0, 1.7) == [m]
+    assert late.due(0, 1.6) == [] and late.due(0, 1.7) == [(0, m)]
     swap = inj(kind="reorder", frame="RADAR_TARGET")
     a, b = msg(1), msg(2)
     assert swap.route(0, "RADAR_TARGET", a, 1.5) == []
@@ -86,9 +86,9 @@ def test_stuck_and_offset_values():
 def test_flood_and_error_frames_at_their_period():
     flood = inj(kind="flood", period=0.01)
     sent = flood.due(0, 1.0) + flood.due(0, 1.095)
-    assert len(sent) == 10 and all(m.arbitration_id == FLOOD_ID for m in sent)
+    assert len(sent) == 10 and all(m.arbitration_id == FLOOD_ID and k == 0 for k, m in sent)
     err = inj(kind="error_frames", period=0.5)
-    assert all(m.is_error_frame for m in err.due(0, 1.6))
+    assert all(m.is_error_frame for _k, m in err.due(0, 1.6))
 
 
 def test_radio_and_setpoint_faults():

@@ -96,7 +96,8 @@ def test_the_driver(button: str, brake: bool, gas: float) -> None:
 def test_the_setpoint_and_its_bits(command: float, engaged: bool, takeover: bool,
                                    counter: int) -> None:
     _ch, _fid, data = CODEC.encode_setpoint(Mode.CACC, engaged, takeover, command, counter)
-    got, bits = CODEC.decode_setpoint(data)
+    got, bits, back = CODEC.decode_setpoint(data)
+    assert back == counter % 16
     assert abs(got - command) <= span(setpoint.accel, "accel")[2]
     assert bits == {"engaged": float(engaged), "takeover": float(takeover)}
 

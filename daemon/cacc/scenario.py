@@ -7,6 +7,7 @@ The offline simulator and the HIL bench run the same files, found by name under
 from __future__ import annotations
 
 import csv
+import dataclasses
 import itertools
 import math
 from dataclasses import dataclass
@@ -400,3 +401,13 @@ def _leader_commands(chk: Checker, prof: dict[str, Any], path: Path, ts: float,
         chk.problem("leader.profile.file", str(file), "holds non-finite values")
         return None
     return np.interp(t, tt, uu)
+
+
+def with_profile(sc: Scenario, profile: str | None) -> Scenario:
+    """``sc`` with every follower on vehicle profile ``profile`` (a shipped name or a path;
+    None: as their configs say), its channels bound by whoever runs it (the bench)."""
+    if profile is None:
+        return sc
+    followers = tuple(dataclasses.replace(f, config=dataclasses.replace(
+        f.config, profile=profile, channels={})) for f in sc.followers)
+    return dataclasses.replace(sc, followers=followers)

@@ -304,34 +304,46 @@ class VehicleCodec:
             values[sig.name] = words[what] if isinstance(what, str) else float(what)
         return sp.accel.channel, codec.frame_id, codec.encode(values, counter)
 
-    def decode_setpoint(self, data: bytes | bytearray) -> tuple[float, dict[str, float]]:
-        """The bench's side: (command in m/s^2, the other mapped bits by word or signal)."""
+    def decode_setpoint(self, data: bytes | bytearray
+                        ) -> tuple[float, dict[str, float], int | None]:
+        """The bench's side: (command in m/s^2, the other mapped bits by word or signal,
+        the counter); FrameError as for any received frame."""
         sp = self.setpoint
         assert sp is not None
         codec = self.codecs[(sp.accel.channel, sp.accel.message.name)]
         names = (sp.accel.signal.name, *(s.name for s, _w in sp.bits))
-        raw, _counter = codec.decode(data, names)
+        raw, counter = codec.decode(data, names)
         f = physical.factor("accel", sp.accel.unit or "", 1.0)
         bits = {(w if isinstance(w, str) else s.name): v
                 for (s, w), v in zip(sp.bits, raw[1:], strict=True)}
-        return raw[0] * f, bits
+        return raw[0] * f, bits, counter
 
-    def encode_inputs(self, values: Mapping[str, Any], counters: Mapping[str, int]
-                      ) -> list[tuple[str, int, bytes]]:
-        """The bench's side: the sensor frames carrying typed ``values`` (by input name), one
-        (channel, frame ID, payload) per received message, each with its counter."""
+    def signals_for(self, values: Mapping[str, Any],
+                    only: set[tuple[str, str]] | None = None
+                    ) -> dict[tuple[str, str], dict[str, float]]:
+        """The bench's side: the signals (DBC units) of each message carrying typed
+        ``values`` (by input name), keyed (channel, message); ``only`` those messages."""
         per_message: dict[tuple[str, str], dict[str, float]] = {}
         for name, value in values.items():
             mapped = self.inputs[name]
             for f, si in zip(mapped.fields, mapped.split(value), strict=True):
-                signals = per_message.setdefault((f.ref.channel, f.ref.message.name), {})
+                key = (f.ref.channel, f.ref.message.name)
+                if only is not None and key not in only:
+                    continue
+                signals = per_message.setdefault(key, {})
                 # flags sharing one value-table signal (SET, CANCEL): an off one leaves
                 # the signal to the others
                 if f.ref.flag and si < 0.5 and f.ref.signal.name in signals:
                     continue
                 signals[f.ref.signal.name] = f.from_si(si)
+        return per_message
+
+    def encode_inputs(self, values: Mapping[str, Any], counters: Mapping[str, int]
+                      ) -> list[tuple[str, int, bytes]]:
+        """The bench's side: the sensor frames carrying typed ``values`` (by input name), one
+        (channel, frame ID, payload) per received message, each with its counter."""
         out = []
-        for key, signals in per_message.items():
+        for key, signals in self.signals_for(values).items():
             codec = self.codecs[key]
             out.append((key[0], codec.frame_id, codec.encode(signals, counters.get(key[1], 0))))
         return out

@@ -14,11 +14,12 @@ import sys
 import traceback
 from collections.abc import Sequence
 from dataclasses import replace
+from pathlib import Path
 from typing import Any
 
 import can
 
-from cacc.config import ChannelBinding, load_config
+from cacc.config import ChannelBinding, VehicleConfig, load_config
 from cacc.contract import Codec
 from cacc.control import build_controller
 from cacc.errors import BusError, CaccError, ConfigError, StabilityError
@@ -40,7 +41,13 @@ def build_parser() -> argparse.ArgumentParser:
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--config", required=True, help="vehicle configuration (YAML)")
     p.add_argument("--interface", help="python-can interface, overrides bus.interface")
-    p.add_argument("--channel", help="CAN channel, overrides bus.channel")
+    p.add_argument("--channel", help="CAN channel, overrides bus.channel (a one-channel "
+                                     "profile's)")
+    p.add_argument("--profile", metavar="NAME|FILE",
+                   help="vehicle profile, overrides the config's profile:")
+    p.add_argument("--bind", action="append", default=[], metavar="LOGICAL=CHANNEL",
+                   help="bind the profile's logical channel to a CAN channel (repeatable), "
+                        "overrides channels:")
     p.add_argument("--allow-unstable", action="store_true",
                    help="start even if the config is not vehicle- or string-stable")
     p.add_argument("--time-scale", type=float, default=1.0, metavar="K",
@@ -90,6 +97,20 @@ def open_bus(binding: ChannelBinding, receive: list[tuple[int, bool]],
         raise BusError(f"cannot open {where}: {err}") from err
 
 
+def _bindings(given: list[str], cfg: VehicleConfig) -> dict[str, ChannelBinding]:
+    """``--bind LOGICAL=CHANNEL`` options as channel bindings (bus.interface, or
+    --interface, as their interface)."""
+    out = {}
+    for item in given:
+        logical, sep, channel = item.partition("=")
+        if not sep or not logical or not channel:
+            raise ConfigError(f"--bind {item!r}: give LOGICAL=CHANNEL, e.g. radar=can1")
+        old = cfg.channels.get(logical)
+        out[logical] = ChannelBinding(old.interface if old else cfg.interface, channel,
+                                      old.options if old else ())
+    return out
+
+
 def start(args: argparse.Namespace) -> Service:
     if not 1.0 <= args.time_scale <= 100.0:
         raise ConfigError(f"--time-scale: {args.time_scale}: must be between 1 and 100")
@@ -97,11 +118,16 @@ def start(args: argparse.Namespace) -> Service:
     if args.interface:
         cfg = replace(cfg, interface=args.interface, channels={
             n: replace(b, interface=args.interface) for n, b in cfg.channels.items()})
+    if args.profile:
+        given = Path(args.profile)
+        cfg = replace(cfg, profile=str(given.resolve()) if given.suffix in (".yaml", ".yml")
+                      else args.profile)
     if args.channel:
         if cfg.channels:
             raise ConfigError(f"--channel: {cfg.source} binds its profile's channels "
-                              "(channels:): change them there")
+                              "(channels:): change them there, or give --bind")
         cfg = replace(cfg, channel=args.channel)
+    cfg = replace(cfg, channels={**cfg.channels, **_bindings(args.bind, cfg)})
     profile, bindings = vehicle_profile(cfg)
     logs.setup(args.log_level or cfg.log_level)
     ctrl = build_controller(cfg)

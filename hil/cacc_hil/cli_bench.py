@@ -26,6 +26,9 @@ def add_subparser(sub: argparse._SubParsersAction) -> None:
                    help="with --faults: run N faults at once, each on its own relay (native "
                         "vcan runs them one after the other: they would share vcan1)")
     p.add_argument("--out", required=True, metavar="DIR")
+    p.add_argument("--profile", metavar="NAME|FILE",
+                   help="run every follower on this vehicle profile (a shipped one, e.g. "
+                        "sedan, or a file), each of its channels its own bus")
     # the choices are cacc_hil.bus.buses.BUSES, written out so that `cacc --help` imports no bus
     p.add_argument("--bus", choices=("auto", "socketcan", "relay", "relay-tcp", "remote"),
                    default="auto",
@@ -85,7 +88,7 @@ def _run_once(args: argparse.Namespace, out: Path) -> BenchReport:
 
     run = run_bench(args.scenario, out, progress=sys.stderr, bus=args.bus,
                     time_scale=args.time_scale, priority=args.priority,
-                    dma_latency=args.cpu_dma_latency)
+                    dma_latency=args.cpu_dma_latency, profile=args.profile)
     return build_report(run)
 
 

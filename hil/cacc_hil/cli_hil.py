@@ -7,7 +7,7 @@ import os
 from pathlib import Path
 
 from cacc.errors import BusError
-from cacc.scenario import load_scenario
+from cacc.scenario import load_scenario, with_profile
 
 
 def add_subparser(sub: argparse._SubParsersAction) -> None:
@@ -15,7 +15,11 @@ def add_subparser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--scenario", required=True, help="scenario name or YAML path")
     p.add_argument("--interface", default="socketcan", help="python-can interface")
     p.add_argument("--channel", action="append", required=True,
-                   help="one per follower, in order (vehicle 1 first)")
+                   help="one per follower, in order (vehicle 1 first); a follower whose "
+                        "profile has several channels: its buses comma-separated, in the "
+                        "profile's order")
+    p.add_argument("--profile", metavar="NAME|FILE",
+                   help="every follower on this vehicle profile (else their configs')")
     p.add_argument("--out", help="write hil.json and hil_trajectories.npz here")
     p.add_argument("--time-scale", type=float, default=1.0, metavar="K",
                    help="K wall seconds per scenario second (slow emulated machines)")
@@ -30,7 +34,7 @@ def _do_hil(args: argparse.Namespace) -> int:
 
     from cacc_hil.hil import run_hil
 
-    sc = load_scenario(args.scenario)
+    sc = with_profile(load_scenario(args.scenario), args.profile)
     if len(args.channel) != len(sc.followers):
         raise BusError(f"{sc.name} has {len(sc.followers)} followers: give as many "
                        f"--channel (got {len(args.channel)})")
@@ -41,7 +45,7 @@ def _do_hil(args: argparse.Namespace) -> int:
             raise BusError(f"--sched-fifo {args.sched_fifo}: refused ({err.strerror}); "
                            "run as root or with CAP_SYS_NICE") from err
     try:
-        return run_hil(sc, args.interface, args.channel, Path(args.out) if args.out else None,
-                       args.time_scale)
+        return run_hil(sc, args.interface, [c.split(",") for c in args.channel],
+                       Path(args.out) if args.out else None, args.time_scale)
     except (OSError, can.CanError, ValueError) as err:
         raise BusError(f"cannot open the HIL's buses: {err}") from err

@@ -21,13 +21,15 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO
 
+from cacc.contract import channel_name
 from cacc.errors import BenchError
-from cacc.scenario import Scenario, load_scenario
+from cacc.scenario import Scenario, load_scenario, with_profile
 from cacc_hil.bus.buses import Channels, bring_up
 from cacc_hil.bus.recorder import Recorder
 from cacc_hil.hil_records import Progress, read_event
 from cacc_hil.platform.clockmap import started_mono
 from cacc_hil.platform.load import LoadMonitor, MachineSample
+from cacc_hil.world.wiring import Wiring, follower_profile
 from caccd.events import Realtime
 from caccd.rt import hold_dma_latency
 
@@ -119,8 +121,11 @@ class BenchRun:
     scenario: Scenario
     out: Path
     interface: str
-    names: list[str]
+    names: list[str]  # each follower's first channel (vcanN): its daemon's and logs' name
     procs: list[Proc] = field(default_factory=list)
+    # each follower's channels, in its profile's order (the first is ``names``')
+    buses: list[list[str]] = field(default_factory=list)
+    profile: str | None = None  # the profile every follower ran on (None: their configs')
     logs: list[Path] = field(default_factory=list)
     hil_events: list[str] = field(default_factory=list)
     wall_seconds: float = 0.0
@@ -139,6 +144,15 @@ class BenchRun:
 
     def daemon(self, vehicle: int) -> Proc:
         return self.procs[vehicle - 1]
+
+    def wire(self, i: int) -> Wiring:
+        """Follower i's (0: vehicle 1) channels as its profile lays them out."""
+        return Wiring.of(self.scenario.followers[i].config)
+
+    def capture(self, i: int, k: int) -> Path | None:
+        """The recording of follower i's channel k (its profile's order), if there is one."""
+        names = self.buses[i] if self.buses else [self.names[i]]
+        return next((p for p in self.logs if p.stem == names[k]), None)
 
     @property
     def all_exited(self) -> bool:
@@ -251,11 +265,22 @@ class _Priorities:
         return BENCH_FIFO if self.raised and all(self.raised) and not self.waiting else None
 
 
+def follower_buses(sc: Scenario) -> list[list[str]]:
+    """Each follower's bus names, in its profile's channel order: vcanN for the first (the
+    only one on the default profile), vcanN-LOGICAL for the others (vcan1-radar)."""
+    out = []
+    for n, f in enumerate(sc.followers, 1):
+        logical = list(follower_profile(f.config).channels)
+        out.append([channel_name(n)] + [f"{channel_name(n)}-{c}" for c in logical[1:]])
+    return out
+
+
 def run_bench(name: str, out: Path, progress: IO[str] | None = sys.stderr,
               bus: str = "auto", actions: dict[float, Action] | None = None,
               time_scale: float = 1.0, record: bool = True,
               hil_fifo: int | None = None, priority: str = "auto",
-              dma_latency: int | None = DMA_LATENCY_DEFAULT) -> BenchRun:
+              dma_latency: int | None = DMA_LATENCY_DEFAULT,
+              profile: str | None = None) -> BenchRun:
     """Run scenario ``name``; ``actions`` maps scenario times to callbacks (fault injection
     by tests, e.g. killing a daemon), each called once when the HIL reports that time.
 
@@ -267,13 +292,18 @@ def run_bench(name: str, out: Path, progress: IO[str] | None = sys.stderr,
     ``dma_latency`` (us, None: not) is held on /dev/cpu_dma_latency for the whole run where
     permitted (``run.dma_latency`` says whether it was), as cyclictest does by default: it
     keeps idle CPUs out of deep idle states, for the daemons too, as
-    ``realtime.cpu_dma_latency`` does on a vehicle PC (``DMA_LATENCY_DEFAULT``)."""
-    sc = load_scenario(name)
+    ``realtime.cpu_dma_latency`` does on a vehicle PC (``DMA_LATENCY_DEFAULT``).
+    ``profile`` runs every follower on that vehicle profile, each of its channels a bus."""
+    if profile is not None and Path(profile).suffix in (".yaml", ".yml"):
+        profile = str(Path(profile).resolve())
+    sc = with_profile(load_scenario(name), profile)
     out.mkdir(parents=True, exist_ok=True)
     (out / "logs").mkdir(exist_ok=True)
     t_wall = time.monotonic()
-    chans = bring_up(len(sc.followers), bus, out / "logs" if record else None)
-    run = BenchRun(sc, out, chans.interface, chans.names, time_scale=time_scale)
+    layout = follower_buses(sc)
+    chans = bring_up([b for bs in layout for b in bs], bus, out / "logs" if record else None)
+    run = BenchRun(sc, out, chans.interface, [bs[0] for bs in layout], time_scale=time_scale,
+                   buses=layout, profile=profile)
     scale = ["--time-scale", f"{time_scale:g}"] if time_scale != 1.0 else []
     env = dict(os.environ, PYTHONUNBUFFERED="1", **SINGLE_THREADED)
     env.pop("WATCHDOG_PID", None)
@@ -312,19 +342,31 @@ def _start_daemons(run: BenchRun, chans: Channels, env: dict[str, str],
     """One ``caccd`` per follower on its channel, each talking sd_notify to the bench as it
     would to systemd; their output goes to ``logs/caccd-N.out``."""
     procs = []
-    for f, ch, n in zip(run.scenario.followers, chans.channels, chans.names, strict=True):
+    for f, n, where in zip(run.scenario.followers, run.names, _addresses(run, chans),
+                           strict=True):
         log = run.out / "logs" / f"caccd-{n}.out"
         fh = open(log, "w", encoding="utf-8")  # noqa: SIM115 - lives as long as the process
         notify = NotifyListener(n)
         denv = dict(env, NOTIFY_SOCKET=notify.address,
                     WATCHDOG_USEC=str(round(WATCHDOG_USEC * run.time_scale)))
+        logical = list(follower_profile(f.config).channels)
+        channels = (["--channel", where[0]] if len(where) == 1 else
+                    [a for lg, ch in zip(logical, where, strict=True)
+                     for a in ("--bind", f"{lg}={ch}")])
+        profile = ["--profile", run.profile] if run.profile else []
         daemon = subprocess.Popen(
             [sys.executable, "-m", "caccd.app", "--config", f.config.source,
-             "--interface", chans.interface, "--channel", ch, *scale],
+             "--interface", chans.interface, *channels, *profile, *scale],
             stdout=fh, stderr=subprocess.STDOUT, text=True, env=denv)
         procs.append(Proc(f"caccd {n}", daemon, log, output=fh, notify=notify))
         run.procs.append(procs[-1])
     return procs
+
+
+def _addresses(run: BenchRun, chans: Channels) -> list[list[str]]:
+    """Each follower's buses as python-can's Bus(channel=...) takes them."""
+    at = dict(zip(chans.names, chans.channels, strict=True))
+    return [[at[b] for b in bs] for bs in run.buses]
 
 
 def _start_hil(run: BenchRun, chans: Channels, env: dict[str, str], scale: list[str],
@@ -332,8 +374,10 @@ def _start_hil(run: BenchRun, chans: Channels, env: dict[str, str], scale: list[
     """The HIL process on every channel; its output is read line by line by the bench."""
     cmd = [sys.executable, "-m", "cacc.cli.main", "hil", "--scenario", run.scenario.source,
            "--interface", chans.interface, "--out", str(run.out), *scale]
-    for ch in chans.channels:
-        cmd += ["--channel", ch]
+    if run.profile:
+        cmd += ["--profile", run.profile]
+    for where in _addresses(run, chans):
+        cmd += ["--channel", ",".join(where)]
     if hil_fifo is not None:
         cmd += ["--sched-fifo", str(hil_fifo)]
     hp = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,

@@ -92,9 +92,12 @@ def first_line(p: subprocess.Popen[str], limit: int = 512) -> str:
 BUSES = ("auto", "socketcan", "relay", "relay-tcp", "remote")
 
 
-def bring_up(count: int, prefer: str = "auto", record: Path | None = None) -> Channels:
-    """``count`` channels; with ``record``, the relay writes each to ``record/vcanN.log``."""
-    names = [channel_name(i) for i in range(1, count + 1)]
+def bring_up(count: int | list[str], prefer: str = "auto", record: Path | None = None
+             ) -> Channels:
+    """``count`` channels (vcan1 ..) or the ones named; with ``record``, the relay writes
+    each to ``record/NAME.log``."""
+    names = ([channel_name(i) for i in range(1, count + 1)] if isinstance(count, int)
+             else list(count))
     if prefer in ("auto", "socketcan") and native_vcan(names):
         return Channels(names, "socketcan", list(names))
     if prefer == "socketcan":

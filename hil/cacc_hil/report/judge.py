@@ -5,6 +5,7 @@ report.json, load.json and report.md."""
 from __future__ import annotations
 
 import dataclasses
+import functools
 import json
 from collections.abc import Iterable
 
@@ -113,17 +114,19 @@ def engagements(run: BenchRun, daemons: dict[str, DaemonLog]) -> list[engagement
     cm = clock_map(run)
     mono0 = first_started_mono(run.hil_events)
     ts, expected = run.scenario.ts, driver_ticks(run.scenario)[0]
-    captures = {p.stem: p for p in run.logs}
-    hmi = Codec().frame_id("DRIVER_HMI")
+    codec = Codec()
     ticks, frames = [], []
-    for n in run.names:
+    for i, n in enumerate(run.names):
         ticks.append(engagement.engage_tick(daemons[n].mode_changes, mono0,
                                             None if cm is None else cm.to_scenario, ts,
                                             run.time_scale))
         frame = None
-        if cm is not None and n in captures:
-            ids, stamps = capture_index(captures[n])
-            frame = engagement.frame_time(cm.scenario_of(stamps[ids == hmi]), expected, ts)
+        k, engage_id = run.wire(i).engage_frame(codec)  # the HMI's, or the car's buttons
+        capture = run.capture(i, k)
+        if cm is not None and capture is not None:
+            ids, stamps = capture_index(capture)
+            frame = engagement.frame_time(cm.scenario_of(stamps[ids == engage_id]), expected,
+                                          ts)
         frames.append(frame)
     return engagement.engagements(ticks, frames, expected, ts)
 
@@ -131,10 +134,18 @@ def engagements(run: BenchRun, daemons: dict[str, DaemonLog]) -> list[engagement
 def _frames(run: BenchRun, hil: HilSummary, daemons: dict[str, DaemonLog]
             ) -> dict[str, ChannelFrames]:
     codec = Codec()
-    counts = {p.stem: channel_frames(p, codec) for p in run.logs}
     out = {}
     for i, n in enumerate(run.names):
-        c = counts.get(n, {})
+        wire = run.wire(i)
+        c: dict[str, int] = {}
+        for k in range(len(wire.channels)):  # every channel of the vehicle's, one row
+            capture = run.capture(i, k)
+            if capture is None:
+                continue
+            for name, count in channel_frames(
+                    capture, functools.partial(wire.name_of, k, codec=codec)).items():
+                c[name] = c.get(name, 0) + count
+        c = dict(sorted(c.items()))
         sent = hil.frames[i].sent + (daemons[n].sent or 0)  # incl. shutdown frames
         out[n] = ChannelFrames(c, sum(c.values()), sent, max(0, sent - sum(c.values())))
     return out
@@ -186,9 +197,14 @@ def _setpoint_timing(run: BenchRun) -> dict[str, SetpointTiming]:
         return load.cause(run.load, cm.to_wall(t), run.freezes, before=(late + ts) * k,
                           after=0.0)[0]
 
-    return setpoints.timing({p.stem: capture_index(p) for p in run.logs},
-                            Codec().frame_id("ACC_SETPOINT"), cm.scenario_of,
-                            run.scenario.duration, ts, cause)
+    codec = Codec()
+    captures, ids = {}, {}
+    for i, n in enumerate(run.names):
+        k, ids[n] = run.wire(i).setpoint_frame(codec)  # ours, or the car's request
+        capture = run.capture(i, k)
+        if capture is not None:
+            captures[n] = capture_index(capture)
+    return setpoints.timing(captures, ids, cm.scenario_of, run.scenario.duration, ts, cause)
 
 
 def hil_deadline(run: BenchRun, deadline: SlotDeadline) -> HilDeadline:

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import functools
 from collections import Counter
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import numpy as np
@@ -95,12 +95,15 @@ def _capture_index(path: str, _mtime_ns: int, _size: int) -> tuple[np.ndarray, n
     return np.array(ids, dtype=np.int64), np.array(stamps)
 
 
-def channel_frames(path: Path, codec: Codec) -> dict[str, int]:
+def channel_frames(path: Path, codec: Codec | Callable[[int], str | None]) -> dict[str, int]:
+    """How many frames of each name the recording holds (unknown ones by hex ID); names
+    by our contract, or by ``codec`` as a function (a vehicle profile's names)."""
+    name_of = codec.name_of if isinstance(codec, Codec) else codec
     ids, _stamps = capture_index(path)
     found, n = np.unique(ids, return_counts=True)
     counts: Counter[str] = Counter()
     for fid, c in zip(found.tolist(), n.tolist(), strict=True):
-        counts[codec.name_of(fid) or hex(fid)] += c
+        counts[name_of(fid) or hex(fid)] += c
     return dict(sorted(counts.items()))
 
 

@@ -14,7 +14,7 @@ and a failed agreement names those that came before its worst moment, with their
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 
 import numpy as np
 
@@ -50,14 +50,17 @@ def channel_timing(t: np.ndarray, ts: float,
          for j in sorted(worst, key=lambda j: t[j])])
 
 
-def timing(captures: dict[str, tuple[np.ndarray, np.ndarray]], setpoint_id: int,
+def timing(captures: dict[str, tuple[np.ndarray, np.ndarray]],
+           setpoint_id: int | Mapping[str, int],
            scenario_of: Callable[[np.ndarray], np.ndarray], duration: float, ts: float,
            cause: Callable[[float, float], str]) -> dict[str, SetpointTiming]:
-    """Per channel, from its capture's (ids, wall stamps): the setpoints sent while the
-    scenario ran, in scenario seconds (``scenario_of`` maps wall stamps to them)."""
+    """Per channel, from its capture's (ids, wall stamps): the setpoints (frame
+    ``setpoint_id``, or each channel's own) sent while the scenario ran, in scenario seconds
+    (``scenario_of`` maps wall stamps to them)."""
     out = {}
     for name, (fids, stamps) in captures.items():
-        t = np.sort(scenario_of(stamps[fids == setpoint_id]))
+        fid = setpoint_id if isinstance(setpoint_id, int) else setpoint_id[name]
+        t = np.sort(scenario_of(stamps[fids == fid]))
         out[name] = channel_timing(t[(t >= 0.0) & (t <= duration)], ts, cause)
     return out
 

@@ -13,15 +13,19 @@ from cacc.sim import initial_positions
 from cacc_hil.world.dbw import DriveByWire
 from cacc_hil.world.parts import LEAD, FollowerEcus
 from cacc_hil.world.radio import V2vRadio
+from cacc_hil.world.wiring import Wiring
 
 
-def follower_ecus(sc: Scenario, codec: Codec, rng: np.random.Generator) -> list[FollowerEcus]:
-    """Each follower's drive-by-wire and the radio that carries its predecessor's V2V."""
+def follower_ecus(sc: Scenario, codec: Codec, rng: np.random.Generator,
+                  wires: list[Wiring]) -> list[FollowerEcus]:
+    """Each follower's drive-by-wire (reading the setpoint its profile names) and the radio
+    that carries its predecessor's V2V."""
     h = sc.hil
-    return [FollowerEcus(DriveByWire(codec, h.setpoint_timeout, h.coast_time, h.fallback_decel),
+    return [FollowerEcus(DriveByWire(*w.setpoint_reader(codec), h.setpoint_timeout,
+                                     h.coast_time, h.fallback_decel),
                          V2vRadio(f.config.comm_delay_ticks * f.config.ts, h.v2v_loss,
                                   h.v2v_jitter, rng), f.config.wheel_radius)
-            for f in sc.followers]
+            for f, w in zip(sc.followers, wires, strict=True)]
 
 
 def platoon_plant(sc: Scenario) -> tuple[ExactPlatoon, list[float], float]:

@@ -12,11 +12,14 @@ setpoint, acknowledging it.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from enum import Enum, StrEnum
 
 from cacc.contract import Codec, check_counter
 from cacc.errors import FrameError
+
+SetpointReader = Callable[[int, bytes], tuple[int | None, bool, float]]
 
 BAD_LIMIT = 3  # consecutive invalid setpoints that count as a lost controller
 DEADLINE_MARGIN = 1e-6  # s past a deadline: "stale" is strictly older than the timeout
@@ -47,9 +50,20 @@ FALLBACK_EVENTS = FALLBACKS | {DbwEvent.FALLBACK_BRAKING, DbwEvent.FALLBACK_ACKN
 REACTIONS = FALLBACK_EVENTS | {DbwEvent.DISENGAGED}
 
 
+def contract_setpoints(codec: Codec) -> tuple[SetpointReader, int]:
+    """Our ACC_SETPOINT read as a drive-by-wire reads any setpoint: (counter, engaged, m/s^2),
+    and the counter's cycle."""
+    def read(frame_id: int, data: bytes) -> tuple[int | None, bool, float]:
+        rec = codec.decode(frame_id, data)
+        return rec.counter, rec.value.engaged, rec.value.accel_cmd
+
+    return read, codec.counter_modulo
+
+
 @dataclass
 class DriveByWire:
-    codec: Codec
+    read: SetpointReader  # payload -> (counter, engaged, m/s^2); FrameError if unusable
+    modulo: int  # the setpoint's counter cycle
     timeout: float  # s
     coast_time: float  # s
     fallback_decel: float  # m/s^2
@@ -67,37 +81,36 @@ class DriveByWire:
 
     def on_setpoint(self, frame_id: int, data: bytes, now: float) -> None:
         try:
-            rec = self.codec.decode(frame_id, data)
+            counter, engaged, accel_cmd = self.read(frame_id, data)
         except FrameError as err:
             self._count(err.reason)
             self.consecutive_bad += 1
             return
         self.consecutive_bad = 0
         self._count("valid")
-        if self.counter is not None and rec.counter is not None:
+        if self.counter is not None and counter is not None:
             # behind the newest within the timeout: an older frame delivered late (on vcan two
             # CPUs' backlogs can swap a sender's frames), never applied over a newer one
-            seq = check_counter(rec.counter, self.counter, self.codec.counter_modulo,
+            seq = check_counter(counter, self.counter, self.modulo,
                                 now - self.rx_time <= self.timeout)
             if seq.stale:
                 self._count(seq.stale)
                 return  # no new data: not fresh
             if seq.lost:
                 self.counts["lost"] = self.counts.get("lost", 0) + seq.lost
-        self.counter = rec.counter
+        self.counter = counter
         self.rx_time = now
-        sp = rec.value
         if self.state in (DbwState.COAST, DbwState.BRAKE):
-            if not sp.engaged:
+            if not engaged:
                 self._event(now, DbwEvent.FALLBACK_ACKNOWLEDGED,
                             "controller acknowledged fallback (disengaged setpoint)")
                 self.state = DbwState.DRIVER
             return
-        if sp.engaged:
+        if engaged:
             if self.state is DbwState.DRIVER:
                 self._event(now, DbwEvent.ENGAGED, "engaged")
             self.state = DbwState.ENGAGED
-            self.command = sp.accel_cmd
+            self.command = accel_cmd
         elif self.state is DbwState.ENGAGED:
             self._event(now, DbwEvent.DISENGAGED, "disengaged by controller")
             self.state = DbwState.DRIVER

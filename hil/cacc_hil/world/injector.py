@@ -36,8 +36,9 @@ class Injector:
         self.touched = [0] * len(self.faults)
         self._stuck: dict[int, Any] = {}
         self._counter: dict[int, int] = {}  # fault -> frozen counter or accumulated jump
-        self._held: dict[int, can.Message] = {}  # reorder: the frame waiting for the next
-        self._delayed: dict[int, list[tuple[float, int, can.Message]]] = {}  # i -> heap
+        # reorder: the frame waiting for the next, with its channel index
+        self._held: dict[int, tuple[int, can.Message]] = {}
+        self._delayed: dict[int, list[tuple[float, int, int, can.Message]]] = {}  # i -> heap
         self._order = itertools.count()
         self._flooded: dict[int, int] = {}
 
@@ -60,7 +61,10 @@ class Injector:
             self.touched[n] += 1
         return value
 
-    def counter(self, i: int, name: str, counter: int, t: float) -> int:
+    def counter(self, i: int, name: str, counter: int, t: float, modulo: int | None = None
+                ) -> int:
+        """The counter frame ``name`` carries; ``modulo``: its cycle (the contract's by
+        default, a vehicle message's own otherwise)."""
         for n, f in self._active(i, t, name, ("counter_repeat", "counter_jump")):
             self.touched[n] += 1
             if f.kind == "counter_repeat":
@@ -68,7 +72,7 @@ class Injector:
             else:
                 self._counter[n] = self._counter.get(n, 0) + f.step - 1
                 counter += self._counter[n]
-        return counter % self.codec.counter_modulo
+        return counter % (modulo or self.codec.counter_modulo)
 
     def payload(self, i: int, name: str, data: bytes, t: float) -> bytes:
         for n, f in self._active(i, t, name, ("corrupt_crc", "wrong_length", "out_of_range")):
@@ -84,8 +88,10 @@ class Injector:
 
     # -- delivering it -------------------------------------------------------------------------
 
-    def route(self, i: int, name: str, msg: can.Message, t: float) -> list[can.Message]:
-        """The frames to put on the bus now in place of ``msg``."""
+    def route(self, i: int, name: str, msg: can.Message, t: float, k: int = 0
+              ) -> list[can.Message]:
+        """The frames to put on the bus now in place of ``msg``, on the follower's channel
+        ``k`` (where a delayed or held frame goes too)."""
         out = [msg]
         for n, f in self._active(i, t, name, ("drop", "delay", "duplicate", "reorder")):
             if not out:
@@ -97,33 +103,35 @@ class Injector:
             elif f.kind == "delay":
                 heap = self._delayed.setdefault(i, [])
                 for m in out:
-                    heapq.heappush(heap, (t + f.delay, next(self._order), m))
+                    heapq.heappush(heap, (t + f.delay, next(self._order), k, m))
                 out = []
             elif f.kind == "duplicate":
                 out = out + out
             elif n in self._held:  # reorder: this frame overtakes the held one
-                out = [*out, self._held.pop(n)]
+                out = [*out, self._held.pop(n)[1]]
             else:
-                self._held[n] = out[-1]
+                self._held[n] = (k, out[-1])
                 out = out[:-1]
         return out
 
-    def due(self, i: int, t: float) -> list[can.Message]:
-        """Delayed frames now due on channel i, a held reordered frame once its fault ended,
-        and the flood and error frames of this instant."""
-        out = []
+    def due(self, i: int, t: float) -> list[tuple[int, can.Message]]:
+        """Follower i's delayed frames now due, a held reordered frame once its fault ended,
+        and the flood and error frames of this instant (on its first channel), each with
+        its channel index."""
+        out: list[tuple[int, can.Message]] = []
         heap = self._delayed.get(i)
         while heap and heap[0][0] <= t + 1e-9:
-            out.append(heapq.heappop(heap)[2])
+            _t, _n, k, m = heapq.heappop(heap)
+            out.append((k, m))
         for n, f in enumerate(self.faults):
             if f.vehicle != i + 1:
                 continue
             if f.kind == "reorder" and n in self._held and not f.active(t):
-                out.append(self._held.pop(n))
+                out.append(self._held.pop(n))  # (channel index, frame)
             if f.kind in ("flood", "error_frames") and f.active(t):
                 want = int((t - f.start) / f.period + 1e-6) + 1
                 for _ in range(want - self._flooded.get(n, 0)):
-                    out.append(self._traffic(f))
+                    out.append((0, self._traffic(f)))
                     self.touched[n] += 1
                 self._flooded[n] = want
         return out

@@ -28,6 +28,7 @@ class Journal:
     def __init__(self) -> None:
         self.kind = array("b")
         self.channel = array("l")  # FRAME: the follower index
+        self.bus = array("b")  # FRAME: the follower's channel index (its profile's order)
         self.frame_id = array("l")
         self.dlc = array("b")
         self.data = bytearray()  # DATA_BYTES a row
@@ -37,16 +38,18 @@ class Journal:
     def __len__(self) -> int:
         return len(self.kind)
 
-    def frame(self, i: int, frame_id: int, data: bytes, now: float, age: float | None) -> None:
-        self._row(FRAME, i, frame_id, data, now, math.nan if age is None else age)
+    def frame(self, i: int, frame_id: int, data: bytes, now: float, age: float | None,
+              k: int = 0) -> None:
+        self._row(FRAME, i, frame_id, data, now, math.nan if age is None else age, k)
 
     def wake(self, now: float, waited: float) -> None:
         self._row(WAKE, -1, 0, b"", now, waited)
 
     def _row(self, kind: int, i: int, frame_id: int, data: bytes, now: float,
-             extra: float) -> None:
+             extra: float, k: int = 0) -> None:
         self.kind.append(kind)
         self.channel.append(i)
+        self.bus.append(k)
         self.frame_id.append(frame_id)
         self.dlc.append(len(data))
         self.data += data[:DATA_BYTES].ljust(DATA_BYTES, b"\0")
@@ -56,6 +59,7 @@ class Journal:
     def save(self, out: Path) -> None:
         np.savez(out / NAME, kind=np.frombuffer(self.kind, np.int8),
                  channel=np.frombuffer(self.channel, np.int64),
+                 bus=np.frombuffer(self.bus, np.int8),
                  frame_id=np.frombuffer(self.frame_id, np.int64),
                  dlc=np.frombuffer(self.dlc, np.int8),
                  data=np.frombuffer(bytes(self.data), np.uint8).reshape(-1, DATA_BYTES),
@@ -67,6 +71,7 @@ class Journal:
         j = cls()
         j.kind.extend(d["kind"].tolist())
         j.channel.extend(d["channel"].tolist())
+        j.bus.extend(d["bus"].tolist())
         j.frame_id.extend(d["frame_id"].tolist())
         j.dlc.extend(d["dlc"].tolist())
         j.data += d["data"].tobytes()
@@ -85,7 +90,7 @@ def replay(sc: Scenario, journal: Journal) -> World:
         else:
             data = bytes(journal.data[r * DATA_BYTES:r * DATA_BYTES + journal.dlc[r]])
             world.on_frame(journal.channel[r], journal.frame_id[r], data, now,
-                           None if math.isnan(extra) else extra)
+                           None if math.isnan(extra) else extra, journal.bus[r])
         world.outbox.clear()
         world.happened.clear()
     return world

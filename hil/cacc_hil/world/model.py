@@ -37,6 +37,7 @@ from cacc_hil.world.parts import (
 )
 from cacc_hil.world.sensing import Sensors, sensor_frames
 from cacc_hil.world.trajectory import Trajectories
+from cacc_hil.world.wiring import Wiring
 
 
 class World:
@@ -47,14 +48,16 @@ class World:
         self.n = len(sc.followers) + 1
         self.rng = np.random.default_rng(sc.hil.seed)
         self.sense = Sensors(sc.hil.sensors, self.rng)
-        self.followers = follower_ecus(sc, self.codec, self.rng)
+        self.wires = [Wiring.of(f.config) for f in sc.followers]
+        self.setpoint_at = [w.setpoint_frame(self.codec) for w in self.wires]
+        self.followers = follower_ecus(sc, self.codec, self.rng, self.wires)
         self.drv = ScriptedDriver(sc)
         # its own generator: faults never shift the noise and loss draws of a run
         self.injector = Injector(sc.faults, self.codec, np.random.default_rng(sc.hil.seed + 1))
         self.plant, self.gains, self.lead = platoon_plant(sc)
         self.lengths = np.array([sc.leader.length] + [f.config.length for f in sc.followers])
         self.tracks = Trajectories(sc.ticks, sc.ts, self.lengths)
-        self.out = Outbound(self.codec, self.injector, self.followers)
+        self.out = Outbound(self.codec, self.injector, self.followers, self.wires)
         self.outbox = self.out.outbox  # the shell empties it after each input
         self.happened: list[Happening] = []
         self.t_start: float | None = None  # clock time of scenario t = 0, once chosen
@@ -100,17 +103,18 @@ class World:
     # -- the two inputs ------------------------------------------------------------------------
 
     def on_frame(self, i: int, frame_id: int, data: bytes, now: float,
-                 age: float | None = None) -> float:
-        """A frame follower i's daemon sent, read at clock time ``now``; ``age`` (clock s)
-        is how long before ``now`` it reached the bus, by the interface's stamp (None: no
-        stamp). Returns the earliest deadline it made (inf: none), for the shell's timer."""
+                 age: float | None = None, k: int = 0) -> float:
+        """A frame follower i's daemon sent on its channel ``k``, read at clock time
+        ``now``; ``age`` (clock s) is how long before ``now`` it reached the bus, by the
+        interface's stamp (None: no stamp). Returns the earliest deadline it made (inf:
+        none), for the shell's timer."""
         self._sooner = math.inf
         f = self.followers[i]
         f.received += 1
-        name = self.codec.name_of(frame_id)
-        if name == "ACC_SETPOINT":
-            self._on_setpoint(i, data, max(self._arrival(now, age), f.acted))
+        if (k, frame_id) == self.setpoint_at[i]:
+            self._on_setpoint(i, frame_id, data, max(self._arrival(now, age), f.acted))
             return self._sooner
+        name = self.codec.name_of(frame_id)
         try:
             rec = self.codec.decode(frame_id, data)
         except FrameError:
@@ -154,7 +158,7 @@ class World:
             return now
         return now - age if 0.0 <= age <= self.sc.hil.setpoint_timeout else now
 
-    def _on_setpoint(self, i: int, data: bytes, now: float) -> None:
+    def _on_setpoint(self, i: int, frame_id: int, data: bytes, now: float) -> None:
         f = self.followers[i]
         self._dbw_due(i, now)  # a deadline that passed before this frame came comes first
         if self.injector.faults:
@@ -162,7 +166,7 @@ class World:
             if got is None:
                 return
             data = got
-        f.dbw.on_setpoint(self.codec.frame_id("ACC_SETPOINT"), data, now)
+        f.dbw.on_setpoint(frame_id, data, now)
         self._actuate(i, now)
         self._sooner = min(self._sooner, f.dbw.next_deadline())
 
@@ -217,6 +221,7 @@ class World:
                 self.out.send(j, name, value, t)
             if n % self.grid.every["DRIVER_HMI"] == 0:
                 self.out.send(j, "DRIVER_HMI", self.driver(t), t)
+            self.out.flush(j, t)  # the car's own frames, where its profile maps the inputs
 
     def _leader_tick(self, k: int, at: float) -> None:
         """The leader's tick k at clock time ``at``: its command and its V2V frame."""
