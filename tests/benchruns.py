@@ -43,9 +43,11 @@ class FrozenRunsRepeated(UserWarning):
 
 
 def clean_run(name: str, make_dir: Callable[[str], Path],
-              actions: dict[float, Any] | None = None) -> tuple[BenchRun, BenchReport]:
+              actions: dict[float, Any] | None = None,
+              profile: str | None = None) -> tuple[BenchRun, BenchReport]:
     def attempt(k: int) -> tuple[BenchRun, BenchReport]:
-        run = run_bench(name, make_dir(f"{k}"), progress=None, actions=dict(actions or {}))
+        run = run_bench(name, make_dir(f"{k}"), progress=None, actions=dict(actions or {}),
+                        profile=profile)
         return run, build_report(run)
 
     said = f"{name}: a platform stall; "

@@ -28,7 +28,7 @@ from e2e.p01 import e2e_p01_check, e2e_p01_protect
 from e2e.p02 import e2e_p02_check, e2e_p02_protect
 from e2e.p05 import e2e_p05_check, e2e_p05_protect
 
-from .bitfield import BitField
+from .bitfield import BitField, byte_wise
 
 ENTRY_POINT_GROUP = "cacc.checksums"
 BUILT_IN = ("none", "counter", "e2e-p1", "e2e-p2", "e2e-p5")
@@ -66,12 +66,19 @@ class Integrity:
     signals: tuple[str, ...]  # the counter's and checksum's signal names
     fill: Callable[[bytearray, int], None] | None  # (payload, frame ID): writes the checksum
     verify: Callable[[bytes, int], bool] | None
+    # a plug-in's fill over a payload whose checksum bits are still zero (fresh from a
+    # packer that leaves every unmapped bit 0): no copy to clear them first
+    fill_zeroed: Callable[[bytearray, int], None] | None = None
 
-    def protect(self, data: bytearray, counter: int, frame_id: int) -> None:
-        """Write the counter (modulo its cycle), then the checksum over the rest."""
+    def protect(self, data: bytearray, counter: int, frame_id: int,
+                zeroed: bool = False) -> None:
+        """Write the counter (modulo its cycle), then the checksum over the rest;
+        ``zeroed``: the checksum's bits are 0 already."""
         if self.counter is not None:
             self.counter.put(data, counter % self.modulo)
-        if self.fill is not None:
+        if zeroed and self.fill_zeroed is not None:
+            self.fill_zeroed(data, frame_id)
+        elif self.fill is not None:
             self.fill(data, frame_id)
 
     def check(self, data: bytes | bytearray, frame_id: int) -> tuple[str | None, int | None]:
@@ -189,16 +196,22 @@ def _plug_in(message: Message, spec: IntegritySpec) -> Integrity:
         raise Misfit(f"checksum {spec.scheme} is {algorithm.width} bits unsigned, the DBC's "
                      f"{crc.name} is {crc.length} bits")
     field = BitField.of(crc, message.length)
+    get, put, cleared = byte_wise(field)
+    compute, mask = algorithm.compute, field.mask
 
     def fill(data: bytearray, frame_id: int) -> None:
-        field.put(data, algorithm.compute(frame_id, field.cleared(data)))
+        put(data, compute(frame_id, cleared(data)))
+
+    def fill_zeroed(data: bytearray, frame_id: int) -> None:
+        put(data, compute(frame_id, bytes(data)))
 
     def verify(data: bytes, frame_id: int) -> bool:
-        return field.get(data) == algorithm.compute(frame_id, field.cleared(data)) & field.mask
+        return get(data) == compute(frame_id, cleared(data)) & mask
 
     counter = BitField.of(ctr, message.length) if ctr is not None else None
     return Integrity(spec.scheme, counter, 1 << ctr.length if ctr is not None else 1, field,
-                     tuple(s.name for s in (crc, ctr) if s is not None), fill, verify)
+                     tuple(s.name for s in (crc, ctr) if s is not None), fill, verify,
+                     fill_zeroed)
 
 
 SCHEMES: dict[str, Callable[[Message, IntegritySpec], Integrity]] = {

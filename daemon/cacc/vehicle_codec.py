@@ -35,6 +35,7 @@ from .profile import (
     SpeedMap,
     Used,
 )
+from .vehicle_compiled import Decode, Pack, decoder, packer
 
 
 @dataclass(frozen=True, slots=True)
@@ -104,6 +105,11 @@ class MessageCodec:
             out.append(v)
         return out, counter
 
+    def packer(self, names: tuple[str, ...]) -> Pack:
+        """The generated pack of signals ``names``, in that order (``cacc.vehicle_compiled``)."""
+        by_name = {s.name: s for s in self.message.signals}
+        return packer(self.length, [by_name[n] for n in names])
+
     def encode(self, values: Mapping[str, float], counter: int) -> bytes:
         """The payload carrying ``values`` (clamped to their ranges), counter and checksum
         written by the message's integrity scheme."""
@@ -163,22 +169,28 @@ class Field:
     ref: SignalRef
     to_si: Callable[[float], float]  # DBC physical -> the controller's SI (a flag: 0 or 1)
     from_si: Callable[[float], float]  # the other way, for the bench's sensor frames
+    # for the generated decoder: "level" and its SI factor, or "flag" and (equals, above,
+    # the value while on)
+    kind: str = "level"
+    how: Any = 1.0
 
 
 def _level(quantity: str, ref: SignalRef, radius: float, sign: float = 1.0) -> Field:
     f = sign * physical.factor(quantity, ref.unit or "", radius)
-    return Field(ref.key, ref, lambda v: v * f, lambda v: v / f)
+    return Field(ref.key, ref, lambda v: v * f, lambda v: v / f, "level", f)
 
 
 def _flagged(ref: SignalRef) -> Field:
-    return Field(ref.key, ref, _flag(ref), lambda on: _flag_value(ref, on >= 0.5))
+    return Field(ref.key, ref, _flag(ref), lambda on: _flag_value(ref, on >= 0.5), "flag",
+                 (ref.equals, ref.above, 1.0))
 
 
 def _gas(ref: SignalRef, radius: float) -> Field:
     if not ref.flag:
         return _level("percent", ref, radius)
     on = _flag(ref)
-    return Field(ref.key, ref, lambda v: 100.0 * on(v), lambda g: _flag_value(ref, g > 0.0))
+    return Field(ref.key, ref, lambda v: 100.0 * on(v), lambda g: _flag_value(ref, g > 0.0),
+                 "flag", (ref.equals, ref.above, 100.0))
 
 
 @dataclass(frozen=True)
@@ -240,6 +252,9 @@ class Feed:
     fields: tuple[Field, ...]
     names: tuple[str, ...]  # the fields' signal names, in order
     inputs: tuple[str, ...]  # the inputs it feeds
+    # per input it feeds: (its name, (this feed's value index, the input's field index)...)
+    targets: tuple[tuple[str, tuple[tuple[int, int], ...]], ...]
+    fast: Decode  # the generated decoder (cacc.vehicle_compiled)
 
 
 class VehicleCodec:
@@ -255,10 +270,22 @@ class VehicleCodec:
             if not fields:
                 continue  # a message we send
             feeds = self.feeds.setdefault(channel, {})
-            feeds[codec.frame_id] = Feed(
-                codec, tuple(fields), tuple(f.ref.signal.name for f in fields),
-                tuple(n for n, i in self.inputs.items() if (channel, msg) in i.messages))
+            fed = tuple(n for n, i in self.inputs.items() if (channel, msg) in i.messages)
+            targets = tuple((n, tuple((fields.index(f), j)
+                                      for j, f in enumerate(self.inputs[n].fields)
+                                      if f in fields)) for n in fed)
+            fast = decoder(msg, codec.length, codec.integrity, codec.frame_id,
+                           [(f.ref.signal, f.kind, f.how) for f in fields])
+            feeds[codec.frame_id] = Feed(codec, tuple(fields),
+                                         tuple(f.ref.signal.name for f in fields), fed,
+                                         targets, fast)
         self.setpoint = profile.setpoint if isinstance(profile.setpoint, SetpointMap) else None
+        if self.setpoint is not None:
+            sp = self.setpoint
+            self._request = self.codecs[(sp.accel.channel, sp.accel.message.name)]
+            self._request_pack = self._request.packer(
+                (sp.accel.signal.name, *(sig.name for sig, _w in sp.bits)))
+            self._request_factor = physical.factor("accel", sp.accel.unit or "", 1.0)
         # the request frame's ID kind, for the frame we build from its payload
         self.setpoint_extended = bool(self.setpoint and
                                       self.setpoint.accel.message.is_extended_frame)
@@ -269,6 +296,20 @@ class VehicleCodec:
                 for fid, feed in self.feeds.get(channel, {}).items()]
 
     # -- receive ------------------------------------------------------------------------------
+
+    def receive(self, channel: str, frame_id: int, data: bytes | bytearray
+                ) -> tuple[Feed, int | None, tuple[float, ...]]:
+        """The daemon's path: (the message's feed, its counter, its fields' SI values in the
+        feed's order); FrameError, with its reason, for a frame that must not be used."""
+        feed = self.feeds.get(channel, {}).get(frame_id)
+        if feed is None:
+            raise FrameError(f"frame 0x{frame_id:X} on {channel} is not in the profile",
+                             "unknown")
+        got = feed.fast(data)
+        if got is not None:
+            return feed, got[0], got[1]
+        raw, counter = feed.codec.decode(data, feed.names)  # raises with the reason
+        return feed, counter, tuple(f.to_si(v) for f, v in zip(feed.fields, raw, strict=True))
 
     def decode(self, channel: str, frame_id: int, data: bytes | bytearray) -> Decoded:
         feed = self.feeds.get(channel, {}).get(frame_id)
@@ -295,14 +336,18 @@ class VehicleCodec:
         """(channel, frame ID, payload) of the car's acceleration request."""
         sp = self.setpoint
         assert sp is not None, "the profile's setpoint is the contract's"
-        codec = self.codecs[(sp.accel.channel, sp.accel.message.name)]
+        codec = self._request
         words = {"engaged": float(engaged), "takeover": float(takeover),
                  "braking": float(engaged and command < 0.0), "mode": float(int(mode))}
-        f = physical.factor("accel", sp.accel.unit or "", 1.0)
-        values = {sp.accel.signal.name: command / f}
-        for sig, what in sp.bits:
-            values[sig.name] = words[what] if isinstance(what, str) else float(what)
-        return sp.accel.channel, codec.frame_id, codec.encode(values, counter)
+        values = [command / self._request_factor]
+        values += [words[what] if isinstance(what, str) else float(what) for _s, what in sp.bits]
+        data = self._request_pack(*values)
+        if data is None:  # a value that is not finite: the general path says which
+            return sp.accel.channel, codec.frame_id, codec.encode(
+                dict(zip((sp.accel.signal.name, *(s.name for s, _w in sp.bits)), values,
+                         strict=True)), counter)
+        codec.integrity.protect(data, counter, codec.frame_id, zeroed=True)
+        return sp.accel.channel, codec.frame_id, bytes(data)
 
     def decode_setpoint(self, data: bytes | bytearray
                         ) -> tuple[float, dict[str, float], int | None]:

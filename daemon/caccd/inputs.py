@@ -123,16 +123,20 @@ class MappedInput:
         self.codec = codec
         self.key = key  # the profile's input name: radar, speed, accel, driver
         self.parts = parts
-        self.latest: dict[str, float] = {}  # field key -> newest SI value
+        self._timeout = min(p.timeout for p in parts)
+        self.build = codec.inputs[key].build
+        # each field's newest SI value, in the profile's field order (None: none yet)
+        self.latest: list[float | None] = [None] * len(codec.inputs[key].fields)
         self.value: Any = None
 
     @property
     def rx_time(self) -> float:
-        return min(p.rx_time for p in self.parts)
+        parts = self.parts
+        return parts[0].rx_time if len(parts) == 1 else min(p.rx_time for p in parts)
 
     @property
     def timeout(self) -> float:
-        return min(p.timeout for p in self.parts)
+        return self._timeout
 
     @property
     def counts(self) -> dict[str, int]:
@@ -142,16 +146,25 @@ class MappedInput:
                 out[k] = out.get(k, 0) + v
         return out
 
-    def candidate(self, values: dict[str, float]) -> Any:
-        """The value this input would have with one part's new ``values``."""
-        return self.codec.build(self.key, {**self.latest, **values})
+    def candidate(self, pairs: tuple[tuple[int, int], ...], values: tuple[float, ...]
+                  ) -> tuple[Any, list[float | None]]:
+        """The value this input would have with one message's new ``values`` (``pairs``:
+        the message's value index, this input's field index), and the fields it made."""
+        fields = list(self.latest)
+        for src, dst in pairs:
+            fields[dst] = values[src]
+        if None in fields:
+            return None, fields
+        return self.build(fields), fields  # type: ignore[arg-type]  # no None left
 
-    def take(self, values: dict[str, float], value: Any) -> None:
-        self.latest.update(values)
+    def take(self, fields: list[float | None], value: Any) -> None:
+        self.latest = fields
         self.value = value
 
     def fresh(self, now: float) -> bool:
-        return self.value is not None and all(p.fresh(now) for p in self.parts)
+        if self.value is None:
+            return False
+        return all(p.fresh(now) for p in self.parts)
 
     def age(self, now: float) -> float:
         return now - self.rx_time
@@ -215,6 +228,8 @@ class Route:
 
     part: InputChannel
     mapped: tuple[MappedInput, ...] = ()
+    # per mapped input it feeds: (the input, (the message's value index, its field index)..)
+    targets: tuple[tuple[MappedInput, tuple[tuple[int, int], ...]], ...] = ()
 
 
 class Inputs:
@@ -235,6 +250,14 @@ class Inputs:
                 if isinstance(mapping, Contract) else self._mapped_input(name, profile)
         self.radar, self.wheel, self.imu, self.v2v, self.hmi = (
             by_input[n] for n in ("radar", "speed", "accel", "v2v", "driver"))
+        self.mapped = {n: m for n, m in by_input.items() if isinstance(m, MappedInput)}
+        for channel, routes in self.routes.items():  # each message's inputs, resolved once
+            for fid, route in list(routes.items()):
+                if route.mapped:
+                    assert self.vehicle is not None
+                    feed = self.vehicle.feeds[channel][fid]
+                    routes[fid] = Route(route.part, route.mapped, tuple(
+                        (self.mapped[name], pairs) for name, pairs in feed.targets))
         assert isinstance(self.v2v, InputChannel)  # V2V is always the contract's V2V_IN
         self.align = V2vAlignment(codec.modulo("V2V_IN", "SeqNr"))
         self.foreign = 0  # frames on the bus that are not ours to read
@@ -295,19 +318,21 @@ class Inputs:
                    data: bytes | bytearray, now: float) -> None:
         assert self.vehicle is not None
         try:
-            dec = self.vehicle.decode(channel, arbitration_id, data)
+            feed, counter, values = self.vehicle.receive(channel, arbitration_id, data)
         except FrameError as err:
             route.part.reject(err.reason)
             return
-        values = [(m, m.candidate(dec.values)) for m in route.mapped]
-        for m, value in values:
+        made = []
+        for m, pairs in route.targets:
+            value, fields = m.candidate(pairs, values)
             if value is not None and (self._implausible(value) or (
                     self._spacing_jump(value, now) if m is self.radar else None)):
                 route.part.reject("implausible")
                 return
-        if route.part.accept(Received(dec.message, dec, dec.counter), now):
-            for m, value in values:
-                m.take(dec.values, value)
+            made.append((m, fields, value))
+        if route.part.accept(Received(feed.codec.name, values, counter), now):  # bookkeeping
+            for m, fields, value in made:
+                m.take(fields, value)
 
     def _on_contract(self, channel: InputChannel, rec: Received, now: float) -> None:
         problem = self._implausible(rec.value) or (

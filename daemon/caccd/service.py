@@ -78,6 +78,7 @@ class Service:
         self._counters = {name: 0 for name in
                           ("ACC_SETPOINT", "V2V_OUT", "CACC_STATUS", "CACC_TICK_STATS")}
         self.lost_channels: list[str] = []  # channels that failed on receive, in order
+        self._readers = {n: self._reader(n, b) for n, b in self.buses.items()}
         # the widths of what the frames carry, from the DBC
         self.seq_modulo = self.codec.modulo("V2V_OUT", "SeqNr")
         self.rx_modulo = self.codec.modulo("CACC_STATUS", "RxCount")
@@ -114,8 +115,19 @@ class Service:
 
     def _drain_one(self, channel: str, bus: can.BusABC) -> None:
         if self.shell.reading(bus):
-            drain(bus, lambda m: self.on_message(m, channel),
-                  on_error=lambda err: self.shell.receive_failed(err, bus))
+            handle, failed = self._readers[channel]
+            drain(bus, handle, on_error=failed)
+
+    def _reader(self, channel: str, bus: can.BusABC
+                ) -> tuple[Callable[[can.Message], None], Callable[[BaseException], None]]:
+        """A channel's frame handler and receive-error handler for ``drain``, made once."""
+        def handle(msg: can.Message) -> None:
+            self.on_message(msg, channel)
+
+        def failed(err: BaseException) -> None:
+            self.shell.receive_failed(err, bus)
+
+        return handle, failed
 
     def drain(self) -> None:
         if len(self.buses) == 1:

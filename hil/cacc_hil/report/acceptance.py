@@ -58,8 +58,11 @@ def frames(report: BenchReport) -> list[str]:
     for name, f in report.frames.items():
         if f.missing:
             out.append(f"{name}: {f.missing} frames sent but not recorded")
-        if f.counts.get("ACC_SETPOINT", 0) < need:
-            out.append(f"{name}: {f.counts.get('ACC_SETPOINT', 0)} setpoints, expected > {need:g}")
+        # the setpoints wherever the vehicle's profile puts them (ours, or the car's request)
+        timing = report.setpoints.get(name)
+        got = timing.setpoints if timing is not None else f.counts.get("ACC_SETPOINT", 0)
+        if got < need:
+            out.append(f"{name}: {got} setpoints, expected > {need:g}")
     return out
 
 

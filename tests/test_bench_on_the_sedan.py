@@ -1,0 +1,76 @@
+"""The bench end to end on the sedan profile: every follower on three channels (its
+powertrain, its radar's CAN, the V2V gateway), the car's own frames with their checksums;
+paper-5 and experiment-2 pass the same acceptance checks as on the default profile, and the
+recordings decode with the profile's DBCs as cantools reads them."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from cacc.profile import shipped_dir
+from cacc_hil.report import acceptance
+from cacc_hil.report.record import BenchReport
+from cacc_hil.run import BenchRun
+
+from .benchruns import clean_run
+
+pytestmark = [pytest.mark.processes, pytest.mark.slow]
+
+Run = tuple[BenchRun, BenchReport]
+
+
+@pytest.fixture(scope="module")
+def sedan_paper5(tmp_path_factory: pytest.TempPathFactory) -> Run:
+    return clean_run("paper-5", lambda a: tmp_path_factory.mktemp(f"sedan-paper-5-{a}"),
+                     profile="sedan")
+
+
+@pytest.fixture(scope="module")
+def sedan_experiment2(tmp_path_factory: pytest.TempPathFactory) -> Run:
+    return clean_run("experiment-2",
+                     lambda a: tmp_path_factory.mktemp(f"sedan-experiment-2-{a}"),
+                     profile="sedan")
+
+
+def test_paper5_on_the_sedan_passes_the_acceptance_checks(sedan_paper5: Run) -> None:
+    run, report = sedan_paper5
+    assert acceptance.paper5(run, report) + acceptance.overloads(report) == []
+    assert acceptance.processes(run, report) + acceptance.frames(report) == []
+
+
+def test_experiment2_on_the_sedan_passes_the_acceptance_checks(sedan_experiment2: Run) -> None:
+    run, report = sedan_experiment2
+    assert acceptance.experiment2(run, report) + acceptance.overloads(report) == []
+    assert acceptance.processes(run, report) + acceptance.frames(report) == []
+
+
+def test_every_follower_ran_on_three_channels_with_the_cars_frames(sedan_paper5: Run) -> None:
+    run, report = sedan_paper5
+    assert run.buses == [[f"vcan{n}", f"vcan{n}-radar", f"vcan{n}-v2v"] for n in range(1, 5)]
+    for name, f in report.frames.items():
+        assert {"ACC_REQUEST", "WHEEL_SPEEDS", "ESP_STATUS", "ACC_BUTTONS", "PEDALS",
+                "RADAR_TRACK", "V2V_IN", "V2V_OUT", "CACC_STATUS"} <= set(f.counts), name
+        assert "ACC_SETPOINT" not in f.counts and "RADAR_TARGET" not in f.counts
+
+
+def decoded(log: Path, dbc: Path) -> str:
+    """``cantools decode`` of a recording, as an integrator would read it."""
+    text = log.read_text()
+    done = subprocess.run([sys.executable, "-m", "cantools", "decode", "--no-strict", str(dbc)],
+                          input=text, capture_output=True, text=True, check=True)
+    return done.stdout
+
+
+def test_the_recordings_decode_with_the_profiles_dbcs(sedan_experiment2: Run) -> None:
+    run, _report = sedan_experiment2
+    logs = {p.stem: p for p in run.logs}
+    dbc = shipped_dir("dbc") / "sedan"
+    vehicle = decoded(logs["vcan1"], dbc / "sedan_pt.dbc")
+    assert "ACC_REQUEST(" in vehicle and "ACC_ENABLED: 1" in vehicle
+    assert "WHEEL_SPEEDS(" in vehicle and "CRUISE_BUTTONS: DECEL_SET" in vehicle
+    radar = decoded(logs["vcan1-radar"], dbc / "sedan_radar.dbc")
+    assert "RADAR_TRACK(" in radar and "TRACK_VALID: 1" in radar
