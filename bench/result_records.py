@@ -325,3 +325,26 @@ class SoakResult:
     frames: dict[str, SoakFrames]
     hil_deadline: SlotDeadline
     wall_seconds: float
+
+
+@dataclass(frozen=True)
+class ProfileCase:
+    """One profile's per-tick cost: its inputs read and its tick, in microseconds."""
+    profile: str
+    channels: int
+    frames_in: float  # frames the daemon reads a tick, on average
+    cycle_us: Spread  # the tick's frames handled, then the tick (sample, step, send)
+    tick_us: Spread  # the tick alone
+
+
+@dataclass(frozen=True)
+class ProfileTickResult:
+    """``bench/profile_tick.py``: a vehicle profile's per-tick cost beside the default's."""
+    SCHEMA: ClassVar[Schema] = Schema("bench-profile-tick", 1)
+    machine: str
+    bus: str
+    ticks: int
+    rounds: int
+    cases: list[ProfileCase]  # each profile's fastest round (by the cycle's median)
+    cycle_ratio: float  # realistic / default, medians of the whole cycle
+    tick_ratio: float

@@ -24,6 +24,7 @@ from result_records import (
     HeadroomResult,
     HeadroomRun,
     OfflineResult,
+    ProfileTickResult,
     ScaleResult,
     ScaleRow,
     Spread,
@@ -81,6 +82,7 @@ class Results:
     tools: ToolsResult
     scale: ScaleResult
     head: HeadroomResult
+    profiles: ProfileTickResult
 
 
 def main() -> int:
@@ -90,7 +92,7 @@ def main() -> int:
     except RecordError as err:
         print(f"bench/run_all.py: {err}", file=sys.stderr)
         return 1
-    rows = (step_rows(res.step) + wakeup_rows(res.tick)
+    rows = (step_rows(res.step) + profile_rows(res.profiles) + wakeup_rows(res.tick)
             + headroom_rows(res.head, res.foot, res.foot_remote, res.scale,
                             zero_miss_sizes(res.scale), res.foot_tcp, res.foot_held)
             + daemon_rows(res.foot, res.foot_remote) + offline_rows(res.off)
@@ -122,6 +124,7 @@ def measure() -> Results:
         off=run(OfflineResult, "offline.py"), tools=run(ToolsResult, "tools.py"),
         scale=run(ScaleResult, "scale.py", "--sizes", "1,2,4,6,8,10,12", "--seconds", "15"),
         head=run(HeadroomResult, "headroom.py", "--busy-runs", "10"),
+        profiles=run(ProfileTickResult, "profile_tick.py"),
     )
 
 
@@ -201,6 +204,19 @@ def step_rows(step: StepResult) -> list[Row]:
                            "(as caccd in cacc bench)", spread(t[key], "us"),
                            "p99 < 200 us", t[key].p99 < 200))
     return rows
+
+
+def profile_rows(p: ProfileTickResult) -> list[Row]:
+    """The realistic vehicle profile's per-tick cost against the default's, same run."""
+    d, s = p.cases
+    return [
+        judged(f"Per-tick cost, {s.profile} profile / {d.profile} (frames in + tick, p50)",
+               f"{p.cycle_ratio:.2f} ({s.cycle_us.p50:.0f} / {d.cycle_us.p50:.0f} us; "
+               f"{s.channels} channels, {s.frames_in:g} frames a tick / {d.channels}, "
+               f"{d.frames_in:g})", "<= 1.20", p.cycle_ratio <= 1.2),
+        ("  the tick alone (sample, step, encode, send)",
+         f"{p.tick_ratio:.2f} ({s.tick_us.p50:.0f} / {d.tick_us.p50:.0f} us)", "-"),
+    ]
 
 
 def wakeup_rows(tick: TickResult) -> list[Row]:

@@ -71,6 +71,6 @@ def test_the_recordings_decode_with_the_profiles_dbcs(sedan_experiment2: Run) ->
     dbc = shipped_dir("dbc") / "sedan"
     vehicle = decoded(logs["vcan1"], dbc / "sedan_pt.dbc")
     assert "ACC_REQUEST(" in vehicle and "ACC_ENABLED: 1" in vehicle
-    assert "WHEEL_SPEEDS(" in vehicle and "CRUISE_BUTTONS: DECEL_SET" in vehicle
+    assert "WHEEL_SPEEDS(" in vehicle and "CRUISE_BUTTONS: RES_ACCEL" in vehicle  # engage
     radar = decoded(logs["vcan1-radar"], dbc / "sedan_radar.dbc")
     assert "RADAR_TRACK(" in radar and "TRACK_VALID: 1" in radar

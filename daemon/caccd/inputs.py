@@ -230,6 +230,7 @@ class Route:
     mapped: tuple[MappedInput, ...] = ()
     # per mapped input it feeds: (the input, (the message's value index, its field index)..)
     targets: tuple[tuple[MappedInput, tuple[tuple[int, int], ...]], ...] = ()
+    feed: Any = None  # the message's VehicleCodec feed (its generated decoder)
 
 
 class Inputs:
@@ -257,7 +258,7 @@ class Inputs:
                     assert self.vehicle is not None
                     feed = self.vehicle.feeds[channel][fid]
                     routes[fid] = Route(route.part, route.mapped, tuple(
-                        (self.mapped[name], pairs) for name, pairs in feed.targets))
+                        (self.mapped[name], pairs) for name, pairs in feed.targets), feed)
         assert isinstance(self.v2v, InputChannel)  # V2V is always the contract's V2V_IN
         self.align = V2vAlignment(codec.modulo("V2V_IN", "SeqNr"))
         self.foreign = 0  # frames on the bus that are not ours to read
@@ -316,12 +317,15 @@ class Inputs:
 
     def _on_mapped(self, route: Route, channel: str, arbitration_id: int,
                    data: bytes | bytearray, now: float) -> None:
-        assert self.vehicle is not None
-        try:
-            feed, counter, values = self.vehicle.receive(channel, arbitration_id, data)
-        except FrameError as err:
-            route.part.reject(err.reason)
-            return
+        got = route.feed.fast(data)  # the generated decoder; None: the general path says why
+        if got is None:
+            assert self.vehicle is not None
+            try:
+                _feed, *got = self.vehicle.receive(channel, arbitration_id, data)
+            except FrameError as err:
+                route.part.reject(err.reason)
+                return
+        counter, values = got
         made = []
         for m, pairs in route.targets:
             value, fields = m.candidate(pairs, values)
@@ -330,7 +334,7 @@ class Inputs:
                 route.part.reject("implausible")
                 return
             made.append((m, fields, value))
-        if route.part.accept(Received(feed.codec.name, values, counter), now):  # bookkeeping
+        if route.part.accept(Received(route.part.name, values, counter), now):  # bookkeeping
             for m, fields, value in made:
                 m.take(fields, value)
 

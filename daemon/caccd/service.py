@@ -7,6 +7,7 @@ descriptor). The tick is a timerfd on the same loop.
 from __future__ import annotations
 
 import logging
+import select
 import time
 from collections.abc import Callable
 
@@ -30,6 +31,22 @@ from .step import Context, DaemonState, Sample, TickOutput, make_context, tick_i
 from .ticker import next_boundary
 
 STATS_REFRESH = 100  # ticks between percentile refreshes for the status frame
+
+
+def _descriptors(buses: dict[str, can.BusABC]) -> dict[int, str] | None:
+    """Each bus's file descriptor -> its channel, when every bus has one whose readiness
+    says whether a frame waits (SocketCAN, the bench relay: no frames held in user space);
+    else None."""
+    out = {}
+    for name, bus in buses.items():
+        try:
+            fd = bus.fileno()
+        except (NotImplementedError, OSError, AttributeError):
+            return None
+        if not isinstance(fd, int) or fd < 0:
+            return None
+        out[fd] = name
+    return out
 
 
 class Service:
@@ -79,6 +96,7 @@ class Service:
                           ("ACC_SETPOINT", "V2V_OUT", "CACC_STATUS", "CACC_TICK_STATS")}
         self.lost_channels: list[str] = []  # channels that failed on receive, in order
         self._readers = {n: self._reader(n, b) for n, b in self.buses.items()}
+        self._fds = _descriptors(self.buses)
         # the widths of what the frames carry, from the DBC
         self.seq_modulo = self.codec.modulo("V2V_OUT", "SeqNr")
         self.rx_modulo = self.codec.modulo("CACC_STATUS", "RxCount")
@@ -133,8 +151,17 @@ class Service:
         if len(self.buses) == 1:
             drain(self.bus, self.on_message, on_error=self.shell.receive_failed)
             return
-        for channel, bus in self.buses.items():
-            self._drain_one(channel, bus)
+        fds = self._fds
+        if fds is None:  # a bus without a descriptor (python-can's virtual): read each
+            for channel, bus in self.buses.items():
+                self._drain_one(channel, bus)
+            return
+        # one select over every channel, then read only those with frames waiting: an
+        # empty read costs a system call and an exception per bus, three times a tick
+        ready, _w, _x = select.select(fds, (), (), 0)
+        for fd in ready:
+            channel = fds[fd]
+            self._drain_one(channel, self.buses[channel])
 
     def bus_lost(self, bus: can.BusABC, err: BaseException) -> None:
         """One of several channels failed on receive: its inputs age out into their own
