@@ -135,3 +135,26 @@ def test_a_config_on_the_sedan_checks(tmp_path: Path,
     assert main(["check-config", str(path)]) == 0
     assert "profile sedan, vehicle on can0, radar on can1, v2v on can2" in \
         capsys.readouterr().out
+
+
+@pytest.mark.parametrize(("key", "value"), [
+    ("inputs.radar.spacing", "RADAR_TRAK.LONG_DIST"),
+    ("messages.ESP_STATUS.integrity", "e2e-p1"),
+    ("messages.WHEEL_SPEEDS", {"integrity": "none"}),
+])
+def test_caccd_refuses_a_bad_profile_with_the_same_lines(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str], key: str, value: Any) -> None:
+    from caccd.app import main as caccd
+
+    profile = tmp_path / "car.yaml"
+    profile.write_text(yaml.safe_dump(changed(key, value), sort_keys=False))
+    channels = {n: {"channel": f"vcan{k}"} for k, n in enumerate(("vehicle", "radar", "v2v"))}
+    config = tmp_path / "vehicle.yaml"
+    config.write_text(yaml.safe_dump(config_with(tmp_path, profile="car.yaml",
+                                                 channels=channels)))
+    assert main(["check-config", str(config)]) == 2
+    checked = [ln.removeprefix("cacc: error: ") for ln in capsys.readouterr().err.splitlines()]
+    assert caccd(["--config", str(config)]) == 2
+    refused = [ln.removeprefix("caccd: error: ")
+               for ln in capsys.readouterr().err.splitlines()]
+    assert refused == checked and len(refused) == 1 and "Traceback" not in refused[0]
