@@ -9,6 +9,7 @@ applies frame and radio faults (``cacc_hil.world.injector``); the bench applies 
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -32,8 +33,8 @@ FAULT_SCHEMA: dict[str, Any] = {
     "vehicle": Field("int", default=1, check=lambda v: None if v >= 1 else "must be >= 1"),
     "start": Field("float", check=non_negative),  # s, scenario time
     "duration": Field("float", default=0.0, check=non_negative),  # s; 0: one instant
-    "frame": Field("str", nullable=True, default=None,
-                   choices=(*SENT_FRAMES, "ACC_SETPOINT")),
+    # our contract's frames, or a message the vehicle's profile maps (checked per vehicle)
+    "frame": Field("str", nullable=True, default=None),
     "rate": Field("float", default=1.0, check=between(0.0, 1.0)),  # drop / loss probability
     "delay": Field("float", default=0.0, check=non_negative),  # s, delay / latency spike
     "signal": Field("str", nullable=True, default=None),  # field for stuck/offset/out_of_range
@@ -108,7 +109,16 @@ DBC_SIGNAL = {"spacing": "Spacing", "rel_speed": "RelSpeed", "rear_axle_speed": 
               "long_accel": "LongAccel", "speed": "Speed", "accel": "Accel", "input": "Input"}
 
 
-def parse_faults(chk: Checker, doc: Any, followers: int) -> tuple[Fault, ...]:
+CONTRACT_FRAMES = (*SENT_FRAMES, "ACC_SETPOINT")
+
+
+def parse_faults(chk: Checker, doc: Any, followers: int,
+                 frames_of: Callable[[int], tuple[str, ...]] | None = None
+                 ) -> tuple[Fault, ...]:
+    """The scenario's faults; ``frames_of(vehicle)``: the frames a fault on that vehicle
+    may name (our contract's it receives, the setpoint, and the car's own messages its
+    profile maps); a value fault (stuck, offset) names our contract's frame whatever the
+    profile, since it changes the value before any frame carries it."""
     if doc is None:
         return ()
     if not isinstance(doc, list):
@@ -125,6 +135,11 @@ def parse_faults(chk: Checker, doc: Any, followers: int) -> tuple[Fault, ...]:
             chk.problem(f"{where}.vehicle", f.vehicle, f"the scenario has {followers} followers")
         if f.kind in FRAME_KINDS and f.frame is None:
             chk.problem(f"{where}.frame", None, f"is required for kind {f.kind}")
+        frames = frames_of(f.vehicle) if frames_of and f.vehicle <= followers \
+            else CONTRACT_FRAMES
+        # a value fault acts on the world's value, before any profile encodes it
+        if f.frame is not None and f.frame not in frames and f.kind not in ("stuck", "offset"):
+            chk.problem(f"{where}.frame", f.frame, f"must be one of {', '.join(frames)}")
         if f.kind in ("stuck", "offset", "out_of_range"):
             fields = VALUE_FIELDS.get(f.frame or "", ())
             if f.signal not in fields:

@@ -276,7 +276,8 @@ def parse_scenario(doc: Any, path: Path) -> Scenario:
     commands = _leader_commands(chk, leader["profile"], path, ts, ticks)
     engage = round(v["driver"]["engage"] / ts)
     brake = v["driver"]["brake"]
-    faults = parse_faults(chk, v["faults"], len(configs))
+    faults = parse_faults(chk, v["faults"], len(configs),
+                          lambda n: _fault_frames(configs[n - 1][0]))
     expect = parse_expect(chk, v["expect"])
     if chk.problems:
         raise ConfigError(chk.problems)
@@ -401,6 +402,17 @@ def _leader_commands(chk: Checker, prof: dict[str, Any], path: Path, ts: float,
         chk.problem("leader.profile.file", str(file), "holds non-finite values")
         return None
     return np.interp(t, tt, uu)
+
+
+def _fault_frames(cfg: VehicleConfig) -> tuple[str, ...]:
+    """What a frame fault on this follower may name: our contract's frames, and the car's
+    own messages its vehicle profile maps."""
+    from .profile import DEFAULT_PROFILE, Contract
+    from .profile_load import load_profile
+
+    profile = load_profile(cfg.profile or DEFAULT_PROFILE, Path(cfg.source).parent)
+    ours = tuple(m.message for m in profile.inputs.values() if isinstance(m, Contract))
+    return (*ours, "ACC_SETPOINT", *(name for _ch, name in profile.used))
 
 
 def with_profile(sc: Scenario, profile: str | None) -> Scenario:

@@ -29,7 +29,7 @@ def _do_check_config(args: argparse.Namespace) -> int:
     for path in args.files:
         try:
             doc = read_yaml(path)
-            if isinstance(doc, dict) and "followers" in doc:
+            if isinstance(doc, dict) and ("followers" in doc or "base" in doc):
                 sc = load_scenario(path)
                 print(f"{path}: ok (scenario {sc.name}, {len(sc.followers)} followers, "
                       f"{sc.duration:g} s)")

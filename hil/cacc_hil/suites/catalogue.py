@@ -100,17 +100,25 @@ def _mode_sequence(changes: list[ModeChange], vehicle: int,
     return seq
 
 
-def _setpoints(log: Path, codec: Codec, ts: float, k: float) -> list[tuple[float, bool, float]]:
-    sid = codec.frame_id("ACC_SETPOINT")
-    out = []
+def _setpoints(run: BenchRun, i: int, codec: Codec, k: float
+               ) -> list[tuple[float, bool, float]]:
+    """Follower i's setpoints as its recording holds them, (s, engaged, m/s^2): ours, or
+    the car's request where its profile maps the setpoint, read as its drive-by-wire does."""
+    wiring = run.wire(i)
+    channel, sid = wiring.setpoint_frame(codec)
+    read, _modulo = wiring.setpoint_reader(codec)
+    log = run.capture(i, channel)
+    out: list[tuple[float, bool, float]] = []
+    if log is None:
+        return out
     for msg in can.LogReader(str(log)):
         if msg.arbitration_id != sid:
             continue
         try:
-            sp = codec.decode(sid, msg.data).value
+            _counter, engaged, accel = read(sid, bytes(msg.data))
         except FrameError:  # a corrupted frame on the bus is no setpoint
             continue
-        out.append((msg.timestamp / k, sp.engaged, sp.accel_cmd))
+        out.append((msg.timestamp / k, engaged, accel))
     return out
 
 
@@ -181,7 +189,7 @@ def evaluate(run: BenchRun, report: BenchReport, sc: Scenario) -> Row:
     if not row.min_spacing_m >= ex.min_spacing:
         row.problems.append(f"spacing down to {row.min_spacing_m} m, bound {ex.min_spacing} m")
     cfg = sc.followers[v - 1].config
-    sps = _setpoints(run.logs[v - 1], Codec(), cfg.ts, run.time_scale)
+    sps = _setpoints(run, v - 1, Codec(), run.time_scale)
     row.accel_range, row.max_jerk, env = envelope(sps, cfg)
     row.problems += env
     row.envelope_held = not env and row.min_spacing_m >= ex.min_spacing
