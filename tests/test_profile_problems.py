@@ -158,3 +158,12 @@ def test_caccd_refuses_a_bad_profile_with_the_same_lines(
     refused = [ln.removeprefix("caccd: error: ")
                for ln in capsys.readouterr().err.splitlines()]
     assert refused == checked and len(refused) == 1 and "Traceback" not in refused[0]
+
+
+@pytest.mark.parametrize("command", ["replay", "identify"])
+def test_replay_and_identify_say_they_read_the_default_profile_only(
+        capsys: pytest.CaptureFixture[str], command: str) -> None:
+    log = Path(__file__).parent / "data" / "experiment-2-vcan1.log.gz"
+    assert main([command, str(log), "--config", str(CONFIG / "sedan" / "vehicle1.yaml")]) != 0
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "profile sedan" in err[0] and "default-profile" in err[0]

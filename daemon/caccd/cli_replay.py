@@ -39,6 +39,10 @@ def _do_replay(args: argparse.Namespace) -> int:
     from .replay import replay
 
     cfg = load_config(args.config)
+    if cfg.profile not in (None, "default"):  # the car's own frames, on several channels
+        raise ConfigError(f"{cfg.source}: profile {cfg.profile}: cacc replay reads a "
+                          "default-profile vehicle's one-channel log only, for now; decode a "
+                          "profile's recordings with cantools decode and its DBCs")
     path = Path(args.log)
     if not path.exists():
         raise ConfigError(f"{path}: no such log file")

@@ -103,6 +103,9 @@ def _engaged_stretch(cmd: list[tuple[float, float, bool]], ts: float
 
 def _do_identify(args: argparse.Namespace) -> int:
     cfg = load_config(args.config)
+    if cfg.profile not in (None, "default"):
+        raise IdentifyError(f"{cfg.source}: profile {cfg.profile}: cacc identify reads a "
+                            "default-profile vehicle's log only, for now")
     rec = read_record(Path(args.log), args.channel, cfg.ts)
     problem = excitation_problem(rec, cfg.limits.accel_min, cfg.limits.accel_max)
     if problem:
