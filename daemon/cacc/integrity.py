@@ -129,10 +129,16 @@ def _data_id(message: Message, spec: IntegritySpec) -> int:
     return int(attr.value)
 
 
-def _e2e_p1(message: Message, spec: IntegritySpec) -> Integrity:
+def _header(message: Message, spec: IntegritySpec) -> tuple[Signal, Signal]:
+    """An E2E profile's CRC and counter signals, both required."""
     crc = _named(message, spec.checksum, CHECKSUM_NAMES, "checksum", True)
     ctr = _named(message, spec.counter, COUNTER_NAMES, "counter", True)
     assert crc is not None and ctr is not None
+    return crc, ctr
+
+
+def _e2e_p1(message: Message, spec: IntegritySpec) -> Integrity:
+    crc, ctr = _header(message, spec)
     offset = crc.start // 8
     _at(crc, offset * 8, 8, "CRC", spec.scheme)
     _at(ctr, offset * 8 + 8, 4, "counter", spec.scheme)
@@ -145,9 +151,7 @@ def _e2e_p1(message: Message, spec: IntegritySpec) -> Integrity:
 
 
 def _e2e_p2(message: Message, spec: IntegritySpec) -> Integrity:
-    crc = _named(message, spec.checksum, CHECKSUM_NAMES, "checksum", True)
-    ctr = _named(message, spec.counter, COUNTER_NAMES, "counter", True)
-    assert crc is not None and ctr is not None
+    crc, ctr = _header(message, spec)
     _at(crc, 0, 8, "CRC", spec.scheme)
     _at(ctr, 8, 4, "counter", spec.scheme)
     ids = spec.data_id_list
@@ -162,9 +166,7 @@ def _e2e_p2(message: Message, spec: IntegritySpec) -> Integrity:
 
 
 def _e2e_p5(message: Message, spec: IntegritySpec) -> Integrity:
-    crc = _named(message, spec.checksum, CHECKSUM_NAMES, "checksum", True)
-    ctr = _named(message, spec.counter, COUNTER_NAMES, "counter", True)
-    assert crc is not None and ctr is not None
+    crc, ctr = _header(message, spec)
     offset = crc.start // 8
     _at(crc, offset * 8, 16, "CRC", spec.scheme)
     _at(ctr, offset * 8 + 16, 8, "counter", spec.scheme)
