@@ -8,8 +8,8 @@ from pathlib import Path
 
 import pytest
 
+from cacc.cli.dropin import drop_in
 from cacc.cli.main import main
-from cacc.cli.units import drop_in
 from cacc.config import ChannelBinding
 
 from .conftest import CONFIG, ROOT

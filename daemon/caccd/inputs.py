@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -126,7 +126,9 @@ class MappedInput:
         self._timeout = min(p.timeout for p in parts)
         self.build = codec.inputs[key].build
         # each field's newest SI value, in the profile's field order (None: none yet)
-        self.latest: list[float | None] = [None] * len(codec.inputs[key].fields)
+        n = len(codec.inputs[key].fields)
+        self.latest: Sequence[float | None] = [None] * n
+        self.whole = tuple((i, i) for i in range(n))  # a message's pairs that carry it all
         self.value: Any = None
 
     @property
@@ -147,9 +149,11 @@ class MappedInput:
         return out
 
     def candidate(self, pairs: tuple[tuple[int, int], ...], values: tuple[float, ...]
-                  ) -> tuple[Any, list[float | None]]:
+                  ) -> tuple[Any, Sequence[float | None]]:
         """The value this input would have with one message's new ``values`` (``pairs``:
         the message's value index, this input's field index), and the fields it made."""
+        if pairs == self.whole:  # one message carries every field, in order: no merge
+            return self.build(values), values  # type: ignore[arg-type]
         fields = list(self.latest)
         for src, dst in pairs:
             fields[dst] = values[src]
@@ -157,7 +161,7 @@ class MappedInput:
             return None, fields
         return self.build(fields), fields  # type: ignore[arg-type]  # no None left
 
-    def take(self, fields: list[float | None], value: Any) -> None:
+    def take(self, fields: Sequence[float | None], value: Any) -> None:
         self.latest = fields
         self.value = value
 
