@@ -74,3 +74,20 @@ def test_the_recordings_decode_with_the_profiles_dbcs(sedan_experiment2: Run) ->
     assert "WHEEL_SPEEDS(" in vehicle and "CRUISE_BUTTONS: RES_ACCEL" in vehicle  # engage
     radar = decoded(logs["vcan1-radar"], dbc / "sedan_radar.dbc")
     assert "RADAR_TRACK(" in radar and "TRACK_VALID: 1" in radar
+
+
+def test_the_recordings_replay_through_the_profile_identically(
+        sedan_experiment2: Run, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from cacc.cli.main import main
+
+    run, _report = sedan_experiment2
+    logs = [str(run.capture(0, k)) for k in range(3)]  # the profile's channel order
+    # the bench ran the scenario's config on the sedan (cacc bench --profile sedan)
+    text = Path(run.scenario.followers[0].config.source).read_text() + "profile: sedan\n"
+    config = tmp_path / "vehicle1.yaml"
+    config.write_text(text)
+    assert main(["replay", *logs, "--config", str(config)]) == 0
+    assert "ticks replayed" in capsys.readouterr().out
+    config.write_text(text.replace("  b: 12.5", "  b: 12.0"))  # the replay sees a change
+    assert main(["replay", *logs, "--config", str(config)]) == 1
+    assert "setpoints differ" in capsys.readouterr().out

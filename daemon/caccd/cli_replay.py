@@ -1,4 +1,4 @@
-"""``cacc replay LOG --config FILE``: recompute a recorded run's setpoints offline.
+"""``cacc replay LOG [LOG ...] --config FILE``: recompute a recorded run's setpoints offline.
 
 The daemon's own subcommand of ``cacc`` (entry point ``cacc.commands``): it runs the
 daemon's tick over the log.
@@ -20,7 +20,10 @@ from cacc.modes import Mode
 
 def add_subparser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("replay", help="feed a recorded log through the controller offline")
-    p.add_argument("log", help="candump -L / bench log of one vehicle's channel")
+    p.add_argument("log", nargs="+",
+                   help="candump -L / bench log of one vehicle's channel; on a vehicle "
+                        "profile with several channels, one per channel in the profile's "
+                        "order (the bench's vcanN.log, vcanN-LOGICAL.log)")
     p.add_argument("--config", required=True, help="vehicle configuration (YAML)")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.set_defaults(func=_do_replay)
@@ -31,27 +34,39 @@ def _fmt(sp: Any) -> str:
             f"takeover {int(sp.takeover_request)}, accel {sp.accel_cmd:+.3f} m/s^2")
 
 
-def _do_replay(args: argparse.Namespace) -> int:
+def _read(path: Path) -> list[Any]:
     import can
 
-    from cacc.config import load_config
-
-    from .replay import replay
-
-    cfg = load_config(args.config)
-    if cfg.profile not in (None, "default"):  # the car's own frames, on several channels
-        raise ConfigError(f"{cfg.source}: profile {cfg.profile}: cacc replay reads a "
-                          "default-profile vehicle's one-channel log only, for now; decode a "
-                          "profile's recordings with cantools decode and its DBCs")
-    path = Path(args.log)
     if not path.exists():
         raise ConfigError(f"{path}: no such log file")
     try:
         with can.LogReader(str(path)) as reader:
-            messages = list(reader)
+            return list(reader)
     except (OSError, ValueError) as err:
         raise ConfigError(f"{path}: not a readable CAN log ({err})") from err
-    res = replay(messages, cfg)
+
+
+def _do_replay(args: argparse.Namespace) -> int:
+    from cacc.config import load_config
+    from cacc.profile import DEFAULT_PROFILE
+    from cacc.profile_load import load_profile
+
+    from .replay import replay
+    from .replay_profile import replay_channels
+
+    cfg = load_config(args.config)
+    profile = load_profile(cfg.profile or DEFAULT_PROFILE, Path(cfg.source).parent)
+    channels = list(profile.channels)
+    if len(args.log) != len(channels):
+        raise ConfigError(f"{cfg.source}: profile {profile.name} has {len(channels)} "
+                          f"channel(s) ({', '.join(channels)}): give one log each, in that "
+                          f"order (got {len(args.log)})")
+    recorded = {ch: _read(Path(log)) for ch, log in zip(channels, args.log, strict=True)}
+    path = Path(args.log[0])
+    if profile.used or len(channels) > 1:  # the car's own frames, or several channels
+        res = replay_channels(recorded, cfg, profile)
+    else:
+        res = replay(recorded[channels[0]], cfg)
     if args.json:
         doc = {"log": str(path), "config": cfg.source, "ticks": res.ticks,
                "identical": res.identical, "differing": res.differing,

@@ -203,11 +203,16 @@ def _consumed(records: list[TickRecord], available: list[int], warnings: list[st
 
 def _compare(result: ReplayResult, codec: Codec, k: int, rec: TickRecord,
              mine: AccelSetpoint, t: float) -> None:
-    result.ticks += 1
     # compare what would be on the bus: both through the DBC's scaling and clamping
     replayed = codec.decode(codec.frame_id("ACC_SETPOINT"),
                             codec.encode("ACC_SETPOINT", mine, 0)).value
-    recorded = rec.setpoint
+    _compare_setpoints(result, k, rec.setpoint, replayed, t)
+
+
+def _compare_setpoints(result: ReplayResult, k: int, recorded: AccelSetpoint,
+                       replayed: AccelSetpoint, t: float) -> None:
+    """One tick's recorded setpoint against the replayed one, both as read off the bus."""
+    result.ticks += 1
     err = abs(replayed.accel_cmd - recorded.accel_cmd)
     result.max_accel_error = max(result.max_accel_error, err)
     if replayed != recorded:
