@@ -91,3 +91,20 @@ def test_the_recordings_replay_through_the_profile_identically(
     config.write_text(text.replace("  b: 12.5", "  b: 12.0"))  # the replay sees a change
     assert main(["replay", *logs, "--config", str(config)]) == 1
     assert "setpoints differ" in capsys.readouterr().out
+
+
+def test_identify_fits_the_actuation_from_the_cars_own_frames(
+        sedan_experiment2: Run, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    import json
+
+    from cacc.cli.main import main
+
+    run, _report = sedan_experiment2
+    logs = [str(run.capture(0, k)) for k in range(3)]
+    config = tmp_path / "vehicle1.yaml"
+    config.write_text(Path(run.scenario.followers[0].config.source).read_text()
+                      + "profile: sedan\n")
+    assert main(["identify", *logs, "--config", str(config), "--json"]) == 0
+    fit = json.loads(capsys.readouterr().out)
+    # the bench's vehicle 1: D 0.3 s, tau 0.067 s, gain 1; the ESP's 0.01 m/s^2 resolution
+    assert abs(fit["delay"] - 0.3) < 0.01 and abs(fit["tau"] - 0.067) < 0.005

@@ -160,19 +160,11 @@ def test_caccd_refuses_a_bad_profile_with_the_same_lines(
     assert refused == checked and len(refused) == 1 and "Traceback" not in refused[0]
 
 
-def test_identify_says_it_reads_the_default_profile_only(
-        capsys: pytest.CaptureFixture[str]) -> None:
+@pytest.mark.parametrize("command", ["replay", "identify"])
+def test_replay_and_identify_want_one_log_per_channel_of_the_profile(
+        capsys: pytest.CaptureFixture[str], command: str) -> None:
     log = Path(__file__).parent / "data" / "experiment-2-vcan1.log.gz"
-    assert main(["identify", str(log), "--config",
-                 str(CONFIG / "sedan" / "vehicle1.yaml")]) != 0
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "profile sedan" in err[0] and "default-profile" in err[0]
-
-
-def test_replay_wants_one_log_per_channel_of_the_profile(
-        capsys: pytest.CaptureFixture[str]) -> None:
-    log = Path(__file__).parent / "data" / "experiment-2-vcan1.log.gz"
-    assert main(["replay", str(log), "--config", str(CONFIG / "sedan" / "vehicle1.yaml")]) == 2
+    assert main([command, str(log), "--config", str(CONFIG / "sedan" / "vehicle1.yaml")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert err == [f"cacc: error: {CONFIG / 'sedan' / 'vehicle1.yaml'}: profile sedan has 3 "
                    "channel(s) (vehicle, radar, v2v): give one log each, in that order (got 1)"]
