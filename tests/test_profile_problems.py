@@ -168,3 +168,15 @@ def test_replay_and_identify_want_one_log_per_channel_of_the_profile(
     err = capsys.readouterr().err.strip().splitlines()
     assert err == [f"cacc: error: {CONFIG / 'sedan' / 'vehicle1.yaml'}: profile sedan has 3 "
                    "channel(s) (vehicle, radar, v2v): give one log each, in that order (got 1)"]
+
+
+def test_used_signals_that_overlap_in_a_non_strict_dbc_are_one_line(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    # GATEWAY_INFO's RESERVED_1 overlaps SW_VERSION: why the DBC loads only non-strictly
+    doc = changed("inputs.driver.gas", {"signal": "GATEWAY_INFO.RESERVED_1", "above": 0})
+    doc["inputs"]["driver"]["brake"] = "GATEWAY_INFO.SW_VERSION"
+    doc["messages"]["GATEWAY_INFO"] = doc["messages"].pop("PEDALS")  # PEDALS: unused now
+    status, err = check(tmp_path, doc, capsys)
+    assert status == 2
+    assert err == [f"cacc: error: {tmp_path / 'car.yaml'}: messages.GATEWAY_INFO: "
+                   "'GATEWAY_INFO': the signals SW_VERSION and RESERVED_1 overlap in the DBC"]

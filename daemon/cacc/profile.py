@@ -80,8 +80,9 @@ class Contract:
 @dataclass(frozen=True)
 class RadarMap:
     spacing: SignalRef
-    rel_speed: SignalRef
+    rel_speed: SignalRef  # the target's speed relative to ours, or (absolute) its own
     valid: SignalRef | None  # None: a target whenever the frame arrives
+    absolute: bool = False  # rel_speed is the target's own speed (target_speed:)
 
 
 @dataclass(frozen=True)

@@ -414,9 +414,15 @@ def _equals(p: Problems, key: str, doc: Any, signal: Any) -> frozenset[int] | No
 
 def _radar(r: _Reader, key: str, doc: Any) -> RadarMap | None:
     spacing = r.ref(f"{key}.spacing", doc.get("spacing"), "distance")
-    rel = r.ref(f"{key}.rel_speed", doc.get("rel_speed"), "speed")
+    if ("rel_speed" in doc) == ("target_speed" in doc):
+        r.p.add(f"{key}.rel_speed", None, "give rel_speed (the target's speed less ours) or "
+                                          "target_speed (its own), one of them")
+        return None
+    which = "rel_speed" if "rel_speed" in doc else "target_speed"
+    speed = r.ref(f"{key}.{which}", doc[which], "speed")
     valid = r.ref(f"{key}.valid", doc["valid"], None) if "valid" in doc else None
-    return RadarMap(spacing, rel, valid) if spacing and rel else None
+    return RadarMap(spacing, speed, valid, which == "target_speed") if spacing and speed \
+        else None
 
 
 def _speed(r: _Reader, key: str, doc: Any) -> SpeedMap | None:

@@ -11,6 +11,7 @@ request frame, and, for the bench, the inputs into the car's sensor frames. Cont
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
@@ -201,6 +202,9 @@ class MappedInput:
     fields: tuple[Field, ...]
     build: Callable[[list[float]], Any]  # the fields' SI values, in order -> typed value
     split: Callable[[Any], list[float]]  # typed value -> the fields' SI values (the bench)
+    # the radar's speed signal is the target's own: its rel_speed holds that until the
+    # receiver takes its own speed off (``caccd.inputs``), and the bench adds it
+    absolute: bool = False
 
     @property
     def messages(self) -> tuple[tuple[str, str], ...]:
@@ -215,9 +219,10 @@ def _mapped(name: str, m: object, radius: float) -> MappedInput:
             fields.append(_flagged(m.valid))
             return MappedInput(name, tuple(fields),
                                lambda v: RadarTarget(v[2] >= 0.5, v[0], v[1]),
-                               lambda r: [r.spacing, r.rel_speed, float(r.target_valid)])
+                               lambda r: [r.spacing, r.rel_speed, float(r.target_valid)],
+                               m.absolute)
         return MappedInput(name, tuple(fields), lambda v: RadarTarget(True, v[0], v[1]),
-                           lambda r: [r.spacing, r.rel_speed])
+                           lambda r: [r.spacing, r.rel_speed], m.absolute)
     if isinstance(m, SpeedMap):
         n = len(m.signals)
         return MappedInput(name, tuple(_level("speed", s, radius) for s in m.signals),
@@ -260,6 +265,7 @@ class Feed:
 class VehicleCodec:
     def __init__(self, profile: Profile, wheel_radius: float) -> None:
         self.profile = profile
+        self.wheel_radius = wheel_radius
         self.codecs = {k: MessageCodec(u) for k, u in profile.used.items()}
         self.inputs = {name: _mapped(name, m, wheel_radius)
                        for name, m in profile.inputs.items() if not isinstance(m, Contract)}
@@ -371,6 +377,9 @@ class VehicleCodec:
         per_message: dict[tuple[str, str], dict[str, float]] = {}
         for name, value in values.items():
             mapped = self.inputs[name]
+            if mapped.absolute and "speed" in values:  # the target's own speed: add ours
+                ego = values["speed"].rear_axle_speed * self.wheel_radius
+                value = dataclasses.replace(value, rel_speed=value.rel_speed + ego)
             for f, si in zip(mapped.fields, mapped.split(value), strict=True):
                 key = (f.ref.channel, f.ref.message.name)
                 if only is not None and key not in only:

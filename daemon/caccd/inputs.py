@@ -18,6 +18,7 @@ Times here are ``time.monotonic()`` seconds taken at receipt: CAN timestamps are
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections import deque
 from collections.abc import Callable, Sequence
@@ -125,6 +126,7 @@ class MappedInput:
         self.parts = parts
         self._timeout = min(p.timeout for p in parts)
         self.build = codec.inputs[key].build
+        self.absolute = codec.inputs[key].absolute  # a radar giving the target's own speed
         # each field's newest SI value, in the profile's field order (None: none yet)
         n = len(codec.inputs[key].fields)
         self.latest: Sequence[float | None] = [None] * n
@@ -333,6 +335,12 @@ class Inputs:
         made = []
         for m, pairs in route.targets:
             value, fields = m.candidate(pairs, values)
+            if value is not None and m.absolute:  # the target's own speed: take ours off
+                if self.wheel.value is None:
+                    route.part.reject("no own speed")
+                    return
+                ego = self.wheel.value.rear_axle_speed * self.cfg.wheel_radius
+                value = dataclasses.replace(value, rel_speed=value.rel_speed - ego)
             if value is not None and (self._implausible(value) or (
                     self._spacing_jump(value, now) if m is self.radar else None)):
                 route.part.reject("implausible")
