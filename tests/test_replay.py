@@ -78,7 +78,7 @@ def test_json_output(tmp_path, capsys):
 def test_a_log_cut_after_the_daemon_started_warns():
     msgs = messages()
     res = replay_mod.replay(msgs[len(msgs) // 2:], load_config(VEHICLE1))
-    assert any("the daemon ran before it" in w for w in res.warnings)
+    assert any("the daemon was already running" in w for w in res.warnings)
 
 
 @pytest.mark.parametrize("rx, available, expected", [

@@ -23,7 +23,7 @@ import itertools
 import logging
 import uuid
 from bisect import bisect_left
-from collections.abc import Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field
 
 import can
@@ -36,6 +36,7 @@ from cacc.modes import Reason
 
 from . import logs
 from .service import Service
+from .step import TickOutput
 
 FIRST_TICK_MAX = 16  # a first SeqNr below this: the log saw the daemon start
 
@@ -123,48 +124,73 @@ def replay(messages: Iterable[can.Message], cfg: VehicleConfig,
         return result
     ours = {codec.frame_id(n) for n in codec.received_by(codec.sender("ACC_SETPOINT"))}
     rx_positions = [i for i, m in enumerate(msgs) if m.arbitration_id in ours]
-    # the daemon's first tick is 0, or a few more if its first wake-up was late
+    seen, k_prev = ticks_read(records, rx_positions, result.warnings,
+                              codec.modulo("CACC_STATUS", "RxCount"), "log starts")
+    with _quiet(logs.LOGGER):
+        _run(result, cfg, codec, msgs, records, seen, k_prev)
+    return result
+
+
+def ticks_read(records: list[TickRecord], rx_positions: list[int], warnings: list[str],
+               rx_modulo: int, starts: str) -> tuple[list[list[int]], int]:
+    """The input frames each tick had read (positions in the log, from ``_consumed``) and
+    the tick before the first: -1 when the recording saw the daemon start (its first tick
+    is 0, or a few more if its first wake-up was late), else a warning that early ticks
+    may differ (``starts``: what started late, for its text)."""
     first = next((r.seq for r in records if r.seq is not None), 0)
     started_in_log = records[0].seq is None or first < FIRST_TICK_MAX
     if not started_in_log:
-        result.warnings.append(f"the log starts at tick {first} (mod 256): the "
-                               "daemon ran before it, so early ticks may differ")
+        warnings.append(f"the {starts} at tick {first} (mod 256): the daemon was already "
+                        "running, so early ticks may differ")
     counts = _consumed(records, [bisect_left(rx_positions, r.index) for r in records],
-                       result.warnings, codec.modulo("CACC_STATUS", "RxCount"))
-    with _quiet(logs.LOGGER):
-        _run(result, cfg, codec, msgs, records, [rx_positions[:n] for n in counts],
-             -1 if started_in_log else first - 1)
-    return result
+                       warnings, rx_modulo)
+    return [rx_positions[:n] for n in counts], -1 if started_in_log else first - 1
+
+
+def replayed_ticks(result: ReplayResult, svc: Service, clock: list[float],
+                   records: list[TickRecord], seen: list[list[int]],
+                   feed: Callable[[int], None], ts: float
+                   ) -> Iterator[tuple[TickRecord, int, TickOutput]]:
+    """The service run through the recorded ticks: before each, the frames it had read by
+    then (``feed(position)`` hands one over at its timestamp), then the tick the timer would
+    have run, ``advance``, at the setpoint's time; yields (record, tick number, output) and
+    keeps the mode changes in ``result``."""
+    seq_modulo = svc.seq_modulo
+    fed, t_prev = 0, records[0].time
+    for rec, positions in zip(records, seen, strict=True):
+        if rec.seq is not None:
+            k = svc.k + 1 + (rec.seq - (svc.k + 1)) % seq_modulo
+        else:  # no V2V_OUT this tick: its number from the recorded timing
+            k = svc.k + max(1, round((rec.time - t_prev) / ts))
+        for pos in positions[fed:]:
+            feed(pos)
+        fed = max(fed, len(positions))
+        clock[0] = rec.time
+        out = svc.advance(k - svc.k, rec.time)
+        if out.reason:
+            result.mode_changes.append((k, out.mode.name, out.reason))
+        yield rec, k, out
+        t_prev = rec.time
 
 
 def _run(result: ReplayResult, cfg: VehicleConfig, codec: Codec, msgs: list[can.Message],
          records: list[TickRecord], seen: list[list[int]], k_prev: int) -> None:
-    """The daemon's own service, fed the log: before each recorded tick the frames it had
-    read by then (``seen``: positions in ``msgs``), at their timestamps, then the tick the
-    timer would have run, ``advance``, at the setpoint's time."""
+    """The daemon's own service, fed the log (``replayed_ticks``; ``seen``: positions in
+    ``msgs``), each recomputed setpoint compared with the recorded one."""
     clock = [records[0].time]
     bus = can.Bus(interface="virtual", channel=f"replay-{uuid.uuid4().hex}")  # its output
     try:
         svc = Service(cfg, build_controller(cfg), bus, codec, clock=lambda: clock[0])
         svc.k, svc.inputs.tick = k_prev, k_prev + 1
-        seq_modulo = codec.modulo("V2V_OUT", "SeqNr")
-        fed, t0, t_prev = 0, records[0].time, records[0].time
-        for rec, positions in zip(records, seen, strict=True):
-            if rec.seq is not None:
-                k = svc.k + 1 + (rec.seq - (svc.k + 1)) % seq_modulo
-            else:  # no V2V_OUT this tick: its number from the recorded timing
-                k = svc.k + max(1, round((rec.time - t_prev) / cfg.ts))
-            for pos in positions[fed:]:
-                clock[0] = float(msgs[pos].timestamp)
-                svc.on_message(msgs[pos])
-            fed = max(fed, len(positions))
-            clock[0] = rec.time
-            out = svc.advance(k - svc.k, rec.time)
-            if out.reason:
-                result.mode_changes.append((k, out.mode.name, out.reason))
+        t0 = records[0].time
+
+        def feed(pos: int) -> None:
+            clock[0] = float(msgs[pos].timestamp)
+            svc.on_message(msgs[pos])
+
+        for rec, k, out in replayed_ticks(result, svc, clock, records, seen, feed, cfg.ts):
             mine = AccelSetpoint(int(out.mode), out.engaged, out.takeover, out.command)
             _compare(result, codec, k, rec, mine, rec.time - t0)
-            t_prev = rec.time
     finally:
         bus.shutdown()
 

@@ -14,8 +14,6 @@ drive-by-wire reads it.
 
 from __future__ import annotations
 
-from bisect import bisect_left
-
 import can
 
 from cacc.config import VehicleConfig
@@ -26,7 +24,14 @@ from cacc.profile import Contract, Profile
 from cacc.vehicle_codec import VehicleCodec
 
 from . import logs
-from .replay import FIRST_TICK_MAX, ReplayResult, TickRecord, _compare_setpoints, _consumed, _quiet
+from .replay import (
+    ReplayResult,
+    TickRecord,
+    _compare_setpoints,
+    _quiet,
+    replayed_ticks,
+    ticks_read,
+)
 from .service import Service
 
 Tagged = tuple[str, can.Message]  # (logical channel, frame)
@@ -124,16 +129,10 @@ def replay_channels(channels: dict[str, list[can.Message]], cfg: VehicleConfig,
     if vehicle is not None:
         ours |= {(ch, fid) for ch in profile.channels for fid, _x in vehicle.received_ids(ch)}
     rx_positions = [i for i, (ch, m) in enumerate(msgs) if (ch, m.arbitration_id) in ours]
-    first = next((r.seq for r in records if r.seq is not None), 0)
-    started_in_log = records[0].seq is None or first < FIRST_TICK_MAX
-    if not started_in_log:
-        result.warnings.append(f"the recordings start at tick {first} (mod 256): the "
-                               "daemon ran before them, so early ticks may differ")
-    counts = _consumed(records, [bisect_left(rx_positions, r.index) for r in records],
-                       result.warnings, codec.modulo("CACC_STATUS", "RxCount"))
+    seen, k_prev = ticks_read(records, rx_positions, result.warnings,
+                              codec.modulo("CACC_STATUS", "RxCount"), "recordings start")
     with _quiet(logs.LOGGER):
-        _run(result, cfg, profile, codec, setpoints, msgs, records,
-             [rx_positions[:c] for c in counts], -1 if started_in_log else first - 1)
+        _run(result, cfg, profile, codec, setpoints, msgs, records, seen, k_prev)
     return result
 
 
@@ -150,26 +149,17 @@ def _run(result: ReplayResult, cfg: VehicleConfig, profile: Profile, codec: Code
         svc = Service(cfg, build_controller(cfg), main, codec, clock=lambda: clock[0],
                       profile=profile, buses=buses)
         svc.k, svc.inputs.tick = k_prev, k_prev + 1
-        seq_modulo = codec.modulo("V2V_OUT", "SeqNr")
-        fed, t0, t_prev = 0, records[0].time, records[0].time
-        for rec, positions in zip(records, seen, strict=True):
-            if rec.seq is not None:
-                k = svc.k + 1 + (rec.seq - (svc.k + 1)) % seq_modulo
-            else:
-                k = svc.k + max(1, round((rec.time - t_prev) / cfg.ts))
-            for pos in positions[fed:]:
-                ch, m = msgs[pos]
-                clock[0] = float(m.timestamp)
-                svc.on_message(m, ch)
-            fed = max(fed, len(positions))
-            clock[0] = rec.time
-            out = svc.advance(k - svc.k, rec.time)
-            if out.reason:
-                result.mode_changes.append((k, out.mode.name, out.reason))
+        t0 = records[0].time
+
+        def feed(pos: int) -> None:
+            ch, m = msgs[pos]
+            clock[0] = float(m.timestamp)
+            svc.on_message(m, ch)
+
+        for rec, k, out in replayed_ticks(result, svc, clock, records, seen, feed, cfg.ts):
             mine = setpoints.wire(AccelSetpoint(int(out.mode), out.engaged, out.takeover,
                                                 out.command))
             _compare_setpoints(result, k, rec.setpoint, mine, rec.time - t0)
-            t_prev = rec.time
     finally:
         for b in buses.values():
             b.shutdown()
