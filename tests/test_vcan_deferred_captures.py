@@ -17,8 +17,7 @@ from .reporttools import scenario_result, stage
 
 CODEC = Codec()
 SID = CODEC.frame_id("ACC_SETPOINT")
-FID, BAD = corrupted_setpoint(CODEC)
-CORRUPTED = f"{FID:03X}#{BAD.hex().upper()}"
+CORRUPTED = corrupted_setpoint(CODEC)
 ENGAGED = AccelSetpoint(mode=2, engaged=True, takeover_request=False, accel_cmd=0.5)
 SHUTDOWN = AccelSetpoint(mode=0, engaged=False, takeover_request=False, accel_cmd=0.0)
 LINES = 1200  # the stage wants more than 1000 lines per channel

@@ -1,4 +1,5 @@
-"""The real-SocketCAN stage: paper-5 and experiment-2 on kernel vcan channels.
+"""The real-SocketCAN stage: paper-5, experiment-2, and experiment-2 on the sedan profile
+(three channels per vehicle, the car's own frames and checksums) on kernel vcan channels.
 
 Where it runs, first that applies:
 
@@ -24,13 +25,15 @@ import time
 import pytest
 
 from cacc import records
-from cacc.contract import channel_name
+from cacc.contract import Codec, channel_name
+from cacc.scenario import load_scenario, with_profile
 from cacc_hil.bus.buses import native_vcan
 from cacc_hil.platform.load import PROBE_FIFO
 from cacc_hil.run import BENCH_FIFO
 from cacc_hil.suites import vm
+from cacc_hil.suites.captures import channel_dbcs, is_shutdown
 from cacc_hil.suites.stage_record import Stage
-from cacc_hil.suites.vcan_stage import SOFTIRQ_FIFO
+from cacc_hil.suites.vcan_stage import SCENARIOS, SOFTIRQ_FIFO
 
 pytestmark = [pytest.mark.processes, pytest.mark.slow, pytest.mark.vcan]
 
@@ -77,9 +80,9 @@ def stage(tmp_path_factory):  # type: ignore[no-untyped-def]
     return mode, doc, done
 
 
-def test_both_reference_scenarios_pass_on_kernel_socketcan(stage):
+def test_the_reference_scenarios_pass_on_kernel_socketcan(stage):
     _mode, doc, done = stage
-    assert set(doc.scenarios) == {"paper-5", "experiment-2"}
+    assert set(doc.scenarios) == set(SCENARIOS) == set(vm.TIME_SCALES)
     for name, r in doc.scenarios.items():
         assert r.problems == [], (name, r.problems)
     assert done.returncode == 0, done.stdout[-2000:]
@@ -95,9 +98,13 @@ def test_the_corrupted_setpoint_was_sent_and_rejected(stage):
 def test_captures_decode_and_end_with_the_shutdown_setpoint(stage):
     _mode, doc, _done = stage
     for r in doc.scenarios.values():
-        for c in r.captures.values():
-            assert c.undecoded == 0 and c.lines > 1000
-            assert "Engaged: 0" in c.last_setpoint
+        channels = channel_dbcs(with_profile(load_scenario(r.scenario), r.profile), Codec())
+        assert set(r.captures) == set(channels), r.scenario
+        for bus, c in r.captures.items():
+            assert c.undecoded == 0 and c.lines > 1000, bus
+            if channels[bus].setpoint_id is not None:  # the setpoint's channel
+                assert c.last_setpoint is not None, bus
+                assert is_shutdown(c.last_setpoint_line, channels[bus]), bus
 
 
 def test_every_daemon_was_watched_and_stopped_cleanly(stage):

@@ -82,6 +82,7 @@ class ScenarioResult:
     hil_deadline: HilDeadline | None = None
     dbw_setpoints_vehicle1: dict[str, int] = field(default_factory=dict)
     corrupted_frame: str = ""
+    corrupted_on: str = "vcan1"  # the bus it was sent on
     processes: list[ProcessExit] = field(default_factory=list)
     decode_seconds: float | None = None
     captures_checked: str | None = None  # where, when not in the stage
@@ -93,6 +94,7 @@ class ScenarioResult:
     pace: Pace | None = None  # the CPUs' rate before the run, and the scale it gave
     pace_after: Pace | None = None  # measured again after an overloaded run
     replaced: ScenarioResult | None = None  # the overloaded run this one was made again for
+    profile: str | None = None  # the vehicle profile every follower ran on (None: the configs')
 
     def paced(self, pace: Pace | None, pace_after: Pace | None = None,
               replaced: ScenarioResult | None = None) -> ScenarioResult:

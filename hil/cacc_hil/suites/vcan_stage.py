@@ -4,17 +4,20 @@ can-utils.
     python -m cacc_hil.suites.vcan_stage --out DIR [--time-scale K] [--scenario NAME ...]
 
 Runs where the kernel has SocketCAN and vcan: a Linux machine after ``modprobe vcan``, or
-the test VM (``cacc_hil.suites.vm``). Missing channels vcan1..vcanN are created when running as
-root. For each scenario it
+the test VM (``cacc_hil.suites.vm``). Missing channels (vcan1..vcanN, and vcanN-LOGICAL for a
+profile's other channels) are created when running as root. A scenario ``NAME@PROFILE`` runs
+every follower on that vehicle profile (``experiment-2@sedan``: the car's own DBCs, its
+checksums, three channels). For each scenario it
 
 * captures every channel with ``candump -L`` while ``cacc bench --bus socketcan`` runs;
-* sends one setpoint with a corrupted CRC with ``cansend`` on vcan1 while vehicle 1 is in
-  CACC, and checks that the drive-by-wire emulation rejected it and kept its state;
+* sends one setpoint with a corrupted checksum with ``cansend`` on vehicle 1's setpoint
+  channel (vcan1) while vehicle 1 is in CACC, and checks that the drive-by-wire emulation
+  rejected it and kept its state;
 * applies the bench acceptance checks (``cacc_hil.report.acceptance``: metrics, agreement with the
   simulation, sd_notify READY / watchdog / STOPPING, exit codes, frames);
-* decodes every line of each capture with the DBC as ``cantools decode`` does, runs
-  ``cantools decode`` itself on one line of every frame id and on the newest setpoint (all
-  must decode), and checks that the last setpoint each daemon left on the bus is its
+* decodes every line of each capture with its channel's DBCs as ``cantools decode`` does,
+  runs ``cantools decode`` itself on one line of every frame id and on the newest setpoint
+  (all must decode), and checks that the last setpoint each daemon left on the bus is its
   disengaged shutdown frame.
 
 With ``--pace-reference`` each scenario's time scale follows the CPUs' measured speed, and
@@ -38,13 +41,15 @@ import subprocess
 import sys
 import time
 import traceback
+from dataclasses import dataclass
 from functools import partial
 from pathlib import Path
 
 from cacc import records
-from cacc.contract import AccelSetpoint, Codec, channel_name
+from cacc.contract import AccelSetpoint, Codec
 from cacc.errors import BenchError
-from cacc.scenario import Scenario, load_scenario
+from cacc.modes import Mode
+from cacc.scenario import Scenario, load_scenario, with_profile
 from cacc_hil.bus.buses import native_vcan
 from cacc_hil.hil_records import read_summary
 from cacc_hil.platform import pace
@@ -53,8 +58,8 @@ from cacc_hil.report import acceptance
 from cacc_hil.report.judge import build_report
 from cacc_hil.report.parse import started_wall
 from cacc_hil.report.record import BenchReport
-from cacc_hil.run import BenchRun, run_bench
-from cacc_hil.suites.captures import capture_checks
+from cacc_hil.run import BenchRun, follower_buses, run_bench
+from cacc_hil.suites.captures import ChannelDbc, capture_checks, channel_dbcs, setpoint_bus
 from cacc_hil.suites.stage_record import (
     Phases,
     RawSocketProbe,
@@ -63,8 +68,11 @@ from cacc_hil.suites.stage_record import (
     StageLoad,
     TickFigures,
 )
+from cacc_hil.world.injector import CRC_FLIP
+from cacc_hil.world.wiring import Wiring
 
-SCENARIOS = ("paper-5", "experiment-2")
+# NAME or NAME@PROFILE; the sedan's: its three channels and its checksums on kernel vcan
+SCENARIOS = ("paper-5", "experiment-2", "experiment-2@sedan")
 INJECT_AT = 5.0  # s of scenario time: vehicle 1 is in CACC by then in both scenarios
 CORRUPT_SETPOINT = AccelSetpoint(mode=2, engaged=True, takeover_request=False,
                                  accel_cmd=1.5)  # would be a visible jump if applied
@@ -90,9 +98,16 @@ SOFTIRQ_FIFO = 30
 HIL_FIFO = 10
 
 
+IFNAME_MAX = 15  # characters of a Linux interface name (IFNAMSIZ 16, with its NUL)
+
+
 def ensure_channels(names: list[str]) -> None:
     if native_vcan(names):
         return
+    long = [n for n in names if len(n) > IFNAME_MAX]
+    if long:
+        raise SystemExit(f"vcan channels {long}: longer than an interface name may be "
+                         f"({IFNAME_MAX} characters); give the profile's channels shorter names")
     if os.geteuid() != 0:
         raise SystemExit(f"vcan channels {names} missing; as root: modprobe vcan, then "
                          "ip link add dev vcanN type vcan && ip link set up vcanN")
@@ -105,10 +120,30 @@ def ensure_channels(names: list[str]) -> None:
         raise SystemExit(f"vcan channels {names} are still not usable")
 
 
-def corrupted_setpoint(codec: Codec) -> tuple[int, bytes]:
-    data = bytearray(codec.encode("ACC_SETPOINT", CORRUPT_SETPOINT, 3))
-    data[0] ^= 0x5A  # the E2E CRC byte
-    return codec.frame_id("ACC_SETPOINT"), bytes(data)
+def split_spec(spec: str) -> tuple[str, str | None]:
+    """A stage scenario ``NAME`` or ``NAME@PROFILE``: (scenario, profile or None)."""
+    name, _, profile = spec.partition("@")
+    return name, profile or None
+
+
+def corrupted_setpoint(codec: Codec, sc: Scenario | None = None) -> str:
+    """The ``cansend`` frame (ID#DATA) of vehicle 1's setpoint with its checksum broken:
+    an engaged 1.5 m/s^2, a visible jump if it were applied, with byte 0 changed (the E2E
+    CRC of our contract; a data byte under the car's checksum otherwise), as the fault
+    catalogue's corrupt_crc changes it."""
+    wiring = None if sc is None else Wiring.of(sc.followers[0].config)
+    vehicle = None if wiring is None else wiring.vehicle
+    if vehicle is None or vehicle.setpoint is None:
+        fid, extended = codec.frame_id("ACC_SETPOINT"), False
+        data = bytearray(codec.encode("ACC_SETPOINT", CORRUPT_SETPOINT, 3))
+    else:
+        sp = CORRUPT_SETPOINT
+        _ch, fid, payload = vehicle.encode_setpoint(Mode(sp.mode), sp.engaged,
+                                                    sp.takeover_request, sp.accel_cmd, 3)
+        data, extended = bytearray(payload), vehicle.setpoint_extended
+    data[0] ^= CRC_FLIP
+    return f"{fid:08X}#{data.hex().upper()}" if extended else \
+        f"{fid:03X}#{data.hex().upper()}"
 
 
 # --short: what an emulated machine runs, each scenario as far as its checks need. paper-5
@@ -118,26 +153,28 @@ def corrupted_setpoint(codec: Codec) -> tuple[int, bytes]:
 SHORT = {"paper-5": 20.0, "experiment-2": 23.0}
 
 
-def run_scenario(name: str, out: Path, time_scale: float, short: bool = False,
+def run_scenario(spec: str, out: Path, time_scale: float, short: bool = False,
                  attempts: int = ATTEMPTS, plot: bool = True,
                  defer_captures: bool = False, first_attempt: int = 0) -> ScenarioResult:
-    """``name`` at ``time_scale`` into ``out/name/runK`` (K from ``first_attempt``), made
-    again only after a platform stall, up to ``attempts`` runs: the last run's checks."""
+    """``spec`` (NAME or NAME@PROFILE) at ``time_scale`` into ``out/spec/runK`` (K from
+    ``first_attempt``), made again only after a platform stall, up to ``attempts`` runs: the
+    last run's checks."""
     codec = Codec()
-    sc = load_scenario(name)
-    source = _scenario_source(name, sc, out, short)
-    names = [channel_name(i) for i in range(1, len(sc.followers) + 1)]
+    name, profile = split_spec(spec)
+    sc = with_profile(load_scenario(name), profile)
+    source = _scenario_source(spec, sc, out, short)
+    names = [bus for buses in follower_buses(sc) for bus in buses]
     ensure_channels(names)
-    fid, bad = corrupted_setpoint(codec)
-    frame = f"{fid:03X}#{bad.hex().upper()}"
+    frame, target = corrupted_setpoint(codec, sc), setpoint_bus(sc, codec)
+    channels = channel_dbcs(sc, codec)
     injected: list[str] = []
 
     def inject(run: BenchRun) -> None:
-        subprocess.run(["cansend", "vcan1", frame], check=True)
+        subprocess.run(["cansend", target, frame], check=True)
         injected.append(frame)
 
     def attempt(k: int) -> ScenarioResult:
-        where = out / name / f"run{k}"
+        where = out / spec / f"run{k}"
         (where / "logs").mkdir(parents=True, exist_ok=True)
         # candump records the channels (in place of the bench's Python recorder, which
         # would cost the emulated CPUs as much as the HIL)
@@ -152,18 +189,19 @@ def run_scenario(name: str, out: Path, time_scale: float, short: bool = False,
             run = run_bench(source, where, progress=None, bus="socketcan",
                             actions={INJECT_AT: inject}, time_scale=time_scale, record=False,
                             hil_fifo=HIL_FIFO if os.geteuid() == 0 else None,
-                            dma_latency=None)
+                            dma_latency=None, profile=profile)
         except BenchError as err:  # fails this scenario, not the stage
             return dataclasses.replace(not_run(sc, time_scale, time.monotonic() - t_run, err),
-                                       capture_logs=capture_logs, attempt=k)
+                                       capture_logs=capture_logs, attempt=k, profile=profile)
         finally:
             for cd in cds:
                 cd.send_signal(signal.SIGINT)
                 cd.wait(5)
         run.logs = list(dumps.values())
-        result = _judged(run, dumps, codec, injected, frame, plot, defer_captures,
-                         (t_run, wall_run))
-        return dataclasses.replace(result, capture_logs=capture_logs, attempt=k)
+        result = _judged(run, dumps, Injected(frame, target, injected), channels, plot,
+                         defer_captures, (t_run, wall_run))
+        return dataclasses.replace(result, capture_logs=capture_logs, attempt=k,
+                                   profile=profile)
 
     final, discarded = until_valid(lambda k: attempt(first_attempt + k),
                                    lambda r: not r.machine_spoiled, attempts)
@@ -173,15 +211,24 @@ def run_scenario(name: str, out: Path, time_scale: float, short: bool = False,
                                problems=final.problems + spoiled)
 
 
-def _scenario_source(name: str, sc: Scenario, out: Path, short: bool) -> str:
-    """The scenario file the bench runs for ``name``: with ``short``, one derived from
-    ``sc`` that ends where its checks need (SHORT), written to ``out/NAME/NAME.yaml``."""
-    if not (short and name in SHORT):
+def _scenario_source(spec: str, sc: Scenario, out: Path, short: bool) -> str:
+    """The scenario file the bench runs for ``spec``: with ``short``, one derived from
+    ``sc`` that ends where its checks need (SHORT), written to ``out/SPEC/NAME.yaml``."""
+    if not (short and sc.name in SHORT):
         return sc.source
-    (out / name).mkdir(parents=True, exist_ok=True)
-    derived = out / name / f"{name}.yaml"
-    derived.write_text(f"base: {Path(sc.source).resolve()}\nduration: {SHORT[name]}\n")
+    (out / spec).mkdir(parents=True, exist_ok=True)
+    derived = out / spec / f"{sc.name}.yaml"
+    derived.write_text(f"base: {Path(sc.source).resolve()}\nduration: {SHORT[sc.name]}\n")
     return str(derived)
+
+
+@dataclass
+class Injected:
+    """The corrupted setpoint: its ``cansend`` frame, the bus, and each time it was sent."""
+
+    frame: str
+    bus: str
+    sent: list[str]
 
 
 def _start_candumps(dumps: dict[str, Path]) -> list[subprocess.Popen[bytes]]:
@@ -193,8 +240,8 @@ def _start_candumps(dumps: dict[str, Path]) -> list[subprocess.Popen[bytes]]:
     return cds
 
 
-def _judged(run: BenchRun, dumps: dict[str, Path], codec: Codec, injected: list[str],
-            frame: str, plot: bool, defer_captures: bool,
+def _judged(run: BenchRun, dumps: dict[str, Path], injected: Injected,
+            channels: dict[str, ChannelDbc], plot: bool, defer_captures: bool,
             started: tuple[float, float]) -> ScenarioResult:
     """The report and the stage's checks of a finished run, with the time each phase took
     (``started``: the run's start on the monotonic and the wall clock)."""
@@ -202,7 +249,7 @@ def _judged(run: BenchRun, dumps: dict[str, Path], codec: Codec, injected: list[
     try:
         report = build_report(run, plot=plot)
         t_checks = time.monotonic()
-        result = _checks(run, report, dumps, codec, injected, frame, defer_captures)
+        result = _checks(run, report, dumps, injected, channels, defer_captures)
     except Exception as err:  # a fault of the checks fails this scenario, not the stage
         result = unjudged(run, err)
     return dataclasses.replace(result, phases_s=phases(run, *started, t_report, t_checks))
@@ -249,18 +296,18 @@ def phases(run: BenchRun, t_run: float, wall_run: float, t_report: float,
                   checks=round(now - t_checks, 1))
 
 
-def _checks(run: BenchRun, report: BenchReport, dumps: dict[str, Path], codec: Codec,
-            injected: list[str], frame: str, defer_captures: bool) -> ScenarioResult:
+def _checks(run: BenchRun, report: BenchReport, dumps: dict[str, Path], injected: Injected,
+            channels: dict[str, ChannelDbc], defer_captures: bool) -> ScenarioResult:
     problems = acceptance.check(run, report)
     sp = read_summary(run.out).frames[0].setpoints
-    if not injected:
-        problems.append(f"the corrupted setpoint {frame} was not sent")
+    if not injected.sent:
+        problems.append(f"the corrupted setpoint {injected.frame} was not sent")
     if sp.get("crc", 0) != 1:
         problems.append(f"drive-by-wire counted {sp.get('crc', 0)} CRC errors, expected 1")
     captures, decode_s = None, None
     if not defer_captures:
         t_decode = time.monotonic()
-        captures, more = capture_checks(dumps, codec, frame)
+        captures, more = capture_checks(dumps, channels, injected.frame, injected.bus)
         problems += more
         decode_s = round(time.monotonic() - t_decode, 1)
     ld = report.load
@@ -272,7 +319,8 @@ def _checks(run: BenchRun, report: BenchReport, dumps: dict[str, Path], codec: C
         metrics=report.metrics, agreement=report.agreement, sd_notify=report.sd_notify,
         tick={n: TickFigures(d.late_p50_ms, d.late_p99_ms, d.late_max_ms, d.compute_p99_ms,
                              d.overruns) for n, d in report.daemons.items()},
-        hil_deadline=report.hil.deadline, dbw_setpoints_vehicle1=sp, corrupted_frame=frame,
+        hil_deadline=report.hil.deadline, dbw_setpoints_vehicle1=sp,
+        corrupted_frame=injected.frame, corrupted_on=injected.bus,
         processes=report.processes, decode_seconds=decode_s,
         # the machine over the scenario: what a time scale left of its CPUs (platform.pace)
         load=None if ld is None else StageLoad(ld.machine_busy, ld.bench_cores, ld.steal))
@@ -290,7 +338,9 @@ def finish_captures(out: Path) -> tuple[int, str]:
             continue
         t0 = time.monotonic()
         dumps = {ch: out / rel for ch, rel in r.capture_logs.items()}
-        captures, more = capture_checks(dumps, codec, r.corrupted_frame)
+        sc = with_profile(load_scenario(r.scenario), r.profile)
+        captures, more = capture_checks(dumps, channel_dbcs(sc, codec), r.corrupted_frame,
+                                        r.corrupted_on)
         doc.scenarios[n] = dataclasses.replace(
             r, captures=captures, problems=r.problems + more,
             decode_seconds=round(time.monotonic() - t0, 1),

@@ -47,7 +47,9 @@ from cacc_hil.suites.vcan_stage import SOFTIRQ_FIFO, finish_captures
 # guest whose CPUs are all busy makes every slip the bench's own load (its daemons miss
 # ticks and fall back); these keep them about half busy: paper-5's four daemons at 12x,
 # experiment-2's one daemon at 6x gives the same load. The measurements: README, VM stage.
-TIME_SCALES = {"paper-5": 12.0, "experiment-2": 6.0}
+# experiment-2 on the sedan profile runs its one daemon on three channels, the HIL encodes
+# the car's frames with their checksums
+TIME_SCALES = {"paper-5": 12.0, "experiment-2": 6.0, "experiment-2@sedan": 8.0}
 # A busy host runs the guest's CPUs slower (the bench's work took 1.6x as long beside one
 # busy process), which a fixed scale cannot absorb. So each scenario measures the guest's
 # CPUs first (cacc_hil.platform.pace: loop rounds per second from due to done, a worker
@@ -154,7 +156,8 @@ def command(out: Path, scales: dict[str, float] | None = None,
         raise RuntimeError(why)
     vng = _bin("vng")
     assert vng is not None
-    each = " ".join(f"--scale {n}={k:g}" for n, k in (scales or TIME_SCALES).items())
+    each = " ".join(f"--scenario {n} --scale {n}={k:g}"
+                    for n, k in (scales or TIME_SCALES).items())
     inner = (f"cd {REPO} && {sys.executable} -m cacc_hil.suites.vcan_stage --out {out} {each} "
              f"--short --attempts {ATTEMPTS} --softirq-fifo {SOFTIRQ_FIFO} --defer-captures")
     if pace_reference is not None:
@@ -234,12 +237,15 @@ def main(argv: list[str] | None = None) -> int:
                         f"{n} {k:g}" for n, k in TIME_SCALES.items()) + ")")
     ap.add_argument("--fixed-scale", action="store_true",
                     help="run at --time-scale whatever the guest's CPUs measure")
+    ap.add_argument("--scenario", action="append", choices=list(TIME_SCALES),
+                    help="only these (default: all)")
     args = ap.parse_args(argv)
     why = unavailable()
     if why:
         print(f"cacc_hil.suites.vm: cannot run the VM stage: {why}", file=sys.stderr)
         return 2
-    scales = None if args.time_scale is None else dict.fromkeys(TIME_SCALES, args.time_scale)
+    scales = {n: k if args.time_scale is None else args.time_scale
+              for n, k in TIME_SCALES.items() if n in (args.scenario or TIME_SCALES)}
     try:
         done = run(args.out, scales,
                    pace_reference=None if args.fixed_scale else PACE_REFERENCE)
