@@ -5,7 +5,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 OUT ?= out
 
-.PHONY: demo test lint bench clean
+.PHONY: demo test lint bench dist clean
 
 PLUGINS := plugins/cacc-checksum-sedan  # the sedan profile's checksum, a cacc.checksums plug-in
 
@@ -29,5 +29,9 @@ test: $(STAMP) lint
 bench: $(STAMP)
 	$(BIN)/python bench/run_all.py
 
+dist: $(STAMP)  # the sdist and the wheel, which carries the DBCs, configs and units
+	rm -rf dist
+	$(BIN)/python -m build --outdir dist .
+
 clean:
-	rm -rf $(VENV) $(OUT) .pytest_cache .mypy_cache .ruff_cache
+	rm -rf $(VENV) $(OUT) dist .pytest_cache .mypy_cache .ruff_cache

@@ -13,7 +13,7 @@ import logging
 import sys
 import traceback
 from collections.abc import Sequence
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -21,9 +21,9 @@ import can
 
 from cacc.config import ChannelBinding, VehicleConfig, load_config
 from cacc.contract import Codec
-from cacc.control import build_controller
+from cacc.control import Controller, build_controller
 from cacc.errors import BusError, CaccError, ConfigError, StabilityError
-from cacc.gate import assess
+from cacc.gate import StabilityReport, assess
 from cacc.profile import Contract, Profile
 from cacc.profile_load import vehicle_profile
 from cacc.vehicle_codec import VehicleCodec
@@ -53,6 +53,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--time-scale", type=float, default=1.0, metavar="K",
                    help="run K times slower than real time (K >= 1), clock included: only for "
                         "emulated test machines too slow for real time, never on a vehicle")
+    p.add_argument("--check", action="store_true",
+                   help="check the config, its profile and bindings, the gains and the "
+                   "stability gate, print one line and exit; opens no bus")
     p.add_argument("--log-level", choices=("DEBUG", "INFO", "WARNING", "ERROR"))
     p.add_argument("--debug", action="store_true", help="tracebacks on errors")
     return p
@@ -111,7 +114,20 @@ def _bindings(given: list[str], cfg: VehicleConfig) -> dict[str, ChannelBinding]
     return out
 
 
-def start(args: argparse.Namespace) -> Service:
+@dataclass(frozen=True)
+class Checked:
+    """A config that passed every start-up check that needs no bus."""
+
+    cfg: VehicleConfig
+    profile: Profile
+    bindings: dict[str, ChannelBinding]
+    ctrl: Controller
+    report: StabilityReport
+
+
+def check(args: argparse.Namespace) -> Checked:
+    """The config loaded with the command line's overrides, its profile and bindings,
+    the gains computed once and the stability gate passed (or allowed)."""
     if not 1.0 <= args.time_scale <= 100.0:
         raise ConfigError(f"--time-scale: {args.time_scale}: must be between 1 and 100")
     cfg = load_config(args.config)
@@ -145,6 +161,20 @@ def start(args: argparse.Namespace) -> Service:
         if not args.allow_unstable:
             raise StabilityError(text + "; fix the gains, or pass --allow-unstable on a bench")
         event(logging.CRITICAL, "UNSTABLE_CONFIG_ALLOWED", detail=text)
+    return Checked(cfg, profile, bindings, ctrl, report)
+
+
+def checked_line(c: Checked) -> str:
+    """``--check``'s one line: what would run, and on which channels."""
+    on = ", ".join(f"{n} on {b.interface or 'socketcan'} {b.channel}"
+                   for n, b in c.bindings.items())
+    stable = "stable" if c.report.stable else "NOT stable, allowed"
+    return (f"caccd: {c.cfg.source}: ok (profile {c.profile.name}: {on}; {stable}, spectral "
+            f"radius {c.report.spectral_radius:.4f}, sup|G| {c.report.sup_gain:.6f})")
+
+
+def start(c: Checked, time_scale: float) -> Service:
+    cfg, profile, bindings, ctrl = c.cfg, c.profile, c.bindings, c.ctrl
     codec = Codec()
     vehicle = VehicleCodec(profile, cfg.wheel_radius) if profile.used else None
     buses: dict[str, can.BusABC] = {}
@@ -160,7 +190,7 @@ def start(args: argparse.Namespace) -> Service:
     event(logging.INFO, "gains", ego_terms=ctrl.ego_len, predecessor_terms=ctrl.pred_len,
           K=" ".join(f"{x:.5g}" for x in ctrl.cacc.K))
     rt.apply(cfg)
-    service = Service(cfg, ctrl, buses[main], codec, time_scale=args.time_scale,
+    service = Service(cfg, ctrl, buses[main], codec, time_scale=time_scale,
                       profile=profile, buses=buses)
     rt.freeze_gc(cfg)
     rt.lock_memory(cfg)
@@ -171,7 +201,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     logs.setup(args.log_level or "INFO")
     try:
-        service = start(args)
+        checked = check(args)
+        if args.check:
+            print(checked_line(checked))
+            return 0
+        service = start(checked, args.time_scale)
     except CaccError as err:
         if args.debug:
             traceback.print_exception(err)

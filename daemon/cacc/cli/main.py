@@ -16,8 +16,8 @@ from ..extras import missing_extra
 # those of the layers above it (the daemon's replay, the bench's hil and bench): the core
 # names none of them, and one whose module cannot load leaves the others working.
 COMMANDS = "cacc.commands"
-ORDER = ("check-config", "units", "analyze", "tune", "simulate", "identify", "replay", "hil",
-         "bench")
+ORDER = ("check-config", "units", "deploy", "analyze", "tune", "simulate", "identify",
+         "replay", "hil", "bench")
 
 
 def commands() -> list[EntryPoint]:
