@@ -1,6 +1,6 @@
 # paper-5 with every follower's actuator 50 ms slower than its config believes: the predictor
 # compensates D_i, the vehicle delays by D_i + 0.05 s. What an underestimated delay does to
-# the platoon, beside paper-5 itself (README, "Model mismatch").
+# the platoon, beside paper-5 itself (docs/debugging.md, its table of both).
 base: paper-5
 name: paper-5-late-actuators
 description: paper-5 with each follower's input delay 50 ms longer than its config says

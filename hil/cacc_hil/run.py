@@ -206,7 +206,7 @@ BENCH_FIFO = 20  # SCHED_FIFO priority of the bench's processes, where it may ra
 # us held on /dev/cpu_dma_latency while a bench runs, where permitted: cyclictest's default
 # (idle CPUs poll, a timer wakes its process at once). On this project's two-vCPU guests the
 # host is slow to resume a halted vCPU in its bad hours: paper-5 without the hold saw 3-19 %
-# of the CPUs' time stolen and 69-547 of 3060 HIL slots late, with it 0-1 % and 1-11 (README)
+# of the CPUs' time stolen and 69-547 of 3060 HIL slots late, with it 0-1 % and 1-11 (docs/bench.md)
 DMA_LATENCY_DEFAULT = 0
 
 

@@ -46,7 +46,7 @@ from cacc_hil.suites.vcan_stage import SOFTIRQ_FIFO, finish_captures
 # Inside the TCG guest: wall seconds per scenario second, per scenario, on an idle host. A
 # guest whose CPUs are all busy makes every slip the bench's own load (its daemons miss
 # ticks and fall back); these keep them about half busy: paper-5's four daemons at 12x,
-# experiment-2's one daemon at 6x gives the same load. The measurements: README, VM stage.
+# experiment-2's one daemon at 6x gives the same load. The measurements: docs/socketcan.md.
 # experiment-2 on the sedan profile runs its one daemon on three channels, the HIL encodes
 # the car's frames with their checksums
 TIME_SCALES = {"paper-5": 12.0, "experiment-2": 6.0, "experiment-2@sedan": 8.0}
