@@ -13,9 +13,12 @@ from cacc.contract import Codec, RadarTarget
 from cacc.errors import FrameError
 from cacc.modes import Mode
 from cacc.scenario import load_scenario, with_profile
+from cacc_hil.run import resolved_profile
 from cacc_hil.suites.captures import capture_checks, channel_dbcs, setpoint_bus
 from cacc_hil.suites.vcan_stage import corrupted_setpoint, split_spec
 from cacc_hil.world.wiring import Wiring
+
+from .conftest import ROOT
 
 CODEC = Codec()
 SEDAN = with_profile(load_scenario("experiment-2"), "sedan")
@@ -104,3 +107,12 @@ def test_a_sedan_capture_is_checked_with_its_own_dbcs(tmp_path: Path, last_engag
 def test_a_stage_scenario_names_its_profile_after_an_at(spec: str,
                                                         split: tuple[str, str | None]):
     assert split_spec(spec) == split
+
+
+def test_a_profile_given_as_a_file_is_read_from_where_it_was_named(monkeypatch):
+    monkeypatch.chdir(ROOT)
+    _name, given = split_spec("experiment-2@config/profiles/sedan.yaml")
+    profile = resolved_profile(given)
+    assert profile is not None and Path(profile).is_absolute()
+    channels = channel_dbcs(with_profile(load_scenario("experiment-2"), profile), CODEC)
+    assert list(channels) == ["vcan1", "vcan1-radar", "vcan1-v2v"]

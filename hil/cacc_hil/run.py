@@ -275,6 +275,14 @@ def follower_buses(sc: Scenario) -> list[list[str]]:
     return out
 
 
+def resolved_profile(profile: str | None) -> str | None:
+    """A profile as every follower's config names it: a shipped name as it is, a file by
+    its absolute path (a config resolves a relative one against its own folder)."""
+    if profile is not None and Path(profile).suffix in (".yaml", ".yml"):
+        return str(Path(profile).resolve())
+    return profile
+
+
 def run_bench(name: str, out: Path, progress: IO[str] | None = sys.stderr,
               bus: str = "auto", actions: dict[float, Action] | None = None,
               time_scale: float = 1.0, record: bool = True,
@@ -294,8 +302,7 @@ def run_bench(name: str, out: Path, progress: IO[str] | None = sys.stderr,
     keeps idle CPUs out of deep idle states, for the daemons too, as
     ``realtime.cpu_dma_latency`` does on a vehicle PC (``DMA_LATENCY_DEFAULT``).
     ``profile`` runs every follower on that vehicle profile, each of its channels a bus."""
-    if profile is not None and Path(profile).suffix in (".yaml", ".yml"):
-        profile = str(Path(profile).resolve())
+    profile = resolved_profile(profile)
     sc = with_profile(load_scenario(name), profile)
     out.mkdir(parents=True, exist_ok=True)
     (out / "logs").mkdir(exist_ok=True)

@@ -58,7 +58,7 @@ from cacc_hil.report import acceptance
 from cacc_hil.report.judge import build_report
 from cacc_hil.report.parse import started_wall
 from cacc_hil.report.record import BenchReport
-from cacc_hil.run import BenchRun, follower_buses, run_bench
+from cacc_hil.run import BenchRun, follower_buses, resolved_profile, run_bench
 from cacc_hil.suites.captures import ChannelDbc, capture_checks, channel_dbcs, setpoint_bus
 from cacc_hil.suites.stage_record import (
     Phases,
@@ -160,7 +160,8 @@ def run_scenario(spec: str, out: Path, time_scale: float, short: bool = False,
     ``first_attempt``), made again only after a platform stall, up to ``attempts`` runs: the
     last run's checks."""
     codec = Codec()
-    name, profile = split_spec(spec)
+    name, given = split_spec(spec)
+    profile = resolved_profile(given)
     sc = with_profile(load_scenario(name), profile)
     source = _scenario_source(spec, sc, out, short)
     names = [bus for buses in follower_buses(sc) for bus in buses]
