@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import sys
 from importlib.metadata import EntryPoint
+from pathlib import Path
 
 import pytest
 
@@ -75,3 +76,13 @@ def test_a_subcommand_whose_module_cannot_load_says_what_to_install(monkeypatch,
 
 def test_every_shipped_command_is_an_entry_point():
     assert [e.name for e in cli.commands()] == list(cli.ORDER)
+
+
+def test_monitor_without_textual_is_one_line(monkeypatch, capsys):
+    without(monkeypatch, "textual")
+    monkeypatch.delitem(sys.modules, "cacc.monitor_app", raising=False)
+    log = Path(__file__).parent / "data" / "experiment-2-vcan1.log.gz"
+    assert cli.main(["monitor", "--log", str(log)]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["cacc: error: cacc monitor needs textual, which is not installed: "
+                   "pip install 'predictor-cacc[monitor]'"]

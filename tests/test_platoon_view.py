@@ -102,3 +102,14 @@ def test_a_setpoint_is_taken_as_the_drive_by_wire_reads_it():
                        accel_cmd=-1.25)
     view.on_frame("vcan1", 0.0, *frame("ACC_SETPOINT", sp, 3))
     assert view.vehicles["vcan1"].setpoint == sp
+
+
+def test_no_ratio_behind_a_steady_vehicle():
+    """Cruising, the accelerations are sensor noise: their ratio says nothing."""
+    view = PlatoonView(["vcan1", "vcan2"], window=1.0)
+    fid = CODEC.frame_id("V2V_OUT")
+    for k in range(100):
+        for n, a in (("vcan1", 0.001 * (-1) ** k), ("vcan2", 0.003 * (-1) ** k)):
+            own = V2vState(seq_nr=k, speed=9.0, accel=a, input=0.0)
+            view.on_frame(n, k / 100, fid, CODEC.encode("V2V_OUT", own, k))
+    assert view.string_ratios() == [None]

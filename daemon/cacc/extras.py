@@ -10,7 +10,8 @@ from .errors import MissingExtra
 
 DISTRIBUTION = "predictor-cacc"
 # importable module -> (the package on PyPI, the extra that installs it)
-EXTRAS = {"matplotlib": ("matplotlib", "plots"), "can_remote": ("python-can-remote", "bench")}
+EXTRAS = {"matplotlib": ("matplotlib", "plots"), "can_remote": ("python-can-remote", "bench"),
+          "textual": ("textual", "monitor")}
 
 
 def missing_extra(what: str, err: ModuleNotFoundError) -> MissingExtra:

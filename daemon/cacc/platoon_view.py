@@ -37,6 +37,9 @@ from .modes import Mode
 
 WINDOW = 10.0  # s of acceleration kept per vehicle for the string-stability ratio
 COUNTER_TIMEOUT = 0.5  # s: after this long without a frame its next counter is taken as it is
+# m/s^2 RMS over the window below which the vehicle ahead is taken as steady: a ratio of
+# two vehicles' sensor noise says nothing of string stability
+STEADY_RMS = 0.02
 
 
 class Cause(StrEnum):
@@ -97,6 +100,7 @@ class VehicleView:
     tick: TickStats | None = None
     counts: dict[str, FrameCounts] = field(default_factory=dict)
     accel: deque[tuple[float, float]] = field(default_factory=deque)  # (t, a) over WINDOW
+    spacing: deque[tuple[float, float]] = field(default_factory=deque)  # (t, s) over WINDOW
 
     def time_gap(self) -> float | None:
         """s: spacing over own speed, while it moves."""
@@ -149,6 +153,8 @@ class PlatoonView:
             self._status(v, value, t)
         elif isinstance(value, RadarTarget):
             v.radar = value
+            if value.target_valid:
+                _keep(v.spacing, (t, value.spacing), self.window)
         elif isinstance(value, AccelSetpoint):
             v.setpoint = value
         elif isinstance(value, TickStats):
@@ -157,9 +163,7 @@ class PlatoonView:
             v.v2v_at = t
         elif isinstance(value, V2vState):
             v.own = value
-            v.accel.append((t, value.accel))
-            while v.accel and v.accel[0][0] < t - self.window:
-                v.accel.popleft()
+            _keep(v.accel, (t, value.accel), self.window)
 
     def _status(self, v: VehicleView, st: CaccStatus, t: float) -> None:
         v.status = st
@@ -171,11 +175,11 @@ class PlatoonView:
         v.mode, v.mode_since, v.causes = mode, t, causes
 
     def string_ratios(self) -> list[float | None]:
-        """||a_i|| / ||a_{i-1}|| over the window for vehicles 2.. (None: too little of
-        either, or the one ahead did not move), as the report's ratios."""
-        norms = [_norm(self.vehicles[c].accel) for c in self.channels]
-        return [None if a is None or b is None or b == 0.0 else a / b
-                for b, a in itertools.pairwise(norms)]
+        """||a_i|| / ||a_{i-1}|| over the window for vehicles 2.., as the report's ratios;
+        None while either has too few samples or the one ahead is steady (STEADY_RMS)."""
+        accels = [self.vehicles[c].accel for c in self.channels]
+        return [None if len(ahead) < 2 or len(here) < 2 or _rms(ahead) < STEADY_RMS
+                else _norm(here) / _norm(ahead) for ahead, here in itertools.pairwise(accels)]
 
 
 def _in_sequence(counts: FrameCounts, counter: int, t: float, modulo: int) -> bool:
@@ -193,7 +197,16 @@ def _in_sequence(counts: FrameCounts, counter: int, t: float, modulo: int) -> bo
     return True
 
 
-def _norm(samples: deque[tuple[float, float]]) -> float | None:
-    if len(samples) < 2:
-        return None
+def _keep(samples: deque[tuple[float, float]], sample: tuple[float, float],
+          window: float) -> None:
+    samples.append(sample)
+    while samples and samples[0][0] < sample[0] - window:
+        samples.popleft()
+
+
+def _norm(samples: deque[tuple[float, float]]) -> float:
     return math.sqrt(sum(a * a for _t, a in samples))
+
+
+def _rms(samples: deque[tuple[float, float]]) -> float:
+    return _norm(samples) / math.sqrt(len(samples))

@@ -17,7 +17,7 @@ from ..extras import missing_extra
 # names none of them, and one whose module cannot load leaves the others working.
 COMMANDS = "cacc.commands"
 ORDER = ("check-config", "units", "deploy", "analyze", "tune", "simulate", "identify",
-         "replay", "hil", "bench")
+         "replay", "monitor", "hil", "bench")
 
 
 def commands() -> list[EntryPoint]:

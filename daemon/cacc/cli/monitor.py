@@ -1,0 +1,97 @@
+"""``cacc monitor``: a live view of the platoon from its buses, or a recording replayed.
+
+    cacc monitor --channel vcan1 --channel vcan2 ...      # live, one contract channel each
+    cacc monitor --log out/bench-paper-5/logs/vcan*.log --speed 5   # a recording, 5x
+
+One row per vehicle (its channel): mode and the fault bits when it changed, spacing, time
+gap, speed, acceleration, setpoint, V2V age, bad, repeated and lost frames, the daemon's
+wake p99 and overruns, a trace; the string-stability ratios; every mode change in order.
+The terminal UI needs the ``monitor`` extra (textual); the daemon never loads it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import importlib
+import re
+from collections import deque
+from pathlib import Path
+
+import can
+
+from ..errors import BusError, ConfigError
+from ..extras import missing_extra
+from ..platoon_view import PlatoonView
+from ..recording import Frame, ReplayClock, merged
+
+
+def add_subparser(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("monitor", help="a live view of the platoon from its buses, or a "
+                                       "recording replayed")
+    p.add_argument("--channel", action="append", default=[], metavar="CH",
+                   help="a vehicle's channel, vehicle 1 first (live; with --log: only these)")
+    p.add_argument("--interface", default="socketcan", help="python-can interface (live)")
+    p.add_argument("--log", action="append", default=[], type=Path, metavar="FILE",
+                   help="candump -L recordings (.log, .log.gz), merged by timestamp")
+    p.add_argument("--speed", type=float, default=1.0, metavar="K",
+                   help="replay K times faster than real time")
+    p.set_defaults(func=_do_monitor)
+
+
+def natural(name: str) -> tuple[object, ...]:
+    """vcan2 before vcan10."""
+    return tuple(int(x) if x.isdigit() else x for x in re.split(r"(\d+)", name))
+
+
+def _app_module() -> object:
+    try:
+        return importlib.import_module("cacc.monitor_app")
+    except ModuleNotFoundError as err:
+        raise missing_extra("cacc monitor", err) from None
+
+
+def _do_monitor(args: argparse.Namespace) -> int:
+    if not args.log and not args.channel:
+        raise ConfigError("cacc monitor: give --channel CH (live) or --log FILE (a recording)")
+    if args.speed <= 0:
+        raise ConfigError(f"--speed {args.speed:g}: must be > 0")
+    ui = _app_module()
+    if args.log:
+        frames = merged(args.log)
+        channels = args.channel or sorted({f[0] for f in frames}, key=natural)
+        if not channels:
+            raise ConfigError(f"{', '.join(map(str, args.log))}: no frames to replay")
+        clock = ReplayClock([f for f in frames if f[0] in channels], speed=args.speed)
+        app = ui.MonitorApp(PlatoonView(channels), ui.replay_source(clock), clock,  # type: ignore[attr-defined]
+                            title=f"cacc monitor: {len(args.log)} recording(s)")
+        app.run()
+        return 0
+    return _live(ui, args)
+
+
+def _live(ui: object, args: argparse.Namespace) -> int:
+    buses = []
+    try:
+        for ch in args.channel:
+            try:
+                buses.append(can.Bus(interface=args.interface, channel=ch))
+            except (can.CanError, OSError, ValueError, ImportError) as err:
+                raise BusError(f"cannot open {args.interface} channel {ch}: {err}") from None
+        queue: deque[Frame] = deque()
+
+        def listen(msg: can.Message) -> None:
+            if not (msg.is_error_frame or msg.is_remote_frame):
+                queue.append((str(msg.channel), float(msg.timestamp), msg.arbitration_id,
+                              bytes(msg.data)))
+
+        def start(loop: asyncio.AbstractEventLoop) -> None:
+            can.Notifier(buses, [listen], loop=loop)
+
+        app = ui.MonitorApp(PlatoonView(list(args.channel)), ui.live_source(queue),  # type: ignore[attr-defined]
+                            title=f"cacc monitor: live on {args.interface}", start=start)
+        app.run()
+    finally:
+        for b in buses:
+            b.shutdown()
+    return 0

@@ -1,0 +1,73 @@
+"""The monitor's screen as text, from the platoon's view (``cacc.platoon_view``): one row per
+vehicle, the string-stability line, a mode change's line, a vehicle's trace. Pure, so that
+the terminal UI (``cacc.monitor_app``) only lays it out."""
+
+from __future__ import annotations
+
+from .platoon_view import ModeChange, PlatoonView, VehicleView
+
+COLUMNS = ("vehicle", "mode", "since s", "causes", "spacing m", "gap s", "v m/s", "a m/s²",
+           "setpoint", "V2V age ms", "bad", "repeated", "lost", "wake p99 ms", "overruns",
+           "trace")
+TRACE_WIDTH = 24  # characters of a vehicle's acceleration trace
+BARS = "▁▂▃▄▅▆▇█"
+TRACES = ("acceleration", "spacing")  # what the trace column shows, in turn
+
+
+def _num(x: float | None, fmt: str = ".2f") -> str:
+    return "–" if x is None else format(x, fmt)
+
+
+def vehicle_row(v: VehicleView, now: float, trace: str = TRACES[0]) -> tuple[str, ...]:
+    """One vehicle's cells, in COLUMNS' order."""
+    bad = sum(sum(c.bad.values()) for c in v.counts.values())
+    repeated = sum(c.repeated + c.reordered for c in v.counts.values())
+    lost = sum(c.lost for c in v.counts.values())
+    age = v.v2v_age(now)
+    st = v.status
+    return (v.name, "–" if v.mode is None else v.mode.name,
+            _num(None if v.mode_since is None else now - v.mode_since, ".1f"),
+            " ".join(c.value for c in v.causes) or "–",
+            _num(v.radar.spacing if v.radar and v.radar.target_valid else None),
+            _num(v.time_gap()), _num(v.own.speed if v.own else None),
+            _num(v.own.accel if v.own else None),
+            _num(v.setpoint.accel_cmd if v.setpoint else None, "+.2f"),
+            _num(None if age is None else age * 1000.0, ".0f"), str(bad), str(repeated),
+            str(lost), _num(st.wake_lateness_p99 if st else None),
+            "–" if st is None else str(st.overrun_count), sparkline(v, trace))
+
+
+def sparkline(v: VehicleView, trace: str = TRACES[0], width: int = TRACE_WIDTH) -> str:
+    """The vehicle's acceleration (or spacing) over the view's window, newest right."""
+    series = [a for _t, a in v.accel] if trace == "acceleration" else \
+        [s for _t, s in v.spacing]
+    if not series:
+        return ""
+    step = max(1, len(series) // width)
+    points = series[::step][-width:]
+    lo, hi = min(points), max(points)
+    span = hi - lo or 1.0
+    return "".join(BARS[min(len(BARS) - 1, int((p - lo) / span * len(BARS)))] for p in points)
+
+
+def ratios_line(view: PlatoonView) -> str:
+    cells = [f"{n}: {'–' if r is None else format(r, '.3f')}"
+             for n, r in zip(view.channels[1:], view.string_ratios(), strict=True)]
+    return (f"‖a_i‖/‖a_i-1‖ over the last {view.window:g} s (– while the one ahead is "
+            "steady): " + ", ".join(cells)) if cells else "‖a_i‖/‖a_i-1‖: one vehicle, no ratio"
+
+
+def change_line(c: ModeChange, t0: float) -> str:
+    old = "–" if c.old is None else c.old.name
+    causes = f" ({' '.join(x.value for x in c.causes)})" if c.causes else ""
+    return f"t={c.t - t0:8.2f} s  {c.vehicle}  {old} → {c.new.name}{causes}"
+
+
+def detail_lines(v: VehicleView) -> list[str]:
+    """Every decoded value of the vehicle's frames, grouped by role, and its frame counts."""
+    roles = (("radar", v.radar), ("own (V2V_OUT)", v.own), ("setpoint", v.setpoint),
+             ("status", v.status), ("tick statistics", v.tick))
+    out = [f"{v.name}: {role}: {value}" for role, value in roles if value is not None]
+    out += [f"{v.name}: {name}: {c.frames} frames, bad {c.bad or 0}, repeated {c.repeated}, "
+            f"reordered {c.reordered}, lost {c.lost}" for name, c in sorted(v.counts.items())]
+    return out
