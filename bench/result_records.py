@@ -348,3 +348,22 @@ class ProfileTickResult:
     cases: list[ProfileCase]  # each profile's fastest round (by the cycle's median)
     cycle_ratio: float  # realistic / default, medians of the whole cycle
     tick_ratio: float
+
+
+@dataclass(frozen=True)
+class MonitorResult:
+    """``bench/monitor_cost.py``: ``cacc bench --monitor``'s own CPU with four vehicles live, and
+    a recording of that run replayed at 20x."""
+    SCHEMA: ClassVar[Schema] = Schema("bench-monitor", 1)
+    machine: str
+    scenario: str
+    vehicles: int
+    run_valid: bool  # the monitored run passed the bench's own checks (no overload, no stall)
+    scenario_seconds: float  # wall seconds the scenario ran
+    ui_cpu_seconds: float  # the monitor's thread over its whole life: the buses, view, screen
+    ui_cpu_percent: float  # of one core over the scenario
+    bench_process_cpu_seconds: float  # the whole bench process with it (report: monitor)
+    replay_frames: int
+    replay_log_seconds: float  # the recording's length
+    replay_speed: float
+    replay_wall_seconds: float  # from start to the last frame on the screen

@@ -23,6 +23,7 @@ from result_records import (
     FootprintResult,
     HeadroomResult,
     HeadroomRun,
+    MonitorResult,
     OfflineResult,
     ProfileTickResult,
     ScaleResult,
@@ -83,6 +84,7 @@ class Results:
     scale: ScaleResult
     head: HeadroomResult
     profiles: ProfileTickResult
+    monitor: MonitorResult
 
 
 def main() -> int:
@@ -96,7 +98,7 @@ def main() -> int:
             + headroom_rows(res.head, res.foot, res.foot_remote, res.scale,
                             zero_miss_sizes(res.scale), res.foot_tcp, res.foot_held)
             + daemon_rows(res.foot, res.foot_remote) + offline_rows(res.off)
-            + tool_rows(res.tools))
+            + tool_rows(res.tools) + monitor_rows(res.monitor))
     took = (previous_took() if TABLE_ONLY
             else f" in {(time.monotonic() - t0) / 60:.1f} minutes")
     write(rows, res.scale, took)
@@ -125,6 +127,7 @@ def measure() -> Results:
         scale=run(ScaleResult, "scale.py", "--sizes", "1,2,4,6,8,10,12", "--seconds", "15"),
         head=run(HeadroomResult, "headroom.py", "--busy-runs", "10"),
         profiles=run(ProfileTickResult, "profile_tick.py"),
+        monitor=run(MonitorResult, "monitor_cost.py"),
     )
 
 
@@ -216,6 +219,20 @@ def profile_rows(p: ProfileTickResult) -> list[Row]:
                f"{d.frames_in:g})", "<= 1.20", p.cycle_ratio <= 1.2),
         ("  the tick alone (sample, step, encode, send)",
          f"{p.tick_ratio:.2f} ({s.tick_us.p50:.0f} / {d.tick_us.p50:.0f} us)", "-"),
+    ]
+
+
+def monitor_rows(m: MonitorResult) -> list[Row]:
+    """``cacc bench --monitor``'s own CPU live, and a replay of that run's recordings."""
+    return [
+        judged(f"Monitor's CPU, {m.vehicles} vehicles live ({m.scenario}, cacc bench "
+               "--monitor)", f"{m.ui_cpu_percent:.2f} % of a core ({m.ui_cpu_seconds:.2f} s "
+               f"over {m.scenario_seconds:.1f} s; the bench process with it "
+               f"{m.bench_process_cpu_seconds:.2f} s); run valid: {m.run_valid}",
+               "<= 5 %, a valid run", m.ui_cpu_percent <= 5.0 and m.run_valid),
+        judged(f"Monitor replay, {m.replay_log_seconds:.0f} s of {m.vehicles} channels at "
+               f"{m.replay_speed:g}x", f"{m.replay_wall_seconds:.2f} s wall "
+               f"({m.replay_frames} frames)", "< 2 s", m.replay_wall_seconds < 2.0),
     ]
 
 

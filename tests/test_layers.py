@@ -64,11 +64,12 @@ def test_no_module_imports_a_layer_above_its_own(name):
 # The bench's own groups run one way too: the records its processes exchange under
 # everything; the world, the bus, the machine's conduct and the HIL's slot keeping know
 # nothing of each other; the HIL's shell runs the world; a run brings up buses, HIL and
-# daemons; the report judges a run; suites of runs and the command lines sit on top.
+# daemons; the report judges a run; the monitor watches one; suites of runs and the
+# command lines sit on top.
 GROUPS = {"cacc_hil.hil_records": 0, "cacc_hil.world": 1, "cacc_hil.bus": 1,
           "cacc_hil.platform": 1, "cacc_hil.hil_timing": 1, "cacc_hil.hil": 2,
-          "cacc_hil.run": 3, "cacc_hil.report": 4, "cacc_hil.suites": 5,
-          "cacc_hil.cli_hil": 6, "cacc_hil.cli_bench": 6}
+          "cacc_hil.run": 3, "cacc_hil.report": 4, "cacc_hil.bench_monitor": 4,
+          "cacc_hil.suites": 5, "cacc_hil.cli_hil": 6, "cacc_hil.cli_bench": 6}
 
 
 def group(module: str) -> str | None:

@@ -15,6 +15,7 @@ from collections import deque
 from collections.abc import Callable
 from typing import ClassVar
 
+import can
 from textual.app import App, ComposeResult
 from textual.binding import Binding, BindingType
 from textual.widgets import DataTable, Footer, RichLog, Static
@@ -40,6 +41,38 @@ Source = Callable[[], list[Frame]]  # the frames that arrived since it was last 
 
 def replay_source(clock: ReplayClock, wall: Callable[[], float] = time.monotonic) -> Source:
     return lambda: clock.advance(wall())
+
+
+def attach(bus: can.BusABC, name: str, queue: deque[Frame],
+           loop: asyncio.AbstractEventLoop, lost: list[str]) -> Callable[[], None]:
+    """Read ``bus`` on ``loop`` into ``queue``, each frame tagged ``name``; returns the
+    detach. Every wake-up drains what the socket holds. A bus that fails on receive (its
+    interface went down, the bench's relay closed) stops alone and is named in ``lost``,
+    one line, never a traceback. A bus with no descriptor is read by a Notifier on the loop.
+    """
+    def take(msg: can.Message) -> None:
+        if not (msg.is_error_frame or msg.is_remote_frame):
+            queue.append((name, float(msg.timestamp), msg.arbitration_id, bytes(msg.data)))
+
+    try:
+        fd = bus.fileno()
+    except (NotImplementedError, OSError, AttributeError):
+        notifier = can.Notifier(bus, [take], loop=loop)
+        return lambda: notifier.stop(timeout=1.0)
+
+    def drain() -> None:
+        try:
+            while (msg := bus.recv(0)) is not None:
+                take(msg)
+        except (can.CanError, OSError) as err:
+            loop.remove_reader(fd)
+            lost.append(f"{name}: receive failed ({err}); its row stops here")
+
+    def detach() -> None:
+        loop.remove_reader(fd)
+
+    loop.add_reader(fd, drain)
+    return detach
 
 
 def live_source(queue: deque[Frame]) -> Source:
@@ -69,6 +102,7 @@ class MonitorApp(App[None]):
         self.trace = TRACES[0]
         self._shown_changes = 0
         self._t0: float | None = None
+        self.lost: list[str] = []  # buses that failed on receive, one line each
 
     def compose(self) -> ComposeResult:
         yield Static(id="head")
@@ -122,8 +156,9 @@ class MonitorApp(App[None]):
         state = "paused" if self.paused else "live" if self.clock is None else \
             f"replay at {self.clock.speed:g}x" + (", at the end" if self.clock.done else "")
         t = 0.0 if self._t0 is None else self.view.now - self._t0
+        lost = f"; lost: {'; '.join(self.lost)}" if self.lost else ""
         return (f"{self.title}: {len(self.view.channels)} vehicles, t = {t:.2f} s, {state}; "
-                f"trace: {self.trace}; frames of no vehicle: {self.view.unknown}")
+                f"trace: {self.trace}; frames of no vehicle: {self.view.unknown}{lost}")
 
     def action_pause(self) -> None:
         self.paused = not self.paused

@@ -12,6 +12,9 @@ from typing import IO, TYPE_CHECKING
 if TYPE_CHECKING:
     from cacc_hil.report.record import BenchReport
 
+# interface, channels, names -> the closer, called before the bench takes them down
+OnBuses = Callable[[str, list[str], list[str]], Callable[[], None]]
+
 
 def add_subparser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("bench", help="run a scenario on the HIL bench (real processes)")
@@ -54,6 +57,9 @@ def add_subparser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--time-scale", type=float, default=1.0, metavar="K",
                    help="run the whole bench K times slower than real time, daemons' clocks "
                         "included (for emulated machines, e.g. the VM test stage)")
+    p.add_argument("--monitor", action="store_true",
+                   help="with --scenario: show cacc monitor on the bench's buses while it "
+                        "runs, in place of the progress bar (the monitor extra)")
     p.set_defaults(func=_do_bench)
 
 
@@ -75,21 +81,43 @@ def _do_bench(args: argparse.Namespace) -> int:
     from cacc_hil.report.render import summary_text
 
     out = Path(args.out)
-    report = first_valid(lambda: _run_once(args, out), out, max(1, args.attempts),
-                         sys.stderr)
+    if args.monitor:
+        report = _monitored(args, out)
+    else:
+        report = first_valid(lambda: _run_once(args, out), out, max(1, args.attempts),
+                             sys.stderr)
     print(summary_text(report))
     print(f"report: {out / 'report.md'}")
     return 0 if report.all_processes_exited else 1
 
 
-def _run_once(args: argparse.Namespace, out: Path) -> BenchReport:
+def _run_once(args: argparse.Namespace, out: Path, on_buses: OnBuses | None = None,
+              progress: IO[str] | None = sys.stderr) -> BenchReport:
     from cacc_hil.report.judge import build_report
     from cacc_hil.run import run_bench
 
-    run = run_bench(args.scenario, out, progress=sys.stderr, bus=args.bus,
+    run = run_bench(args.scenario, out, progress=progress, bus=args.bus,
                     time_scale=args.time_scale, priority=args.priority,
-                    dma_latency=args.cpu_dma_latency, profile=args.profile)
+                    dma_latency=args.cpu_dma_latency, profile=args.profile,
+                    on_buses=on_buses)
     return build_report(run)
+
+
+def _monitored(args: argparse.Namespace, out: Path) -> BenchReport:
+    """The run (and its attempts) under ``cacc monitor``; what it said, after the UI."""
+    from cacc.scenario import load_scenario, with_profile
+    from cacc_hil.bench_monitor import run_monitored
+    from cacc_hil.run import resolved_profile
+
+    sc = with_profile(load_scenario(args.scenario), resolved_profile(args.profile))
+
+    def once(on_buses: OnBuses, say: IO[str]) -> BenchReport:
+        return first_valid(lambda: _run_once(args, out, on_buses, None), out,
+                           max(1, args.attempts), say)
+
+    report, said, _view = run_monitored(sc, once)
+    sys.stderr.write(said)
+    return report
 
 
 def first_valid(run: Callable[[], BenchReport], out: Path, attempts: int,

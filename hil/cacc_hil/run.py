@@ -288,7 +288,9 @@ def run_bench(name: str, out: Path, progress: IO[str] | None = sys.stderr,
               time_scale: float = 1.0, record: bool = True,
               hil_fifo: int | None = None, priority: str = "auto",
               dma_latency: int | None = DMA_LATENCY_DEFAULT,
-              profile: str | None = None) -> BenchRun:
+              profile: str | None = None,
+              on_buses: Callable[[str, list[str], list[str]], Callable[[], None]] | None = None
+              ) -> BenchRun:
     """Run scenario ``name``; ``actions`` maps scenario times to callbacks (fault injection
     by tests, e.g. killing a daemon), each called once when the HIL reports that time.
 
@@ -301,7 +303,11 @@ def run_bench(name: str, out: Path, progress: IO[str] | None = sys.stderr,
     permitted (``run.dma_latency`` says whether it was), as cyclictest does by default: it
     keeps idle CPUs out of deep idle states, for the daemons too, as
     ``realtime.cpu_dma_latency`` does on a vehicle PC (``DMA_LATENCY_DEFAULT``).
-    ``profile`` runs every follower on that vehicle profile, each of its channels a bus."""
+    ``profile`` runs every follower on that vehicle profile, each of its channels a bus.
+    ``on_buses(interface, channels, names)`` is told the bench's buses once they are up
+    and before any process starts (``cacc bench --monitor`` reads them), and the closer it
+    returns is called before they go down; the CPU of this process, where it reads them,
+    then counts in the bench's figure as ``monitor``."""
     profile = resolved_profile(profile)
     sc = with_profile(load_scenario(name), profile)
     out.mkdir(parents=True, exist_ok=True)
@@ -322,11 +328,14 @@ def run_bench(name: str, out: Path, progress: IO[str] | None = sys.stderr,
     started = prio.started
     for i, p in enumerate(chans.servers):
         started("relay" if chans.interface == "cacc-relay" else f"server {i + 1}", p.pid)
-    if recorder is not None:
-        monitor.watch("recorder", os.getpid())
+    if recorder is not None or on_buses is not None:
+        monitor.watch("recorder" if on_buses is None else "monitor", os.getpid())
+    close_tap: Callable[[], None] | None = None
     hil: Proc | None = None
     qos = _hold_latency(run, dma_latency)
     try:
+        if on_buses is not None:
+            close_tap = on_buses(chans.interface, chans.channels, chans.names)
         for proc in _start_daemons(run, chans, env, scale):
             assert proc.notify is not None
             started(proc.name, proc.popen.pid, proc.notify.ready)
@@ -336,10 +345,14 @@ def run_bench(name: str, out: Path, progress: IO[str] | None = sys.stderr,
         run.fifo = prio.fifo()
     finally:
         try:
-            _tear_down(run, hil, recorder, chans, monitor)
-        finally:  # a request left open would hold the CPUs for this process's lifetime
-            if qos is not None:
-                os.close(qos)
+            if close_tap is not None:  # the monitor's readers, before their buses go
+                close_tap()
+        finally:
+            try:
+                _tear_down(run, hil, recorder, chans, monitor)
+            finally:  # a request left open would hold the CPUs for this process's lifetime
+                if qos is not None:
+                    os.close(qos)
         run.wall_seconds = time.monotonic() - t_wall
     return run
 

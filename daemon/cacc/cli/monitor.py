@@ -79,17 +79,15 @@ def _live(ui: object, args: argparse.Namespace) -> int:
             except (can.CanError, OSError, ValueError, ImportError) as err:
                 raise BusError(f"cannot open {args.interface} channel {ch}: {err}") from None
         queue: deque[Frame] = deque()
-
-        def listen(msg: can.Message) -> None:
-            if not (msg.is_error_frame or msg.is_remote_frame):
-                queue.append((str(msg.channel), float(msg.timestamp), msg.arbitration_id,
-                              bytes(msg.data)))
+        holder: list[object] = []
 
         def start(loop: asyncio.AbstractEventLoop) -> None:
-            can.Notifier(buses, [listen], loop=loop)
+            for bus, ch in zip(buses, args.channel, strict=True):
+                ui.attach(bus, ch, queue, loop, holder[0].lost)  # type: ignore[attr-defined]
 
         app = ui.MonitorApp(PlatoonView(list(args.channel)), ui.live_source(queue),  # type: ignore[attr-defined]
                             title=f"cacc monitor: live on {args.interface}", start=start)
+        holder.append(app)
         app.run()
     finally:
         for b in buses:

@@ -1,0 +1,48 @@
+"""``cacc bench --monitor`` (``cacc_hil.bench_monitor``): paper-5 on the bench with the
+monitor reading its buses, headless here. The run is as valid as without it (the same
+acceptance checks), the monitor saw every vehicle reach CACC with no bad frame, and its
+process's CPU is counted in the bench's figure as ``monitor``."""
+
+from __future__ import annotations
+
+import io
+from pathlib import Path
+
+import pytest
+
+from cacc.modes import Mode
+from cacc.scenario import load_scenario
+from cacc_hil.bench_monitor import run_monitored, status_buses
+from cacc_hil.platform.retry import until_valid
+from cacc_hil.report import acceptance
+from cacc_hil.report.judge import build_report
+from cacc_hil.report.record import BenchReport
+from cacc_hil.run import run_bench
+
+from .benchruns import ATTEMPTS
+
+pytestmark = [pytest.mark.processes, pytest.mark.slow]
+
+
+def test_paper_5_under_the_monitor(tmp_path: Path):
+    sc = load_scenario("paper-5")
+    assert status_buses(sc) == ["vcan1", "vcan2", "vcan3", "vcan4"]
+
+    def once(on_buses, say: io.StringIO) -> BenchReport:
+        def attempt(k: int) -> BenchReport:
+            run = run_bench("paper-5", tmp_path / f"run{k}", progress=None, on_buses=on_buses)
+            return build_report(run)
+
+        report, _discarded = until_valid(attempt, lambda r: not r.machine_spoiled, ATTEMPTS)
+        return report
+
+    report, _said, view = run_monitored(sc, once, headless=True)
+    assert not report.machine_spoiled
+    assert acceptance.overloads(report) == []
+    assert report.all_processes_exited
+    assert report.load is not None and report.load.cpu_seconds.get("monitor", 0.0) > 0.0
+    for name in view.channels:
+        v = view.vehicles[name]
+        assert any(c.vehicle == name and c.new is Mode.CACC for c in view.changes), name
+        assert all(not c.bad for c in v.counts.values()), (name, v.counts)
+        assert v.counts["CACC_STATUS"].frames > 2000, name
