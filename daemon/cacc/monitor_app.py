@@ -20,6 +20,7 @@ from textual.app import App, ComposeResult
 from textual.binding import Binding, BindingType
 from textual.widgets import DataTable, Footer, RichLog, Static
 
+from .busfd import descriptor
 from .monitor_text import (
     COLUMNS,
     TRACE_WIDTH,
@@ -54,9 +55,8 @@ def attach(bus: can.BusABC, name: str, queue: deque[Frame],
         if not (msg.is_error_frame or msg.is_remote_frame):
             queue.append((name, float(msg.timestamp), msg.arbitration_id, bytes(msg.data)))
 
-    try:
-        fd = bus.fileno()
-    except (NotImplementedError, OSError, AttributeError):
+    fd = descriptor(bus)
+    if fd is None:
         notifier = can.Notifier(bus, [take], loop=loop)
         return lambda: notifier.stop(timeout=1.0)
 

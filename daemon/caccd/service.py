@@ -13,6 +13,7 @@ from collections.abc import Callable
 
 import can
 
+from cacc.busfd import descriptor
 from cacc.config import VehicleConfig
 from cacc.contract import AccelSetpoint, CaccStatus, Codec, TickStats, V2vState
 from cacc.control import Controller, initial_state
@@ -39,11 +40,8 @@ def _descriptors(buses: dict[str, can.BusABC]) -> dict[int, str] | None:
     else None."""
     out = {}
     for name, bus in buses.items():
-        try:
-            fd = bus.fileno()
-        except (NotImplementedError, OSError, AttributeError):
-            return None
-        if not isinstance(fd, int) or fd < 0:
+        fd = descriptor(bus)
+        if fd is None:
             return None
         out[fd] = name
     return out
