@@ -35,7 +35,8 @@ def general_pack(spec, value):
 
 
 def test_every_shipped_message_has_both_fast_paths():
-    assert {s.name for s in SPECS if s.fast_decode and s.fast_pack} == {s.name for s in SPECS}
+    assert {s.name for s in SPECS if s.fast_decode and s.fast_pack and s.fast_check} \
+        == {s.name for s in SPECS}
 
 
 @settings(max_examples=300, deadline=None)
@@ -51,6 +52,10 @@ def test_decode_is_the_general_path(spec, data, counter, protect):
     fast = spec.fast_decode(data)
     assert fast == general_decode(spec, data)
     assert fast is None or type(fast.value) is spec.kind
+    checked = spec.fast_check(data)  # the same checks, no value: refuses exactly as decode
+    assert (checked is None) == (fast is None)
+    assert fast is None or checked == (compiled.NO_COUNTER if fast.counter is None
+                                       else fast.counter)
 
 
 def _values(kind):

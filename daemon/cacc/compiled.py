@@ -44,9 +44,32 @@ def decoder(message: str, layout: Layout, decoding: Decoding, data_id: int | Non
     """``f(data)``: ``received(message, kind(*fields), counter)`` of a good payload, None
     of any payload the general path would refuse."""
     ns: dict[str, Any] = {"_kind": kind, "_received": received, "_check": e2e_p01_check}
-    lines = ["def decode(data):", f"    if len(data) != {layout.length}:", "        return None"]
+    lines, args = _checked_fields("decode", layout, decoding, data_id, counter_modulo, ns)
+    lines.append(f"    return _received({message!r}, _kind({', '.join(args)}), counter)")
+    return _build("decode", lines, ns)
+
+
+def checker(layout: Layout, decoding: Decoding, data_id: int | None, counter_modulo: int
+            ) -> Callable[[bytes | bytearray], int | None]:
+    """``f(data)``: every check of ``decoder`` and no value built: the alive counter of a
+    good payload (NO_COUNTER without E2E), None of any payload the general path would
+    refuse. For a reader that counts every frame but uses few of their values."""
+    ns: dict[str, Any] = {"_check": e2e_p01_check}
+    lines, _args = _checked_fields("check", layout, decoding, data_id, counter_modulo, ns)
+    lines.append("    return counter")
+    return _build("check", lines, ns)
+
+
+NO_COUNTER = -1  # checker's answer for a good payload of a message without E2E
+
+
+def _checked_fields(name: str, layout: Layout, decoding: Decoding, data_id: int | None,
+                    counter_modulo: int, ns: dict[str, Any]) -> tuple[list[str], list[str]]:
+    """The lines that check a payload and compute each field (``v0``, ``v1``, ...), and the
+    fields' expressions as the value's constructor takes them."""
+    lines = [f"def {name}(data):", f"    if len(data) != {layout.length}:", "        return None"]
     if data_id is None:
-        lines.append("    counter = None")
+        lines.append(f"    counter = {'None' if name == 'decode' else NO_COUNTER}")
     else:
         lines += ["    counter = data[1] & 15", f"    if counter >= {counter_modulo}:",
                   "        return None", f"    if not _check(bytearray(data), {data_id}):",
@@ -66,8 +89,7 @@ def decoder(message: str, layout: Layout, decoding: Decoding, data_id: int | Non
         low, high = _literal(lo, f"_lo{i}", ns), _literal(hi, f"_hi{i}", ns)
         lines += [f"    if v{i} < {low} or v{i} > {high}:", "        return None"]
         args.append(f"bool(v{i})" if is_bool else f"int(v{i})" if is_int else f"float(v{i})")
-    lines.append(f"    return _received({message!r}, _kind({', '.join(args)}), counter)")
-    return _build("decode", lines, ns)
+    return lines, args
 
 
 def packer(layout: Layout, encoding: Encoding,

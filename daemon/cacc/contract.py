@@ -183,7 +183,8 @@ def check_counter(counter: int, newest: int, modulo: int, in_sequence: bool) -> 
 class _Spec:
     """What the codec needs of one message, read once from the DBC."""
 
-    __slots__ = ("data_id", "decoding", "encoding", "fast_decode", "fast_pack", "fields",
+    __slots__ = ("data_id", "decoding", "encoding", "fast_check", "fast_decode", "fast_pack",
+                 "fields",
                  "frame_id", "kind", "last", "length", "message", "name", "packer", "ranges",
                  "signals", "unpacker", "values_of")
 
@@ -237,6 +238,7 @@ class _Spec:
         self.packer = Layout.of(message, [sig for _f, sig, _b, _i in self.fields] + header)
         self.unpacker = Layout.of(message, [sig for _f, sig, _b, _i in self.fields])
         self.fast_decode: Callable[[bytes | bytearray], Received | None] | None = None
+        self.fast_check: Callable[[bytes | bytearray], int | None] | None = None
         self.fast_pack: Callable[[Any], bytearray | None] | None = None
 
     def compile(self, counter_modulo: int) -> None:
@@ -245,6 +247,8 @@ class _Spec:
             self.fast_decode = compiled.decoder(self.name, self.unpacker, self.decoding,
                                                 self.data_id, counter_modulo, self.kind,
                                                 Received)
+            self.fast_check = compiled.checker(self.unpacker, self.decoding, self.data_id,
+                                               counter_modulo)
         if self.packer is not None:
             self.fast_pack = compiled.packer(self.packer, self.encoding, self.values_of)
 
@@ -419,14 +423,29 @@ class Codec:
         Raises FrameError (with ``reason`` one of unknown, length, crc, counter, range) for a
         frame that must not be used.
         """
-        spec = self._by_id.get(frame_id)
-        if spec is None:
-            raise FrameError(f"frame 0x{frame_id:X} is not in the bus contract", "unknown")
+        spec = self._spec_of(frame_id)
         if spec.fast_decode is not None:
             rec = spec.fast_decode(data)
             if rec is not None:
                 return rec
         return self._decode_checked(spec, data)
+
+    def check(self, frame_id: int, data: bytes | bytearray) -> int | None:
+        """Every check of ``decode`` and no value built: the frame's alive counter (None
+        without E2E). Raises FrameError as ``decode`` does. For a reader that counts every
+        frame but decodes few (``cacc monitor``)."""
+        spec = self._spec_of(frame_id)
+        if spec.fast_check is not None:
+            counter = spec.fast_check(data)
+            if counter is not None:
+                return None if counter == compiled.NO_COUNTER else counter
+        return self._decode_checked(spec, data).counter
+
+    def _spec_of(self, frame_id: int) -> _Spec:
+        spec = self._by_id.get(frame_id)
+        if spec is None:
+            raise FrameError(f"frame 0x{frame_id:X} is not in the bus contract", "unknown")
+        return spec
 
     def _decode_checked(self, spec: _Spec, data: bytes | bytearray) -> Received:
         """The general path: every check in turn, raising at the first that fails."""
