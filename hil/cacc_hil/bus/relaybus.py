@@ -72,24 +72,32 @@ def _line(sock: socket.socket, limit: int = 256) -> bytes:
     return out
 
 
+def open_client(channel: str) -> tuple[socket.socket, str, str]:
+    """A non-blocking connection to one channel of the relay, greeted and accepted:
+    (the socket, the channel's name, where the relay is, as printed). Raises
+    CanInitializationError in one line when the relay is not there or refuses."""
+    address, name = parse_channel(str(channel))
+    where = _shown(address)
+    try:
+        sock = _connect(address)
+        sock.sendall(wire.HELLO + name.encode() + b"\n")
+        answer = _line(sock)
+    except OSError as err:
+        raise can.CanInitializationError(
+            f"cannot reach the bench relay at {where} ({err.strerror or err}); "
+            "is `cacc bench` (or `python -m cacc_hil.bus.relay`) running?") from err
+    if answer != wire.OK:
+        sock.close()
+        text = answer.decode(errors="replace").strip() or "connection closed"
+        raise can.CanInitializationError(f"the relay at {where} refused {name}: {text}")
+    sock.setblocking(False)
+    return sock, name, where
+
+
 class RelayBus(can.BusABC):
     def __init__(self, channel: str, can_filters: can.typechecking.CanFilters | None = None,
                  **kwargs: Any) -> None:
-        address, name = parse_channel(str(channel))
-        where = _shown(address)
-        try:
-            sock = _connect(address)
-            sock.sendall(wire.HELLO + name.encode() + b"\n")
-            answer = _line(sock)
-        except OSError as err:
-            raise can.CanInitializationError(
-                f"cannot reach the bench relay at {where} ({err.strerror or err}); "
-                "is `cacc bench` (or `python -m cacc_hil.bus.relay`) running?") from err
-        if answer != wire.OK:
-            sock.close()
-            text = answer.decode(errors="replace").strip() or "connection closed"
-            raise can.CanInitializationError(f"the relay at {where} refused {name}: {text}")
-        sock.setblocking(False)
+        sock, name, where = open_client(channel)
         self._sock = sock
         self._partial = b""
         self.channel = name
