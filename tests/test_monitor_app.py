@@ -11,7 +11,7 @@ from collections.abc import Awaitable, Callable
 from pathlib import Path
 
 import pytest
-from textual.widgets import DataTable, RichLog, Static
+from textual.widgets import RichLog, Static
 
 from cacc.contract import CaccStatus, Codec, RadarTarget
 from cacc.modes import Mode
@@ -42,8 +42,12 @@ def drive(frames: list[Frame], channels: list[str], speed: float,
 
 
 def cell(app: MonitorApp, vehicle: str, column: str) -> str:
-    table = app.query_one("#vehicles", DataTable)
-    return str(table.get_row(vehicle)[COLUMNS.index(column)])
+    """A vehicle's cell as last drawn, checked against the line the screen shows."""
+    value = app.rows[vehicle][COLUMNS.index(column)]
+    drawn = str(app.query_one("#vehicles", Static).render()).splitlines()
+    line = next(ln for ln in drawn if ln.split()[0] == vehicle)
+    assert f" {value} " in f"{line} ", (value, line)
+    return value
 
 
 def head(app: MonitorApp) -> str:
@@ -117,6 +121,26 @@ def test_pause_step_trace_and_detail():
     drive(frames, ["vcan1"], speed=1.0, steps=steps)
 
 
+def test_up_and_down_select_the_vehicle_whose_detail_d_shows():
+    frames = merged([LOG])
+    one = [f for f in frames if f[1] < frames[0][1] + 2.0]
+    frames = sorted(one + [("vcan2", t, fid, data) for _c, t, fid, data in one],
+                    key=lambda f: f[1])
+
+    async def steps(app: MonitorApp, pilot: object) -> None:
+        p = pilot
+        await p.pause(0.2)  # type: ignore[attr-defined]
+        await p.press("down")  # type: ignore[attr-defined]
+        assert app.selected == 1
+        await p.press("d")  # type: ignore[attr-defined]
+        await p.pause(0.1)  # type: ignore[attr-defined]
+        assert "vcan2: RADAR_TARGET:" in pane(app) and "vcan1: RADAR_TARGET:" not in pane(app)
+        await p.press("up", "up")  # type: ignore[attr-defined]
+        assert app.selected == 1  # it wraps: two vehicles, two steps up is where it was
+
+    drive(frames, ["vcan1", "vcan2"], speed=1000.0, steps=steps)
+
+
 def test_a_terminal_too_small_says_so():
     async def steps(app: MonitorApp, pilot: object) -> None:
         await pilot.pause(0.3)  # type: ignore[attr-defined]
@@ -135,3 +159,56 @@ def test_bad_input_is_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str
     assert len(err) == 1 and "not a candump -L recording" in err[0], err
     assert main(["monitor"]) == 2
     assert "give --channel CH (live) or --log FILE" in capsys.readouterr().err
+
+
+def test_live_buses_are_read_and_one_that_fails_stops_alone():
+    """Two python-can buses (the virtual interface): frames on one reach its row; the other
+    is shut down under the monitor and is named once in the head line, never a traceback."""
+    import can
+
+    from cacc.monitor_app import Readers, bus_reader
+
+    send = can.Bus(interface="virtual", channel="m1")
+    good, gone = can.Bus(interface="virtual", channel="m1"), can.Bus(interface="virtual",
+                                                                   channel="m2")
+    readers = Readers()
+    readers.readers.update(vcan1=bus_reader(good, "vcan1"), vcan2=bus_reader(gone, "vcan2"))
+    app = MonitorApp(PlatoonView(["vcan1", "vcan2"]), readers)
+    target = RadarTarget(target_valid=True, spacing=21.5, rel_speed=0.0)
+
+    async def run() -> None:
+        async with app.run_test(size=(180, 40)) as pilot:
+            for k in range(3):
+                send.send(CODEC.message("RADAR_TARGET", CODEC.encode("RADAR_TARGET", target, k)))
+            gone.shutdown()
+            await pilot.pause(0.8)
+            assert app.view.vehicles["vcan1"].counts["RADAR_TARGET"].frames == 3
+            assert cell(app, "vcan1", "spacing m") == "21.50"
+            assert len(app.lost) == 1 and app.lost[0].startswith("vcan2: receive failed")
+            assert "lost: vcan2: receive failed" in head(app)
+            assert list(readers.readers) == ["vcan1"]
+
+    try:
+        asyncio.run(run())
+    finally:
+        send.shutdown()
+        good.shutdown()
+
+
+def test_many_causes_are_cut_and_do_not_push_the_trace_off_the_screen():
+    status = CaccStatus(mode=int(Mode.OFF), takeover_request=False, fault_radar=True,
+                        fault_wheel_speed=True, fault_imu=True, fault_v2v_stale=True,
+                        fault_v2v_implausible=False, fault_hmi=True, fault_deadline=False,
+                        fault_send=False, fault_internal=False, wake_lateness_p99=0.4,
+                        compute_p99=0.2, overrun_count=0, rx_count=0)
+    sid = CODEC.frame_id("CACC_STATUS")
+    frames: list[Frame] = [("vcan1", 0.0, sid, CODEC.encode("CACC_STATUS", status, 0))]
+
+    async def steps(app: MonitorApp, pilot: object) -> None:
+        await pilot.pause(0.3)  # type: ignore[attr-defined]
+        assert app.rows["vcan1"][COLUMNS.index("causes")] == "RADAR WHEEL_SPEED IMU V2V_STALE HMI"
+        header, line = str(app.query_one("#vehicles", Static).render()).splitlines()[:2]
+        assert " RADAR WHEEL_S…  – " in line  # cut to its column
+        assert header.index("spacing m") - header.index("causes") == 14 + 2
+
+    drive(frames, ["vcan1"], speed=1000.0, steps=steps)

@@ -3,24 +3,26 @@ the mode changes, a vehicle's detail; fed live from the buses or by a recording'
 clock. Loaded only by the command (the ``monitor`` extra): the daemon never imports it.
 
 Keys: q quits, p pauses (a replay's clock; live, the screen), s steps a paused replay by
-0.1 s, t switches the trace between acceleration and spacing, d shows the selected vehicle's
-every decoded value.
+0.1 s, t switches the trace between acceleration and spacing, up and down select a vehicle,
+d shows the selected vehicle's every decoded value.
+
+The vehicles' table is one text block redrawn as a whole: textual's DataTable renders each
+of its cells as a widget of its own, which cost most of the monitor's CPU at 5 Hz.
 """
 
 from __future__ import annotations
 
 import asyncio
 import time
-from collections import deque
 from collections.abc import Callable
 from typing import ClassVar
 
 import can
+from rich.text import Text
 from textual.app import App, ComposeResult
 from textual.binding import Binding, BindingType
-from textual.widgets import DataTable, Footer, RichLog, Static
+from textual.widgets import Footer, RichLog, Static
 
-from .busfd import descriptor
 from .monitor_text import (
     COLUMNS,
     TRACE_WIDTH,
@@ -33,63 +35,71 @@ from .monitor_text import (
 from .platoon_view import PlatoonView
 from .recording import Frame, ReplayClock
 
-REFRESH = 0.2  # s between screen updates: 5 Hz is what an eye reads, and cheap
+REFRESH = 0.5  # s between screen updates: 2 Hz, as top and watch; a redraw is what costs
+# s between reads of the buses: a wake-up per burst would cost more than the frames; the
+# relay keeps 1024 frames a reader (1.4 s of one vehicle), a SocketCAN socket some hundreds
+READ = 0.25
+REPLAY_READ = 0.05  # s between a replay clock's readings: its end and a step show at once
 MIN_SIZE = (100, 16)  # columns, lines the screen needs
+# characters a column may take at most, the rest cut to "…": the OFF state's five fault
+# bits would push the trace off the screen for the rest of the run
+MAX_WIDTH = {"causes": 14}  # "RADAR TAKEOVER", a SAFE_STOP's pair, whole
 STEP = 0.1  # s of recording a step hands out
 
 Source = Callable[[], list[Frame]]  # the frames that arrived since it was last asked
+Reader = Callable[[], list[Frame]]  # one bus's
 
 
 def replay_source(clock: ReplayClock, wall: Callable[[], float] = time.monotonic) -> Source:
     return lambda: clock.advance(wall())
 
 
-def attach(bus: can.BusABC, name: str, queue: deque[Frame],
-           loop: asyncio.AbstractEventLoop, lost: list[str]) -> Callable[[], None]:
-    """Read ``bus`` on ``loop`` into ``queue``, each frame tagged ``name``; returns the
-    detach. Every wake-up drains what the socket holds. A bus that fails on receive (its
-    interface went down, the bench's relay closed) stops alone and is named in ``lost``,
-    one line, never a traceback. A bus with no descriptor is read by a Notifier on the loop.
-    """
-    def take(msg: can.Message) -> None:
-        if not (msg.is_error_frame or msg.is_remote_frame):
-            queue.append((name, float(msg.timestamp), msg.arbitration_id, bytes(msg.data)))
-
-    fd = descriptor(bus)
-    if fd is None:
-        notifier = can.Notifier(bus, [take], loop=loop)
-        return lambda: notifier.stop(timeout=1.0)
-
-    def drain() -> None:
-        try:
-            while (msg := bus.recv(0)) is not None:
-                take(msg)
-        except (can.CanError, OSError) as err:
-            loop.remove_reader(fd)
-            lost.append(f"{name}: receive failed ({err}); its row stops here")
-
-    def detach() -> None:
-        loop.remove_reader(fd)
-
-    loop.add_reader(fd, drain)
-    return detach
-
-
-def live_source(queue: deque[Frame]) -> Source:
-    """What a Notifier's listener appended since the last call."""
-    def drain() -> list[Frame]:
-        out = []
-        while queue:
-            out.append(queue.popleft())
+def bus_reader(bus: can.BusABC, name: str) -> Reader:
+    """What a python-can bus holds, each frame tagged ``name``: the socket's queue (or the
+    interface's) keeps the frames between two reads."""
+    def read() -> list[Frame]:
+        out: list[Frame] = []
+        while (msg := bus.recv(0)) is not None:
+            if not (msg.is_error_frame or msg.is_remote_frame):
+                out.append((name, float(msg.timestamp), msg.arbitration_id, bytes(msg.data)))
         return out
-    return drain
+    return read
+
+
+class Readers:
+    """The live source: every bus's reader asked in turn each READ seconds. A bus that
+    fails (its interface went down, the bench's relay closed) stops alone and is named in
+    ``lost``, one line, never a traceback. Added and removed on the UI's loop."""
+
+    def __init__(self) -> None:
+        self.readers: dict[str, Reader] = {}
+        self.lost: list[str] = []
+
+    def __call__(self) -> list[Frame]:
+        frames: list[Frame] = []
+        for name, read in list(self.readers.items()):
+            try:
+                frames += read()
+            except (can.CanError, OSError) as err:
+                del self.readers[name]
+                self.lost.append(f"{name}: receive failed ({err}); its row stops here")
+        frames.sort(key=_stamp)  # each bus's in order: merging runs is linear
+        return frames
+
+
+def _stamp(frame: Frame) -> float:
+    return frame[1]
 
 
 class MonitorApp(App[None]):
-    CSS = "DataTable { height: auto; max-height: 60%; } RichLog { height: 1fr; }"
+    CSS = ("#head, #ratios { height: 1; } #vehicles { height: auto; max-height: 60%; } "
+           "#head, #ratios, #vehicles { text-wrap: nowrap; text-overflow: clip; } "
+           "RichLog { height: 1fr; }")
     BINDINGS: ClassVar[list[BindingType]] = [
         Binding("q", "quit", "quit"), Binding("p", "pause", "pause"),
         Binding("s", "step", "step"), Binding("t", "trace", "trace"),
+        Binding("up", "select(-1)", "select", show=False, priority=True),
+        Binding("down", "select(1)", "select", priority=True),
         Binding("d", "detail", "detail")]
 
     def __init__(self, view: PlatoonView, source: Source, clock: ReplayClock | None = None,
@@ -102,11 +112,14 @@ class MonitorApp(App[None]):
         self.trace = TRACES[0]
         self._shown_changes = 0
         self._t0: float | None = None
-        self.lost: list[str] = []  # buses that failed on receive, one line each
+        self.selected = 0  # the vehicle whose detail ``d`` shows
+        self.rows: dict[str, tuple[str, ...]] = {}  # the table's cells as last drawn
+        self._widths = [len(c) for c in COLUMNS]  # only grow: the columns do not jump
+        self._drawn: dict[str, str] = {}  # each line or block's text as last drawn
 
     def compose(self) -> ComposeResult:
         yield Static(id="head")
-        yield DataTable(id="vehicles", cursor_type="row")
+        yield Static(id="vehicles")
         yield Static(id="ratios")
         yield RichLog(id="changes", max_lines=500)
         yield Footer()
@@ -114,17 +127,22 @@ class MonitorApp(App[None]):
     def on_mount(self) -> None:
         if self._start is not None:  # live: the buses' Notifier on this loop
             self._start(asyncio.get_running_loop())
-        table = self.query_one("#vehicles", DataTable)
-        for name in COLUMNS:  # the trace as wide as it is drawn, the rest as their text
-            table.add_column(name, width=TRACE_WIDTH if name == "trace" else None)
-        for name in self.view.channels:
-            table.add_row(*vehicle_row(self.view.vehicles[name], self.view.now), key=name)
-        self.set_interval(REFRESH, self.update_view)
+        self._widths[COLUMNS.index("trace")] = TRACE_WIDTH
+        self.set_interval(READ if self.clock is None else REPLAY_READ, self.read)
+        self.set_interval(REFRESH, self._render)
         self.update_view()
 
-    def update_view(self) -> None:
+    @property
+    def lost(self) -> list[str]:
+        """The buses that failed on receive, one line each."""
+        return self.source.lost if isinstance(self.source, Readers) else []
+
+    def read(self) -> None:
         if not (self.paused and self.clock is None):  # live and paused: the screen holds
             self._feed(self.source())
+
+    def update_view(self) -> None:
+        self.read()
         self._render()
 
     def _feed(self, frames: list[Frame]) -> None:
@@ -135,22 +153,44 @@ class MonitorApp(App[None]):
 
     def _render(self) -> None:
         w, h = self.size
-        head = self.query_one("#head", Static)
         if w < MIN_SIZE[0] or h < MIN_SIZE[1]:
-            head.update(f"terminal too small: {w}x{h}, the monitor needs "
-                        f"{MIN_SIZE[0]}x{MIN_SIZE[1]}")
+            self._put("#head", f"terminal too small: {w}x{h}, the monitor needs "
+                               f"{MIN_SIZE[0]}x{MIN_SIZE[1]}")
         else:
-            head.update(self._head_line())
-        table = self.query_one("#vehicles", DataTable)
-        for name in self.view.channels:
-            cells = vehicle_row(self.view.vehicles[name], self.view.now, self.trace)
-            for col, cell in zip(table.columns, cells, strict=True):
-                table.update_cell(name, col, cell)
-        self.query_one("#ratios", Static).update(ratios_line(self.view))
+            self._put("#head", self._head_line())
+        self.rows = {name: vehicle_row(self.view.vehicles[name], self.view.now, self.trace)
+                     for name in self.view.channels}
+        self._put("#vehicles", self._table())
+        self._put("#ratios", ratios_line(self.view))
         log = self.query_one("#changes", RichLog)
         for c in self.view.changes[self._shown_changes:]:
             log.write(change_line(c, self._t0 or c.t))
         self._shown_changes = len(self.view.changes)
+
+    def _put(self, widget: str, text: str) -> None:
+        """A line or block of the screen, redrawn only when its text changed, and laid out
+        again only when its number of lines did (a layout costs more than the drawing)."""
+        old = self._drawn.get(widget)
+        if old == text:
+            return
+        self._drawn[widget] = text
+        lines = text.count("\n")
+        content = Text(text, no_wrap=True, overflow="crop")
+        if widget == "#vehicles":  # the header bold, the selected vehicle reversed
+            content.stylize("bold", 0, text.find("\n") if lines else len(text))
+            start = _nth_line_start(text, self.selected + 1)
+            if start is not None:
+                content.stylize("reverse", start, _line_end(text, start))
+        self.query_one(widget, Static).update(
+            content, layout=old is None or old.count("\n") != lines)
+
+    def _table(self) -> str:
+        """The header and one line per vehicle."""
+        for cells in self.rows.values():
+            self._widths = [max(w, min(len(c), MAX_WIDTH.get(name, len(c))))
+                            for w, c, name in zip(self._widths, cells, COLUMNS, strict=True)]
+        return "\n".join([_line(COLUMNS, self._widths),
+                          *(_line(cells, self._widths) for cells in self.rows.values())])
 
     def _head_line(self) -> str:
         state = "paused" if self.paused else "live" if self.clock is None else \
@@ -174,9 +214,32 @@ class MonitorApp(App[None]):
         self.trace = TRACES[(TRACES.index(self.trace) + 1) % len(TRACES)]
         self._render()
 
+    def action_select(self, step: int) -> None:
+        self.selected = (self.selected + step) % len(self.view.channels)
+        self._drawn.pop("#vehicles", None)  # the same text, another line reversed
+        self._render()
+
     def action_detail(self) -> None:
-        table = self.query_one("#vehicles", DataTable)
-        name = self.view.channels[table.cursor_row]
+        name = self.view.channels[self.selected]
         log = self.query_one("#changes", RichLog)
         for line in detail_lines(self.view.vehicles[name]):
             log.write(line)
+
+
+def _line(cells: tuple[str, ...], widths: list[int]) -> str:
+    return " " + "  ".join((c if len(c) <= w else c[:w - 1] + "…").ljust(w)
+                           for c, w in zip(cells, widths, strict=True))
+
+
+def _nth_line_start(text: str, n: int) -> int | None:
+    at = 0
+    for _ in range(n):
+        at = text.find("\n", at) + 1
+        if at == 0:
+            return None
+    return at
+
+
+def _line_end(text: str, start: int) -> int:
+    end = text.find("\n", start)
+    return len(text) if end < 0 else end

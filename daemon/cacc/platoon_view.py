@@ -20,8 +20,10 @@ from __future__ import annotations
 import itertools
 import math
 from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from enum import StrEnum
+from typing import Any
 
 from .contract import (
     AccelSetpoint,
@@ -40,6 +42,11 @@ COUNTER_TIMEOUT = 0.5  # s: after this long without a frame its next counter is 
 # m/s^2 RMS over the window below which the vehicle ahead is taken as steady: a ratio of
 # two vehicles' sensor noise says nothing of string stability
 STEADY_RMS = 0.02
+
+SAMPLE = 0.05  # s between the windows' samples: 5 contract cycles, 200 over WINDOW
+SAMPLE_SLACK = 0.001  # s: a frame a little early still takes its sample
+
+Take = Callable[[int, bytes, float], None]  # a good frame's ID, payload and time, into the view
 
 
 class Cause(StrEnum):
@@ -88,19 +95,51 @@ class ModeChange:
 
 @dataclass
 class VehicleView:
+    """One vehicle as its frames say. The values shown (radar, own, setpoint, tick) are
+    decoded from the newest good frame when asked: every frame is checked and counted,
+    few are decoded (the status, each mode change's; the samples of the windows)."""
+
     name: str
+    codec: Codec = field(default_factory=Codec, repr=False)
     mode: Mode | None = None
     mode_since: float | None = None
     causes: tuple[Cause, ...] = ()
-    radar: RadarTarget | None = None
-    own: V2vState | None = None  # its V2V_OUT: speed, acceleration, input
-    setpoint: AccelSetpoint | None = None
-    v2v_at: float | None = None  # when V2V_IN last arrived
     status: CaccStatus | None = None
-    tick: TickStats | None = None
+    v2v_at: float | None = None  # when V2V_IN last arrived
     counts: dict[str, FrameCounts] = field(default_factory=dict)
     accel: deque[tuple[float, float]] = field(default_factory=deque)  # (t, a) over WINDOW
     spacing: deque[tuple[float, float]] = field(default_factory=deque)  # (t, s) over WINDOW
+    newest: dict[str, tuple[int, bytes]] = field(default_factory=dict)  # ID, payload
+    _decoded: dict[str, tuple[bytes, Any]] = field(default_factory=dict, repr=False)
+
+    @property
+    def radar(self) -> RadarTarget | None:
+        return self.value("RADAR_TARGET")
+
+    @property
+    def own(self) -> V2vState | None:
+        """Its V2V_OUT: speed, acceleration, input."""
+        return self.value("V2V_OUT")
+
+    @property
+    def setpoint(self) -> AccelSetpoint | None:
+        return self.value("ACC_SETPOINT")
+
+    @property
+    def tick(self) -> TickStats | None:
+        return self.value("CACC_TICK_STATS")
+
+    def value(self, name: str) -> Any:
+        """The newest good frame of message ``name``, decoded (once), or None."""
+        got = self.newest.get(name)
+        if got is None:
+            return None
+        cached = self._decoded.get(name)
+        if cached is not None and cached[0] is got[1]:
+            return cached[1]
+        value = self.codec.decode(*got).value
+        self._decoded[name] = (got[1], value)
+        return value
 
     def time_gap(self) -> float | None:
         """s: spacing over own speed, while it moves."""
@@ -126,44 +165,74 @@ class PlatoonView:
     now: float = -math.inf
 
     def __post_init__(self) -> None:
-        self.vehicles = {c: VehicleView(c) for c in self.channels}
+        self.vehicles = {c: VehicleView(c, self.codec) for c in self.channels}
+        # (channel, frame ID) -> its counts and what takes it: one lookup per frame
+        self._routes: dict[tuple[str, int], tuple[FrameCounts, Take]] = {}
 
     def on_frame(self, channel: str, t: float, frame_id: int, data: bytes) -> None:
-        self.now = max(self.now, t)
-        v = self.vehicles.get(channel)
-        name = self.codec.name_of(frame_id)
-        if v is None or name is None:
+        if t > self.now:
+            self.now = t
+        route = self._routes.get((channel, frame_id)) or self._route(channel, frame_id)
+        if route is None:
             self.unknown += 1
             return
-        counts = v.counts.setdefault(name, FrameCounts())
+        counts, take = route
         counts.frames += 1
         try:
-            rec = self.codec.decode(frame_id, data)
+            counter = self.codec.check(frame_id, data)
         except FrameError as err:
             counts.bad[err.reason] = counts.bad.get(err.reason, 0) + 1
             return
-        if rec.counter is not None and not _in_sequence(counts, rec.counter, t,
-                                                        self.codec.counter_modulo):
+        if counter is not None and not _in_sequence(counts, counter, t,
+                                                    self.codec.counter_modulo):
             return
         counts.last = t
-        self._take(v, name, rec.value, t)
+        take(frame_id, data, t)
 
-    def _take(self, v: VehicleView, name: str, value: object, t: float) -> None:
-        if isinstance(value, CaccStatus):
-            self._status(v, value, t)
-        elif isinstance(value, RadarTarget):
-            v.radar = value
-            if value.target_valid:
-                _keep(v.spacing, (t, value.spacing), self.window)
-        elif isinstance(value, AccelSetpoint):
-            v.setpoint = value
-        elif isinstance(value, TickStats):
-            v.tick = value
-        elif isinstance(value, V2vState) and name == "V2V_IN":
+    def _route(self, channel: str, frame_id: int) -> tuple[FrameCounts, Take] | None:
+        """The first frame of a message on a channel: where its frames go from now on."""
+        v = self.vehicles.get(channel)
+        name = self.codec.name_of(frame_id)
+        if v is None or name is None:
+            return None
+        route = (v.counts.setdefault(name, FrameCounts()), self._taker(v, name))
+        self._routes[(channel, frame_id)] = route
+        return route
+
+    def _taker(self, v: VehicleView, name: str) -> Take:
+        """What a good frame of ``name`` does to ``v``: each is kept as the newest; the
+        status is decoded (a mode change is in it); the radar's and V2V_OUT's are decoded
+        every SAMPLE seconds into the windows."""
+        window, decode, newest = self.window, self.codec.decode, v.newest
+        due = [-math.inf]  # the next sample's time
+
+        def keep(fid: int, data: bytes, _t: float) -> None:
+            newest[name] = (fid, data)
+
+        def status(fid: int, data: bytes, t: float) -> None:
+            newest[name] = (fid, data)
+            self._status(v, decode(fid, data).value, t)
+
+        def sampled(into: deque[tuple[float, float]], field_of: Callable[[Any], float | None]
+                    ) -> Take:
+            def take(fid: int, data: bytes, t: float) -> None:
+                newest[name] = (fid, data)
+                if t >= due[0]:
+                    due[0] = t + SAMPLE - SAMPLE_SLACK
+                    x = field_of(v.value(name))
+                    if x is not None:
+                        _keep(into, (t, x), window)
+            return take
+
+        def v2v_in(fid: int, data: bytes, t: float) -> None:
+            newest[name] = (fid, data)
             v.v2v_at = t
-        elif isinstance(value, V2vState):
-            v.own = value
-            _keep(v.accel, (t, value.accel), self.window)
+
+        takers: dict[str, Take] = {
+            "CACC_STATUS": status, "V2V_IN": v2v_in,
+            "RADAR_TARGET": sampled(v.spacing, lambda r: r.spacing if r.target_valid else None),
+            "V2V_OUT": sampled(v.accel, lambda own: own.accel)}
+        return takers.get(name, keep)
 
     def _status(self, v: VehicleView, st: CaccStatus, t: float) -> None:
         v.status = st
@@ -184,8 +253,12 @@ class PlatoonView:
 
 def _in_sequence(counts: FrameCounts, counter: int, t: float, modulo: int) -> bool:
     """Whether a frame's alive counter is new data; counts the repeated and the skipped."""
-    if counts.counter is not None:
-        seq = check_counter(counter, counts.counter, modulo, t - counts.last <= COUNTER_TIMEOUT)
+    newest = counts.counter
+    if newest is not None and (counter - newest) % modulo == 1:
+        counts.counter = counter  # the next one: check_counter's answer, sooner
+        return True
+    if newest is not None:
+        seq = check_counter(counter, newest, modulo, t - counts.last <= COUNTER_TIMEOUT)
         if seq.stale == "repeated":
             counts.repeated += 1
         elif seq.stale == "reordered":

@@ -3,11 +3,12 @@ the progress bar.
 
 The run goes on in a worker thread exactly as without the monitor; the terminal UI takes
 the main thread. Once the bench's buses are up (``run_bench``'s ``on_buses``), the monitor
-opens a reader of its own on each vehicle's status channel, through the same interface as
-every process of the bench: the relay hands a reader that falls behind fewer frames (it
-counts them, ``relay_dropped``) and never makes the others wait, and on kernel vcan each
-socket has its own queue. This process's CPU then counts in the bench's figure
-(``monitor``). When the run ends the UI closes and the report follows as without it.
+opens a reader of its own on each vehicle's status channel: on the relay a read-only tap
+(``cacc_hil.bus.tap``), read in bulk ten times a second; on kernel vcan a python-can bus,
+whose socket has its own queue. The relay hands a reader that falls behind fewer frames
+(it counts them, ``relay_dropped``) and never makes the others wait. This process's CPU
+then counts in the bench's figure (``monitor``). When the run ends the UI closes and the
+report follows as without it.
 """
 
 from __future__ import annotations
@@ -17,8 +18,8 @@ import contextlib
 import importlib
 import io
 import threading
-from collections import deque
 from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any
 
 import can
@@ -27,6 +28,7 @@ from cacc.extras import missing_extra
 from cacc.platoon_view import PlatoonView
 from cacc.recording import Frame
 from cacc.scenario import Scenario
+from cacc_hil.bus.tap import Tap
 from cacc_hil.run import follower_buses
 from cacc_hil.world.wiring import Wiring
 
@@ -41,6 +43,24 @@ def status_buses(sc: Scenario) -> list[str]:
             for f, buses in zip(sc.followers, follower_buses(sc), strict=True)]
 
 
+@dataclass
+class Opened:
+    """One bus the monitor reads: its reader and how to close it."""
+
+    read: Callable[[], list[Frame]]
+    close: Callable[[], None]
+
+
+def opened_reader(ui: Any, interface: str, channel: str, name: str) -> Opened:
+    """On the relay a tap (``cacc_hil.bus.tap``: the waiting frames in one ``recv``); on
+    any other interface a python-can bus of its own."""
+    if interface == "cacc-relay":
+        tap = Tap(channel, name)
+        return Opened(tap.frames, tap.close)
+    bus = can.Bus(interface=interface, channel=channel)
+    return Opened(ui.bus_reader(bus, name), bus.shutdown)
+
+
 def run_monitored(sc: Scenario, run_once: RunOnce,
                   headless: bool = False) -> tuple[Any, str, PlatoonView]:
     """``run_once(on_buses, say)`` in a worker thread under the monitor: (what it returned,
@@ -51,28 +71,25 @@ def run_monitored(sc: Scenario, run_once: RunOnce,
     except ModuleNotFoundError as err:
         raise missing_extra("cacc bench --monitor", err) from None
     names = status_buses(sc)
-    queue: deque[Frame] = deque()
     said = io.StringIO()
     result: dict[str, Any] = {}
-    readers: list[can.BusABC] = []
+    opened: list[Opened] = []
     view = PlatoonView(names)
-    app = ui.MonitorApp(view, ui.live_source(queue),
-                        title=f"cacc bench --monitor: {sc.name}", start=lambda loop: worker(loop))
+    readers = ui.Readers()
+    app = ui.MonitorApp(view, readers, title=f"cacc bench --monitor: {sc.name}",
+                        start=lambda loop: worker(loop))
 
     def on_buses(interface: str, channels: list[str],
                  bus_names: list[str]) -> Callable[[], None]:
-        detach: list[Callable[[], None]] = []
-        for channel, name in zip(channels, bus_names, strict=True):
-            if name in names:
-                readers.append(can.Bus(interface=interface, channel=channel))
-                detach.append(app.call_from_thread(
-                    lambda b=readers[-1], n=name: ui.attach(b, n, queue,
-                                                            asyncio.get_running_loop(),
-                                                            app.lost)))
+        mine = [(opened_reader(ui, interface, channel, name), name)
+                for channel, name in zip(channels, bus_names, strict=True) if name in names]
+        opened.extend(o for o, _n in mine)
+        for o, name in mine:
+            app.call_from_thread(readers.readers.__setitem__, name, o.read)
 
         def close() -> None:  # before the bench takes its buses down
             with contextlib.suppress(RuntimeError):  # the UI was quit already
-                app.call_from_thread(lambda: [d() for d in detach])
+                app.call_from_thread(lambda: [readers.readers.pop(n, None) for _o, n in mine])
         return close
 
     def work() -> None:
@@ -92,8 +109,8 @@ def run_monitored(sc: Scenario, run_once: RunOnce,
         while "value" not in result and "error" not in result:  # quit early: the run goes on
             threading.Event().wait(0.5)
     finally:
-        for r in readers:
-            r.shutdown()
+        for o in opened:
+            o.close()
     if "error" in result:
         raise result["error"]
     return result["value"], said.getvalue(), view

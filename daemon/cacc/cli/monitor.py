@@ -12,10 +12,8 @@ The terminal UI needs the ``monitor`` extra (textual); the daemon never loads it
 from __future__ import annotations
 
 import argparse
-import asyncio
 import importlib
 import re
-from collections import deque
 from pathlib import Path
 
 import can
@@ -23,7 +21,7 @@ import can
 from ..errors import BusError, ConfigError
 from ..extras import missing_extra
 from ..platoon_view import PlatoonView
-from ..recording import Frame, ReplayClock, merged
+from ..recording import ReplayClock, merged
 
 
 def add_subparser(sub: argparse._SubParsersAction) -> None:
@@ -73,21 +71,15 @@ def _do_monitor(args: argparse.Namespace) -> int:
 def _live(ui: object, args: argparse.Namespace) -> int:
     buses = []
     try:
+        readers = ui.Readers()  # type: ignore[attr-defined]
         for ch in args.channel:
             try:
                 buses.append(can.Bus(interface=args.interface, channel=ch))
             except (can.CanError, OSError, ValueError, ImportError) as err:
                 raise BusError(f"cannot open {args.interface} channel {ch}: {err}") from None
-        queue: deque[Frame] = deque()
-        holder: list[object] = []
-
-        def start(loop: asyncio.AbstractEventLoop) -> None:
-            for bus, ch in zip(buses, args.channel, strict=True):
-                ui.attach(bus, ch, queue, loop, holder[0].lost)  # type: ignore[attr-defined]
-
-        app = ui.MonitorApp(PlatoonView(list(args.channel)), ui.live_source(queue),  # type: ignore[attr-defined]
-                            title=f"cacc monitor: live on {args.interface}", start=start)
-        holder.append(app)
+            readers.readers[ch] = ui.bus_reader(buses[-1], ch)  # type: ignore[attr-defined]
+        app = ui.MonitorApp(PlatoonView(list(args.channel)), readers,  # type: ignore[attr-defined]
+                            title=f"cacc monitor: live on {args.interface}")
         app.run()
     finally:
         for b in buses:
