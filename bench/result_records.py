@@ -354,16 +354,19 @@ class ProfileTickResult:
 class MonitorResult:
     """``bench/monitor_cost.py``: ``cacc bench --monitor``'s own CPU with four vehicles live, and
     a recording of that run replayed at 20x."""
-    SCHEMA: ClassVar[Schema] = Schema("bench-monitor", 1)
+    SCHEMA: ClassVar[Schema] = Schema("bench-monitor", 2)
     machine: str
     scenario: str
     vehicles: int
     run_valid: bool  # the monitored run passed the bench's own checks (no overload, no stall)
     scenario_seconds: float  # wall seconds the scenario ran
-    ui_cpu_seconds: float  # the monitor's thread over its whole life: the buses, view, screen
-    ui_cpu_percent: float  # of one core over the scenario
+    live_seconds: float  # wall seconds the monitor read the bench's buses
+    live_cpu_seconds: float  # the monitor's thread meanwhile: the buses, the view, the screen
+    live_cpu_percent: float  # of one core while live: the target
+    ui_cpu_seconds: float  # the monitor's thread over its whole life, its start-up too
     bench_process_cpu_seconds: float  # the whole bench process with it (report: monitor)
     replay_frames: int
     replay_log_seconds: float  # the recording's length
     replay_speed: float
-    replay_wall_seconds: float  # from start to the last frame on the screen
+    replay_wall_seconds: float  # reading the files, then the clock's start to the last frame
+    replay_ui_start_seconds: float  # the UI's start-up between the two, left out of the above

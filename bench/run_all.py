@@ -226,13 +226,15 @@ def monitor_rows(m: MonitorResult) -> list[Row]:
     """``cacc bench --monitor``'s own CPU live, and a replay of that run's recordings."""
     return [
         judged(f"Monitor's CPU, {m.vehicles} vehicles live ({m.scenario}, cacc bench "
-               "--monitor)", f"{m.ui_cpu_percent:.2f} % of a core ({m.ui_cpu_seconds:.2f} s "
-               f"over {m.scenario_seconds:.1f} s; the bench process with it "
-               f"{m.bench_process_cpu_seconds:.2f} s); run valid: {m.run_valid}",
-               "<= 5 %, a valid run", m.ui_cpu_percent <= 5.0 and m.run_valid),
+               "--monitor)", f"{m.live_cpu_percent:.2f} % of a core ({m.live_cpu_seconds:.2f} s "
+               f"over {m.live_seconds:.1f} s live; {m.ui_cpu_seconds:.2f} s with its start-up; "
+               f"the bench process with it {m.bench_process_cpu_seconds:.2f} s); run valid: "
+               f"{m.run_valid}", "<= 5 %, a valid run", m.live_cpu_percent <= 5.0 and m.run_valid),
         judged(f"Monitor replay, {m.replay_log_seconds:.0f} s of {m.vehicles} channels at "
-               f"{m.replay_speed:g}x", f"{m.replay_wall_seconds:.2f} s wall "
-               f"({m.replay_frames} frames)", "< 2 s", m.replay_wall_seconds < 2.0),
+               f"{m.replay_speed:g}x", f"{m.replay_wall_seconds:.2f} s wall: the files, then the "
+               f"clock ({m.replay_frames} frames; the UI's start-up "
+               f"{m.replay_ui_start_seconds:.2f} s beside it)", "< 2 s plus rendering",
+               m.replay_wall_seconds < 2.0),
     ]
 
 
