@@ -30,7 +30,7 @@ from e2e.p01 import e2e_p01_check, e2e_p01_protect
 from . import compiled
 from .bitpack import Layout
 from .errors import ContractError, FrameError
-from .modes import Mode
+from .modes import Code, Mode
 
 E2E_ATTRIBUTE = "E2EDataID"
 CRC_SIGNAL = "CRC"
@@ -144,8 +144,21 @@ class TickStats:
     compute_max: float  # ms
 
 
+@dataclass(frozen=True, slots=True)
+class ModeChangeFrame:
+    """The daemon's last mode change: the modes, its reason code's number in the DBC's
+    value table (``Codec.code_number``), and how many changes came before, modulo 256."""
+
+    MESSAGES: ClassVar[tuple[str, ...]] = ("CACC_MODE_CHANGE",)
+    mode: int
+    old_mode: int
+    code: int
+    change_count: int
+
+
 FRAME_TYPES: tuple[type, ...] = (
     RadarTarget, WheelSpeed, ImuAccel, V2vState, AccelSetpoint, DriverHmi, CaccStatus, TickStats,
+    ModeChangeFrame,
 )
 
 
@@ -270,7 +283,10 @@ class Codec:
         self.counter_modulo = self._counter_modulo()
         for spec in self._by_name.values():
             spec.compile(self.counter_modulo)
-        self._check_value_table(Mode, "Mode", ("ACC_SETPOINT", "CACC_STATUS"))
+        self._check_value_table(Mode, "Mode",
+                                ("ACC_SETPOINT", "CACC_STATUS", "CACC_MODE_CHANGE"))
+        self._check_value_table(Mode, "OldMode", ("CACC_MODE_CHANGE",))
+        self._codes = self._code_table()
 
     def _counter_modulo(self) -> int:
         """The alive counter's cycle: E2E profile 1 reserves the top value of its 4 bits
@@ -300,6 +316,25 @@ class Codec:
             if have != want:
                 raise ContractError(f"{name}.{signal}: the DBC's value table {have} differs "
                                     f"from {enum.__name__} {want}")
+
+    def _code_table(self) -> dict[Code, int]:
+        """Each reason code's number on the bus, from the DBC's value table, which must name
+        every code and nothing else."""
+        sig = self._by_name["CACC_MODE_CHANGE"].message.get_signal_by_name("Code")
+        table = {str(v): int(k) for k, v in (sig.choices or {}).items()}
+        if set(table) != {c.name for c in Code}:
+            raise ContractError(f"CACC_MODE_CHANGE.Code: the DBC's value table names "
+                                f"{sorted(table)}, the daemon's codes are "
+                                f"{sorted(c.name for c in Code)}")
+        return {Code(name): n for name, n in table.items()}
+
+    def code_number(self, code: Code) -> int:
+        """A reason code as CACC_MODE_CHANGE carries it."""
+        return self._codes[code]
+
+    def code_of(self, number: int) -> Code | None:
+        """The reason code a CACC_MODE_CHANGE carries (None: a number the table lacks)."""
+        return next((c for c, n in self._codes.items() if n == number), None)
 
     def modulo(self, name: str, signal: str) -> int:
         """How many values an unsigned signal holds (2^length): the wrap of a sequence

@@ -29,7 +29,7 @@ DEFAULT_TIMEOUT_CYCLES = 5  # cycles of a message's GenMsgCycleTime before it ha
 CONTRACT_INPUTS = {"radar": "RADAR_TARGET", "speed": "WHEEL_SPEED", "accel": "IMU_ACCEL",
                    "driver": "DRIVER_HMI", "v2v": "V2V_IN"}
 CONTRACT_OUTPUTS = {"setpoint": "ACC_SETPOINT", "v2v": "V2V_OUT"}
-STATUS_MESSAGES = ("CACC_STATUS", "CACC_TICK_STATS")
+STATUS_MESSAGES = ("CACC_STATUS", "CACC_TICK_STATS", "CACC_MODE_CHANGE")
 # what a setpoint frame's other signals may carry, besides a constant
 SETPOINT_WORDS = ("engaged", "takeover", "braking", "mode")
 TOP_KEYS = ("name", "description", "channels", "messages", "inputs", "outputs",

@@ -15,7 +15,14 @@ import can
 
 from cacc.busfd import descriptor
 from cacc.config import VehicleConfig
-from cacc.contract import AccelSetpoint, CaccStatus, Codec, TickStats, V2vState
+from cacc.contract import (
+    AccelSetpoint,
+    CaccStatus,
+    Codec,
+    ModeChangeFrame,
+    TickStats,
+    V2vState,
+)
 from cacc.control import Controller, initial_state
 from cacc.modes import Code, Mode, Reason
 from cacc.profile import DEFAULT_PROFILE, Contract, Profile
@@ -73,7 +80,8 @@ class Service:
         p = self.profile
         self._bus_of = {"V2V_OUT": self.buses[p.v2v_out.channel],
                         "CACC_STATUS": self.buses[p.status_channel],
-                        "CACC_TICK_STATS": self.buses[p.status_channel]}
+                        "CACC_TICK_STATS": self.buses[p.status_channel],
+                        "CACC_MODE_CHANGE": self.buses[p.status_channel]}
         if isinstance(p.setpoint, Contract):
             self._bus_of["ACC_SETPOINT"] = self.buses[p.setpoint.channel]
         self.sd = notifier or sdnotify.Notifier()
@@ -91,7 +99,8 @@ class Service:
         self.send_failures = 0
         self._failing = 0  # failures in the current burst
         self._counters = {name: 0 for name in
-                          ("ACC_SETPOINT", "V2V_OUT", "CACC_STATUS", "CACC_TICK_STATS")}
+                          ("ACC_SETPOINT", "V2V_OUT", "CACC_STATUS", "CACC_TICK_STATS",
+                           "CACC_MODE_CHANGE")}
         self.lost_channels: list[str] = []  # channels that failed on receive, in order
         self._readers = {n: self._reader(n, b) for n, b in self.buses.items()}
         self._fds = _descriptors(self.buses)
@@ -102,6 +111,9 @@ class Service:
         self._listener_errors = 0
         self.failure: Reason | None = None  # why the daemon stopped on its own, if it did
         self._stats_ticks = max(1, round(self.codec.cycle_time("CACC_TICK_STATS") / cfg.ts))
+        self._change_ticks = max(1, round(self.codec.cycle_time("CACC_MODE_CHANGE") / cfg.ts))
+        self._mode_sent = Mode.OFF  # the mode the last status frame carried
+        self._change: ModeChangeFrame | None = None  # the last change, repeated until the next
         self._watchdog_ticks = (max(1, int(self.sd.watchdog_interval / 2 / cfg.ts / time_scale))
                                 if self.sd.watchdog_interval else 0)
 
@@ -304,6 +316,7 @@ class Service:
         if out.own_state_valid:  # else the follower's V2V ages out instead of reading 0 m/s
             self._send("V2V_OUT", V2vState(self.k % self.seq_modulo, max(out.speed, 0.0),
                                                 out.accel, u))
+        self._send_mode_change(out)
         s, f = self.summary, out.faults
         self._send("CACC_STATUS", CaccStatus(
             mode=int(out.mode), takeover_request=out.takeover, fault_radar=f.radar,
@@ -319,6 +332,19 @@ class Service:
                 s.lateness_p50 * 1000, s.lateness_p99 * 1000, s.lateness_max * 1000,
                 s.compute_max * 1000))
         return ok
+
+    def _send_mode_change(self, out: TickOutput) -> None:
+        """The mode change and its code, at once (before the status that shows the new mode,
+        so a reader has the code when it sees the change), then every 100 ms until the next:
+        a monitor that joins late, or lost one, still learns why."""
+        if out.reason is not None and out.mode is not self._mode_sent:
+            count = 0 if self._change is None else (self._change.change_count + 1) % 256
+            self._change = ModeChangeFrame(int(out.mode), int(self._mode_sent),
+                                           self.codec.code_number(out.reason.code), count)
+            self._send("CACC_MODE_CHANGE", self._change)
+        elif self._change is not None and self.k % self._change_ticks == 0:
+            self._send("CACC_MODE_CHANGE", self._change)
+        self._mode_sent = out.mode
 
     def log_summary(self) -> None:
         now = self.clock()
