@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from cacc.modes import Mode
+from cacc.modes import Code, Mode
 from cacc.scenario import load_scenario
 from cacc_hil.bench_monitor import run_monitored, status_buses
 from cacc_hil.platform.retry import until_valid
@@ -43,6 +43,7 @@ def test_paper_5_under_the_monitor(tmp_path: Path):
     assert report.load is not None and report.load.cpu_seconds.get("monitor", 0.0) > 0.0
     for name in view.channels:
         v = view.vehicles[name]
-        assert any(c.vehicle == name and c.new is Mode.CACC for c in view.changes), name
+        assert any(c.vehicle == name and c.new is Mode.CACC and c.code is Code.DRIVER_ENGAGE
+                   for c in view.changes), name  # the daemon's code, from CACC_MODE_CHANGE
         assert all(not c.bad for c in v.counts.values()), (name, v.counts)
         assert v.counts["CACC_STATUS"].frames > 2000, name

@@ -13,8 +13,8 @@ from pathlib import Path
 import pytest
 from textual.widgets import RichLog, Static
 
-from cacc.contract import CaccStatus, Codec, RadarTarget
-from cacc.modes import Mode
+from cacc.contract import CaccStatus, Codec, ModeChangeFrame, RadarTarget
+from cacc.modes import Code, Mode
 from cacc.monitor_app import MonitorApp, replay_source
 from cacc.monitor_text import COLUMNS
 from cacc.platoon_view import PlatoonView
@@ -85,16 +85,22 @@ def corrupted_radar_run() -> list[Frame]:
                     else data))
     stop = dataclasses.replace(status, mode=int(Mode.SAFE_STOP), fault_radar=True,
                                takeover_request=True)
+    change = ModeChangeFrame(mode=int(Mode.SAFE_STOP), old_mode=int(Mode.CACC),
+                             code=CODEC.code_number(Code.RADAR_INVALID), change_count=3)
+    mid = CODEC.frame_id("CACC_MODE_CHANGE")
+    out.append(("vcan1", 0.05, mid, CODEC.encode("CACC_MODE_CHANGE", change, 0)))
     out.append(("vcan1", 0.05, sid, CODEC.encode("CACC_STATUS", stop, 1)))
+    out.append(("vcan1", 0.15, mid, CODEC.encode("CACC_MODE_CHANGE", change, 1)))  # repeated
     return out
 
 
-def test_a_corrupted_frame_is_counted_and_the_change_names_its_causes():
+def test_a_corrupted_frame_is_counted_and_the_change_names_its_code_and_causes():
     async def steps(app: MonitorApp, pilot: object) -> None:
         await pilot.pause(0.3)  # type: ignore[attr-defined]
         assert cell(app, "vcan1", "bad") == "1" and cell(app, "vcan1", "mode") == "SAFE_STOP"
-        assert cell(app, "vcan1", "causes") == "RADAR TAKEOVER"
-        assert "CACC → SAFE_STOP (RADAR TAKEOVER)" in pane(app)
+        assert cell(app, "vcan1", "reason") == "RADAR_INVALID"  # the daemon's code
+        assert "CACC → SAFE_STOP  RADAR_INVALID (RADAR TAKEOVER)" in pane(app)
+        assert pane(app).count("SAFE_STOP") == 1  # the repeat is not another change
 
     drive(corrupted_radar_run(), ["vcan1"], speed=1000.0, steps=steps)
 
@@ -206,9 +212,9 @@ def test_many_causes_are_cut_and_do_not_push_the_trace_off_the_screen():
 
     async def steps(app: MonitorApp, pilot: object) -> None:
         await pilot.pause(0.3)  # type: ignore[attr-defined]
-        assert app.rows["vcan1"][COLUMNS.index("causes")] == "RADAR WHEEL_SPEED IMU V2V_STALE HMI"
+        assert app.rows["vcan1"][COLUMNS.index("reason")] == "RADAR WHEEL_SPEED IMU V2V_STALE HMI"
         header, line = str(app.query_one("#vehicles", Static).render()).splitlines()[:2]
-        assert " RADAR WHEEL_S…  – " in line  # cut to its column
-        assert header.index("spacing m") - header.index("causes") == 14 + 2
+        assert " RADAR WHEEL_SPE…  – " in line  # cut to its column
+        assert header.index("spacing m") - header.index("reason") == 16 + 2
 
     drive(frames, ["vcan1"], speed=1000.0, steps=steps)

@@ -41,9 +41,9 @@ REFRESH = 0.5  # s between screen updates: 2 Hz, as top and watch; a redraw is w
 READ = 0.25
 REPLAY_READ = 0.05  # s between a replay clock's readings: its end and a step show at once
 MIN_SIZE = (100, 16)  # columns, lines the screen needs
-# characters a column may take at most, the rest cut to "…": the OFF state's five fault
-# bits would push the trace off the screen for the rest of the run
-MAX_WIDTH = {"causes": 14}  # "RADAR TAKEOVER", a SAFE_STOP's pair, whole
+# characters a column may take at most, the rest cut to "…": a long code, or the OFF
+# state's five fault bits, would push the trace off the screen for the rest of the run
+MAX_WIDTH = {"reason": 16}  # "RADAR_TIMEOUT", "RADAR TAKEOVER" whole
 STEP = 0.1  # s of recording a step hands out
 
 Source = Callable[[], list[Frame]]  # the frames that arrived since it was last asked

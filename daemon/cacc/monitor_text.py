@@ -4,9 +4,10 @@ the terminal UI (``cacc.monitor_app``) only lays it out."""
 
 from __future__ import annotations
 
-from .platoon_view import ModeChange, PlatoonView, VehicleView
+from .modes import Code
+from .platoon_view import Cause, ModeChange, PlatoonView, VehicleView
 
-COLUMNS = ("vehicle", "mode", "since s", "causes", "spacing m", "gap s", "v m/s", "a m/s²",
+COLUMNS = ("vehicle", "mode", "since s", "reason", "spacing m", "gap s", "v m/s", "a m/s²",
            "setpoint", "V2V age ms", "bad", "repeated", "lost", "wake p99 ms", "overruns",
            "trace")
 TRACE_WIDTH = 24  # characters of a vehicle's acceleration trace
@@ -27,7 +28,7 @@ def vehicle_row(v: VehicleView, now: float, trace: str = TRACES[0]) -> tuple[str
     st = v.status
     return (v.name, "–" if v.mode is None else v.mode.name,
             _num(None if v.mode_since is None else now - v.mode_since, ".1f"),
-            " ".join(c.value for c in v.causes) or "–",
+            reason(v.code, v.causes),
             _num(v.radar.spacing if v.radar and v.radar.target_valid else None),
             _num(v.time_gap()), _num(v.own.speed if v.own else None),
             _num(v.own.accel if v.own else None),
@@ -57,16 +58,23 @@ def ratios_line(view: PlatoonView) -> str:
             "steady): " + ", ".join(cells)) if cells else "‖a_i‖/‖a_i-1‖: one vehicle, no ratio"
 
 
+def reason(code: Code | None, causes: tuple[Cause, ...]) -> str:
+    """The daemon's reason code when it sent one, else the status's fault bits."""
+    return code.value if code is not None else " ".join(c.value for c in causes) or "–"
+
+
 def change_line(c: ModeChange, t0: float) -> str:
     old = "–" if c.old is None else c.old.name
+    code = f"  {c.code.value}" if c.code is not None else ""
     causes = f" ({' '.join(x.value for x in c.causes)})" if c.causes else ""
-    return f"t={c.t - t0:8.2f} s  {c.vehicle}  {old} → {c.new.name}{causes}"
+    return f"t={c.t - t0:8.2f} s  {c.vehicle}  {old} → {c.new.name}{code}{causes}"
 
 
 def detail_lines(v: VehicleView) -> list[str]:
     """Every decoded value of the vehicle's frames, grouped by role, and its frame counts."""
     roles = (("radar", v.radar), ("own (V2V_OUT)", v.own), ("setpoint", v.setpoint),
-             ("status", v.status), ("tick statistics", v.tick))
+             ("status", v.status), ("tick statistics", v.tick),
+             ("last mode change", v.value("CACC_MODE_CHANGE")))
     out = [f"{v.name}: {role}: {value}" for role, value in roles if value is not None]
     out += [f"{v.name}: {name}: {c.frames} frames, bad {c.bad or 0}, repeated {c.repeated}, "
             f"reordered {c.reordered}, lost {c.lost}" for name, c in sorted(v.counts.items())]

@@ -29,13 +29,14 @@ from .contract import (
     AccelSetpoint,
     CaccStatus,
     Codec,
+    ModeChangeFrame,
     RadarTarget,
     TickStats,
     V2vState,
     check_counter,
 )
 from .errors import FrameError
-from .modes import Mode
+from .modes import Code, Mode
 
 WINDOW = 10.0  # s of acceleration kept per vehicle for the string-stability ratio
 COUNTER_TIMEOUT = 0.5  # s: after this long without a frame its next counter is taken as it is
@@ -91,6 +92,7 @@ class ModeChange:
     old: Mode | None
     new: Mode
     causes: tuple[Cause, ...]
+    code: Code | None = None  # the daemon's reason code (CACC_MODE_CHANGE), when it sent one
 
 
 @dataclass
@@ -104,12 +106,15 @@ class VehicleView:
     mode: Mode | None = None
     mode_since: float | None = None
     causes: tuple[Cause, ...] = ()
+    code: Code | None = None  # the last change's reason code, from CACC_MODE_CHANGE
     status: CaccStatus | None = None
     v2v_at: float | None = None  # when V2V_IN last arrived
     counts: dict[str, FrameCounts] = field(default_factory=dict)
     accel: deque[tuple[float, float]] = field(default_factory=deque)  # (t, a) over WINDOW
     spacing: deque[tuple[float, float]] = field(default_factory=deque)  # (t, s) over WINDOW
     newest: dict[str, tuple[int, bytes]] = field(default_factory=dict)  # ID, payload
+    changes_seen: int | None = None  # the last CACC_MODE_CHANGE's ChangeCount
+    pending: tuple[Mode, Code | None] | None = None  # a change announced, its status to come
     _decoded: dict[str, tuple[bytes, Any]] = field(default_factory=dict, repr=False)
 
     @property
@@ -224,12 +229,16 @@ class PlatoonView:
                         _keep(into, (t, x), window)
             return take
 
+        def mode_change(fid: int, data: bytes, t: float) -> None:
+            newest[name] = (fid, data)
+            self._mode_change(v, decode(fid, data).value)
+
         def v2v_in(fid: int, data: bytes, t: float) -> None:
             newest[name] = (fid, data)
             v.v2v_at = t
 
         takers: dict[str, Take] = {
-            "CACC_STATUS": status, "V2V_IN": v2v_in,
+            "CACC_STATUS": status, "V2V_IN": v2v_in, "CACC_MODE_CHANGE": mode_change,
             "RADAR_TARGET": sampled(v.spacing, lambda r: r.spacing if r.target_valid else None),
             "V2V_OUT": sampled(v.accel, lambda own: own.accel)}
         return takers.get(name, keep)
@@ -240,8 +249,21 @@ class PlatoonView:
         if mode is v.mode:
             return
         causes = tuple(c for c, bit in FAULT_BITS.items() if getattr(st, bit))
-        self.changes.append(ModeChange(t, v.name, v.mode, mode, causes))
-        v.mode, v.mode_since, v.causes = mode, t, causes
+        code = v.pending[1] if v.pending is not None and v.pending[0] is mode else None
+        self.changes.append(ModeChange(t, v.name, v.mode, mode, causes, code))
+        v.mode, v.mode_since, v.causes, v.code, v.pending = mode, t, causes, code, None
+
+    def _mode_change(self, v: VehicleView, frame: ModeChangeFrame) -> None:
+        """The daemon announces a change (before the status that shows it) or repeats its
+        last; a repeat of a change already seen says nothing new."""
+        if frame.change_count == v.changes_seen:
+            return
+        v.changes_seen = frame.change_count
+        mode, code = Mode(frame.mode), self.codec.code_of(frame.code)
+        if mode is v.mode:  # its status came first, or the monitor joined after the change
+            v.code = code
+            return
+        v.pending = (mode, code)
 
     def string_ratios(self) -> list[float | None]:
         """||a_i|| / ||a_{i-1}|| over the window for vehicles 2.., as the report's ratios;
