@@ -11,6 +11,7 @@ from pathlib import Path
 import pytest
 
 from cacc.modes import Code, Mode
+from cacc.platoon_view import PlatoonView
 from cacc.scenario import load_scenario
 from cacc_hil.bench_monitor import run_monitored, status_buses
 from cacc_hil.platform.retry import until_valid
@@ -47,3 +48,35 @@ def test_paper_5_under_the_monitor(tmp_path: Path):
                    for c in view.changes), name  # the daemon's code, from CACC_MODE_CHANGE
         assert all(not c.bad for c in v.counts.values()), (name, v.counts)
         assert v.counts["CACC_STATUS"].frames > 2000, name
+        assert v.desired_spacing() is not None, name  # the scenario's configs, given
+    replay_the_recordings(sorted((tmp_path / f"run{len(list(tmp_path.glob('run*'))) - 1}"
+                                  / "logs").glob("vcan*.log")), sc)
+
+
+def replay_the_recordings(logs: list[Path], sc) -> None:  # type: ignore[no-untyped-def]
+    """The run's recordings through the UI headless, as `cacc monitor --log` shows them."""
+    import asyncio
+
+    from textual.widgets import RichLog
+
+    from cacc.monitor_app import MonitorApp, replay_source
+    from cacc.recording import ReplayClock, merged
+
+    assert [p.stem for p in logs] == ["vcan1", "vcan2", "vcan3", "vcan4"]
+    clock = ReplayClock(merged(logs), speed=1000.0)
+    app = MonitorApp(PlatoonView([p.stem for p in logs],
+                                 configs=[f.config for f in sc.followers]),
+                     replay_source(clock), clock)
+
+    async def run() -> None:
+        async with app.run_test(size=(180, 40)) as pilot:
+            while not clock.done:
+                await pilot.pause(0.05)
+            await pilot.pause(0.6)
+            pane = "\n".join(str(ln.text) for ln in app.query_one("#changes", RichLog).lines)
+            for name in ("vcan1", "vcan2", "vcan3", "vcan4"):
+                last = [c for c in app.view.changes if c.vehicle == name][-1]
+                assert app.rows[name][1] == last.new.name  # the row holds the last change
+                assert f"{name}  STANDBY → CACC  DRIVER_ENGAGE" in pane, pane
+
+    asyncio.run(run())

@@ -7,12 +7,13 @@ from __future__ import annotations
 from .modes import Code
 from .platoon_view import Cause, ModeChange, PlatoonView, VehicleView
 
-COLUMNS = ("vehicle", "mode", "since s", "reason", "spacing m", "gap s", "v m/s", "a m/s²",
-           "setpoint", "V2V age ms", "bad", "repeated", "lost", "wake p99 ms", "overruns",
-           "trace")
+COLUMNS = ("vehicle", "mode", "since s", "reason", "spacing m", "desired m", "gap s",
+           "v m/s", "a m/s²", "setpoint", "V2V age ms", "bad", "repeated", "lost",
+           "wake p99 ms", "overruns", "trace")
 TRACE_WIDTH = 24  # characters of a vehicle's acceleration trace
 BARS = "▁▂▃▄▅▆▇█"
-TRACES = ("acceleration", "spacing")  # what the trace column shows, in turn
+# what the trace column shows, in turn (the spacing error needs the vehicle's config)
+TRACES = ("acceleration", "spacing", "spacing error")
 
 
 def _num(x: float | None, fmt: str = ".2f") -> str:
@@ -26,10 +27,12 @@ def vehicle_row(v: VehicleView, now: float, trace: str = TRACES[0]) -> tuple[str
     lost = sum(c.lost for c in v.counts.values())
     age = v.v2v_age(now)
     st = v.status
-    return (v.name, "–" if v.mode is None else v.mode.name,
+    mode = "no frames" if not v.counts else "–" if v.mode is None else v.mode.name
+    return (v.name, mode,
             _num(None if v.mode_since is None else now - v.mode_since, ".1f"),
             reason(v.code, v.causes),
             _num(v.radar.spacing if v.radar and v.radar.target_valid else None),
+            _num(v.desired_spacing()),
             _num(v.time_gap()), _num(v.own.speed if v.own else None),
             _num(v.own.accel if v.own else None),
             _num(v.setpoint.accel_cmd if v.setpoint else None, "+.2f"),
@@ -39,9 +42,10 @@ def vehicle_row(v: VehicleView, now: float, trace: str = TRACES[0]) -> tuple[str
 
 
 def sparkline(v: VehicleView, trace: str = TRACES[0], width: int = TRACE_WIDTH) -> str:
-    """The vehicle's acceleration (or spacing) over the view's window, newest right."""
-    series = [a for _t, a in v.accel] if trace == "acceleration" else \
-        [s for _t, s in v.spacing]
+    """The vehicle's acceleration (or spacing, or spacing error) over the view's window,
+    newest right."""
+    samples = {"acceleration": v.accel, "spacing": v.spacing, "spacing error": v.error}[trace]
+    series = [x for _t, x in samples]
     if not series:
         return ""
     step = max(1, len(series) // width)

@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 from enum import StrEnum
 from typing import Any
 
+from .config import ControlGains, VehicleConfig
 from .contract import (
     AccelSetpoint,
     CaccStatus,
@@ -113,6 +114,10 @@ class VehicleView:
     accel: deque[tuple[float, float]] = field(default_factory=deque)  # (t, a) over WINDOW
     spacing: deque[tuple[float, float]] = field(default_factory=deque)  # (t, s) over WINDOW
     newest: dict[str, tuple[int, bytes]] = field(default_factory=dict)  # ID, payload
+    # its config's (CACC, ACC fallback) gains, when the monitor was given it: the spacing
+    # the daemon aims at, r_i + h_i v_i, with the fallback's headway in ACC_FALLBACK
+    gains: tuple[ControlGains, ControlGains] | None = None
+    error: deque[tuple[float, float]] = field(default_factory=deque)  # (t, s - s_des)
     changes_seen: int | None = None  # the last CACC_MODE_CHANGE's ChangeCount
     pending: tuple[Mode, Code | None] | None = None  # a change announced, its status to come
     _decoded: dict[str, tuple[bytes, Any]] = field(default_factory=dict, repr=False)
@@ -153,6 +158,20 @@ class VehicleView:
             return None
         return self.radar.spacing / self.own.speed
 
+    def desired_spacing(self) -> float | None:
+        """m: r_i + h_i v_i, as the daemon's law aims at in its mode (given its config)."""
+        own = self.own
+        if self.gains is None or own is None:
+            return None
+        g = self.gains[1] if self.mode is Mode.ACC_FALLBACK else self.gains[0]
+        return g.standstill + g.headway * own.speed
+
+    def spacing_error(self) -> float | None:
+        radar, desired = self.radar, self.desired_spacing()
+        if radar is None or not radar.target_valid or desired is None:
+            return None
+        return radar.spacing - desired
+
     def v2v_age(self, now: float) -> float | None:
         return None if self.v2v_at is None else now - self.v2v_at
 
@@ -164,6 +183,7 @@ class PlatoonView:
     channels: list[str]
     codec: Codec = field(default_factory=Codec)
     window: float = WINDOW
+    configs: list[VehicleConfig] | None = None  # one per channel: the desired spacing
     vehicles: dict[str, VehicleView] = field(init=False)
     changes: list[ModeChange] = field(default_factory=list)
     unknown: int = 0  # frames on no channel of the platoon, or of no message of ours
@@ -171,6 +191,8 @@ class PlatoonView:
 
     def __post_init__(self) -> None:
         self.vehicles = {c: VehicleView(c, self.codec) for c in self.channels}
+        for c, cfg in zip(self.channels, self.configs or [], strict=False):
+            self.vehicles[c].gains = (cfg.gains, cfg.fallback)
         # (channel, frame ID) -> its counts and what takes it: one lookup per frame
         self._routes: dict[tuple[str, int], tuple[FrameCounts, Take]] = {}
 
@@ -227,6 +249,8 @@ class PlatoonView:
                     x = field_of(v.value(name))
                     if x is not None:
                         _keep(into, (t, x), window)
+                    if into is v.spacing and (e := v.spacing_error()) is not None:
+                        _keep(v.error, (t, e), window)  # beside it, given the config
             return take
 
         def mode_change(fid: int, data: bytes, t: float) -> None:

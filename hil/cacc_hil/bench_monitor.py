@@ -74,7 +74,7 @@ def run_monitored(sc: Scenario, run_once: RunOnce,
     said = io.StringIO()
     result: dict[str, Any] = {}
     opened: list[Opened] = []
-    view = PlatoonView(names)
+    view = PlatoonView(names, configs=[f.config for f in sc.followers])
     readers = ui.Readers()
     app = ui.MonitorApp(view, readers, title=f"cacc bench --monitor: {sc.name}",
                         start=lambda loop: worker(loop))

@@ -2,10 +2,12 @@
 
     cacc monitor --channel vcan1 --channel vcan2 ...      # live, one contract channel each
     cacc monitor --log out/bench-paper-5/logs/vcan*.log --speed 5   # a recording, 5x
+    cacc monitor --channel vcan1 --config config/vehicle1.yaml      # with its desired spacing
 
-One row per vehicle (its channel): mode and the fault bits when it changed, spacing, time
-gap, speed, acceleration, setpoint, V2V age, bad, repeated and lost frames, the daemon's
-wake p99 and overruns, a trace; the string-stability ratios; every mode change in order.
+One row per vehicle (its channel): mode and the reason code of its last change, spacing
+(and, given the vehicle's config, the desired spacing), time gap, speed, acceleration,
+setpoint, V2V age, bad, repeated and lost frames, the daemon's wake p99 and overruns, a
+trace; the string-stability ratios; every mode change in order, with its code.
 The terminal UI needs the ``monitor`` extra (textual); the daemon never loads it.
 """
 
@@ -18,6 +20,7 @@ from pathlib import Path
 
 import can
 
+from ..config import VehicleConfig, load_config
 from ..errors import BusError, ConfigError
 from ..extras import missing_extra
 from ..platoon_view import PlatoonView
@@ -32,6 +35,9 @@ def add_subparser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--interface", default="socketcan", help="python-can interface (live)")
     p.add_argument("--log", action="append", default=[], type=Path, metavar="FILE",
                    help="candump -L recordings (.log, .log.gz), merged by timestamp")
+    p.add_argument("--config", action="append", default=[], type=Path, metavar="FILE",
+                   help="each vehicle's config, in the vehicles' order: its desired spacing "
+                        "and spacing error")
     p.add_argument("--speed", type=float, default=1.0, metavar="K",
                    help="replay K times faster than real time")
     p.set_defaults(func=_do_monitor)
@@ -61,11 +67,21 @@ def _do_monitor(args: argparse.Namespace) -> int:
         if not channels:
             raise ConfigError(f"{', '.join(map(str, args.log))}: no frames to replay")
         clock = ReplayClock([f for f in frames if f[0] in channels], speed=args.speed)
-        app = ui.MonitorApp(PlatoonView(channels), ui.replay_source(clock), clock,  # type: ignore[attr-defined]
+        view = PlatoonView(channels, configs=_configs(args, channels))
+        app = ui.MonitorApp(view, ui.replay_source(clock), clock,  # type: ignore[attr-defined]
                             title=f"cacc monitor: {len(args.log)} recording(s)")
         app.run()
         return 0
     return _live(ui, args)
+
+
+def _configs(args: argparse.Namespace, channels: list[str]) -> list[VehicleConfig] | None:
+    if not args.config:
+        return None
+    if len(args.config) != len(channels):
+        raise ConfigError(f"--config: {len(args.config)} configs for {len(channels)} vehicles "
+                          f"({', '.join(channels)}); give one per vehicle, in their order")
+    return [load_config(p) for p in args.config]
 
 
 def _live(ui: object, args: argparse.Namespace) -> int:
@@ -78,7 +94,8 @@ def _live(ui: object, args: argparse.Namespace) -> int:
             except (can.CanError, OSError, ValueError, ImportError) as err:
                 raise BusError(f"cannot open {args.interface} channel {ch}: {err}") from None
             readers.readers[ch] = ui.bus_reader(buses[-1], ch)  # type: ignore[attr-defined]
-        app = ui.MonitorApp(PlatoonView(list(args.channel)), readers,  # type: ignore[attr-defined]
+        view = PlatoonView(list(args.channel), configs=_configs(args, args.channel))
+        app = ui.MonitorApp(view, readers,  # type: ignore[attr-defined]
                             title=f"cacc monitor: live on {args.interface}")
         app.run()
     finally:
