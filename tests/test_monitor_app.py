@@ -121,7 +121,11 @@ def test_pause_step_trace_and_detail():
         assert app.trace == "spacing"
         await p.press("d")  # type: ignore[attr-defined]
         await p.pause(0.1)  # type: ignore[attr-defined]
-        assert "vcan1: RADAR_TARGET:" in pane(app)
+        assert "vcan1: RADAR_TARGET:" in pane(app)  # its counts
+        for line in ("vcan1: input RADAR_TARGET: target_valid=True, spacing=",
+                     "vcan1: input WHEEL_SPEED: ", "vcan1: input IMU_ACCEL: ",
+                     "vcan1: input V2V_IN: ", "vcan1: input DRIVER_HMI: "):
+            assert line in pane(app), line  # every decoded signal, by role
         await p.press("q")  # type: ignore[attr-defined]
 
     drive(frames, ["vcan1"], speed=1.0, steps=steps)
@@ -141,6 +145,8 @@ def test_up_and_down_select_the_vehicle_whose_detail_d_shows():
         await p.press("d")  # type: ignore[attr-defined]
         await p.pause(0.1)  # type: ignore[attr-defined]
         assert "vcan2: RADAR_TARGET:" in pane(app) and "vcan1: RADAR_TARGET:" not in pane(app)
+        assert "vcan2: output ACC_SETPOINT: mode=" in pane(app)
+        assert "vcan2: output CACC_STATUS: mode=" in pane(app)
         await p.press("up", "up")  # type: ignore[attr-defined]
         assert app.selected == 1  # it wraps: two vehicles, two steps up is where it was
 
@@ -165,6 +171,9 @@ def test_bad_input_is_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str
     assert len(err) == 1 and "not a candump -L recording" in err[0], err
     assert main(["monitor"]) == 2
     assert "give --channel CH (live) or --log FILE" in capsys.readouterr().err
+    assert main(["monitor", "--channel", "nosuch0", "--interface", "nosuchinterface"]) == 1
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and "cannot open nosuchinterface channel nosuch0" in err, err
 
 
 def test_live_buses_are_read_and_one_that_fails_stops_alone():

@@ -4,6 +4,8 @@ the terminal UI (``cacc.monitor_app``) only lays it out."""
 
 from __future__ import annotations
 
+import dataclasses
+
 from .modes import Code
 from .platoon_view import Cause, ModeChange, PlatoonView, VehicleView
 
@@ -74,12 +76,23 @@ def change_line(c: ModeChange, t0: float) -> str:
     return f"t={c.t - t0:8.2f} s  {c.vehicle}  {old} → {c.new.name}{code}{causes}"
 
 
+# the vehicle's messages by role: what its daemon reads, and what it sends
+ROLES = (("input", ("RADAR_TARGET", "WHEEL_SPEED", "IMU_ACCEL", "V2V_IN", "DRIVER_HMI")),
+         ("output", ("ACC_SETPOINT", "V2V_OUT", "CACC_STATUS", "CACC_TICK_STATS",
+                     "CACC_MODE_CHANGE")))
+
+
 def detail_lines(v: VehicleView) -> list[str]:
-    """Every decoded value of the vehicle's frames, grouped by role, and its frame counts."""
-    roles = (("radar", v.radar), ("own (V2V_OUT)", v.own), ("setpoint", v.setpoint),
-             ("status", v.status), ("tick statistics", v.tick),
-             ("last mode change", v.value("CACC_MODE_CHANGE")))
-    out = [f"{v.name}: {role}: {value}" for role, value in roles if value is not None]
+    """Every decoded signal of the vehicle's newest good frames, grouped by role (as
+    ``cantools monitor`` shows a bus, by message), then each message's frame counts."""
+    out = []
+    for role, names in ROLES:
+        for name in names:
+            value = v.value(name)
+            if value is not None:
+                fields = ", ".join(f"{f.name}={getattr(value, f.name)!r}"
+                                   for f in dataclasses.fields(value))
+                out.append(f"{v.name}: {role} {name}: {fields}")
     out += [f"{v.name}: {name}: {c.frames} frames, bad {c.bad or 0}, repeated {c.repeated}, "
             f"reordered {c.reordered}, lost {c.lost}" for name, c in sorted(v.counts.items())]
     return out
