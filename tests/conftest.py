@@ -3,8 +3,14 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
+from hypothesis import settings
 
 from cacc_hil.bus.wire import is_relay_address
+
+# Tests assert behaviour, never wall-clock time: hypothesis' per-example deadline would fail
+# a property in one of this host's slow hours (or beside a busy process), not a behaviour.
+settings.register_profile("behaviour", deadline=None)
+settings.load_profile("behaviour")
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / "config"
