@@ -1,5 +1,5 @@
 """``cacc.busfd.descriptor``: a bus's file descriptor when it has a usable one, else None,
-for the daemon's select and the monitor's event-loop reader alike."""
+for the daemon's select."""
 
 from __future__ import annotations
 

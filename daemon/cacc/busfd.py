@@ -1,6 +1,6 @@
 """A python-can bus's file descriptor, where it has one whose readiness says whether a frame
 waits (SocketCAN, the bench relay: no frames held in user space). The daemon selects on
-them each tick; the monitor reads them on its event loop."""
+them each tick."""
 
 from __future__ import annotations
 

@@ -3,8 +3,8 @@ the mode changes, a vehicle's detail; fed live from the buses or by a recording'
 clock. Loaded only by the command (the ``monitor`` extra): the daemon never imports it.
 
 Keys: q quits, p pauses (a replay's clock; live, the screen), s steps a paused replay by
-0.1 s, t switches the trace between acceleration and spacing, up and down select a vehicle,
-d shows the selected vehicle's every decoded value.
+0.1 s, t switches the trace between acceleration, spacing and spacing error, up and down
+select a vehicle, d shows the selected vehicle's every decoded signal.
 
 The vehicles' table is one text block redrawn as a whole: textual's DataTable renders each
 of its cells as a widget of its own, which cost most of the monitor's CPU at 5 Hz.
@@ -125,7 +125,7 @@ class MonitorApp(App[None]):
         yield Footer()
 
     def on_mount(self) -> None:
-        if self._start is not None:  # live: the buses' Notifier on this loop
+        if self._start is not None:  # e.g. the bench's run, in a thread of its own
             self._start(asyncio.get_running_loop())
         self._widths[COLUMNS.index("trace")] = TRACE_WIDTH
         self.set_interval(READ if self.clock is None else REPLAY_READ, self.read)
@@ -177,10 +177,9 @@ class MonitorApp(App[None]):
         lines = text.count("\n")
         content = Text(text, no_wrap=True, overflow="crop")
         if widget == "#vehicles":  # the header bold, the selected vehicle reversed
-            content.stylize("bold", 0, text.find("\n") if lines else len(text))
-            start = _nth_line_start(text, self.selected + 1)
-            if start is not None:
-                content.stylize("reverse", start, _line_end(text, start))
+            content = Text("\n", no_wrap=True, overflow="crop").join(
+                Text(line, style="bold" if k == 0 else "reverse" if k == self.selected + 1
+                     else "") for k, line in enumerate(text.split("\n")))
         self.query_one(widget, Static).update(
             content, layout=old is None or old.count("\n") != lines)
 
@@ -230,16 +229,3 @@ def _line(cells: tuple[str, ...], widths: list[int]) -> str:
     return " " + "  ".join((c if len(c) <= w else c[:w - 1] + "…").ljust(w)
                            for c, w in zip(cells, widths, strict=True))
 
-
-def _nth_line_start(text: str, n: int) -> int | None:
-    at = 0
-    for _ in range(n):
-        at = text.find("\n", at) + 1
-        if at == 0:
-            return None
-    return at
-
-
-def _line_end(text: str, start: int) -> int:
-    end = text.find("\n", start)
-    return len(text) if end < 0 else end

@@ -48,7 +48,7 @@ STEADY_RMS = 0.02
 SAMPLE = 0.05  # s between the windows' samples: 5 contract cycles, 200 over WINDOW
 SAMPLE_SLACK = 0.001  # s: a frame a little early still takes its sample
 
-Take = Callable[[int, bytes, float], None]  # a good frame's ID, payload and time, into the view
+Take = Callable[[float], None]  # a good frame, kept as its message's newest: its time
 
 
 class Cause(StrEnum):
@@ -84,6 +84,11 @@ class FrameCounts:
     lost: int = 0  # counters skipped
     counter: int | None = None
     last: float = -math.inf
+
+
+# a message on a channel: its counts, where its newest frame is kept, its name, what else
+# a good frame of it does
+Route = tuple[FrameCounts, dict[str, tuple[int, bytes]], str, Take | None]
 
 
 @dataclass(frozen=True)
@@ -194,7 +199,7 @@ class PlatoonView:
         for c, cfg in zip(self.channels, self.configs or [], strict=False):
             self.vehicles[c].gains = (cfg.gains, cfg.fallback)
         # (channel, frame ID) -> its counts and what takes it: one lookup per frame
-        self._routes: dict[tuple[str, int], tuple[FrameCounts, Take]] = {}
+        self._routes: dict[tuple[str, int], Route] = {}
 
     def on_frame(self, channel: str, t: float, frame_id: int, data: bytes) -> None:
         if t > self.now:
@@ -203,7 +208,7 @@ class PlatoonView:
         if route is None:
             self.unknown += 1
             return
-        counts, take = route
+        counts, newest, name, take = route
         counts.frames += 1
         try:
             counter = self.codec.check(frame_id, data)
@@ -214,58 +219,51 @@ class PlatoonView:
                                                     self.codec.counter_modulo):
             return
         counts.last = t
-        take(frame_id, data, t)
+        newest[name] = (frame_id, data)
+        if take is not None:
+            take(t)
 
-    def _route(self, channel: str, frame_id: int) -> tuple[FrameCounts, Take] | None:
+    def _route(self, channel: str, frame_id: int) -> Route | None:
         """The first frame of a message on a channel: where its frames go from now on."""
         v = self.vehicles.get(channel)
         name = self.codec.name_of(frame_id)
         if v is None or name is None:
             return None
-        route = (v.counts.setdefault(name, FrameCounts()), self._taker(v, name))
+        route = (v.counts.setdefault(name, FrameCounts()), v.newest, name, self._taker(v, name))
         self._routes[(channel, frame_id)] = route
         return route
 
-    def _taker(self, v: VehicleView, name: str) -> Take:
-        """What a good frame of ``name`` does to ``v``: each is kept as the newest; the
-        status is decoded (a mode change is in it); the radar's and V2V_OUT's are decoded
-        every SAMPLE seconds into the windows."""
-        window, decode, newest = self.window, self.codec.decode, v.newest
+    def _taker(self, v: VehicleView, name: str) -> Take | None:
+        """What a good frame of ``name`` does to ``v`` beyond being kept as the newest: the
+        status is decoded (a mode change is in it), and so is the daemon's mode change; the
+        radar's and V2V_OUT's every SAMPLE seconds, into the windows. None: nothing more."""
+        window = self.window
         due = [-math.inf]  # the next sample's time
 
-        def keep(fid: int, data: bytes, _t: float) -> None:
-            newest[name] = (fid, data)
+        def sample_due(t: float) -> bool:
+            if t < due[0]:
+                return False
+            due[0] = t + SAMPLE - SAMPLE_SLACK
+            return True
 
-        def status(fid: int, data: bytes, t: float) -> None:
-            newest[name] = (fid, data)
-            self._status(v, decode(fid, data).value, t)
+        def radar(t: float) -> None:
+            if sample_due(t) and (r := v.radar) is not None and r.target_valid:
+                _keep(v.spacing, (t, r.spacing), window)
+                if (e := v.spacing_error()) is not None:
+                    _keep(v.error, (t, e), window)  # beside it, given the config
 
-        def sampled(into: deque[tuple[float, float]], field_of: Callable[[Any], float | None]
-                    ) -> Take:
-            def take(fid: int, data: bytes, t: float) -> None:
-                newest[name] = (fid, data)
-                if t >= due[0]:
-                    due[0] = t + SAMPLE - SAMPLE_SLACK
-                    x = field_of(v.value(name))
-                    if x is not None:
-                        _keep(into, (t, x), window)
-                    if into is v.spacing and (e := v.spacing_error()) is not None:
-                        _keep(v.error, (t, e), window)  # beside it, given the config
-            return take
+        def own(t: float) -> None:
+            if sample_due(t) and (o := v.own) is not None:
+                _keep(v.accel, (t, o.accel), window)
 
-        def mode_change(fid: int, data: bytes, t: float) -> None:
-            newest[name] = (fid, data)
-            self._mode_change(v, decode(fid, data).value)
-
-        def v2v_in(fid: int, data: bytes, t: float) -> None:
-            newest[name] = (fid, data)
+        def v2v_in(t: float) -> None:
             v.v2v_at = t
 
         takers: dict[str, Take] = {
-            "CACC_STATUS": status, "V2V_IN": v2v_in, "CACC_MODE_CHANGE": mode_change,
-            "RADAR_TARGET": sampled(v.spacing, lambda r: r.spacing if r.target_valid else None),
-            "V2V_OUT": sampled(v.accel, lambda own: own.accel)}
-        return takers.get(name, keep)
+            "CACC_STATUS": lambda t: self._status(v, v.value(name), t),
+            "CACC_MODE_CHANGE": lambda _t: self._mode_change(v, v.value(name)),
+            "RADAR_TARGET": radar, "V2V_OUT": own, "V2V_IN": v2v_in}
+        return takers.get(name)
 
     def _status(self, v: VehicleView, st: CaccStatus, t: float) -> None:
         v.status = st

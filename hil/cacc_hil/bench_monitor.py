@@ -4,7 +4,7 @@ the progress bar.
 The run goes on in a worker thread exactly as without the monitor; the terminal UI takes
 the main thread. Once the bench's buses are up (``run_bench``'s ``on_buses``), the monitor
 opens a reader of its own on each vehicle's status channel: on the relay a read-only tap
-(``cacc_hil.bus.tap``), read in bulk ten times a second; on kernel vcan a python-can bus,
+(``cacc_hil.bus.tap``), read in bulk four times a second; on kernel vcan a python-can bus,
 whose socket has its own queue. The relay hands a reader that falls behind fewer frames
 (it counts them, ``relay_dropped``) and never makes the others wait. This process's CPU
 then counts in the bench's figure (``monitor``). When the run ends the UI closes and the
