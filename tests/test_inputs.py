@@ -7,6 +7,7 @@ import math
 
 import can
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -70,6 +71,16 @@ def test_a_spacing_jump_is_implausible_until_the_radar_times_out():
     assert inp.radar.problem(0.04).code is Code.RADAR_INVALID
     inp.on_frame(RADAR, CODEC.encode("RADAR_TARGET", RadarTarget(True, 28.0, -2.0), 5), 0.07)
     assert inp.radar.value.spacing == 28.0  # timed out (60 ms): the new target is taken
+
+
+@pytest.mark.parametrize(("target_id", "taken"), [(1, False), (2, True)])
+def test_a_jump_under_another_target_id_is_another_vehicle_not_a_glitch(target_id, taken):
+    inp = make()
+    inp.on_frame(RADAR, CODEC.encode("RADAR_TARGET", RadarTarget(True, 30.0, 0.0, 1), 0), 0.0)
+    inp.on_frame(RADAR, CODEC.encode("RADAR_TARGET", RadarTarget(True, 12.0, -1.0, target_id),
+                                     1), 0.01)
+    assert (inp.radar.value.spacing == 12.0) is taken
+    assert inp.radar.counts.get("implausible", 0) == (0 if taken else 1)
 
 
 def test_counter_jump_counts_lost_frames_and_wraps_at_15():

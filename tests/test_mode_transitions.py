@@ -21,6 +21,9 @@ V2V_LOST = Reason(C.V2V_LOST, "V2V lost")
 V2V_TIMEOUT = Reason(C.V2V_TIMEOUT, "V2V timeout (110 ms)")
 IMPLAUSIBLE = Reason(C.V2V_IMPLAUSIBLE, "V2V implausible (V2V 9.00 m/s, radar 11.00 m/s)")
 LISTENER = Reason(C.LISTENER_ERRORS, "listener errors: 1")
+CUT_IN = Reason(C.TARGET_CUT_IN, "cut-in: target 1 -> 7 at 14.0 m (was 30.0 m)")
+CUT_OUT = Reason(C.TARGET_CUT_OUT, "cut-out: target 1 -> 7 at 45.0 m (was 30.0 m)")
+TOO_CLOSE = Reason(C.TARGET_TOO_CLOSE, "target too close: 6.0 m closing at 8.0 m/s")
 CASES = [
     # (from, changes, to, the code of why it changed: the problem's own, where it passes one)
     (M.OFF, {}, M.STANDBY, C.INPUTS_VALID),
@@ -55,6 +58,19 @@ CASES = [
     (M.SAFE_STOP, {"gas_override": True}, M.OFF, C.GAS_OVERRIDE),
     (M.OFF, {"brake": True}, M.OFF, None),
     (M.STANDBY, {"gas_override": True}, M.STANDBY, None),
+    # the vehicle ahead: another target is traffic, not a fault
+    (M.CACC, {"target_change": CUT_IN}, M.ACC_FALLBACK, C.TARGET_CUT_IN),
+    (M.CACC, {"target_change": CUT_OUT}, M.ACC_FALLBACK, C.TARGET_CUT_OUT),
+    (M.CACC, {"target_change": CUT_IN, "v2v_problem": IMPLAUSIBLE}, M.ACC_FALLBACK,
+     C.TARGET_CUT_IN),
+    (M.ACC_FALLBACK, {"target_change": CUT_IN}, M.ACC_FALLBACK, None),
+    (M.STANDBY, {"target_change": CUT_IN}, M.STANDBY, None),
+    (M.ACC_FALLBACK, {"opening": True}, M.ACC_FALLBACK, None),  # the gap first
+    (M.CACC, {"too_close": TOO_CLOSE}, M.SAFE_STOP, C.TARGET_TOO_CLOSE),
+    (M.ACC_FALLBACK, {"too_close": TOO_CLOSE, "target_change": CUT_IN}, M.SAFE_STOP,
+     C.TARGET_TOO_CLOSE),
+    (M.CACC, {"too_close": TOO_CLOSE, "ego_problem": RADAR}, M.SAFE_STOP, C.RADAR_TIMEOUT),
+    (M.CACC, {"too_close": TOO_CLOSE, "brake": True}, M.OFF, C.BRAKE_PEDAL),
 ]
 
 

@@ -35,6 +35,7 @@ JERK_MAX = 50.0  # m/s^3, slew guard on the setpoint; above any jerk the paper's
 SAFE_STOP_DECEL = -3.0  # m/s^2, controlled stop when own sensors are lost
 SAFE_STOP_JERK = 5.0  # m/s^3, ISO 22179 FSRA: 5 m/s^3 at low speed
 TRANSITION_JERK = 2.5  # m/s^3, ISO 15622 ACC comfort bound, for CACC <-> ACC changes
+OPEN_DECEL = -3.5  # m/s^2, ISO 15622 ACC's 2-s average: the most ACC brakes to open a cut-in's gap
 
 Check = Callable[[Any], "str | None"]
 
@@ -93,8 +94,14 @@ class Limits:
     spacing_max: float = key("float", 250.0, positive)  # m
     speed_max: float = key("float", 45.0, positive)  # m/s
     # m a radar spacing may differ from the previous one carried forward at its relative
-    # speed: more is a glitch or a target switch, and the frame is implausible
+    # speed under the same target ID: more is a glitch, and the frame is implausible (under
+    # another ID it is another vehicle: a target change)
     spacing_jump: float = key("float", 1.0, positive)
+    # m/s^2 ACC brakes at, at most, to open the gap a cut-in left; and the braking that
+    # must be able to keep ``min_gap`` m to a closing target, or the driver takes over and
+    # the car brakes at accel_min (cacc.closing)
+    open_decel: float = key("float", OPEN_DECEL, negative)
+    min_gap: float = key("float", 2.0, positive)
 
 
 @dataclass(frozen=True)

@@ -74,6 +74,7 @@ class RadarTarget:
     target_valid: bool
     spacing: float  # m
     rel_speed: float  # m/s, v_{i-1} - v_i
+    target_id: int = 0  # the radar's ID of the object: another ID is another vehicle
 
 
 @dataclass(frozen=True, slots=True)

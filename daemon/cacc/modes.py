@@ -58,6 +58,10 @@ class Code(StrEnum):
     V2V_LOST = "V2V_LOST"
     V2V_IMPLAUSIBLE = "V2V_IMPLAUSIBLE"
     V2V_RESTORED = "V2V_RESTORED"
+    # the vehicle ahead: another target is a change of traffic, not a fault
+    TARGET_CUT_IN = "TARGET_CUT_IN"  # a nearer vehicle became the target
+    TARGET_CUT_OUT = "TARGET_CUT_OUT"  # the target left; the one ahead of it is the target
+    TARGET_TOO_CLOSE = "TARGET_TOO_CLOSE"  # even the envelope's braking cannot keep the gap
     # the daemon itself
     TICK_LOOP_STALLED = "TICK_LOOP_STALLED"
     LISTENER_ERRORS = "LISTENER_ERRORS"

@@ -9,8 +9,9 @@ Every frame is decoded with the DBC. Per input:
   reordered or late frame) is no new data either, and is counted; after a timeout any new
   counter is taken (the sender may have restarted), a repeated one never;
 * a radar spacing that jumps by more than ``limits.spacing_jump`` from the previous one
-  carried forward at its relative speed is implausible (a glitch or a target switch), until
-  the radar has timed out and the new target is taken;
+  carried forward at its relative speed, under the same target ID, is implausible (a
+  glitch), until the radar has timed out and the new target is taken; under another ID it
+  is another vehicle, and the tick sees a target change;
 * the input is fresh while its newest good frame is younger than its timeout.
 
 Times here are ``time.monotonic()`` seconds taken at receipt: CAN timestamps are wall-clock.
@@ -373,8 +374,10 @@ class Inputs:
     def _spacing_jump(self, value: RadarTarget, now: float) -> str | None:
         prev = self.radar.value
         if prev is None or not (prev.target_valid and value.target_valid) \
-                or now - self.radar.rx_time > self.radar.timeout:
-            return None  # nothing to compare with, or a new target after a timeout
+                or now - self.radar.rx_time > self.radar.timeout \
+                or prev.target_id != value.target_id:
+            return None  # nothing to compare with, a new target after a timeout, or another
+            # vehicle (the tick's target change)
         expected = prev.spacing + prev.rel_speed * (now - self.radar.rx_time)
         if abs(value.spacing - expected) > self.cfg.limits.spacing_jump:
             return "spacing jump"

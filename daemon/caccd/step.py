@@ -20,6 +20,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from cacc.closing import cannot_hold
 from cacc.config import VehicleConfig
 from cacc.contract import DriverHmi, ImuAccel, RadarTarget, V2vState, WheelSpeed
 from cacc.control import (
@@ -45,6 +46,7 @@ class Context:
     ctrl: Controller
     transition_env: Envelope  # jerk-limited CACC <-> ACC changes
     safe_stop_env: Envelope
+    opening_env: Envelope  # ACC opening a cut-in's gap: ISO 15622's braking, jerk-limited
 
 
 def make_context(cfg: VehicleConfig, ctrl: Controller) -> Context:
@@ -53,6 +55,8 @@ def make_context(cfg: VehicleConfig, ctrl: Controller) -> Context:
         cfg=cfg, ctrl=ctrl,
         transition_env=Envelope(lim.accel_min, lim.accel_max, lim.transition_jerk * cfg.ts),
         safe_stop_env=Envelope(lim.accel_min, lim.accel_max, lim.safe_stop_jerk * cfg.ts),
+        opening_env=Envelope(max(lim.open_decel, lim.accel_min), lim.accel_max,
+                             lim.transition_jerk * cfg.ts),
     )
 
 
@@ -106,6 +110,10 @@ class DaemonState:
     v2v_good_ticks: int = 0
     engage_level: bool = False
     blending: bool = False  # a jerk-limited CACC <-> ACC change is under way
+    target_id: int | None = None  # the radar's newest valid target, and its spacing (m)
+    target_spacing: float = 0.0
+    stop_decel: float | None = None  # m/s^2 SAFE_STOP brakes at (None: limits.safe_stop_decel)
+    opening: bool = False  # ACC opens the gap a cut-in left, inside ``opening_env``
 
 
 def conditions(ctx: Context, st: DaemonState, s: Sample) -> tuple[Conditions, Faults]:
@@ -126,6 +134,7 @@ def conditions(ctx: Context, st: DaemonState, s: Sample) -> tuple[Conditions, Fa
             v2v = Reason(Code.V2V_IMPLAUSIBLE, f"V2V implausible (V2V {s.v2v.speed:.2f} m/s, "
                                                f"radar {radar_speed:.2f} m/s)")
             faults.v2v_implausible = True
+    change = target_change(st, s)
     hmi = s.hmi
     level = bool(hmi and hmi.engage_request)
     cond = Conditions(
@@ -133,10 +142,40 @@ def conditions(ctx: Context, st: DaemonState, s: Sample) -> tuple[Conditions, Fa
         brake=bool(hmi and hmi.brake_pedal), gas_override=bool(hmi and
                                                                 hmi.gas_pedal > GAS_OVERRIDE),
         engage=level and not st.engage_level, disengage=bool(hmi and hmi.disengage_request),
-        internal_fault=s.internal_fault, v2v_good_ticks=st.v2v_good_ticks + (v2v is None),
-        return_ticks=ctx.cfg.return_delay_ticks,
+        internal_fault=s.internal_fault,
+        v2v_good_ticks=0 if change else st.v2v_good_ticks + (v2v is None),
+        return_ticks=ctx.cfg.return_delay_ticks, target_change=change,
+        too_close=too_close(ctx, s) if st.mode.engaged else None, opening=st.opening,
     )
     return cond, faults
+
+
+def target_change(st: DaemonState, s: Sample) -> Reason | None:
+    """Another vehicle is the radar's target: nearer, a cut-in; farther, a cut-out."""
+    r = s.radar
+    if r is None or not r.target_valid or st.target_id is None or r.target_id == st.target_id:
+        return None
+    if r.spacing < st.target_spacing:
+        return Reason(Code.TARGET_CUT_IN, f"cut-in: target {st.target_id} -> {r.target_id} "
+                                          f"at {r.spacing:.1f} m (was {st.target_spacing:.1f} m)")
+    return Reason(Code.TARGET_CUT_OUT, f"cut-out: target {st.target_id} -> {r.target_id} "
+                                       f"at {r.spacing:.1f} m (was {st.target_spacing:.1f} m)")
+
+
+def too_close(ctx: Context, s: Sample) -> Reason | None:
+    """A closing target that the transition envelope's braking cannot keep ``min_gap`` to."""
+    r, w, a = s.radar, s.wheel, s.imu
+    if r is None or not r.target_valid or w is None or a is None or r.rel_speed >= 0.0:
+        return None
+    lim = ctx.cfg.limits
+    decel = ctx.opening_env.accel_min
+    x = cannot_hold(r.spacing, -r.rel_speed, a.long_accel, decel, lim.transition_jerk,
+                    lim.min_gap)
+    if x is None:
+        return None
+    return Reason(Code.TARGET_TOO_CLOSE,
+                  f"target too close: {r.spacing:.1f} m closing at {-r.rel_speed:.1f} m/s, "
+                  f"braking at {decel:g} m/s^2 needs {x:.1f} m")
 
 
 def tick_in_place(ctx: Context, st: DaemonState, s: Sample) -> TickOutput:
@@ -146,14 +185,22 @@ def tick_in_place(ctx: Context, st: DaemonState, s: Sample) -> TickOutput:
     cond, faults = conditions(ctx, st, s)
     st.engage_level = bool(s.hmi and s.hmi.engage_request)
     st.v2v_good_ticks = cond.v2v_good_ticks if cond.v2v_problem is None else 0
+    if s.radar is not None and s.radar.target_valid:
+        st.target_id, st.target_spacing = s.radar.target_id, s.radar.spacing
     before = st.mode
     mode, reason = transition(before, cond)
+    if mode is Mode.SAFE_STOP and before is not Mode.SAFE_STOP:
+        # a gap that cannot be held: brake at the envelope's limit, not the gentle stop
+        too_close = reason is not None and reason.code is Code.TARGET_TOO_CLOSE
+        st.stop_decel = ctx.cfg.limits.accel_min if too_close else None
     speed = s.wheel.rear_axle_speed * ctx.cfg.wheel_radius if s.wheel else 0.0
     accel = s.imu.long_accel if s.imu else 0.0
     if mode.engaged and not before.engaged:
         engage(st.ctrl, accel, ctx.transition_env)
     if {before, mode} == {Mode.CACC, Mode.ACC_FALLBACK}:
         st.blending = True
+    st.opening = mode is Mode.ACC_FALLBACK and (st.opening or (
+        cond.target_change is not None and cond.target_change.code is Code.TARGET_CUT_IN))
     st.mode = mode
 
     law: Law | None = None
@@ -166,15 +213,18 @@ def tick_in_place(ctx: Context, st: DaemonState, s: Sample) -> TickOutput:
             spacing=s.radar.spacing, speed=speed, pred_speed=pred_speed, accel=accel,
             pred_accel=s.v2v.accel if use_v2v and s.v2v else 0.0,
             pred_index=s.v2v_index if use_v2v and s.v2v_index is not None else 0, law=law,
-            envelope=ctx.transition_env if st.blending else None,
+            envelope=ctx.opening_env if st.opening
+            else ctx.transition_env if st.blending else None,
         )
         previous = st.ctrl.command
         _, command = control_step(ctx.ctrl, st.ctrl, x)
         if st.blending and abs(command - previous) < ctx.transition_env.max_step * 0.5:
             st.blending = False
+        if st.opening and s.radar.spacing >= ctx.ctrl.standstill + ctx.cfg.fallback.headway * speed:
+            st.opening = False  # the gap is open: the ACC law's own limits again
     elif mode is Mode.SAFE_STOP:
         law = Law.HOLD
-        target = ctx.cfg.limits.safe_stop_decel
+        target = st.stop_decel if st.stop_decel is not None else ctx.cfg.limits.safe_stop_decel
         _, command = control_step(ctx.ctrl, st.ctrl, StepInputs(
             0.0, speed, 0.0, accel, 0.0, 0, Law.HOLD, target, ctx.safe_stop_env))
     else:

@@ -2,9 +2,12 @@
 
     OFF -> STANDBY        inputs valid, waiting for the driver
     STANDBY -> CACC       engage request (edge) with V2V good; ACC_FALLBACK without V2V
-    CACC -> ACC_FALLBACK  V2V stale or implausible
-    ACC_FALLBACK -> CACC  V2V good for ``return_ticks`` in a row (hysteresis)
-    CACC/ACC -> SAFE_STOP own sensors lost, HMI lost or an internal fault
+    CACC -> ACC_FALLBACK  V2V stale or implausible, or another target (a cut-in or cut-out:
+                          V2V describes the old predecessor)
+    ACC_FALLBACK -> CACC  V2V good for ``return_ticks`` in a row (hysteresis), counted
+                          afresh from a target change, and a cut-in's gap opened
+    CACC/ACC -> SAFE_STOP own sensors lost, HMI lost, an internal fault, or a closing target
+                          that even the envelope's braking cannot hold a gap to
     any -> OFF            brake pedal, disengage request, gas pedal override
 
 SAFE_STOP never returns to CACC by itself: only the driver ends it (brake or disengage), and
@@ -32,6 +35,9 @@ class Conditions:
     internal_fault: Reason | None
     v2v_good_ticks: int
     return_ticks: int
+    target_change: Reason | None = None  # the radar's target is another vehicle this tick
+    too_close: Reason | None = None  # the gap to the target cannot be held
+    opening: bool = False  # ACC still opens the gap a cut-in left
 
 
 def transition(mode: Mode, c: Conditions) -> tuple[Mode, Reason | None]:
@@ -60,10 +66,14 @@ def transition(mode: Mode, c: Conditions) -> tuple[Mode, Reason | None]:
     # CACC or ACC_FALLBACK
     if problem is not None:
         return Mode.SAFE_STOP, problem
+    if c.too_close is not None:
+        return Mode.SAFE_STOP, c.too_close
+    if mode is Mode.CACC and c.target_change is not None:
+        return Mode.ACC_FALLBACK, c.target_change
     if mode is Mode.CACC and c.v2v_problem is not None:
         return Mode.ACC_FALLBACK, c.v2v_problem
-    if mode is Mode.ACC_FALLBACK and c.v2v_problem is None \
-            and c.v2v_good_ticks >= c.return_ticks:
+    if mode is Mode.ACC_FALLBACK and c.v2v_problem is None and c.target_change is None \
+            and not c.opening and c.v2v_good_ticks >= c.return_ticks:
         return Mode.CACC, Reason(Code.V2V_RESTORED, f"V2V good for {c.v2v_good_ticks} ticks")
     return mode, None
 

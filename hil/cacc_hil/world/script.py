@@ -19,6 +19,7 @@ class SensorScript:
     cfg: VehicleConfig
     codec: Codec = field(default_factory=Codec)
     spacing: float = 20.0
+    target_id: int = 1  # the radar's ID of the vehicle ahead
     speed: float = 10.0
     accel: float = 0.0
     pred_speed: float = 10.0
@@ -39,7 +40,8 @@ class SensorScript:
     def cycle(self, v2v: bool = True, hmi: bool = True) -> list[can.Message]:
         out = [
             self._frame("RADAR_TARGET", RadarTarget(True, self.spacing,
-                                                    self.pred_speed - self.speed)),
+                                                    self.pred_speed - self.speed,
+                                                    self.target_id)),
             self._frame("WHEEL_SPEED", WheelSpeed(self.speed / self.cfg.wheel_radius)),
             self._frame("IMU_ACCEL", ImuAccel(self.accel)),
         ]
