@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from cacc.closing import cannot_hold, closing_distance
+from cacc.closing import cannot_hold, closing_distance, latency_distance
 
 
 def integrated(closing: float, accel: float, accel_min: float, jerk: float,
@@ -56,3 +56,18 @@ def test_faster_closing_never_needs_less_room(closing, more, accel):
 def test_cannot_hold_leaves_min_gap(spacing, closing, held):
     out = cannot_hold(spacing, closing, 0.0, -6.0, 2.5, min_gap=2.0)
     assert (out is None) is held
+
+
+@pytest.mark.parametrize(("closing", "accel", "latency", "expected"), [
+    (5.0, 0.0, 0.4, (2.0, 5.0)),  # the actuator's latency at a steady speed
+    (5.0, -2.0, 0.5, (2.25, 4.0)),  # already braking meanwhile
+    (1.0, -5.0, 0.5, (0.1, 0.0)),  # the braking stops the closing inside the latency
+])
+def test_the_latency_closes_at_the_present_acceleration(closing, accel, latency, expected):
+    assert latency_distance(closing, accel, latency) == pytest.approx(expected)
+
+
+def test_the_latency_can_decide():
+    # 5 m/s at 9.5 m: the envelope alone keeps 2.7 m, with 0.37 s of latency 0.9 m
+    assert cannot_hold(9.5, 5.0, 0.0, -3.5, 2.5, 2.0) is None
+    assert cannot_hold(9.5, 5.0, 0.0, -3.5, 2.5, 2.0, latency=0.367) is not None

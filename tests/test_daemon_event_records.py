@@ -14,7 +14,7 @@ from cacc.modes import Code
 from cacc_hil.report.parse import daemon_log
 from cacc_hil.report.tables import OverrunAt
 from caccd import events, logs
-from caccd.events import ModeChanged, Overrun, Realtime, Running, TickSummary
+from caccd.events import ModeChanged, Overrun, Realtime, Running, TargetChanged, TickSummary
 
 EXAMPLES = [
     Running(2, 0.01, "vcan2"),
@@ -25,6 +25,7 @@ EXAMPLES = [
     TickSummary(500, "CACC", 0.25, 0.5, 1.5, 0.125, 2, 1, 1000, 0, 60, 0, 0.75, 1.25, 0.5,
                 0.75, {"radar_target_age_ms": "3.5", "wheel_speed_bad": "2"}),
     Realtime("SCHED_FIFO", "refused", {"priority": "50", "reason": "Operation not permitted"}),
+    TargetChanged(700, 1, 100, 13.25, Code.TARGET_CUT_IN, 1766530007.5),
 ]
 
 

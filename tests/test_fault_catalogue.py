@@ -14,6 +14,7 @@ import pytest
 
 from cacc.faults import KINDS
 from cacc.scenario import load_scenario
+from cacc.traffic import ROAD_KINDS
 from cacc_hil.suites.catalogue import catalogue_files, run_catalogue, write
 
 from .conftest import ROOT
@@ -23,11 +24,12 @@ pytestmark = [pytest.mark.processes, pytest.mark.slow]
 JOBS = 2  # faults run at once (one follower each: ~0.2 cores a bench)
 
 
-def test_every_fault_kind_has_a_catalogue_scenario_with_expectations():
+def test_every_fault_kind_and_road_event_has_a_catalogue_scenario_with_expectations():
     scenarios = [load_scenario(str(p)) for p in catalogue_files()]
-    assert {s.faults[0].kind for s in scenarios} == set(KINDS)
+    assert {s.faults[0].kind for s in scenarios if s.faults} == set(KINDS)
+    assert {s.road[0].kind for s in scenarios if s.road} == set(ROAD_KINDS)
     for s in scenarios:
-        assert s.expect is not None and len(s.faults) == 1, s.name
+        assert s.expect is not None and len(s.faults) + len(s.road) == 1, s.name
 
 
 def test_the_readme_table_lists_the_current_catalogue():

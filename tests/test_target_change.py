@@ -122,3 +122,20 @@ def test_acc_opens_a_cut_in_gap_at_iso_braking_and_cacc_waits_for_it(h):
         h.script.spacing += 0.5
         out = h.step()
     assert not h.svc.state.opening and out.mode is Mode.CACC
+
+
+def test_each_change_is_a_typed_event_line_in_any_mode(h, caplog):
+    from caccd import logs
+    from caccd.events import TargetChanged, read
+
+    cacc(h)
+    h.step(int(h.cfg.timeouts.v2v) + 2, v2v=False)  # ACC: no mode change will say it
+    caplog.clear()
+    with caplog.at_level("INFO"):
+        h.script.target_id, h.script.spacing = 7, 30.0
+        out = h.step()
+    assert out.reason is None and out.mode is Mode.ACC_FALLBACK
+    lines = [logs.line(level="INFO", event=r.getMessage(), **r.fields)  # type: ignore[attr-defined]
+             for r in caplog.records if hasattr(r, "fields")]
+    events = [e for line in lines if isinstance(e := read(line), TargetChanged)]
+    assert [(e.previous, e.target, e.code) for e in events] == [(1, 7, Code.TARGET_CUT_OUT)]

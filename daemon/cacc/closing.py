@@ -1,11 +1,13 @@
 """Whether a closing gap can still be held: the distance our braking inside the transition
 envelope takes to stop closing on the vehicle ahead.
 
-Our deceleration grows from the measured acceleration at the envelope's jerk until its
-braking limit, then stays there; the vehicle ahead is taken at its present speed (a single
+For ``latency`` s (the actuator's delay and lag: what we command now acts only then) our
+acceleration stays what it is; then our deceleration grows at the envelope's jerk until its
+braking limit and stays there. The vehicle ahead is taken at its present speed (a single
 target gives no acceleration of its own). The gap closes by the integral of the closing
 speed until that speed is zero:
 
+* during the latency: ``c0 L + a0 L^2 / 2``;
 * while braking ramps up (``t <= T1 = (a0 - a_min) / j``): ``c(t) = c0 + a0 t - j t^2 / 2``;
 * then at the limit: the rest, ``c1^2 / (2 |a_min|)``.
 
@@ -39,9 +41,20 @@ def closing_distance(closing: float, accel: float, accel_min: float, jerk: float
     return x + c1 * c1 / (2.0 * -accel_min)
 
 
+def latency_distance(closing: float, accel: float, latency: float) -> tuple[float, float]:
+    """(m closed, closing speed after) over ``latency`` s at our present ``accel``."""
+    after = closing + accel * latency
+    if after > 0.0 or accel >= 0.0:
+        return closing * latency + 0.5 * accel * latency * latency, after
+    return closing * closing / (2.0 * -accel), 0.0  # our braking stops the closing first
+
+
 def cannot_hold(spacing: float, closing: float, accel: float, accel_min: float, jerk: float,
-                min_gap: float) -> float | None:
+                min_gap: float, latency: float = 0.0) -> float | None:
     """The distance the gap would still close when that leaves less than ``min_gap`` m of
     ``spacing``; None while the envelope's braking can hold the gap."""
-    x = closing_distance(closing, accel, accel_min, jerk)
+    if closing <= 0.0:
+        return None if spacing >= min_gap else 0.0
+    x, after = latency_distance(closing, accel, latency)
+    x += closing_distance(after, accel, accel_min, jerk)
     return x if spacing - x < min_gap else None

@@ -51,6 +51,8 @@ EXPECT_SCHEMA: dict[str, Any] = {
     "min_spacing": Field("float", default=2.0, check=positive),  # m, never closer
     "text": Field("str"),  # the expected reaction, in words, for the table
     "stopped": Field("bool", default=False),  # the vehicle must end at standstill
+    # ISO 15622's braking holds: -3.5 m/s^2 over 2 s, the braking jerk at speed over 1 s
+    "iso_braking": Field("bool", default=False),
 }
 
 
@@ -98,6 +100,7 @@ class Expectation:
     min_spacing: float
     text: str
     stopped: bool
+    iso_braking: bool = False
 
 
 VALUE_FIELDS = {"RADAR_TARGET": ("spacing", "rel_speed", "target_valid"),
@@ -170,4 +173,4 @@ def parse_expect(chk: Checker, doc: Any) -> Expectation | None:
     if v["reaction"] is None or v["text"] is None:
         return None
     return Expectation(v["reaction"], tuple(modes), v["within"], v["min_spacing"], v["text"],
-                       v["stopped"])
+                       v["stopped"], v["iso_braking"])

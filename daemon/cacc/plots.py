@@ -47,10 +47,20 @@ def _platoon_axes(axes: Sequence[plt.Axes], r: SimResult, title: str,
 
 
 def platoon_figure(r: SimResult, path: Path, title: str | None = None,
-                   overlay: SimResult | None = None, overlay_name: str = "") -> Path:
+                   overlay: SimResult | None = None, overlay_name: str = "",
+                   target_changes: Sequence[tuple[float, int, int, int]] = ()) -> Path:
+    """``target_changes``: (t, vehicle, old ID, new ID) of the in-lane targets, marked on
+    every axis and named on the spacing's, whose line is then the gap to that target."""
     fig, axes = plt.subplots(3, 1, figsize=(8, 9), sharex=True)
     _platoon_axes(axes, r, title or f"{r.scenario.name}: {r.controller} controller",
                   overlay, overlay_name)
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for t, i, old, new in target_changes:
+        for ax in axes:
+            ax.axvline(t, color=colors[i % len(colors)], ls=":", lw=1.0)
+        axes[2].annotate(f"vehicle {i}: target {old} → {new}", (t, 0.97),
+                         xycoords=("data", "axes fraction"), rotation=90, va="top",
+                         ha="right", fontsize=7)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

@@ -83,6 +83,7 @@ class RadarMap:
     rel_speed: SignalRef  # the target's speed relative to ours, or (absolute) its own
     valid: SignalRef | None  # None: a target whenever the frame arrives
     absolute: bool = False  # rel_speed is the target's own speed (target_speed:)
+    target_id: SignalRef | None = None  # the radar's ID of its target (None: not given)
 
 
 @dataclass(frozen=True)
@@ -146,7 +147,7 @@ class Profile:
 
 def _refs_of(m: object) -> list[SignalRef]:
     if isinstance(m, RadarMap):
-        return [r for r in (m.spacing, m.rel_speed, m.valid) if r is not None]
+        return [r for r in (m.spacing, m.rel_speed, m.valid, m.target_id) if r is not None]
     if isinstance(m, SpeedMap):
         return list(m.signals)
     if isinstance(m, AccelMap):

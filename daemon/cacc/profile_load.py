@@ -421,8 +421,11 @@ def _radar(r: _Reader, key: str, doc: Any) -> RadarMap | None:
     which = "rel_speed" if "rel_speed" in doc else "target_speed"
     speed = r.ref(f"{key}.{which}", doc[which], "speed")
     valid = r.ref(f"{key}.valid", doc["valid"], None) if "valid" in doc else None
-    return RadarMap(spacing, speed, valid, which == "target_speed") if spacing and speed \
+    target_id = r.ref(f"{key}.target_id", doc["target_id"], None) if "target_id" in doc \
         else None
+    if spacing is None or speed is None or ("target_id" in doc and target_id is None):
+        return None
+    return RadarMap(spacing, speed, valid, which == "target_speed", target_id)
 
 
 def _speed(r: _Reader, key: str, doc: Any) -> SpeedMap | None:

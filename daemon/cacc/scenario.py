@@ -21,6 +21,7 @@ from .config import VehicleConfig, load_config
 from .errors import ConfigError
 from .faults import Expectation, Fault, parse_expect, parse_faults
 from .schema import Checker, Field, between, expect_kind, non_negative, positive, read_yaml
+from .traffic import RoadEvent, parse_road
 from .units import ticks_of
 
 PROFILE_KINDS = ("constant", "segments", "sine", "csv")
@@ -49,6 +50,7 @@ SCHEMA: dict[str, Any] = {
     },
     "followers": Field("list"),
     "faults": Field("list", default=[]),  # cacc.faults.FAULT_SCHEMA
+    "road": Field("list", default=[]),  # cacc.traffic.ROAD_SCHEMA: cut-ins and cut-outs
     "expect": Field("map", nullable=True, default=None),  # cacc.faults.EXPECT_SCHEMA
     "noise": {
         "seed": Field("int", default=0),
@@ -187,6 +189,7 @@ class Scenario:
     hil: HilSettings
     faults: tuple[Fault, ...] = ()
     expect: Expectation | None = None
+    road: tuple[RoadEvent, ...] = ()
 
     @property
     def duration(self) -> float:
@@ -279,6 +282,7 @@ def parse_scenario(doc: Any, path: Path) -> Scenario:
     faults = parse_faults(chk, v["faults"], len(configs),
                           lambda n: _fault_frames(configs[n - 1][0]))
     expect = parse_expect(chk, v["expect"])
+    road = parse_road(chk, v["road"], len(configs))
     if chk.problems:
         raise ConfigError(chk.problems)
     followers = tuple(
@@ -296,7 +300,7 @@ def parse_scenario(doc: Any, path: Path) -> Scenario:
         leader=Leader(leader["tau"], leader_ticks, leader["length"], leader["speed"], commands),
         followers=followers, noise=Noise(**v["noise"]), engage_tick=engage,
         brake_tick=round(brake / ts) if brake is not None else None,
-        hil=_hil(v["hil"]), faults=faults, expect=expect,
+        hil=_hil(v["hil"]), faults=faults, expect=expect, road=road,
     )
 
 

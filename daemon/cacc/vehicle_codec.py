@@ -214,15 +214,7 @@ class MappedInput:
 
 def _mapped(name: str, m: object, radius: float) -> MappedInput:
     if isinstance(m, RadarMap):
-        fields = [_level("distance", m.spacing, radius), _level("speed", m.rel_speed, radius)]
-        if m.valid is not None:
-            fields.append(_flagged(m.valid))
-            return MappedInput(name, tuple(fields),
-                               lambda v: RadarTarget(v[2] >= 0.5, v[0], v[1]),
-                               lambda r: [r.spacing, r.rel_speed, float(r.target_valid)],
-                               m.absolute)
-        return MappedInput(name, tuple(fields), lambda v: RadarTarget(True, v[0], v[1]),
-                           lambda r: [r.spacing, r.rel_speed], m.absolute)
+        return _radar(name, m, radius)
     if isinstance(m, SpeedMap):
         n = len(m.signals)
         return MappedInput(name, tuple(_level("speed", s, radius) for s in m.signals),
@@ -240,6 +232,37 @@ def _mapped(name: str, m: object, radius: float) -> MappedInput:
         lambda v: DriverHmi(v[0] >= 0.5, v[1] >= 0.5, v[2] >= 0.5, v[3] if len(v) > 3 else 0.0),
         lambda h: [float(h.engage_request), float(h.disengage_request), float(h.brake_pedal),
                    *([h.gas_pedal] if len(fields) > 3 else [])])
+
+
+def _count(ref: SignalRef) -> Field:
+    """A signal read as the number it is (an ID): no unit, no conversion."""
+    return Field(ref.key, ref, lambda v: v, lambda v: v, "level", 1.0)
+
+
+def _radar(name: str, m: RadarMap, radius: float) -> MappedInput:
+    """The target from its spacing and speed, and where mapped its validity and ID."""
+    fields = [_level("distance", m.spacing, radius), _level("speed", m.rel_speed, radius)]
+    at_valid = at_id = None
+    if m.valid is not None:
+        at_valid = len(fields)
+        fields.append(_flagged(m.valid))
+    if m.target_id is not None:
+        at_id = len(fields)
+        fields.append(_count(m.target_id))
+
+    def build(v: list[float]) -> RadarTarget:
+        return RadarTarget(at_valid is None or v[at_valid] >= 0.5, v[0], v[1],
+                           0 if at_id is None else round(v[at_id]))
+
+    def split(r: RadarTarget) -> list[float]:
+        out = [r.spacing, r.rel_speed]
+        if at_valid is not None:
+            out.append(float(r.target_valid))
+        if at_id is not None:
+            out.append(float(r.target_id))
+        return out
+
+    return MappedInput(name, tuple(fields), build, split, m.absolute)
 
 
 @dataclass(frozen=True)

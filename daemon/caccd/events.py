@@ -53,6 +53,21 @@ class ModeChanged:
 
 
 @dataclass(frozen=True)
+class TargetChanged:
+    """The radar's target is another vehicle (a cut-in or cut-out), in whatever mode: in
+    CACC the same tick's mode change says so too, in ACC it is the only line."""
+
+    EVENT: ClassVar[str] = "target"
+    FORMATS: ClassVar[dict[str, str]] = {"spacing": ".2f", "wall": ".3f"}
+    tick: int
+    previous: int  # the radar's target ID before, and now
+    target: int
+    spacing: float  # m, to the new target
+    code: Code  # TARGET_CUT_IN or TARGET_CUT_OUT
+    wall: float  # s, time.time()
+
+
+@dataclass(frozen=True)
 class Overrun:
     """Ticks missed at one wake-up."""
 
@@ -106,7 +121,7 @@ class Realtime:
         return cls(setting, result, {k: str(v) for k, v in details.items()})
 
 
-Event = Running | ModeChanged | Overrun | TickSummary | Realtime
+Event = Running | ModeChanged | TargetChanged | Overrun | TickSummary | Realtime
 TYPES: dict[str, type[Any]] = {t.EVENT: t for t in typing.get_args(Event)}
 
 

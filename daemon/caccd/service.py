@@ -30,7 +30,7 @@ from cacc.profile_load import load_profile
 from cacc.vehicle_codec import VehicleCodec
 
 from . import rt, sdnotify
-from .events import ModeChanged, Overrun, Running, TickSummary, emit
+from .events import ModeChanged, Overrun, Running, TargetChanged, TickSummary, emit
 from .inputs import Inputs, sample_inputs, stall_fault
 from .logs import event
 from .loop import LoopShell, drain
@@ -246,6 +246,10 @@ class Service:
                  ModeChanged(self.k, before.name, out.mode.name, out.reason.text,
                              out.reason.code, time.time(), self._due_mono()))
             self.sd.notify(f"STATUS=mode={out.mode.name} ({out.reason})")
+        if out.target_change is not None and sample.radar is not None:
+            emit(logging.INFO, TargetChanged(self.k, out.previous_target or 0,
+                                             sample.radar.target_id, sample.radar.spacing,
+                                             out.target_change.code, time.time()))
         ok = self.publish(out)
         if not ok and out.engaged:
             unsend(self.state, previous)

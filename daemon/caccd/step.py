@@ -101,6 +101,9 @@ class TickOutput:
     accel: float  # m/s^2
     # speed and accel measured: without them the V2V frame would tell the follower a lie
     own_state_valid: bool = True
+    # the radar's target became another vehicle at this tick: why, and the ID it had before
+    target_change: Reason | None = None
+    previous_target: int | None = None
 
 
 @dataclass
@@ -169,8 +172,9 @@ def too_close(ctx: Context, s: Sample) -> Reason | None:
         return None
     lim = ctx.cfg.limits
     decel = ctx.opening_env.accel_min
+    cfg = ctx.cfg
     x = cannot_hold(r.spacing, -r.rel_speed, a.long_accel, decel, lim.transition_jerk,
-                    lim.min_gap)
+                    lim.min_gap, cfg.ego.delay_ticks * cfg.ts + cfg.ego.tau)
     if x is None:
         return None
     return Reason(Code.TARGET_TOO_CLOSE,
@@ -185,6 +189,7 @@ def tick_in_place(ctx: Context, st: DaemonState, s: Sample) -> TickOutput:
     cond, faults = conditions(ctx, st, s)
     st.engage_level = bool(s.hmi and s.hmi.engage_request)
     st.v2v_good_ticks = cond.v2v_good_ticks if cond.v2v_problem is None else 0
+    previous_target = st.target_id
     if s.radar is not None and s.radar.target_valid:
         st.target_id, st.target_spacing = s.radar.target_id, s.radar.spacing
     before = st.mode
@@ -235,7 +240,8 @@ def tick_in_place(ctx: Context, st: DaemonState, s: Sample) -> TickOutput:
     return TickOutput(mode=mode, command=command, engaged=mode.engaged,
                           takeover=mode is Mode.SAFE_STOP, reason=reason, law=law,
                           faults=faults, speed=speed, accel=accel,
-                          own_state_valid=s.wheel is not None and s.imu is not None)
+                          own_state_valid=s.wheel is not None and s.imu is not None,
+                          target_change=cond.target_change, previous_target=previous_target)
 
 
 def unsend(st: DaemonState, previous: float) -> None:

@@ -286,8 +286,8 @@ class Hil:
     def write(self, out: Path) -> None:
         out.mkdir(parents=True, exist_ok=True)
         tr = self.world.trajectories()
-        np.savez(out / "hil_trajectories.npz", t=tr["t"], x=tr["x"], v=tr["v"], a=tr["a"],
-                 u=tr["u"], s=tr["s"])
+        # t, x, v, a, u, s; and with traffic ahead_id, the in-lane target's radar ID
+        np.savez(out / "hil_trajectories.npz", **tr)  # type: ignore[arg-type]
         records.write(self.summary(), out / hil_records.NAME)
         self.journal.save(out)
 

@@ -233,7 +233,20 @@ def _plot(run: BenchRun, bench: SimResult, sim: SimResult) -> tuple[list[str], s
     return [plots.platoon_figure(
         bench, run.out / f"{sc.name}_bench.png",
         title=f"{sc.name} on the HIL bench (solid) and offline (dashed)",
-        overlay=sim, overlay_name="offline simulation").name], None
+        overlay=sim, overlay_name="offline simulation",
+        target_changes=target_changes(run)).name], None
+
+
+def target_changes(run: BenchRun) -> list[tuple[float, int, int, int]]:
+    """(t, vehicle, old ID, new ID) each time another vehicle came into a follower's lane,
+    from the world's ``ahead_id`` (a run with traffic has it)."""
+    d = np.load(run.out / "hil_trajectories.npz")
+    if "ahead_id" not in d.files:
+        return []
+    ids, t = d["ahead_id"], d["t"]
+    return [(float(t[k]), i, int(ids[k - 1, i]), int(ids[k, i]))
+            for i in range(1, ids.shape[1]) for k in range(1, len(t))
+            if ids[k, i] != ids[k - 1, i] and ids[k - 1, i] and ids[k, i]]
 
 
 def load_summary(run: BenchRun) -> LoadSummary | None:

@@ -25,18 +25,19 @@ from typing import IO
 import can
 import numpy as np
 
-from cacc.config import VehicleConfig
+from cacc.config import OPEN_DECEL, VehicleConfig
 from cacc.contract import Codec
 from cacc.errors import FrameError
 from cacc.faults import PROCESS_KINDS, UNSUPPORTED_KINDS, Fault
 from cacc.scenario import Scenario, load_scenario, scenario_dir
 from cacc.sim import simulate
+from cacc.traffic import RoadEvent
 from cacc_hil.bus.buses import native_vcan
 from cacc_hil.hil_records import HilSummary, ModeChange, read_summary
 from cacc_hil.platform import settle
 from cacc_hil.platform.retry import until_valid
 from cacc_hil.report import acceptance
-from cacc_hil.report.judge import build_report
+from cacc_hil.report.judge import build_report, target_changes
 from cacc_hil.report.parse import load_bench
 from cacc_hil.report.record import BenchReport
 from cacc_hil.run import DMA_LATENCY_DEFAULT, BenchRun, run_bench
@@ -57,6 +58,14 @@ _JUDGING = threading.Lock()
 # bound and says nothing (ISO 15622 states its time gaps for a vehicle under way)
 TIME_GAP_MIN_SPEED = 1.0
 BRAKING_BASE = "fault-base-braking"  # the braking- rows' platoon (config/scenarios/)
+ROAD_BASE = "road-base"  # the cut- rows' platoon
+# ISO 15622 (ACC): deceleration averaged over 2 s, and braking jerk averaged over 1 s, at
+# most 5.0 / 4.0 / 2.5 m/s^3 at 0 / 5 / 20 m/s (interpolated between, held beyond)
+ISO_AVERAGE = 2.0  # s
+ISO_JERK_WINDOW = 1.0  # s
+ISO_BRAKING_JERK = ((0.0, 5.0), (5.0, 4.0), (20.0, 2.5))  # (m/s, m/s^3)
+ISO_STEP = 0.01  # s, the grid the setpoints are read on
+ISO_SLACK = 0.01  # m/s^2 or share: DBC resolution and rounding
 
 
 def catalogue_files() -> list[Path]:
@@ -78,6 +87,8 @@ class Row:
     min_time_gap_s: float | None = None  # spacing / own speed, above TIME_GAP_MIN_SPEED
     accel_range: tuple[float, float] | None = None  # engaged setpoints, m/s^2
     max_jerk: float | None = None  # m/s^3, engaged setpoints
+    decel_2s: float | None = None  # m/s^2, the most negative 2-s average, engaged setpoints
+    iso_jerk: float | None = None  # the largest 1-s braking jerk, a share of ISO's at speed
     envelope_held: bool = False
     stopped: bool | None = None
     evidence: str = ""
@@ -154,16 +165,23 @@ def envelope(sps: list[tuple[float, bool, float]], cfg: VehicleConfig
     return (lo, hi), jerk, problems
 
 
+def cause(sc: Scenario) -> Fault | RoadEvent:
+    """What a catalogue row is about: its scenario's one fault, or its one road event."""
+    return sc.faults[0] if sc.faults else sc.road[0]
+
+
 def evaluate(run: BenchRun, report: BenchReport, sc: Scenario) -> Row:
     assert sc.expect is not None
     ex = sc.expect
-    fault = sc.faults[0]
+    fault = cause(sc)
     v = fault.vehicle
     hil = read_summary(run.out)
     row = Row(name=sc.name.removeprefix("fault-"), fault=fault.describe(), expected=ex.text,
               reaction=ex.reaction, modes_expected=list(ex.modes), bound_s=ex.within,
               min_spacing_bound_m=ex.min_spacing)
-    start = _actual_start(run, fault, hil, row)
+    bench = load_bench(run)
+    start = _actual_start(run, fault, hil, row) if isinstance(fault, Fault) \
+        else _target_change(run, fault, row)
     seq = _mode_sequence(hil.mode_changes, v, sc.duration)
     before: list[str] = []  # reactions stamped before the fault began
     row.modes = [m for _, m in seq]
@@ -190,7 +208,6 @@ def evaluate(run: BenchRun, report: BenchReport, sc: Scenario) -> Row:
         fallbacks = [e for e in hil.dbw_events if e.code in dbw.FALLBACK_EVENTS]
         if fallbacks:
             row.problems.append(f"unexpected drive-by-wire fallback: {fallbacks[0]}")
-    bench = load_bench(run)
     row.min_spacing_m = round(float(np.nanmin(bench.s[:, v])), 3)
     row.min_time_gap_s = min_time_gap(bench.s[:, v], bench.v[:, v])
     if not row.min_spacing_m >= ex.min_spacing:
@@ -199,6 +216,9 @@ def evaluate(run: BenchRun, report: BenchReport, sc: Scenario) -> Row:
     sps = _setpoints(run, v - 1, Codec(), run.time_scale)
     row.accel_range, row.max_jerk, env = envelope(sps, cfg)
     row.problems += env
+    row.decel_2s, row.iso_jerk, iso = iso_braking(sps, bench.t, bench.v[:, v])
+    if ex.iso_braking:
+        row.problems += iso
     row.envelope_held = not env and row.min_spacing_m >= ex.min_spacing
     final_v = float(bench.v[-1, v])
     row.stopped = final_v == 0.0
@@ -206,6 +226,40 @@ def evaluate(run: BenchRun, report: BenchReport, sc: Scenario) -> Row:
         row.problems.append(f"not at standstill at the end ({final_v:.2f} m/s)")
     row.problems += bench_problems(report)
     return row
+
+
+def iso_braking(sps: list[tuple[float, bool, float]], t: np.ndarray, v: np.ndarray
+                ) -> tuple[float | None, float | None, list[str]]:
+    """ISO 15622's braking of the engaged setpoints: the most negative 2-s average, and the
+    largest jerk over 1 s against its limit at the speed (``ISO_BRAKING_JERK``), as a share
+    of that limit; with what goes beyond either."""
+    engaged = [(ti, a) for ti, e, a in sps if e]
+    if len(engaged) < 2:
+        return None, None, []
+    ts = np.array([ti for ti, _ in engaged])
+    acc = np.array([a for _, a in engaged])
+    grid = np.arange(ts[0], ts[-1], ISO_STEP)
+    a = np.interp(grid, ts, acc)
+    per_2s, per_1s = round(ISO_AVERAGE / ISO_STEP), round(ISO_JERK_WINDOW / ISO_STEP)
+    problems = []
+    decel = float(np.min(np.convolve(a, np.ones(per_2s) / per_2s, mode="valid"))) \
+        if len(a) >= per_2s else float(np.min(a))
+    if decel < OPEN_DECEL - ISO_SLACK:
+        problems.append(f"2-s average deceleration {decel:.2f} m/s^2, ISO 15622 "
+                        f"{OPEN_DECEL} m/s^2")
+    share = 0.0
+    if len(a) > per_1s:
+        jerk = (a[per_1s:] - a[:-per_1s]) / ISO_JERK_WINDOW  # braking jerk: a falling
+        speed = np.interp(grid[:-per_1s], t, v)
+        limit = np.interp(speed, [p[0] for p in ISO_BRAKING_JERK],
+                          [p[1] for p in ISO_BRAKING_JERK])
+        over = -jerk / limit
+        share = float(np.max(over))
+        if share > 1.0 + ISO_SLACK:
+            k = int(np.argmax(over))
+            problems.append(f"braking jerk {-jerk[k]:.2f} m/s^3 at {speed[k]:.1f} m/s, ISO 15622 "
+                            f"{limit[k]:.2f} m/s^3")
+    return round(decel, 3), round(share, 3), problems
 
 
 def min_time_gap(spacing: np.ndarray, speed: np.ndarray) -> float | None:
@@ -222,6 +276,19 @@ def bench_problems(report: BenchReport) -> list[str]:
     whatever the fault did."""
     stall = [f"platform stall: {report.platform_stalls}"] if not report.valid else []
     return stall + acceptance.overloads(report)
+
+
+def _target_change(run: BenchRun, ev: RoadEvent, row: Row) -> float:
+    """When the vehicle's lane saw another target (the moving car's centre crossed into it,
+    or the leader's out of it), from the in-lane target's IDs the world recorded: the
+    detection time of a road event runs from there, not from the lane change's start."""
+    changes = [c for c in target_changes(run) if c[1] == ev.vehicle]
+    if not changes:
+        row.problems.append("the vehicle's lane never saw another target")
+        return ev.start
+    t, _i, old, new = changes[0]
+    row.evidence = f"in-lane target {old} → {new} at t = {t:.2f} s"
+    return t
 
 
 def _actual_start(run: BenchRun, fault: Fault, hil: HilSummary, row: Row) -> float:
@@ -253,8 +320,9 @@ def run_catalogue(out: Path, only: list[str] | None = None, bus: str = "auto",
         short = sc.name.removeprefix("fault-")
         if only and short not in only and sc.name not in only:
             continue
-        if sc.expect is None or not sc.faults:
-            raise ValueError(f"{path}: a catalogue scenario needs faults: and expect:")
+        if sc.expect is None or len(sc.faults) + len(sc.road) != 1:
+            raise ValueError(f"{path}: a catalogue scenario needs one fault (faults:) or one "
+                             "road event (road:), and expect:")
         scenarios.append((path, sc))
     if bus in ("auto", "socketcan") and native_vcan(["vcan1"]):
         jobs = 1
@@ -275,8 +343,8 @@ def _run_fault(path: Path, sc: Scenario, out: Path, bus: str, time_scale: float,
     stall and no overload, ``report.machine_spoiled``), at most ATTEMPTS times."""
     assert sc.expect is not None
     short = sc.name.removeprefix("fault-")
-    fault = sc.faults[0]
-    if fault.kind in UNSUPPORTED_KINDS:
+    fault = cause(sc)
+    if isinstance(fault, Fault) and fault.kind in UNSUPPORTED_KINDS:
         return Row(name=short, fault=fault.describe(), expected=sc.expect.text,
                    reaction="none", modes_expected=list(sc.expect.modes),
                    supported=False, evidence=fault.reason or "")
@@ -320,6 +388,8 @@ def table(rows: list[Row]) -> str:
         if r.accel_range is not None and r.max_jerk is not None:
             env += (f" ({r.accel_range[0]:+.2f}..{r.accel_range[1]:+.2f} m/s², "
                     f"jerk ≤ {r.max_jerk:.1f} m/s³)")
+        if r.decel_2s is not None and r.iso_jerk is not None:
+            env += f"; 2-s average ≥ {r.decel_2s:+.2f} m/s², ISO jerk {r.iso_jerk:.0%}"
         result = "pass" if r.passed else "**FAIL**: " + "; ".join(r.problems)
         lines.append(f"| {r.name} | {r.fault} ({r.evidence}) | {r.expected} | "
                      f"{' → '.join(r.modes) or '–'} | {_ms(r.detection_s)} | {_ms(r.bound_s)} | "
@@ -347,7 +417,13 @@ def write(rows: list[Row], out: Path) -> str:
             f"the fault starts (`config/scenarios/{BRAKING_BASE}.yaml`; without a fault the "
             "follower's spacing "
             f"goes down to {undisturbed_min_spacing(BRAKING_BASE):.2f} m, `cacc simulate "
-            f"--scenario {BRAKING_BASE}`). Min time gap: spacing over own speed while "
-            f"above {TIME_GAP_MIN_SPEED:g} m/s.\n\n")
+            f"--scenario {BRAKING_BASE}`). The `cut-` rows are traffic, not faults: a car "
+            "cuts in ahead of the follower or the leader leaves the lane, at 20 m/s "
+            f"(`config/scenarios/{ROAD_BASE}.yaml`); their spacing is to whatever is in the "
+            "follower's lane. Min time gap: spacing over own speed while "
+            f"above {TIME_GAP_MIN_SPEED:g} m/s. The envelope gives the engaged setpoints' "
+            "range and largest jerk, their most negative 2-s average and their largest 1-s "
+            "braking jerk as a share of ISO 15622's limit at the speed (5.0 / 4.0 / 2.5 "
+            "m/s³ at 0 / 5 / 20 m/s); the rows that demand ISO's braking say so.\n\n")
     (out / "faults.md").write_text(head + text + "\n")
     return head + text + "\n"

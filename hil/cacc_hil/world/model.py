@@ -16,6 +16,7 @@ docstring (``cacc_hil.world``).
 from __future__ import annotations
 
 import math
+from functools import partial
 
 import numpy as np
 
@@ -35,7 +36,8 @@ from cacc_hil.world.parts import (
     Happening,
     Published,
 )
-from cacc_hil.world.sensing import Sensors, sensor_frames
+from cacc_hil.world.road import Road
+from cacc_hil.world.sensing import Sensors, Target, sensor_frames
 from cacc_hil.world.trajectory import Trajectories
 from cacc_hil.world.wiring import Wiring
 
@@ -57,6 +59,7 @@ class World:
         self.plant, self.gains, self.lead = platoon_plant(sc)
         self.lengths = np.array([sc.leader.length] + [f.config.length for f in sc.followers])
         self.tracks = Trajectories(sc.ticks, sc.ts, self.lengths)
+        self.road = Road(sc.road, self.lengths)
         self.out = Outbound(self.codec, self.injector, self.followers, self.wires)
         self.outbox = self.out.outbox  # the shell empties it after each input
         self.happened: list[Happening] = []
@@ -215,13 +218,24 @@ class World:
             j, f = i - 1, self.followers[i - 1]
             for v in f.radio.due(now):
                 self.out.send(j, "V2V_IN", v, t)
-            gap = st[i - 1, 0] - st[i, 0] - self.lengths[i - 1]
-            for name, value in sensor_frames(n, self.grid.every, st, i, gap, self.sense,
+            for name, value in sensor_frames(n, self.grid.every, st, i,
+                                             partial(self._radar_target, i, t), self.sense,
                                              f.radius):
                 self.out.send(j, name, value, t)
             if n % self.grid.every["DRIVER_HMI"] == 0:
                 self.out.send(j, "DRIVER_HMI", self.driver(t), t)
             self.out.flush(j, t)  # the car's own frames, where its profile maps the inputs
+
+    def _radar_target(self, i: int, t: float) -> Target:
+        """Follower i's radar's true target at scenario time ``t``: its predecessor, or,
+        with traffic around it, what the radar's own selection picks."""
+        st = self.plant.state
+        if i not in self.road.sees:
+            return True, float(st[i - 1, 0] - st[i, 0] - self.lengths[i - 1]), \
+                float(st[i - 1, 1] - st[i, 1]), i
+        self.road.place(st, t)
+        c = self.road.target(i, st, t)
+        return c.target is not None, c.spacing, c.rel_speed, c.target or 0
 
     def _leader_tick(self, k: int, at: float) -> None:
         """The leader's tick k at clock time ``at``: its command and its V2V frame."""
@@ -248,6 +262,7 @@ class World:
                 self.plant.advance_to(k * self.sc.ts)
                 self.tracks.record(k, self.plant.state, [f.command for f in self.followers],
                                    self.sc.leader.commands)
+                self._record_ahead(k)
                 self._progress(k)
             self._leader_tick(k, at)
         # from the slot index, not the clock: a fault window's ends fall exactly on slots
@@ -256,6 +271,15 @@ class World:
             self.plant.advance_to(t)
         self._publish_sensors(n, t, now)
         self.next_slot = n + 1
+
+    def _record_ahead(self, k: int) -> None:
+        """With traffic, each follower's true gap to what is in its lane at tick k."""
+        if not self.road.sees:
+            return
+        st, t = self.plant.state, k * self.sc.ts
+        self.road.place(st, t)
+        for i in self.road.sees:
+            self.tracks.record_ahead(k, i, *self.road.ahead(i, st, t))
 
     def _progress(self, k: int) -> None:
         sc = self.sc

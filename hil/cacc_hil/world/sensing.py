@@ -5,7 +5,7 @@ own cycle (a multiple of the slot, ``Grid.every``)."""
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 
 import numpy as np
 
@@ -32,14 +32,21 @@ class Sensors:
         return value
 
 
+# the radar's true target: (found, bumper-to-bumper gap m, its speed minus ours m/s, its ID)
+Target = tuple[bool, float, float, int]
+
+
 def sensor_frames(n: int, every: dict[str, int], state: np.ndarray, i: int,
-                  gap_ahead: float, sense: Sensors,
+                  target: Callable[[], Target], sense: Sensors,
                   wheel_radius: float) -> Iterator[tuple[str, object]]:
     """Vehicle i's sensor frames due in slot n, from the plant's ``state`` (rows: vehicles;
-    columns: x, v, a) and the true bumper-to-bumper gap to its predecessor."""
+    columns: x, v, a) and the radar's true target (asked for only when its frame is due:
+    the radar's selection counts its cycles)."""
     if n % every["RADAR_TARGET"] == 0:
-        yield "RADAR_TARGET", RadarTarget(True, sense(gap_ahead, SPACING),
-                                          sense(state[i - 1, 1] - state[i, 1], SPEED))
+        found, gap, rel_speed, target_id = target()
+        spacing, rel = sense(gap, SPACING), sense(rel_speed, SPEED)
+        yield "RADAR_TARGET", (RadarTarget(True, spacing, rel, target_id) if found
+                               else RadarTarget(False, 0.0, 0.0, 0))
     if n % every["WHEEL_SPEED"] == 0:
         yield "WHEEL_SPEED", WheelSpeed(sense(state[i, 1], SPEED) / wheel_radius)
     if n % every["IMU_ACCEL"] == 0:
