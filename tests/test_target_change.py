@@ -110,13 +110,32 @@ def test_a_closing_target_is_not_judged_while_disengaged(h):
     assert h.step(5).mode is Mode.STANDBY
 
 
-def test_acc_opens_a_cut_in_gap_at_iso_braking_and_cacc_waits_for_it(h):
+def test_acc_follows_a_cut_in_at_once_and_opens_its_gap_gradually(h):
     cacc(h)
-    h.script.target_id, h.script.spacing = 7, 4.0  # ACC's law alone would brake at -6
+    h.script.target_id, h.script.spacing = 7, 12.0  # 18 m short of ACC's 2 s at 10 m/s
     h.step()
-    delay = h.cfg.return_delay_ticks
-    cmds = [h.step().command for _ in range(delay + 100)]
+    deficit = h.svc.state.gap_deficit
+    assert deficit == pytest.approx(h.cfg.gains.standstill + 2.0 * 10.0005 - 12.0, abs=0.02)
+    cmds = [h.step().command for _ in range(100)]
+    # the reference opens at fallback.gap_opening: 1 m/s, 0.01 m a tick
+    assert h.svc.state.gap_deficit == pytest.approx(deficit - 100 * 0.01, abs=0.02)
+    assert min(cmds) > -1.0  # not the law's braking for the whole 18 m at once
+
+
+def test_while_opening_acc_brakes_no_harder_than_iso(h):
+    cacc(h)
+    h.script.target_id, h.script.spacing = 7, 15.0
+    h.script.pred_speed = h.script.speed - 5.0  # closing at 5 m/s: room to brake (6.4 m left)
+    out = h.step()
+    assert out.mode is Mode.ACC_FALLBACK and not out.takeover
+    cmds = [h.step().command for _ in range(300)]
     assert min(cmds) == pytest.approx(h.cfg.limits.open_decel)  # ISO's, not accel_min
+
+
+def test_cacc_waits_for_the_gap_to_open(h):
+    cacc(h)
+    h.script.target_id, h.script.spacing = 7, 12.0
+    h.step(h.cfg.return_delay_ticks + 100)
     assert h.svc.state.opening and h.outputs[-1].mode is Mode.ACC_FALLBACK  # V2V good: waits
     while h.script.spacing < 31.0:  # the gap opens past r + 2 s at 10 m/s, V2V good all along
         h.script.spacing += 0.5

@@ -81,6 +81,9 @@ class FallbackSection:
     b: float | None = key("float", None, positive, nullable=True)
     speed_tolerance: float = key("float", 1.5, positive)  # m/s, V2V vs radar
     return_delay: int = key("float", 2.0, non_negative, ticks=True)  # hysteresis
+    # m/s at which ACC's spacing reference opens from the gap a cut-in left to its own,
+    # rather than braking for the whole shortfall at once
+    gap_opening: float = key("float", 1.0, positive)
 
 
 @dataclass(frozen=True)
@@ -207,6 +210,7 @@ class VehicleConfig:
     summary_period_ticks: int
     profile: str | None = None  # None: the default profile
     channels: dict[str, ChannelBinding] = field(default_factory=dict)
+    gap_opening: float = 1.0  # m/s, fallback.gap_opening
 
     def seconds(self, ticks: int) -> float:
         return ticks * self.ts
@@ -293,7 +297,7 @@ def _assemble(source: str, *, vehicle: VehicleSection, preceding: PrecedingSecti
                               b=c.b if f.b is None else f.b, c=0.0, headway=f.headway,
                               standstill=c.standstill),
         speed_tolerance=f.speed_tolerance, return_delay_ticks=f.return_delay,
-        limits=limits, timeouts=timeouts,
+        gap_opening=f.gap_opening, limits=limits, timeouts=timeouts,
         wheel_radius=vehicle.wheel_radius, length=vehicle.length,
         interface=bus.interface, channel=bus.channel,
         sched_fifo_priority=realtime.sched_fifo_priority,

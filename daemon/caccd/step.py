@@ -117,6 +117,9 @@ class DaemonState:
     target_spacing: float = 0.0
     stop_decel: float | None = None  # m/s^2 SAFE_STOP brakes at (None: limits.safe_stop_decel)
     opening: bool = False  # ACC opens the gap a cut-in left, inside ``opening_env``
+    # m of the ACC's own spacing still missing that its reference tolerates: from a cut-in's
+    # gap, or from CACC's shorter one on falling back
+    gap_deficit: float = 0.0
 
 
 def conditions(ctx: Context, st: DaemonState, s: Sample) -> tuple[Conditions, Faults]:
@@ -204,8 +207,7 @@ def tick_in_place(ctx: Context, st: DaemonState, s: Sample) -> TickOutput:
         engage(st.ctrl, accel, ctx.transition_env)
     if {before, mode} == {Mode.CACC, Mode.ACC_FALLBACK}:
         st.blending = True
-    st.opening = mode is Mode.ACC_FALLBACK and (st.opening or (
-        cond.target_change is not None and cond.target_change.code is Code.TARGET_CUT_IN))
+    shape_gap(ctx, st, before, mode, cond, s, speed)
     st.mode = mode
 
     law: Law | None = None
@@ -214,8 +216,11 @@ def tick_in_place(ctx: Context, st: DaemonState, s: Sample) -> TickOutput:
         law = Law.PREDICTOR if mode is Mode.CACC else Law.ACC
         use_v2v = law is Law.PREDICTOR and s.v2v is not None and s.v2v_index is not None
         pred_speed = s.v2v.speed if use_v2v and s.v2v else speed + s.radar.rel_speed
+        spacing = s.radar.spacing
+        if law is Law.ACC and st.gap_deficit > 0.0:
+            spacing += open_gap(ctx, st, spacing, speed)
         x = StepInputs(
-            spacing=s.radar.spacing, speed=speed, pred_speed=pred_speed, accel=accel,
+            spacing=spacing, speed=speed, pred_speed=pred_speed, accel=accel,
             pred_accel=s.v2v.accel if use_v2v and s.v2v else 0.0,
             pred_index=s.v2v_index if use_v2v and s.v2v_index is not None else 0, law=law,
             envelope=ctx.opening_env if st.opening
@@ -225,8 +230,8 @@ def tick_in_place(ctx: Context, st: DaemonState, s: Sample) -> TickOutput:
         _, command = control_step(ctx.ctrl, st.ctrl, x)
         if st.blending and abs(command - previous) < ctx.transition_env.max_step * 0.5:
             st.blending = False
-        if st.opening and s.radar.spacing >= ctx.ctrl.standstill + ctx.cfg.fallback.headway * speed:
-            st.opening = False  # the gap is open: the ACC law's own limits again
+        if st.opening and st.gap_deficit <= 0.0:
+            st.opening = False  # the gap is open: the ACC law's own reference and limits
     elif mode is Mode.SAFE_STOP:
         law = Law.HOLD
         target = st.stop_decel if st.stop_decel is not None else ctx.cfg.limits.safe_stop_decel
@@ -242,6 +247,36 @@ def tick_in_place(ctx: Context, st: DaemonState, s: Sample) -> TickOutput:
                           faults=faults, speed=speed, accel=accel,
                           own_state_valid=s.wheel is not None and s.imu is not None,
                           target_change=cond.target_change, previous_target=previous_target)
+
+
+def shape_gap(ctx: Context, st: DaemonState, before: Mode, mode: Mode, cond: Conditions,
+              s: Sample, speed: float) -> None:
+    """Where ACC's spacing reference starts: on falling back (from CACC's shorter gap) and on
+    a cut-in (from the gap the other car left), at the gap there is. After a cut-in, ACC
+    also brakes within ISO 15622's envelope and CACC waits for the gap (``opening``)."""
+    if mode is not Mode.ACC_FALLBACK:
+        st.opening, st.gap_deficit = False, 0.0
+        return
+    cut_in = cond.target_change is not None and cond.target_change.code is Code.TARGET_CUT_IN
+    if s.radar is not None and (cut_in or before is not Mode.ACC_FALLBACK):
+        st.gap_deficit = max(0.0, acc_spacing(ctx, speed) - s.radar.spacing)
+        st.opening = st.opening or (cut_in and st.gap_deficit > 0.0)
+
+
+def acc_spacing(ctx: Context, speed: float) -> float:
+    """m the ACC law keeps at ``speed``: r + h_acc v."""
+    return ctx.ctrl.standstill + ctx.cfg.fallback.headway * speed
+
+
+def open_gap(ctx: Context, st: DaemonState, spacing: float, speed: float) -> float:
+    """m added to the measured spacing for the ACC law while it opens a cut-in's gap: the
+    shortfall, shrinking at ``fallback.gap_opening`` m/s and never more than is missing,
+    so that the law follows the new car at once and opens the gap gradually rather than
+    braking for all of it (production ACCs shape their gap reference after a cut-in
+    alike). Never more than the real shortfall: a car that pulls away closes it sooner."""
+    missing = acc_spacing(ctx, speed) - spacing
+    st.gap_deficit = max(0.0, min(st.gap_deficit - ctx.cfg.gap_opening * ctx.cfg.ts, missing))
+    return st.gap_deficit
 
 
 def unsend(st: DaemonState, previous: float) -> None:

@@ -155,8 +155,14 @@ def _metrics_section(r: BenchReport) -> list[str]:
                    f"{v.final_spacing_error or 0:.3f} m | {v.min_spacing or 0:.2f} m |")
     ratios = ", ".join(f"{x.id}: {x.ratio:.3f}" for x in r.metrics.string_ratios)
     accel = ", ".join(f"{x.id}: {x.ratio:.3f}" for x in r.metrics.accel_ratios)
+    sim = r.simulation_metrics
+    sim_ratios = ", ".join(f"{x.id}: {x.ratio:.3f}" for x in sim.string_ratios)
+    sim_accel = ", ".join(f"{x.id}: {x.ratio:.3f}" for x in sim.accel_ratios)
+    # the simulation has no faults and no traffic: beside a disturbed run, the undisturbed one
     return [*out, "", f"String-stability ratios: ‖e_i‖/‖e_{{i-1}}‖ {ratios or '–'}; "
-                      f"‖a_i‖/‖a_{{i-1}}‖ {accel or '–'}"]
+                      f"‖a_i‖/‖a_{{i-1}}‖ {accel or '–'}", "",
+            f"The same, offline (no faults, no traffic): ‖e_i‖/‖e_{{i-1}}‖ "
+            f"{sim_ratios or '–'}; ‖a_i‖/‖a_{{i-1}}‖ {sim_accel or '–'}"]
 
 
 def _agreement_section(r: BenchReport) -> list[str]:
