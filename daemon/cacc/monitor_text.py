@@ -93,6 +93,11 @@ def detail_lines(v: VehicleView) -> list[str]:
                 fields = ", ".join(f"{f.name}={getattr(value, f.name)!r}"
                                    for f in dataclasses.fields(value))
                 out.append(f"{v.name}: {role} {name}: {fields}")
+    for role, name in v.own_roles():  # the car's own frames, through its profile
+        signals = v.own_signals(name)
+        if signals is not None:
+            out.append(f"{v.name}: {role} {name}: "
+                       + ", ".join(f"{k}={x:g}" for k, x in signals.items()))
     out += [f"{v.name}: {name}: {c.frames} frames, bad {c.bad or 0}, repeated {c.repeated}, "
             f"reordered {c.reordered}, lost {c.lost}" for name, c in sorted(v.counts.items())]
     return out

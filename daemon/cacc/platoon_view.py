@@ -1,8 +1,11 @@
 """What a platoon's buses say, vehicle by vehicle: the model of ``cacc monitor``.
 
 Each vehicle is one channel of our contract (its daemon's setpoints, V2V_OUT and status
-frames, and the sensor, V2V and driver frames it reads). ``PlatoonView.on_frame`` takes
-every frame with its channel and time and keeps, per vehicle, what an engineer at the
+frames, and the sensor, V2V and driver frames it reads), or, when its config names a vehicle
+profile, the profile's channels: the car's own frames decoded and checked through the
+profile (its DBCs, counters and checksums), our contract's where the profile puts them.
+``PlatoonView.on_frame`` takes every frame with its channel and time and keeps, per
+vehicle, what an engineer at the
 bench or the vehicle PC asks first: the mode and since when, the fault bits the daemon's
 status gave when the mode changed, the radar's spacing and relative speed, the vehicle's
 own speed and acceleration (its V2V_OUT broadcast), the setpoint, when V2V last arrived,
@@ -17,12 +20,14 @@ shells (live on a bus, or replaying a recording) feed it.
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from enum import StrEnum
+from pathlib import Path
 from typing import Any
 
 from .config import ControlGains, VehicleConfig
@@ -38,6 +43,9 @@ from .contract import (
 )
 from .errors import FrameError
 from .modes import Code, Mode
+from .profile import DEFAULT_PROFILE, Profile
+from .profile_load import load_profile
+from .vehicle_codec import VehicleCodec
 
 WINDOW = 10.0  # s of acceleration kept per vehicle for the string-stability ratio
 COUNTER_TIMEOUT = 0.5  # s: after this long without a frame its next counter is taken as it is
@@ -49,6 +57,7 @@ SAMPLE = 0.05  # s between the windows' samples: 5 contract cycles, 200 over WIN
 SAMPLE_SLACK = 0.001  # s: a frame a little early still takes its sample
 
 Take = Callable[[float], None]  # a good frame, kept as its message's newest: its time
+Check = Callable[[bytes], "int | None"]  # a frame's check: its counter, FrameError if bad
 
 
 class Cause(StrEnum):
@@ -87,8 +96,27 @@ class FrameCounts:
 
 
 # a message on a channel: its counts, where its newest frame is kept, its name, what else
-# a good frame of it does
-Route = tuple[FrameCounts, dict[str, tuple[int, bytes]], str, Take | None]
+# a good frame of it does, its check and its alive counter's cycle
+Route = tuple[FrameCounts, dict[str, tuple[int, bytes]], str, Take | None, Check, int]
+
+
+def profile_of(cfg: VehicleConfig) -> Profile:
+    return load_profile(cfg.profile or DEFAULT_PROFILE, Path(cfg.source).parent)
+
+
+def bus_names(cfg: VehicleConfig, primary: str) -> dict[str, str]:
+    """Bus name -> the profile's logical channel, for a vehicle whose first channel is on
+    bus ``primary``: as its config binds them when ``primary`` is the bus it binds first
+    (on the vehicle), else as the bench names them (``primary`` for the first,
+    ``primary-LOGICAL`` for the others: vcan1-radar, a bench recording)."""
+    logical = list(profile_of(cfg).channels)
+    first = cfg.channels.get(logical[0])
+    bound = first is not None and first.channel == primary
+    out = {primary: logical[0]}
+    for name in logical[1:]:
+        b = cfg.channels.get(name)
+        out[b.channel if bound and b is not None and b.channel else f"{primary}-{name}"] = name
+    return out
 
 
 @dataclass(frozen=True)
@@ -125,10 +153,16 @@ class VehicleView:
     error: deque[tuple[float, float]] = field(default_factory=deque)  # (t, s - s_des)
     changes_seen: int | None = None  # the last CACC_MODE_CHANGE's ChangeCount
     pending: tuple[Mode, Code | None] | None = None  # a change announced, its status to come
-    _decoded: dict[str, tuple[bytes, Any]] = field(default_factory=dict, repr=False)
+    # the car's own frames through its profile: the profile's codec, and bus -> logical
+    vehicle: VehicleCodec | None = field(default=None, repr=False)
+    buses: dict[str, str] = field(default_factory=dict)
+    _decoded: dict[str, tuple[Any, Any]] = field(default_factory=dict, repr=False)
 
     @property
     def radar(self) -> RadarTarget | None:
+        vc = self.vehicle
+        if vc is not None and "radar" in vc.inputs:
+            return self._mapped_input("radar")
         return self.value("RADAR_TARGET")
 
     @property
@@ -138,7 +172,73 @@ class VehicleView:
 
     @property
     def setpoint(self) -> AccelSetpoint | None:
+        vc = self.vehicle
+        if vc is not None and vc.setpoint is not None:
+            return self._mapped_setpoint()
         return self.value("ACC_SETPOINT")
+
+    def mapped(self, name: str) -> dict[str, float] | None:
+        """The newest good frame of the car's message ``name``, its mapped signals in SI
+        (by the profile's keys), or None."""
+        got, vc = self.newest.get(name), self.vehicle
+        if got is None or vc is None:
+            return None
+        cached = self._decoded.get(name)
+        if cached is not None and cached[0] is got[1]:
+            return dict(cached[1])
+        channel = next(ch for (ch, msg) in vc.codecs if msg == name)
+        values = vc.decode(channel, *got).values
+        self._decoded[name] = (got[1], values)
+        return dict(values)
+
+    def own_roles(self) -> list[tuple[str, str]]:
+        """(role, message) of each car's message its profile maps, inputs then the
+        setpoint's."""
+        vc = self.vehicle
+        if vc is None:
+            return []
+        out = [("input", msg) for m in vc.inputs.values() for _ch, msg in m.messages]
+        if vc.setpoint is not None:
+            out.append(("output", vc.setpoint.accel.message.name))
+        return list(dict.fromkeys(out))
+
+    def own_signals(self, name: str) -> dict[str, float] | None:
+        """The newest good frame of the car's message ``name``: each signal the profile
+        maps, in its DBC's unit."""
+        got, vc = self.newest.get(name), self.vehicle
+        if got is None or vc is None:
+            return None
+        codec = next(c for (_ch, msg), c in vc.codecs.items() if msg == name)
+        names = tuple(sorted({r.signal.name for r in vc.profile.refs()
+                              if r.message.name == name}
+                             | ({sig.name for sig, _w in vc.setpoint.bits}
+                                if vc.setpoint is not None
+                                and vc.setpoint.accel.message.name == name else set())))
+        values, _counter = codec.decode(got[1], names)
+        return dict(zip(names, values, strict=True))
+
+    def _mapped_input(self, key: str) -> Any:
+        """Input ``key`` built from the newest frames of the messages it spans."""
+        vc = self.vehicle
+        assert vc is not None
+        values: dict[str, float] = {}
+        for _ch, msg in vc.inputs[key].messages:
+            part = self.mapped(msg)
+            if part is None:
+                return None
+            values.update(part)
+        return vc.build(key, values)
+
+    def _mapped_setpoint(self) -> AccelSetpoint | None:
+        vc = self.vehicle
+        assert vc is not None and vc.setpoint is not None
+        got = self.newest.get(vc.setpoint.accel.message.name)
+        if got is None:
+            return None
+        command, bits, _counter = vc.decode_setpoint(got[1])
+        return AccelSetpoint(int(bits.get("mode", self.mode or 0)),
+                             bits.get("engaged", 0.0) >= 0.5, bits.get("takeover", 0.0) >= 0.5,
+                             command)
 
     @property
     def tick(self) -> TickStats | None:
@@ -196,10 +296,22 @@ class PlatoonView:
 
     def __post_init__(self) -> None:
         self.vehicles = {c: VehicleView(c, self.codec) for c in self.channels}
+        self._bus: dict[str, VehicleView] = dict(self.vehicles)  # every bus -> its vehicle
         for c, cfg in zip(self.channels, self.configs or [], strict=False):
-            self.vehicles[c].gains = (cfg.gains, cfg.fallback)
+            v = self.vehicles[c]
+            v.gains = (cfg.gains, cfg.fallback)
+            profile = profile_of(cfg)
+            if profile.used:  # the car's own frames: decoded through its profile
+                v.vehicle = VehicleCodec(profile, cfg.wheel_radius)
+                v.buses = bus_names(cfg, c)
+                self._bus.update(dict.fromkeys(v.buses, v))
         # (channel, frame ID) -> its counts and what takes it: one lookup per frame
         self._routes: dict[tuple[str, int], Route] = {}
+
+    @property
+    def buses(self) -> list[str]:
+        """Every bus the platoon's frames come on: each vehicle's, its profile's all."""
+        return list(self._bus)
 
     def on_frame(self, channel: str, t: float, frame_id: int, data: bytes) -> None:
         if t > self.now:
@@ -208,15 +320,14 @@ class PlatoonView:
         if route is None:
             self.unknown += 1
             return
-        counts, newest, name, take = route
+        counts, newest, name, take, check, modulo = route
         counts.frames += 1
         try:
-            counter = self.codec.check(frame_id, data)
+            counter = check(data)
         except FrameError as err:
             counts.bad[err.reason] = counts.bad.get(err.reason, 0) + 1
             return
-        if counter is not None and not _in_sequence(counts, counter, t,
-                                                    self.codec.counter_modulo):
+        if counter is not None and not _in_sequence(counts, counter, t, modulo):
             return
         counts.last = t
         newest[name] = (frame_id, data)
@@ -225,13 +336,31 @@ class PlatoonView:
 
     def _route(self, channel: str, frame_id: int) -> Route | None:
         """The first frame of a message on a channel: where its frames go from now on."""
-        v = self.vehicles.get(channel)
-        name = self.codec.name_of(frame_id)
-        if v is None or name is None:
+        v = self._bus.get(channel)
+        if v is None:
             return None
-        route = (v.counts.setdefault(name, FrameCounts()), v.newest, name, self._taker(v, name))
+        own = _own_message(v, channel, frame_id)
+        if own is not None:
+            name, check, modulo = own
+            route: Route = (v.counts.setdefault(name, FrameCounts()), v.newest, name,
+                            self._own_taker(v, name), check, modulo)
+        else:
+            ours = self.codec.name_of(frame_id)
+            if ours is None:
+                return None
+            route = (v.counts.setdefault(ours, FrameCounts()), v.newest, ours,
+                     self._taker(v, ours), functools.partial(self.codec.check, frame_id),
+                     self.codec.counter_modulo)
         self._routes[(channel, frame_id)] = route
         return route
+
+    def _own_taker(self, v: VehicleView, name: str) -> Take | None:
+        """A car's radar message samples the spacing windows, as RADAR_TARGET does."""
+        vc = v.vehicle
+        if vc is None or "radar" not in vc.inputs or \
+                name not in {msg for _ch, msg in vc.inputs["radar"].messages}:
+            return None
+        return self._taker(v, "RADAR_TARGET")
 
     def _taker(self, v: VehicleView, name: str) -> Take | None:
         """What a good frame of ``name`` does to ``v`` beyond being kept as the newest: the
@@ -293,6 +422,25 @@ class PlatoonView:
         accels = [self.vehicles[c].accel for c in self.channels]
         return [None if len(ahead) < 2 or len(here) < 2 or _rms(ahead) < STEADY_RMS
                 else _norm(here) / _norm(ahead) for ahead, here in itertools.pairwise(accels)]
+
+
+def _own_message(v: VehicleView, bus: str, frame_id: int) -> tuple[str, Check, int] | None:
+    """A car's own message the vehicle's profile maps on ``bus``: its name, its check
+    (length, counter, checksum and each mapped signal's range) and its counter's cycle."""
+    vc, logical = v.vehicle, v.buses.get(bus)
+    if vc is None or logical is None:
+        return None
+    codec = next((c for (ch, _m), c in vc.codecs.items()
+                  if ch == logical and c.frame_id == frame_id), None)
+    if codec is None:
+        return None
+    names = tuple(sorted({r.signal.name for r in vc.profile.refs()
+                          if r.message.name == codec.name}))
+
+    def check(data: bytes) -> int | None:
+        return codec.decode(data, names)[1]
+
+    return codec.name, check, codec.integrity.modulo
 
 
 def _in_sequence(counts: FrameCounts, counter: int, t: float, modulo: int) -> bool:

@@ -3,7 +3,8 @@ the progress bar.
 
 The run goes on in a worker thread exactly as without the monitor; the terminal UI takes
 the main thread. Once the bench's buses are up (``run_bench``'s ``on_buses``), the monitor
-opens a reader of its own on each vehicle's status channel: on the relay a read-only tap
+opens a reader of its own on each vehicle's channels (on a vehicle profile all of them: the
+car's own frames are decoded through the profile): on the relay a read-only tap
 (``cacc_hil.bus.tap``), read in bulk four times a second; on kernel vcan a python-can bus,
 whose socket has its own queue. The relay hands a reader that falls behind fewer frames
 (it counts them, ``relay_dropped``) and never makes the others wait. This process's CPU
@@ -70,11 +71,12 @@ def run_monitored(sc: Scenario, run_once: RunOnce,
         ui = importlib.import_module("cacc.monitor_app")
     except ModuleNotFoundError as err:
         raise missing_extra("cacc bench --monitor", err) from None
-    names = status_buses(sc)
     said = io.StringIO()
     result: dict[str, Any] = {}
     opened: list[Opened] = []
-    view = PlatoonView(names, configs=[f.config for f in sc.followers])
+    view = PlatoonView([buses[0] for buses in follower_buses(sc)],
+                       configs=[f.config for f in sc.followers])
+    names = view.buses
     readers = ui.Readers()
     app = ui.MonitorApp(view, readers, title=f"cacc bench --monitor: {sc.name}",
                         start=lambda loop: worker(loop))

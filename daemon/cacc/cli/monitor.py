@@ -3,11 +3,15 @@
     cacc monitor --channel vcan1 --channel vcan2 ...      # live, one contract channel each
     cacc monitor --log out/bench-paper-5/logs/vcan*.log --speed 5   # a recording, 5x
     cacc monitor --channel vcan1 --config config/vehicle1.yaml      # with its desired spacing
+    cacc monitor --log out/bench-sedan/logs/vcan1*.log --config config/sedan/vehicle1.yaml
+                                                   # a car's own frames, through its profile
 
-One row per vehicle (its channel): mode and the reason code of its last change, spacing
-(and, given the vehicle's config, the desired spacing), time gap, speed, acceleration,
-setpoint, V2V age, bad, repeated and lost frames, the daemon's wake p99 and overruns, a
-trace; the string-stability ratios; every mode change in order, with its code.
+One row per vehicle (its channel, or with a config naming a vehicle profile the profile's
+channels, the car's own frames decoded and checked through it): mode and the reason code
+of its last change, spacing (and, given the vehicle's config, the desired spacing), time
+gap, speed, acceleration, setpoint, V2V age, bad, repeated and lost frames, the daemon's
+wake p99 and overruns, a trace; the string-stability ratios; every mode change in order,
+with its code.
 The terminal UI needs the ``monitor`` extra (textual); the daemon never loads it.
 """
 
@@ -23,7 +27,7 @@ import can
 from ..config import VehicleConfig, load_config
 from ..errors import BusError, ConfigError
 from ..extras import missing_extra
-from ..platoon_view import PlatoonView
+from ..platoon_view import PlatoonView, bus_names
 from ..recording import ReplayClock, merged
 
 
@@ -63,16 +67,36 @@ def _do_monitor(args: argparse.Namespace) -> int:
     ui = _app_module()
     if args.log:
         frames = merged(args.log)
-        channels = args.channel or sorted({f[0] for f in frames}, key=natural)
+        configs = [load_config(p) for p in args.config]
+        seen = sorted({f[0] for f in frames}, key=natural)
+        channels = args.channel or vehicle_channels(seen, configs)
         if not channels:
             raise ConfigError(f"{', '.join(map(str, args.log))}: no frames to replay")
-        clock = ReplayClock([f for f in frames if f[0] in channels], speed=args.speed)
         view = PlatoonView(channels, configs=_configs(args, channels))
+        buses = set(view.buses)
+        clock = ReplayClock([f for f in frames if f[0] in buses], speed=args.speed)
         app = ui.MonitorApp(view, ui.replay_source(clock), clock,  # type: ignore[attr-defined]
                             title=f"cacc monitor: {len(args.log)} recording(s)")
         app.run()
         return 0
     return _live(ui, args)
+
+
+def vehicle_channels(seen: list[str], configs: list[VehicleConfig]) -> list[str]:
+    """The vehicles' first channels among the buses a recording has: without configs every
+    bus is a vehicle; with them, a bus that is another's profile channel (vcan1-radar
+    beside vcan1, as the bench names them) belongs to that vehicle."""
+    if not configs:
+        return seen
+    out: list[str] = []
+    taken: set[str] = set()
+    for name in seen:
+        if name in taken:
+            continue
+        cfg = configs[min(len(out), len(configs) - 1)]
+        out.append(name)
+        taken.update(bus_names(cfg, name))
+    return out
 
 
 def _configs(args: argparse.Namespace, channels: list[str]) -> list[VehicleConfig] | None:
@@ -88,13 +112,13 @@ def _live(ui: object, args: argparse.Namespace) -> int:
     buses = []
     try:
         readers = ui.Readers()  # type: ignore[attr-defined]
-        for ch in args.channel:
+        view = PlatoonView(list(args.channel), configs=_configs(args, args.channel))
+        for ch in view.buses:  # each vehicle's, with a profile all of its channels
             try:
                 buses.append(can.Bus(interface=args.interface, channel=ch))
             except (can.CanError, OSError, ValueError, ImportError) as err:
                 raise BusError(f"cannot open {args.interface} channel {ch}: {err}") from None
             readers.readers[ch] = ui.bus_reader(buses[-1], ch)  # type: ignore[attr-defined]
-        view = PlatoonView(list(args.channel), configs=_configs(args, args.channel))
         app = ui.MonitorApp(view, readers,  # type: ignore[attr-defined]
                             title=f"cacc monitor: live on {args.interface}")
         app.run()
