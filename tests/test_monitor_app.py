@@ -62,7 +62,10 @@ def test_a_recorded_run_shows_its_mode_and_its_changes():
     async def steps(app: MonitorApp, pilot: object) -> None:
         await pilot.pause(0.5)  # type: ignore[attr-defined]
         assert cell(app, "vcan1", "mode") == "CACC"
-        assert "vcan1  STANDBY → CACC" in pane(app) and "vcan1  – → STANDBY" in pane(app)
+        # the recording has the daemon's reason codes (CACC_MODE_CHANGE) from its first frame
+        assert "vcan1  – → OFF" in pane(app)
+        assert "vcan1  OFF → STANDBY  INPUTS_VALID" in pane(app)
+        assert "vcan1  STANDBY → CACC  DRIVER_ENGAGE" in pane(app)
         assert cell(app, "vcan1", "bad") == "0" and cell(app, "vcan1", "spacing m") != "–"
         assert "replay at 1000x, at the end" in head(app)
 

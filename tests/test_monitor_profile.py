@@ -85,7 +85,7 @@ def test_a_car_makers_checksum_failure_is_counted_not_taken():
     car_frames(view, 0.0, 0, RadarTarget(True, 24.5, -1.25, 7))
     fid = VC.codecs[("vehicle", "ESP_STATUS")].frame_id
     values = {"accel": ImuAccel(-3.0)}
-    (channel, _fid, data), = VC.encode_inputs(values, {"ESP_STATUS": 1})
+    (_channel, _fid, data), = VC.encode_inputs(values, {"ESP_STATUS": 1})
     corrupt = bytes(data[:-1]) + bytes([data[-1] ^ 0xFF])
     view.on_frame("vcan1", 0.01, fid, corrupt)
     counts = view.vehicles["vcan1"].counts["ESP_STATUS"]

@@ -11,7 +11,7 @@ import can
 import pytest
 
 from cacc.contract import AccelSetpoint, CaccStatus, Codec, RadarTarget, V2vState
-from cacc.modes import Mode
+from cacc.modes import Code, Mode
 from cacc.platoon_view import Cause, PlatoonView
 
 from .conftest import ROOT
@@ -39,7 +39,8 @@ def test_a_recorded_run_gives_its_modes_frames_and_last_values():
             last[CODEC.name_of(m.arbitration_id) or "?"] = CODEC.decode(
                 m.arbitration_id, bytes(m.data)).value
     v = view.vehicles["vcan1"]
-    assert [c.new for c in view.changes] == [Mode.STANDBY, Mode.CACC]
+    assert [c.new for c in view.changes] == [Mode.OFF, Mode.STANDBY, Mode.CACC]
+    assert [c.code for c in view.changes][1:] == [Code.INPUTS_VALID, Code.DRIVER_ENGAGE]
     assert view.unknown == 0 and v.mode is Mode.CACC
     assert all(not c.bad and not c.repeated and not c.lost for c in v.counts.values())
     assert v.counts["ACC_SETPOINT"].frames == v.counts["CACC_STATUS"].frames > 2000

@@ -19,7 +19,8 @@ from .conftest import CONFIG
 # experiment-2's first 25 s on the bench (vehicle 1's channel): engage, the leader's start
 # and cruise. Recorded with the daemon and config of this tree; re-record it with
 # `cacc bench --scenario experiment-2` when the frame layout or the controller changes on
-# purpose.
+# purpose (its first 25 s of logs/vcan1.log, gzip -9). Last recorded when RADAR_TARGET gained
+# its TargetId; it carries CACC_MODE_CHANGE too.
 LOG = Path(__file__).parent / "data" / "experiment-2-vcan1.log.gz"
 VEHICLE1 = str(CONFIG / "vehicle1.yaml")
 
