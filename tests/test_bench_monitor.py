@@ -21,6 +21,7 @@ from cacc_hil.report.record import BenchReport
 from cacc_hil.run import run_bench
 
 from .benchruns import ATTEMPTS
+from .monitor_replay import replay_to_end
 
 pytestmark = [pytest.mark.processes, pytest.mark.slow]
 
@@ -55,10 +56,6 @@ def test_paper_5_under_the_monitor(tmp_path: Path):
 
 def replay_the_recordings(logs: list[Path], sc) -> None:  # type: ignore[no-untyped-def]
     """The run's recordings through the UI headless, as `cacc monitor --log` shows them."""
-    import asyncio
-
-    from textual.widgets import RichLog
-
     from cacc.monitor_app import MonitorApp, replay_source
     from cacc.recording import ReplayClock, merged
 
@@ -68,15 +65,10 @@ def replay_the_recordings(logs: list[Path], sc) -> None:  # type: ignore[no-unty
                                  configs=[f.config for f in sc.followers]),
                      replay_source(clock), clock)
 
-    async def run() -> None:
-        async with app.run_test(size=(180, 40)) as pilot:
-            while not clock.done:
-                await pilot.pause(0.05)
-            await pilot.pause(0.6)
-            pane = "\n".join(str(ln.text) for ln in app.query_one("#changes", RichLog).lines)
-            for name in ("vcan1", "vcan2", "vcan3", "vcan4"):
-                last = [c for c in app.view.changes if c.vehicle == name][-1]
-                assert app.rows[name][1] == last.new.name  # the row holds the last change
-                assert f"{name}  STANDBY → CACC  DRIVER_ENGAGE" in pane, pane
+    def check(pane: str) -> None:
+        for name in ("vcan1", "vcan2", "vcan3", "vcan4"):
+            last = [c for c in app.view.changes if c.vehicle == name][-1]
+            assert app.rows[name][1] == last.new.name  # the row holds the last change
+            assert f"{name}  STANDBY → CACC  DRIVER_ENGAGE" in pane, pane
 
-    asyncio.run(run())
+    replay_to_end(app, clock, check)

@@ -169,15 +169,15 @@ def target_change(st: DaemonState, s: Sample) -> Reason | None:
 
 
 def too_close(ctx: Context, s: Sample) -> Reason | None:
-    """A closing target that the transition envelope's braking cannot keep ``min_gap`` to."""
+    """A closing target that ACC's braking (``limits.open_decel`` at the transition jerk,
+    after the actuator's delay and lag) cannot keep ``limits.min_gap`` to."""
     r, w, a = s.radar, s.wheel, s.imu
     if r is None or not r.target_valid or w is None or a is None or r.rel_speed >= 0.0:
         return None
-    lim = ctx.cfg.limits
-    decel = ctx.opening_env.accel_min
     cfg = ctx.cfg
-    x = cannot_hold(r.spacing, -r.rel_speed, a.long_accel, decel, lim.transition_jerk,
-                    lim.min_gap, cfg.ego.delay_ticks * cfg.ts + cfg.ego.tau)
+    decel = ctx.opening_env.accel_min
+    x = cannot_hold(r.spacing, -r.rel_speed, a.long_accel, decel, cfg.limits.transition_jerk,
+                    cfg.limits.min_gap, cfg.ego.delay_ticks * cfg.ts + cfg.ego.tau)
     if x is None:
         return None
     return Reason(Code.TARGET_TOO_CLOSE,
@@ -210,7 +210,21 @@ def tick_in_place(ctx: Context, st: DaemonState, s: Sample) -> TickOutput:
     shape_gap(ctx, st, before, mode, cond, s, speed)
     st.mode = mode
 
-    law: Law | None = None
+    law, command = command_of(ctx, st, s, mode, speed, accel)
+    if not math.isfinite(command):  # control_step guarantees this; a last line of defence
+        command = st.ctrl.command = 0.0
+    return TickOutput(mode=mode, command=command, engaged=mode.engaged,
+                          takeover=mode is Mode.SAFE_STOP, reason=reason, law=law,
+                          faults=faults, speed=speed, accel=accel,
+                          own_state_valid=s.wheel is not None and s.imu is not None,
+                          target_change=cond.target_change, previous_target=previous_target)
+
+
+def command_of(ctx: Context, st: DaemonState, s: Sample, mode: Mode, speed: float,
+               accel: float) -> tuple[Law | None, float]:
+    """The mode's law and this tick's command: CACC's predictor or ACC on the radar (their
+    reference and envelope as a change, a fall-back or a cut-in left them), SAFE_STOP's
+    hold, or none."""
     if mode in (Mode.CACC, Mode.ACC_FALLBACK):
         assert s.radar is not None
         law = Law.PREDICTOR if mode is Mode.CACC else Law.ACC
@@ -232,21 +246,14 @@ def tick_in_place(ctx: Context, st: DaemonState, s: Sample) -> TickOutput:
             st.blending = False
         if st.opening and st.gap_deficit <= 0.0:
             st.opening = False  # the gap is open: the ACC law's own reference and limits
-    elif mode is Mode.SAFE_STOP:
-        law = Law.HOLD
+        return law, command
+    if mode is Mode.SAFE_STOP:
         target = st.stop_decel if st.stop_decel is not None else ctx.cfg.limits.safe_stop_decel
         _, command = control_step(ctx.ctrl, st.ctrl, StepInputs(
             0.0, speed, 0.0, accel, 0.0, 0, Law.HOLD, target, ctx.safe_stop_env))
-    else:
-        command = 0.0
-        st.blending = False
-    if not math.isfinite(command):  # control_step guarantees this; a last line of defence
-        command = st.ctrl.command = 0.0
-    return TickOutput(mode=mode, command=command, engaged=mode.engaged,
-                          takeover=mode is Mode.SAFE_STOP, reason=reason, law=law,
-                          faults=faults, speed=speed, accel=accel,
-                          own_state_valid=s.wheel is not None and s.imu is not None,
-                          target_change=cond.target_change, previous_target=previous_target)
+        return Law.HOLD, command
+    st.blending = False
+    return None, 0.0
 
 
 def shape_gap(ctx: Context, st: DaemonState, before: Mode, mode: Mode, cond: Conditions,
