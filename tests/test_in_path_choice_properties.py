@@ -13,6 +13,7 @@ from cacc.objects import Motion, RadarObject
 from cacc.target_select import Choice, InPath, may_be_target, off_path, select
 
 P = InPath(half_width=1.75, hysteresis=0.5, confirm=3, stationary_above=5.0)
+COASTING = InPath(half_width=1.75, hysteresis=0.5, confirm=3, stationary_above=5.0, coast=2)
 
 objects = st.builds(
     RadarObject, id=st.integers(0, 5), long_dist=st.floats(-5.0, 120.0),
@@ -23,10 +24,10 @@ drives = st.lists(st.tuples(cycle, st.floats(0.0, 40.0), st.floats(-0.3, 0.3)),
                   min_size=1, max_size=40)
 
 
-def run(drive: list[tuple[list[RadarObject], float, float]]) -> list[Choice]:
+def run(drive: list[tuple[list[RadarObject], float, float]], p: InPath = P) -> list[Choice]:
     last, out = Choice(), []
     for objs, speed, yaw in drive:
-        last = select(objs, last, speed, yaw, P)
+        last = select(objs, last, speed, yaw, p)
         out.append(last)
     return out
 
@@ -77,3 +78,24 @@ def test_a_target_still_there_gives_way_only_to_a_confirmed_nearer_object(drive)
             objs_j, speed_j, yaw_j = drive[j]
             held = next(o for o in objs_j if o.id == choices[j - 1].target)
             assert nearer_inside(objs_j, held, speed_j, yaw_j) == b
+
+
+@settings(max_examples=400, deadline=None)
+@given(drives)
+def test_a_missing_target_is_held_for_its_coast_cycles_at_most(drive):
+    """A radar that misses its target for a cycle: the choice holds it, at its last spacing,
+    ``coast`` cycles at most, and never while a nearer object is in the narrow window; a
+    choice that holds nothing is the one without coasting."""
+    choices = run(drive, COASTING)
+    for k, (choice, (objs, speed, yaw)) in enumerate(zip(choices, drive, strict=True)):
+        if choice.missing == 0:
+            if choice.target is not None:
+                assert any(o.id == choice.target for o in objs)
+            continue
+        before = choices[k - 1]
+        assert k >= 1 and choice.target == before.target and not choice.changed
+        assert choice.missing == before.missing + 1 <= COASTING.coast
+        assert (choice.spacing, choice.rel_speed) == (before.spacing, before.rel_speed)
+        assert all(o.id != choice.target for o in objs)
+        assert nearer_inside(objs, RadarObject(-1, choice.spacing, 0.0, 0.0), speed, yaw) \
+            is None

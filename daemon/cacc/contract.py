@@ -87,6 +87,7 @@ class WheelSpeed:
 class ImuAccel:
     MESSAGES: ClassVar[tuple[str, ...]] = ("IMU_ACCEL",)
     long_accel: float  # m/s^2
+    yaw_rate: float = 0.0  # rad/s, positive to the left
 
 
 @dataclass(frozen=True, slots=True)

@@ -21,8 +21,10 @@ UNITS: dict[str, dict[str, float | tuple[float, str]]] = {
               "rpm": (2 * math.pi / 60, WHEEL), "1/min": (2 * math.pi / 60, WHEEL)},
     "accel": {"m/s^2": 1.0, "m/s2": 1.0, "m/s²": 1.0, "mps2": 1.0, "g": G},
     "percent": {"%": 1.0, "pct": 1.0, "percent": 1.0, "ratio": 100.0},
+    "yaw_rate": {"rad/s": 1.0, "deg/s": math.pi / 180, "°/s": math.pi / 180,
+                 "degps": math.pi / 180},
 }
-SI = {"distance": "m", "speed": "m/s", "accel": "m/s^2", "percent": "%"}
+SI = {"distance": "m", "speed": "m/s", "accel": "m/s^2", "percent": "%", "yaw_rate": "rad/s"}
 
 
 def normalise(unit: str) -> str:

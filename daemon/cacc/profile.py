@@ -22,6 +22,8 @@ from typing import Any
 from cantools.database.can import Database, Message, Signal
 
 from .integrity import Integrity
+from .objects import Motion
+from .target_select import InPath
 
 DEFAULT_PROFILE = "default"
 CONTRACT_DBC = "cacc.dbc"
@@ -87,6 +89,25 @@ class RadarMap:
 
 
 @dataclass(frozen=True)
+class ObjectsMap:
+    """An object radar in the list layout (the ARS408 class): each measurement cycle a
+    header with the object count and a cycle counter, then one frame per object. The
+    daemon assembles each cycle (``cacc.objects``) and picks the in-path target
+    (``cacc.target_select``), which it reads as a single target."""
+
+    count: SignalRef  # the header's object count
+    cycle: SignalRef  # the header's cycle counter
+    id: SignalRef  # per object: the radar's object ID
+    long_dist: SignalRef  # m ahead of the sensor
+    lat_dist: SignalRef  # m left of the sensor's axis
+    rel_speed: SignalRef  # the object's longitudinal speed less ours
+    lat_speed: SignalRef | None
+    motion: SignalRef | None  # the dynamic property, read through ``motions``
+    motions: tuple[tuple[int, Motion], ...]  # the motion signal's raw values
+    in_path: InPath  # the lane window, its hysteresis, the sensor's mounting
+
+
+@dataclass(frozen=True)
 class SpeedMap:
     signals: tuple[SignalRef, ...]  # their mean is the speed
 
@@ -95,6 +116,7 @@ class SpeedMap:
 class AccelMap:
     signal: SignalRef
     sign: float  # +1: the DBC's positive is forward; -1: backward
+    yaw_rate: SignalRef | None = None  # positive to the left; the in-path window's curve
 
 
 @dataclass(frozen=True)
@@ -111,7 +133,7 @@ class SetpointMap:
     bits: tuple[tuple[Signal, str | float], ...]  # signal, a SETPOINT_WORDS word or a constant
 
 
-InputMap = Contract | RadarMap | SpeedMap | AccelMap | DriverMap
+InputMap = Contract | RadarMap | ObjectsMap | SpeedMap | AccelMap | DriverMap
 
 
 @dataclass(frozen=True)
@@ -148,10 +170,13 @@ class Profile:
 def _refs_of(m: object) -> list[SignalRef]:
     if isinstance(m, RadarMap):
         return [r for r in (m.spacing, m.rel_speed, m.valid, m.target_id) if r is not None]
+    if isinstance(m, ObjectsMap):
+        return [r for r in (m.count, m.cycle, m.id, m.long_dist, m.lat_dist, m.rel_speed,
+                            m.lat_speed, m.motion) if r is not None]
     if isinstance(m, SpeedMap):
         return list(m.signals)
     if isinstance(m, AccelMap):
-        return [m.signal]
+        return [r for r in (m.signal, m.yaw_rate) if r is not None]
     if isinstance(m, DriverMap):
         return [r for r in (m.engage, m.cancel, m.brake, m.gas) if r is not None]
     return []

@@ -8,6 +8,7 @@ frame ID on a channel; used signals that overlap in a DBC loaded non-strictly.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -21,6 +22,7 @@ from .config import ChannelBinding, VehicleConfig
 from .contract import load_database
 from .errors import ConfigError
 from .integrity import NONE, IntegritySpec, Misfit, resolve
+from .objects import Motion
 from .profile import (
     CONTRACT_DBC,
     CONTRACT_INPUTS,
@@ -35,6 +37,7 @@ from .profile import (
     Contract,
     DriverMap,
     InputMap,
+    ObjectsMap,
     Problems,
     Profile,
     RadarMap,
@@ -45,6 +48,7 @@ from .profile import (
     shipped_dir,
 )
 from .schema import read_yaml
+from .target_select import InPath
 
 
 def find_profile(name: str, relative_to: Path | None = None) -> Path:
@@ -412,7 +416,9 @@ def _equals(p: Problems, key: str, doc: Any, signal: Any) -> frozenset[int] | No
 
 # -- the inputs a profile may map signal by signal -------------------------------------------------
 
-def _radar(r: _Reader, key: str, doc: Any) -> RadarMap | None:
+def _radar(r: _Reader, key: str, doc: Any) -> RadarMap | ObjectsMap | None:
+    if isinstance(doc, Mapping) and "objects" in doc:
+        return _objects(r, key, doc)
     spacing = r.ref(f"{key}.spacing", doc.get("spacing"), "distance")
     if ("rel_speed" in doc) == ("target_speed" in doc):
         r.p.add(f"{key}.rel_speed", None, "give rel_speed (the target's speed less ours) or "
@@ -426,6 +432,96 @@ def _radar(r: _Reader, key: str, doc: Any) -> RadarMap | None:
     if spacing is None or speed is None or ("target_id" in doc and target_id is None):
         return None
     return RadarMap(spacing, speed, valid, which == "target_speed", target_id)
+
+
+OBJECT_KEYS = ("count", "cycle", "id", "long_dist", "lat_dist", "rel_speed", "lat_speed",
+               "motion")
+OBJECT_QUANTITIES = {"long_dist": "distance", "lat_dist": "distance", "rel_speed": "speed",
+                     "lat_speed": "speed"}
+
+
+def _objects(r: _Reader, key: str, doc: Mapping[str, Any]) -> ObjectsMap | None:
+    """An object radar's list layout: the header's and the object frame's signals, how the
+    motion signal's values read, and the in-path window."""
+    for extra in doc:
+        if extra not in ("objects", "in_path"):
+            r.p.add(f"{key}.{extra}", doc[extra], "unknown key beside objects: (known: "
+                                                  "objects, in_path)")
+    spec = doc["objects"]
+    if not isinstance(spec, Mapping):
+        r.p.add(f"{key}.objects", spec, f"must map {', '.join(OBJECT_KEYS)}")
+        return None
+    refs: dict[str, SignalRef | None] = {}
+    for name in OBJECT_KEYS:
+        optional = name in ("lat_speed", "motion")
+        if name not in spec and optional:
+            refs[name] = None
+            continue
+        item = spec.get(name)
+        sig = {k: v for k, v in item.items() if k not in MOTIONS} \
+            if name == "motion" and isinstance(item, Mapping) else item
+        refs[name] = r.ref(f"{key}.objects.{name}", sig, OBJECT_QUANTITIES.get(name))
+        if refs[name] is None:
+            return None
+    for name in spec:
+        if name not in OBJECT_KEYS:
+            r.p.add(f"{key}.objects.{name}", spec[name], f"unknown key (known here: "
+                                                         f"{', '.join(OBJECT_KEYS)})")
+    frames = {(ref.channel, ref.message.name) for n, ref in refs.items()
+              if ref is not None and n not in ("count", "cycle")}
+    heads = {(ref.channel, ref.message.name) for n, ref in refs.items()
+             if ref is not None and n in ("count", "cycle")}
+    if len(frames) != 1 or len(heads) != 1 or frames == heads:
+        r.p.add(f"{key}.objects", None, "count and cycle must be signals of one header "
+                                        "message, the others of one object message")
+        return None
+    motion = refs["motion"]
+    motions = _motions(r, f"{key}.objects.motion", spec.get("motion"), motion)
+    in_path = _in_path(r, f"{key}.in_path", doc.get("in_path") or {})
+    assert refs["count"] and refs["cycle"] and refs["id"] and refs["long_dist"] \
+        and refs["lat_dist"] and refs["rel_speed"]
+    return ObjectsMap(refs["count"], refs["cycle"], refs["id"], refs["long_dist"],
+                      refs["lat_dist"], refs["rel_speed"], refs["lat_speed"], motion,
+                      motions, in_path)
+
+
+MOTIONS = {m.value: m for m in Motion if m is not Motion.UNKNOWN}
+
+
+def _motions(r: _Reader, key: str, doc: Any, ref: SignalRef | None
+             ) -> tuple[tuple[int, Motion], ...]:
+    """The motion signal's raw values of each Motion, by number or value-table name;
+    values not listed read as unknown."""
+    if ref is None or not isinstance(doc, Mapping):
+        if ref is not None:
+            r.p.add(key, doc, f"must map signal and the raw values of {', '.join(MOTIONS)}")
+        return ()
+    out: dict[int, Motion] = {}
+    for name, motion in MOTIONS.items():
+        for raw in sorted(_equals(r.p, f"{key}.{name}", doc.get(name), ref.signal) or ()):
+            if raw in out:
+                r.p.add(f"{key}.{name}", raw, f"is also {out[raw].value}")
+            out[raw] = motion
+    return tuple(sorted(out.items()))
+
+
+def _in_path(r: _Reader, key: str, doc: Any) -> InPath:
+    """The in-path window's settings, each a number, defaulting to InPath's."""
+    if not isinstance(doc, Mapping):
+        r.p.add(key, doc, "must map the in-path window's settings")
+        return InPath()
+    known = {f.name: f for f in dataclasses.fields(InPath)}
+    values: dict[str, Any] = {}
+    for name, v in doc.items():
+        if name not in known:
+            r.p.add(f"{key}.{name}", v, f"unknown key (known here: {', '.join(known)})")
+        elif not _number(v) or (name == "confirm" and not isinstance(v, int)) or (
+                name in ("half_width", "hysteresis", "confirm", "coast") and v < 0):
+            r.p.add(f"{key}.{name}", v, "must be a number (confirm, coast: whole cycles), "
+                                        "not negative for a width or a count")
+        else:
+            values[name] = v
+    return InPath(**values)
 
 
 def _speed(r: _Reader, key: str, doc: Any) -> SpeedMap | None:
@@ -455,10 +551,14 @@ def _accel(r: _Reader, key: str, doc: Any) -> AccelMap | None:
     positive = doc.get("positive", "forward") if isinstance(doc, Mapping) else "forward"
     if positive not in ("forward", "backward"):
         r.p.add(f"{key}.positive", positive, "must be forward or backward")
-    spec = {k: v for k, v in doc.items() if k != "positive"} if isinstance(doc, Mapping) \
-        else doc
+    spec = {k: v for k, v in doc.items() if k not in ("positive", "yaw_rate")} \
+        if isinstance(doc, Mapping) else doc
     ref = r.ref(key, spec, "accel")
-    return AccelMap(ref, -1.0 if positive == "backward" else 1.0) if ref else None
+    yaw = doc.get("yaw_rate") if isinstance(doc, Mapping) else None
+    yaw_rate = r.ref(f"{key}.yaw_rate", yaw, "yaw_rate") if yaw is not None else None
+    if ref is None or (yaw is not None and yaw_rate is None):
+        return None
+    return AccelMap(ref, -1.0 if positive == "backward" else 1.0, yaw_rate)
 
 
 def _driver(r: _Reader, key: str, doc: Any) -> DriverMap | None:

@@ -13,7 +13,10 @@ The choice keeps to its target: the target stays while it is inside the window w
 cycles in a row before it takes over, so an object at the window's edge or a ghost
 reflection for one cycle never makes the choice flicker. A target that is gone, has left
 the wide window or may no longer be a target is replaced at once by the nearest object in
-the narrow window, if there is one. Pure: objects in, the choice out.
+the narrow window, if there is one. A radar now and then misses an object for a cycle:
+a target missing from the list is held (``coast`` cycles at most, at its last spacing and
+speed) unless an object in the narrow window is nearer, so one lost frame is not a target
+change. Pure: objects in, the choice out.
 """
 
 from __future__ import annotations
@@ -35,6 +38,7 @@ class InPath:
     curve_min_speed: float = 2.0  # m/s below which the yaw rate says nothing of the path
     behind_bumper: float = 0.0  # m the sensor sits behind our front bumper
     left_of_axis: float = 0.0  # m the sensor sits left of our centre line
+    coast: int = 0  # cycles a target missing from the list is held before it is gone
 
 
 @dataclass(frozen=True)
@@ -48,6 +52,7 @@ class Choice:
     spacing: float = 0.0  # m, bumper to the target's rear
     rel_speed: float = 0.0  # m/s, the target's minus ours
     changed: bool = False  # the target is another object than last cycle's
+    missing: int = 0  # cycles the target has been held while missing from the list
 
 
 def path_offset(x: float, speed: float, yaw_rate: float, p: InPath) -> float:
@@ -77,6 +82,11 @@ def select(objects: Sequence[RadarObject], last: Choice, speed: float, yaw_rate:
     kept = next((o for o in usable if o.id == last.target
                  and off_path(o, speed, yaw_rate, p) <= p.half_width + p.hysteresis), None)
     if kept is None:
+        if last.target is not None and last.missing < p.coast \
+                and all(o.id != last.target for o in objects) \
+                and (nearest is None or nearest.long_dist - p.behind_bumper >= last.spacing):
+            return Choice(last.target, None, 0, last.spacing, last.rel_speed,
+                          missing=last.missing + 1)
         return _chosen(nearest, last, p)
     if nearest is None or nearest.id == kept.id or nearest.long_dist >= kept.long_dist:
         return _chosen(kept, last, p)

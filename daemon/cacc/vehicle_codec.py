@@ -29,6 +29,7 @@ from .profile import (
     AccelMap,
     Contract,
     DriverMap,
+    ObjectsMap,
     Profile,
     RadarMap,
     SetpointMap,
@@ -221,8 +222,12 @@ def _mapped(name: str, m: object, radius: float) -> MappedInput:
                            lambda v: WheelSpeed(sum(v) / n / radius),
                            lambda w: [w.rear_axle_speed * radius] * n)
     if isinstance(m, AccelMap):
-        return MappedInput(name, (_level("accel", m.signal, radius, m.sign),),
-                           lambda v: ImuAccel(v[0]), lambda a: [a.long_accel])
+        if m.yaw_rate is None:
+            return MappedInput(name, (_level("accel", m.signal, radius, m.sign),),
+                               lambda v: ImuAccel(v[0]), lambda a: [a.long_accel])
+        return MappedInput(name, (_level("accel", m.signal, radius, m.sign),
+                                  _level("yaw_rate", m.yaw_rate, radius)),
+                           lambda v: ImuAccel(v[0], v[1]), lambda a: [a.long_accel, a.yaw_rate])
     assert isinstance(m, DriverMap)
     fields = [_flagged(m.engage), _flagged(m.cancel), _flagged(m.brake)]
     if m.gas is not None:
@@ -290,8 +295,13 @@ class VehicleCodec:
         self.profile = profile
         self.wheel_radius = wheel_radius
         self.codecs = {k: MessageCodec(u) for k, u in profile.used.items()}
-        self.inputs = {name: _mapped(name, m, wheel_radius)
-                       for name, m in profile.inputs.items() if not isinstance(m, Contract)}
+        self.inputs = {name: _mapped(name, m, wheel_radius) for name, m in profile.inputs.items()
+                       if not isinstance(m, Contract | ObjectsMap)}
+        radar = profile.inputs.get("radar")
+        self.objects = None  # an object radar's list codec (cacc.radar_list)
+        if isinstance(radar, ObjectsMap):
+            from .radar_list import ObjectListCodec  # it builds on this module's codecs
+            self.objects = ObjectListCodec(radar, self.codecs, wheel_radius)
         self.feeds: dict[str, dict[int, Feed]] = {}
         for (channel, msg), codec in self.codecs.items():
             fields = [f for i in self.inputs.values() for f in i.fields
@@ -321,8 +331,12 @@ class VehicleCodec:
 
     def received_ids(self, channel: str) -> list[tuple[int, bool]]:
         """(frame ID, extended) of every vehicle message received on ``channel``."""
-        return [(fid, feed.codec.message.is_extended_frame)
-                for fid, feed in self.feeds.get(channel, {}).items()]
+        out = [(fid, feed.codec.message.is_extended_frame)
+               for fid, feed in self.feeds.get(channel, {}).items()]
+        if self.objects is not None and self.objects.channel == channel:
+            out += [(c.frame_id, c.message.is_extended_frame)
+                    for c in (self.objects.head, self.objects.frame)]
+        return out
 
     # -- receive ------------------------------------------------------------------------------
 

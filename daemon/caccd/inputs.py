@@ -41,8 +41,9 @@ from cacc.contract import (
 from cacc.control import PredecessorHistory
 from cacc.errors import FrameError
 from cacc.modes import CHANNEL_CODES, Code, Reason
-from cacc.profile import DEFAULT_PROFILE, Contract, Profile
+from cacc.profile import DEFAULT_PROFILE, Contract, ObjectsMap, Profile
 from cacc.profile_load import load_profile
+from cacc.radar_list import ListRadar
 from cacc.vehicle_codec import VehicleCodec
 
 from .step import Sample
@@ -238,6 +239,7 @@ class Route:
     # per mapped input it feeds: (the input, (the message's value index, its field index)..)
     targets: tuple[tuple[MappedInput, tuple[tuple[int, int], ...]], ...] = ()
     feed: Any = None  # the message's VehicleCodec feed (its generated decoder)
+    objects: ListRadar | None = None  # an object radar's header or object frame
 
 
 class Inputs:
@@ -253,9 +255,14 @@ class Inputs:
         profile = profile or load_profile(DEFAULT_PROFILE)
         self.routes: dict[str, dict[int, Route]] = {ch: {} for ch in profile.channels}
         by_input: dict[str, InputChannel | MappedInput] = {}
+        self.objects: ListRadar | None = None  # the object radar's cycles and choice
         for name, mapping in profile.inputs.items():
-            by_input[name] = self._contract_input(name, mapping) \
-                if isinstance(mapping, Contract) else self._mapped_input(name, profile)
+            if isinstance(mapping, Contract):
+                by_input[name] = self._contract_input(name, mapping)
+            elif isinstance(mapping, ObjectsMap):
+                by_input[name] = self._object_input(mapping, profile)
+            else:
+                by_input[name] = self._mapped_input(name, profile)
         self.radar, self.wheel, self.imu, self.v2v, self.hmi = (
             by_input[n] for n in ("radar", "speed", "accel", "v2v", "driver"))
         self.mapped = {n: m for n, m in by_input.items() if isinstance(m, MappedInput)}
@@ -280,6 +287,20 @@ class Inputs:
                           self.codec.counter_modulo)
         self.routes[mapping.channel][self.codec.frame_id(mapping.message)] = Route(ch)
         return ch
+
+    def _object_input(self, m: ObjectsMap, profile: Profile) -> InputChannel:
+        """The object radar: one bookkeeping for its header and object frames, named as
+        the radar input is (its problems are the radar's)."""
+        assert self.vehicle is not None and self.vehicle.objects is not None
+        codec = self.vehicle.objects
+        timeout = profile.used[(m.count.channel, m.count.message.name)].timeout
+        assert timeout is not None
+        part = InputChannel(INPUT_NAMES["radar"][1], timeout, self.cfg.timeouts.bad_frames,
+                            codec.modulo)
+        self.objects = ListRadar(codec, timeout)
+        for fid in (codec.head.frame_id, codec.frame.frame_id):
+            self.routes[codec.channel][fid] = Route(part, objects=self.objects)
+        return part
 
     def _mapped_input(self, name: str, profile: Profile) -> MappedInput:
         assert self.vehicle is not None, "a mapped input needs the profile's VehicleCodec"
@@ -314,6 +335,9 @@ class Inputs:
             return
         if route.mapped:
             self._on_mapped(route, channel or self.default_channel, arbitration_id, data, now)
+            return
+        if route.objects is not None:
+            self._on_objects(route.objects, route.part, arbitration_id, data, now)
             return
         try:
             rec = self.codec.decode(arbitration_id, data)
@@ -350,6 +374,23 @@ class Inputs:
         if route.part.accept(Received(route.part.name, values, counter), now):  # bookkeeping
             for m, fields, value in made:
                 m.take(fields, value)
+
+    def _on_objects(self, radar: ListRadar, part: InputChannel, arbitration_id: int,
+                    data: bytes | bytearray, now: float) -> None:
+        """An object radar's frame: a complete cycle's target is the radar's new value."""
+        wheel, imu = self.wheel.value, self.imu.value
+        speed = wheel.rear_axle_speed * self.cfg.wheel_radius if wheel is not None else 0.0
+        target, why = radar.on_frame(arbitration_id, data, now, speed,
+                                     imu.yaw_rate if imu is not None else 0.0)
+        if why is not None:
+            part.reject(why)
+            return
+        if target is None:  # a good frame of a cycle still open
+            return
+        if self._implausible(target) or self._spacing_jump(target, now):
+            part.reject("implausible")
+            return
+        part.accept(Received(part.name, target, None), now)
 
     def _on_contract(self, channel: InputChannel, rec: Received, now: float) -> None:
         problem = self._implausible(rec.value) or (
