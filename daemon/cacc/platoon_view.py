@@ -35,6 +35,7 @@ from .contract import (
     AccelSetpoint,
     CaccStatus,
     Codec,
+    ImuAccel,
     ModeChangeFrame,
     RadarTarget,
     TickStats,
@@ -45,6 +46,8 @@ from .errors import FrameError
 from .modes import Code, Mode
 from .profile import DEFAULT_PROFILE, Profile
 from .profile_load import load_profile
+from .radar_list import ListRadar
+from .radar_slots import SlotRadar, radar_reader
 from .vehicle_codec import VehicleCodec
 
 WINDOW = 10.0  # s of acceleration kept per vehicle for the string-stability ratio
@@ -158,12 +161,26 @@ class VehicleView:
     buses: dict[str, str] = field(default_factory=dict)
     _decoded: dict[str, tuple[Any, Any]] = field(default_factory=dict, repr=False)
 
+    # an object radar's cycles, as the daemon assembles them, and their newest target
+    objects: ListRadar | SlotRadar | None = field(default=None, repr=False)
+    object_target: RadarTarget | None = None
+
     @property
     def radar(self) -> RadarTarget | None:
         vc = self.vehicle
+        if self.objects is not None:
+            return self.object_target
         if vc is not None and "radar" in vc.inputs:
             return self._mapped_input("radar")
         return self.value("RADAR_TARGET")
+
+    @property
+    def imu(self) -> ImuAccel | None:
+        """The IMU's newest: the car's own frame where the profile maps it."""
+        vc = self.vehicle
+        if vc is not None and "accel" in vc.inputs:
+            return self._mapped_input("accel")
+        return self.value("IMU_ACCEL")
 
     @property
     def own(self) -> V2vState | None:
@@ -304,6 +321,11 @@ class PlatoonView:
             if profile.used:  # the car's own frames: decoded through its profile
                 v.vehicle = VehicleCodec(profile, cfg.wheel_radius)
                 v.buses = bus_names(cfg, c)
+                radar = v.vehicle.objects
+                if radar is not None:
+                    head = profile.used[(radar.channel, radar.messages[0].name)]
+                    assert head.timeout is not None
+                    v.objects = radar_reader(radar, head.timeout)
                 self._bus.update(dict.fromkeys(v.buses, v))
         # (channel, frame ID) -> its counts and what takes it: one lookup per frame
         self._routes: dict[tuple[str, int], Route] = {}
@@ -355,12 +377,33 @@ class PlatoonView:
         return route
 
     def _own_taker(self, v: VehicleView, name: str) -> Take | None:
-        """A car's radar message samples the spacing windows, as RADAR_TARGET does."""
+        """A car's radar message samples the spacing windows, as RADAR_TARGET does; an
+        object radar's frames are assembled first, a complete cycle giving the target."""
+        if v.objects is not None and name in {c.name for c in v.objects.codec.messages}:
+            return self._object_taker(v, name, v.objects)
         vc = v.vehicle
         if vc is None or "radar" not in vc.inputs or \
                 name not in {msg for _ch, msg in vc.inputs["radar"].messages}:
             return None
         return self._taker(v, "RADAR_TARGET")
+
+    def _object_taker(self, v: VehicleView, name: str, radar: ListRadar | SlotRadar) -> Take:
+        sample = self._taker(v, "RADAR_TARGET")
+        assert sample is not None
+
+        def take(t: float) -> None:
+            fid, data = v.newest[name]
+            own, imu = v.own, v.imu
+            target, why = radar.on_frame(fid, data, t, own.speed if own is not None else 0.0,
+                                         imu.yaw_rate if imu is not None else 0.0)
+            if why is not None:  # a cycle fault: counted against its message
+                bad = v.counts[name].bad
+                bad[why] = bad.get(why, 0) + 1
+            elif target is not None:
+                v.object_target = target
+                sample(t)
+
+        return take
 
     def _taker(self, v: VehicleView, name: str) -> Take | None:
         """What a good frame of ``name`` does to ``v`` beyond being kept as the newest: the

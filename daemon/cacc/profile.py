@@ -108,6 +108,31 @@ class ObjectsMap:
 
 
 @dataclass(frozen=True)
+class SlotRefs:
+    """One track slot's message: its signals, each the slot message's own."""
+
+    valid: SignalRef
+    new_track: SignalRef
+    long_dist: SignalRef
+    lat_dist: SignalRef
+    rel_speed: SignalRef
+    lat_speed: SignalRef | None
+    motion: SignalRef | None
+
+
+@dataclass(frozen=True)
+class SlotsMap:
+    """An object radar in the fixed track slot layout (the Delphi ESR class): one message
+    per slot, all sent each cycle in slot order, each with a valid and a new-track bit. The
+    daemon keeps the slots' tracks (``cacc.objects.SlotTracker``) and, as the last slot's
+    frame closes a cycle, picks the in-path target."""
+
+    slots: tuple[SlotRefs, ...]  # by slot index
+    motions: tuple[tuple[int, Motion], ...]  # the motion signal's raw values
+    in_path: InPath
+
+
+@dataclass(frozen=True)
 class SpeedMap:
     signals: tuple[SignalRef, ...]  # their mean is the speed
 
@@ -133,7 +158,7 @@ class SetpointMap:
     bits: tuple[tuple[Signal, str | float], ...]  # signal, a SETPOINT_WORDS word or a constant
 
 
-InputMap = Contract | RadarMap | ObjectsMap | SpeedMap | AccelMap | DriverMap
+InputMap = Contract | RadarMap | ObjectsMap | SlotsMap | SpeedMap | AccelMap | DriverMap
 
 
 @dataclass(frozen=True)
@@ -173,6 +198,10 @@ def _refs_of(m: object) -> list[SignalRef]:
     if isinstance(m, ObjectsMap):
         return [r for r in (m.count, m.cycle, m.id, m.long_dist, m.lat_dist, m.rel_speed,
                             m.lat_speed, m.motion) if r is not None]
+    if isinstance(m, SlotsMap):
+        return [r for s in m.slots for r in (s.valid, s.new_track, s.long_dist, s.lat_dist,
+                                              s.rel_speed, s.lat_speed, s.motion)
+                if r is not None]
     if isinstance(m, SpeedMap):
         return list(m.signals)
     if isinstance(m, AccelMap):

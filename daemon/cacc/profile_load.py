@@ -9,6 +9,7 @@ frame ID on a channel; used signals that overlap in a DBC loaded non-strictly.
 from __future__ import annotations
 
 import dataclasses
+import fnmatch
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -43,6 +44,8 @@ from .profile import (
     RadarMap,
     SetpointMap,
     SignalRef,
+    SlotRefs,
+    SlotsMap,
     SpeedMap,
     Used,
     shipped_dir,
@@ -291,13 +294,15 @@ class _Reader:
             section = {}
         names = {name for _ch, name in (*self.used_in, *self.used_out)}
         for name in section if not self.p.lines else ():  # else: a bad reference's echo
-            if name not in names:
+            if not fnmatch.filter(names, str(name)):
                 self.p.add(f"messages.{name}", section[name],
                            "is not a message any input or output maps")
         out: dict[tuple[str, str], Used] = {}
         for direction, table in (("in", self.used_in), ("out", self.used_out)):
             for (channel, name), message in table.items():
-                spec = section.get(name) or {}
+                spec: Mapping[str, Any] = section.get(name) or next(
+                    (v for k, v in section.items() if fnmatch.fnmatchcase(name, str(k))), {}) \
+                    or {}
                 integrity = self._integrity(f"messages.{name}", message, spec)
                 timeout = self._timeout(f"messages.{name}", message, spec) \
                     if direction == "in" else None
@@ -416,9 +421,11 @@ def _equals(p: Problems, key: str, doc: Any, signal: Any) -> frozenset[int] | No
 
 # -- the inputs a profile may map signal by signal -------------------------------------------------
 
-def _radar(r: _Reader, key: str, doc: Any) -> RadarMap | ObjectsMap | None:
+def _radar(r: _Reader, key: str, doc: Any) -> RadarMap | ObjectsMap | SlotsMap | None:
     if isinstance(doc, Mapping) and "objects" in doc:
         return _objects(r, key, doc)
+    if isinstance(doc, Mapping) and "slots" in doc:
+        return _slots(r, key, doc)
     spacing = r.ref(f"{key}.spacing", doc.get("spacing"), "distance")
     if ("rel_speed" in doc) == ("target_speed" in doc):
         r.p.add(f"{key}.rel_speed", None, "give rel_speed (the target's speed less ours) or "
@@ -483,6 +490,54 @@ def _objects(r: _Reader, key: str, doc: Mapping[str, Any]) -> ObjectsMap | None:
     return ObjectsMap(refs["count"], refs["cycle"], refs["id"], refs["long_dist"],
                       refs["lat_dist"], refs["rel_speed"], refs["lat_speed"], motion,
                       motions, in_path)
+
+
+SLOT_KEYS = ("messages", "valid", "new_track", "long_dist", "lat_dist", "rel_speed",
+             "lat_speed", "motion")
+SLOT_QUANTITIES = {"long_dist": "distance", "lat_dist": "distance", "rel_speed": "speed",
+                   "lat_speed": "speed"}
+
+
+def _slots(r: _Reader, key: str, doc: Mapping[str, Any]) -> SlotsMap | None:
+    """An object radar's slot layout: its slot messages, in slot order, and the signal each
+    of them has for each quantity (the same names in every slot's message)."""
+    for extra in doc:
+        if extra not in ("slots", "in_path"):
+            r.p.add(f"{key}.{extra}", doc[extra], "unknown key beside slots: (known: "
+                                                  "slots, in_path)")
+    spec = doc["slots"]
+    if not isinstance(spec, Mapping) or not isinstance(spec.get("messages"), list) \
+            or not spec["messages"]:
+        r.p.add(f"{key}.slots", spec, "must list messages: (one per slot, in slot order) and "
+                                      f"map {', '.join(SLOT_KEYS[1:])} to their signals")
+        return None
+    for name in spec:
+        if name not in SLOT_KEYS:
+            r.p.add(f"{key}.slots.{name}", spec[name], f"unknown key (known here: "
+                                                       f"{', '.join(SLOT_KEYS)})")
+    motion_doc = spec.get("motion")
+    motion_sig = motion_doc.get("signal") if isinstance(motion_doc, Mapping) else motion_doc
+    slots: list[SlotRefs] = []
+    for k, message in enumerate(spec["messages"]):
+        refs: dict[str, SignalRef | None] = {}
+        for name in SLOT_KEYS[1:]:
+            sig = motion_sig if name == "motion" else spec.get(name)
+            if sig is None and name in ("lat_speed", "motion"):
+                refs[name] = None
+                continue
+            refs[name] = r.ref(f"{key}.slots.{name}", f"{message}.{sig}" if sig else None,
+                               SLOT_QUANTITIES.get(name))
+            if refs[name] is None:
+                return None
+        assert refs["valid"] and refs["new_track"] and refs["long_dist"] and refs["lat_dist"] \
+            and refs["rel_speed"]
+        if k and refs["valid"].channel != slots[0].valid.channel:
+            r.p.add(f"{key}.slots.messages[{k}]", message, "is on another channel than slot 0")
+        slots.append(SlotRefs(refs["valid"], refs["new_track"], refs["long_dist"],
+                              refs["lat_dist"], refs["rel_speed"], refs["lat_speed"],
+                              refs["motion"]))
+    motions = _motions(r, f"{key}.slots.motion", motion_doc, slots[0].motion)
+    return SlotsMap(tuple(slots), motions, _in_path(r, f"{key}.in_path", doc.get("in_path") or {}))
 
 
 MOTIONS = {m.value: m for m in Motion if m is not Motion.UNKNOWN}

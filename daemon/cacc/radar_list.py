@@ -17,10 +17,10 @@ from collections.abc import Mapping, Sequence
 from . import physical
 from .contract import RadarTarget
 from .errors import FrameError
+from .message_codec import MessageCodec
 from .objects import ListAssembler, Motion, RadarObject
 from .profile import ObjectsMap
 from .target_select import Choice, select
-from .vehicle_codec import MessageCodec
 from .vehicle_compiled import decoder
 
 CYCLE, COUNT = 0, 1  # the header values' order as ``header`` returns them
@@ -33,6 +33,7 @@ class ObjectListCodec:
         self.channel = m.id.channel
         self.head = codecs[(m.count.channel, m.count.message.name)]
         self.frame = codecs[(m.id.channel, m.id.message.name)]
+        self.messages = (self.head, self.frame)  # the header's first: its timeout is the radar's
         self.head_names = (m.cycle.signal.name, m.count.signal.name)
         refs = [m.id, m.long_dist, m.lat_dist, m.rel_speed]
         quantities = [None, "distance", "distance", "speed"]

@@ -41,9 +41,10 @@ from cacc.contract import (
 from cacc.control import PredecessorHistory
 from cacc.errors import FrameError
 from cacc.modes import CHANNEL_CODES, Code, Reason
-from cacc.profile import DEFAULT_PROFILE, Contract, ObjectsMap, Profile
+from cacc.profile import DEFAULT_PROFILE, Contract, ObjectsMap, Profile, SlotsMap
 from cacc.profile_load import load_profile
 from cacc.radar_list import ListRadar
+from cacc.radar_slots import SlotRadar, radar_reader
 from cacc.vehicle_codec import VehicleCodec
 
 from .step import Sample
@@ -239,7 +240,7 @@ class Route:
     # per mapped input it feeds: (the input, (the message's value index, its field index)..)
     targets: tuple[tuple[MappedInput, tuple[tuple[int, int], ...]], ...] = ()
     feed: Any = None  # the message's VehicleCodec feed (its generated decoder)
-    objects: ListRadar | None = None  # an object radar's header or object frame
+    objects: ListRadar | SlotRadar | None = None  # an object radar's header or object frame
 
 
 class Inputs:
@@ -255,12 +256,12 @@ class Inputs:
         profile = profile or load_profile(DEFAULT_PROFILE)
         self.routes: dict[str, dict[int, Route]] = {ch: {} for ch in profile.channels}
         by_input: dict[str, InputChannel | MappedInput] = {}
-        self.objects: ListRadar | None = None  # the object radar's cycles and choice
+        self.objects: ListRadar | SlotRadar | None = None  # the object radar's cycles and choice
         for name, mapping in profile.inputs.items():
             if isinstance(mapping, Contract):
                 by_input[name] = self._contract_input(name, mapping)
-            elif isinstance(mapping, ObjectsMap):
-                by_input[name] = self._object_input(mapping, profile)
+            elif isinstance(mapping, ObjectsMap | SlotsMap):
+                by_input[name] = self._object_input(profile)
             else:
                 by_input[name] = self._mapped_input(name, profile)
         self.radar, self.wheel, self.imu, self.v2v, self.hmi = (
@@ -288,18 +289,18 @@ class Inputs:
         self.routes[mapping.channel][self.codec.frame_id(mapping.message)] = Route(ch)
         return ch
 
-    def _object_input(self, m: ObjectsMap, profile: Profile) -> InputChannel:
-        """The object radar: one bookkeeping for its header and object frames, named as
-        the radar input is (its problems are the radar's)."""
+    def _object_input(self, profile: Profile) -> InputChannel:
+        """The object radar, either layout: one bookkeeping for all its frames, named as the
+        radar input is (its problems are the radar's), timing out as its first message."""
         assert self.vehicle is not None and self.vehicle.objects is not None
         codec = self.vehicle.objects
-        timeout = profile.used[(m.count.channel, m.count.message.name)].timeout
+        timeout = profile.used[(codec.channel, codec.messages[0].name)].timeout
         assert timeout is not None
         part = InputChannel(INPUT_NAMES["radar"][1], timeout, self.cfg.timeouts.bad_frames,
-                            codec.modulo)
-        self.objects = ListRadar(codec, timeout)
-        for fid in (codec.head.frame_id, codec.frame.frame_id):
-            self.routes[codec.channel][fid] = Route(part, objects=self.objects)
+                            1 << 16)
+        self.objects = radar_reader(codec, timeout)
+        for message in codec.messages:
+            self.routes[codec.channel][message.frame_id] = Route(part, objects=self.objects)
         return part
 
     def _mapped_input(self, name: str, profile: Profile) -> MappedInput:
@@ -375,7 +376,7 @@ class Inputs:
             for m, fields, value in made:
                 m.take(fields, value)
 
-    def _on_objects(self, radar: ListRadar, part: InputChannel, arbitration_id: int,
+    def _on_objects(self, radar: ListRadar | SlotRadar, part: InputChannel, arbitration_id: int,
                     data: bytes | bytearray, now: float) -> None:
         """An object radar's frame: a complete cycle's target is the radar's new value."""
         wheel, imu = self.wheel.value, self.imu.value
@@ -459,7 +460,7 @@ def sample_inputs(inputs: Inputs, tick: int, missed: int, now: float,
     v2v_fresh = inputs.v2v.fresh(now)
     return Sample(
         tick=tick, missed=missed,
-        radar=inputs.radar.value if inputs.radar.fresh(now) else None,
+        radar=_radar_now(inputs, now) if inputs.radar.fresh(now) else None,
         wheel=inputs.wheel.value if inputs.wheel.fresh(now) else None,
         imu=inputs.imu.value if inputs.imu.fresh(now) else None,
         v2v=inputs.v2v.value if v2v_fresh else None,
@@ -467,6 +468,17 @@ def sample_inputs(inputs: Inputs, tick: int, missed: int, now: float,
         hmi=inputs.hmi.value if inputs.hmi.fresh(now) else None,
         ego_problem=ego, v2v_problem=inputs.v2v.problem(now), internal_fault=internal_fault,
     )
+
+
+def _radar_now(inputs: Inputs, now: float) -> RadarTarget:
+    """The radar's target at ``now``. An object radar's cycle (50 ms and more) is several
+    ticks: between two, its spacing is carried forward at its relative speed, so the law
+    sees a spacing that moves each tick, not a step each cycle."""
+    value: RadarTarget = inputs.radar.value
+    if inputs.objects is None or not value.target_valid:
+        return value
+    age = now - inputs.radar.rx_time
+    return dataclasses.replace(value, spacing=max(0.0, value.spacing + value.rel_speed * age))
 
 
 def stall_fault(cfg: VehicleConfig, missed: int) -> Reason | None:
