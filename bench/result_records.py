@@ -370,3 +370,24 @@ class MonitorResult:
     replay_speed: float
     replay_wall_seconds: float  # reading the files, then the clock's start to the last frame
     replay_ui_start_seconds: float  # the UI's start-up between the two, left out of the above
+
+
+@dataclass(frozen=True)
+class ObjectRadarCase:
+    """One case of ``bench/object_radar.py``: a radar input's cost per cycle."""
+    case: str
+    objects: int  # a cycle's objects (1: the single-target frame)
+    frames: int  # the cycle's frames
+    cycle_us: Spread  # its frames handled and one sample
+    tick_share_p99_percent: float  # the p99 over the 10 ms tick
+
+
+@dataclass(frozen=True)
+class ObjectRadarResult:
+    """``bench/object_radar.py``: an object radar's cycle beside the single-target frame."""
+    SCHEMA: ClassVar[Schema] = Schema("bench-object-radar", 1)
+    machine: str
+    tick_us: float
+    target_share_percent: float  # of the tick the largest list may take
+    cases: list[ObjectRadarCase]
+    met: bool

@@ -24,6 +24,7 @@ from result_records import (
     HeadroomResult,
     HeadroomRun,
     MonitorResult,
+    ObjectRadarResult,
     OfflineResult,
     ProfileTickResult,
     ScaleResult,
@@ -85,6 +86,7 @@ class Results:
     head: HeadroomResult
     profiles: ProfileTickResult
     monitor: MonitorResult
+    objects: ObjectRadarResult
 
 
 def main() -> int:
@@ -98,7 +100,7 @@ def main() -> int:
             + headroom_rows(res.head, res.foot, res.foot_remote, res.scale,
                             zero_miss_sizes(res.scale), res.foot_tcp, res.foot_held)
             + daemon_rows(res.foot, res.foot_remote) + offline_rows(res.off)
-            + tool_rows(res.tools) + monitor_rows(res.monitor))
+            + tool_rows(res.tools) + monitor_rows(res.monitor) + object_rows(res.objects))
     took = (previous_took() if TABLE_ONLY
             else f" in {(time.monotonic() - t0) / 60:.1f} minutes")
     write(rows, res.scale, took)
@@ -128,6 +130,7 @@ def measure() -> Results:
         head=run(HeadroomResult, "headroom.py", "--busy-runs", "10"),
         profiles=run(ProfileTickResult, "profile_tick.py"),
         monitor=run(MonitorResult, "monitor_cost.py"),
+        objects=run(ObjectRadarResult, "object_radar.py"),
     )
 
 
@@ -236,6 +239,20 @@ def monitor_rows(m: MonitorResult) -> list[Row]:
                f"{m.replay_ui_start_seconds:.2f} s beside it)", "< 2 s plus rendering",
                m.replay_wall_seconds < 2.0),
     ]
+
+
+def object_rows(o: ObjectRadarResult) -> list[Row]:
+    """An object radar's cycle (the daemon's input and sample) beside the single target."""
+    single = next(c for c in o.cases if c.case.startswith("single"))
+    big = max(o.cases, key=lambda c: c.objects)
+    lists = ", ".join(f"{c.objects}: {c.cycle_us.p50:.0f} / {c.cycle_us.p99:.0f} us"
+                      for c in o.cases if c is not single)
+    return [judged(f"Object radar cycle, {big.objects} objects, p50/p99 (bench/object_radar.py)",
+                   f"{big.cycle_us.p50:.0f} / {big.cycle_us.p99:.0f} us, "
+                   f"{big.tick_share_p99_percent:.1f} % of the tick at p99 (single target "
+                   f"{single.cycle_us.p50:.0f} / {single.cycle_us.p99:.0f} us; lists of {lists})",
+                   f"<= {o.target_share_percent:.0f} % of the "
+                   f"{o.tick_us / 1000:g} ms tick", o.met)]
 
 
 def wakeup_rows(tick: TickResult) -> list[Row]:

@@ -35,7 +35,8 @@ def test_the_table_is_built_from_the_records(run_all, tmp_path):
                    "Wake lateness, timerfd, SCHED_FIFO + 2 busy",
                    "Whole bench CPU during paper-5", "One caccd at 100 Hz",
                    "Simulator, paper-5", "cacc tune, slowest shipped vehicle",
-                   "Longest platoon at real time with zero missed ticks"):
+                   "Longest platoon at real time with zero missed ticks",
+                   "Object radar cycle, 64 objects"):
         assert f"| {figure}" in table
     # the scale table as scale.py prints it, not JSON lines
     assert "  N  missed  late p99" in table and '{"followers"' not in table

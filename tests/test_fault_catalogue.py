@@ -15,7 +15,7 @@ import pytest
 from cacc.faults import KINDS
 from cacc.scenario import load_scenario
 from cacc.traffic import ROAD_KINDS
-from cacc_hil.suites.catalogue import catalogue_files, run_catalogue, write
+from cacc_hil.suites.catalogue import catalogue_files, one_cause, run_catalogue, write
 
 from .conftest import ROOT
 
@@ -29,7 +29,7 @@ def test_every_fault_kind_and_road_event_has_a_catalogue_scenario_with_expectati
     assert {s.faults[0].kind for s in scenarios if s.faults} == set(KINDS)
     assert {s.road[0].kind for s in scenarios if s.road} == set(ROAD_KINDS)
     for s in scenarios:
-        assert s.expect is not None and len(s.faults) + len(s.road) == 1, s.name
+        assert s.expect is not None and one_cause(s), s.name
 
 
 def test_the_readme_table_lists_the_current_catalogue():

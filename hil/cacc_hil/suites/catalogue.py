@@ -31,7 +31,7 @@ from cacc.errors import FrameError
 from cacc.faults import PROCESS_KINDS, UNSUPPORTED_KINDS, Fault
 from cacc.scenario import Scenario, load_scenario, scenario_dir
 from cacc.sim import simulate
-from cacc.traffic import RoadEvent
+from cacc.traffic import CLUTTER, RoadEvent, describe_clutter
 from cacc_hil.bus.buses import native_vcan
 from cacc_hil.hil_records import HilSummary, ModeChange, read_summary
 from cacc_hil.platform import settle
@@ -166,8 +166,25 @@ def envelope(sps: list[tuple[float, bool, float]], cfg: VehicleConfig
 
 
 def cause(sc: Scenario) -> Fault | RoadEvent:
-    """What a catalogue row is about: its scenario's one fault, or its one road event."""
+    """What a catalogue row is about: its scenario's one fault, or its one road event (the
+    first of its clutter)."""
     return sc.faults[0] if sc.faults else sc.road[0]
+
+
+def one_cause(sc: Scenario) -> bool:
+    """Whether a scenario is about one thing: a fault (among clutter, if any), a road
+    event, or clutter alone."""
+    if sc.faults:  # clutter may be its scene
+        return len(sc.faults) == 1 and all(ev.kind in CLUTTER for ev in sc.road)
+    return len(sc.road) == 1 or (bool(sc.road) and all(ev.kind in CLUTTER for ev in sc.road))
+
+
+def what(sc: Scenario) -> str:
+    """The row's cause in words: the fault or road event, or each piece of its clutter."""
+    c = cause(sc)
+    if isinstance(c, RoadEvent) and c.kind in CLUTTER:
+        return describe_clutter(sc.road)
+    return c.describe()
 
 
 def evaluate(run: BenchRun, report: BenchReport, sc: Scenario) -> Row:
@@ -176,12 +193,16 @@ def evaluate(run: BenchRun, report: BenchReport, sc: Scenario) -> Row:
     fault = cause(sc)
     v = fault.vehicle
     hil = read_summary(run.out)
-    row = Row(name=sc.name.removeprefix("fault-"), fault=fault.describe(), expected=ex.text,
+    row = Row(name=sc.name.removeprefix("fault-"), fault=what(sc), expected=ex.text,
               reaction=ex.reaction, modes_expected=list(ex.modes), bound_s=ex.within,
               min_spacing_bound_m=ex.min_spacing)
     bench = load_bench(run)
-    start = _actual_start(run, fault, hil, row) if isinstance(fault, Fault) \
-        else _target_change(run, fault, row)
+    if isinstance(fault, Fault):
+        start = _actual_start(run, fault, hil, row)
+    elif fault.kind in CLUTTER:
+        start = _no_target_change(run, sc, row)
+    else:
+        start = _target_change(run, fault, row)
     seq = _mode_sequence(hil.mode_changes, v, sc.duration)
     before: list[str] = []  # reactions stamped before the fault began
     row.modes = [m for _, m in seq]
@@ -291,6 +312,17 @@ def _target_change(run: BenchRun, ev: RoadEvent, row: Row) -> float:
     return t
 
 
+def _no_target_change(run: BenchRun, sc: Scenario, row: Row) -> float:
+    """Clutter: the vehicle's lane keeps its target throughout (a problem if it changed)."""
+    v = cause(sc).vehicle
+    changes = [c for c in target_changes(run) if c[1] == v]
+    if changes:
+        t, _i, old, new = changes[0]
+        row.problems.append(f"the lane's target changed {old} → {new} at t = {t:.2f} s")
+    row.evidence = "the in-lane target never changed"
+    return min(ev.start for ev in sc.road)
+
+
 def _actual_start(run: BenchRun, fault: Fault, hil: HilSummary, row: Row) -> float:
     """When the fault really began, and the evidence that it did."""
     if fault.kind in PROCESS_KINDS:
@@ -320,9 +352,9 @@ def run_catalogue(out: Path, only: list[str] | None = None, bus: str = "auto",
         short = sc.name.removeprefix("fault-")
         if only and short not in only and sc.name not in only:
             continue
-        if sc.expect is None or len(sc.faults) + len(sc.road) != 1:
-            raise ValueError(f"{path}: a catalogue scenario needs one fault (faults:) or one "
-                             "road event (road:), and expect:")
+        if sc.expect is None or not one_cause(sc):
+            raise ValueError(f"{path}: a catalogue scenario needs one fault (faults:), one "
+                             "road event or only clutter (road:), and expect:")
         scenarios.append((path, sc))
     if bus in ("auto", "socketcan") and native_vcan(["vcan1"]):
         jobs = 1
@@ -349,7 +381,7 @@ def _run_fault(path: Path, sc: Scenario, out: Path, bus: str, time_scale: float,
                    reaction="none", modes_expected=list(sc.expect.modes),
                    supported=False, evidence=fault.reason or "")
     if progress is not None:
-        progress.write(f"  {short}: {fault.describe()}\n")
+        progress.write(f"  {short}: {what(sc)}\n")
         progress.flush()
 
     def attempt(k: int) -> tuple[Row, bool]:
@@ -420,7 +452,12 @@ def write(rows: list[Row], out: Path) -> str:
             f"--scenario {BRAKING_BASE}`). The `cut-` rows are traffic, not faults: a car "
             "cuts in ahead of the follower or the leader leaves the lane, at 20 m/s "
             f"(`config/scenarios/{ROAD_BASE}.yaml`); their spacing is to whatever is in the "
-            "follower's lane. Min time gap: spacing over own speed while "
+            "follower's lane. The `clutter` rows put cars in the next lane, standing objects "
+            "beside and over the road and missed radar cycles around the follower: none may "
+            "become its target. `sedan-` rows run on the sedan's own frames; `objects-` and "
+            "`tracks-` rows on the sedan with an object radar, an ARS408-class list and 16 "
+            "track slots, where the daemon picks the target itself (docs/traffic.md). "
+            "Min time gap: spacing over own speed while "
             f"above {TIME_GAP_MIN_SPEED:g} m/s. The envelope gives the engaged setpoints' "
             "range and largest jerk, their most negative 2-s average and their largest 1-s "
             "braking jerk as a share of ISO 15622's limit at the speed (5.0 / 4.0 / 2.5 "

@@ -23,6 +23,7 @@ import numpy as np
 from cacc.contract import Codec, DriverHmi, V2vState
 from cacc.errors import FrameError
 from cacc.modes import Mode
+from cacc.objects import RadarObject
 from cacc.plant import Array
 from cacc.scenario import DRIVER_BRAKE, Scenario
 from cacc_hil.world.build import follower_ecus, platoon_plant
@@ -218,9 +219,12 @@ class World:
             j, f = i - 1, self.followers[i - 1]
             for v in f.radio.due(now):
                 self.out.send(j, "V2V_IN", v, t)
+            wire = self.out.wires[j]
+            objects = partial(self._radar_objects, i, t) if wire.objects is not None else None
             for name, value in sensor_frames(n, self.grid.every, st, i,
                                              partial(self._radar_target, i, t), self.sense,
-                                             f.radius):
+                                             f.radius, objects,
+                                             wire.objects_every(self.grid.slot)):
                 self.out.send(j, name, value, t)
             if n % self.grid.every["DRIVER_HMI"] == 0:
                 self.out.send(j, "DRIVER_HMI", self.driver(t), t)
@@ -236,6 +240,12 @@ class World:
         self.road.place(st, t)
         c = self.road.target(i, st, t)
         return c.target is not None, c.spacing, c.rel_speed, c.target or 0
+
+    def _radar_objects(self, i: int, t: float) -> list[RadarObject]:
+        """Follower i's object radar's list at scenario time ``t``."""
+        st = self.plant.state
+        self.road.place(st, t)
+        return self.road.seen(i, st, t)
 
     def _leader_tick(self, k: int, at: float) -> None:
         """The leader's tick k at clock time ``at``: its command and its V2V frame."""

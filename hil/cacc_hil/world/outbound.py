@@ -10,9 +10,10 @@ from __future__ import annotations
 import can
 
 from cacc.contract import Codec
+from cacc.objects import RadarObject
 from cacc_hil.world.injector import Injector
 from cacc_hil.world.parts import FollowerEcus
-from cacc_hil.world.wiring import Wiring
+from cacc_hil.world.wiring import OBJECTS, Wiring
 
 
 class Outbound:
@@ -26,6 +27,10 @@ class Outbound:
     def send(self, i: int, name: str, value: object, t: float) -> None:
         """Frame ``name`` with ``value`` from follower i's ECUs at scenario time ``t``."""
         wire = self.wires[i]
+        if name == OBJECTS:
+            assert isinstance(value, list)
+            self._objects(i, value, t)
+            return
         if wire.mapped(name):
             if self.injector.faults:
                 value = self.injector.value(i, name, value, t)
@@ -65,6 +70,25 @@ class Outbound:
             msg = can.Message(arbitration_id=codec.frame_id, data=data,
                               is_extended_id=codec.message.is_extended_frame)
             for m in inj.route(i, name, msg, t, k) if inj.faults else (msg,):
+                self.outbox.append((i, k, m))
+
+    def _objects(self, i: int, objs: list[RadarObject], t: float) -> None:
+        """One cycle of follower i's object radar (``Wiring.object_frames``), numbered by
+        the cycle counter; the injector acts on each frame by its message's name."""
+        wire, f, inj = self.wires[i], self.followers[i], self.injector
+        codec = wire.objects
+        assert codec is not None
+        cycle = f.counters.get(OBJECTS, 0)
+        f.counters[OBJECTS] = cycle + 1
+        k = wire.channels.index(codec.channel)
+        names = {c.frame_id: c for c in codec.messages}
+        for fid, data in wire.object_frames(objs, cycle):
+            message = names[fid]
+            if inj.faults:
+                data = inj.payload(i, message.name, data, t)
+            msg = can.Message(arbitration_id=fid, data=data,
+                              is_extended_id=message.message.is_extended_frame)
+            for m in inj.route(i, message.name, msg, t, k) if inj.faults else (msg,):
                 self.outbox.append((i, k, m))
 
     def fault_traffic(self, i: int, t: float) -> None:

@@ -5,11 +5,13 @@ own cycle (a multiple of the slot, ``Grid.every``)."""
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable, Iterator
 
 import numpy as np
 
 from cacc.contract import ImuAccel, RadarTarget, WheelSpeed
+from cacc.objects import RadarObject
 from cacc.scenario import SensorModel
 
 SPACING, SPEED, ACCEL = 0, 1, 2  # the sensor model's quantities
@@ -38,11 +40,19 @@ Target = tuple[bool, float, float, int]
 
 def sensor_frames(n: int, every: dict[str, int], state: np.ndarray, i: int,
                   target: Callable[[], Target], sense: Sensors,
-                  wheel_radius: float) -> Iterator[tuple[str, object]]:
+                  wheel_radius: float, objects: Callable[[], list[RadarObject]] | None = None,
+                  objects_every: int = 1) -> Iterator[tuple[str, object]]:
     """Vehicle i's sensor frames due in slot n, from the plant's ``state`` (rows: vehicles;
     columns: x, v, a) and the radar's true target (asked for only when its frame is due:
-    the radar's selection counts its cycles)."""
-    if n % every["RADAR_TARGET"] == 0:
+    the radar's selection counts its cycles). With ``objects``, the radar is an object
+    radar: every ``objects_every`` slots its whole list (``RADAR_OBJECTS``), each object's
+    distance and speed through the sensor model, in place of the single target."""
+    if objects is not None:
+        if n % objects_every == 0:
+            yield "RADAR_OBJECTS", [dataclasses.replace(
+                o, long_dist=sense(o.long_dist, SPACING), rel_speed=sense(o.rel_speed, SPEED))
+                for o in objects()]
+    elif n % every["RADAR_TARGET"] == 0:
         found, gap, rel_speed, target_id = target()
         spacing, rel = sense(gap, SPACING), sense(rel_speed, SPEED)
         yield "RADAR_TARGET", (RadarTarget(True, spacing, rel, target_id) if found

@@ -11,6 +11,7 @@ drive-by-wire. Pure, as the world is.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -18,6 +19,7 @@ from typing import Any
 from cacc.config import VehicleConfig
 from cacc.contract import Codec
 from cacc.errors import FrameError
+from cacc.objects import RadarObject
 from cacc.profile import (
     CONTRACT_INPUTS,
     DEFAULT_PROFILE,
@@ -27,6 +29,7 @@ from cacc.profile import (
     Profile,
 )
 from cacc.profile_load import load_profile
+from cacc.radar_slots import ObjectCodec, SlotAssigner, SlotCodec
 from cacc.vehicle_codec import VehicleCodec
 from cacc_hil.world.dbw import SetpointReader, contract_setpoints
 
@@ -34,6 +37,8 @@ from cacc_hil.world.dbw import SetpointReader, contract_setpoints
 FRAME_OF = CONTRACT_INPUTS
 INPUT_OF = {frame: name for name, frame in CONTRACT_INPUTS.items()}
 SETPOINT = "ACC_SETPOINT"  # the fault injector's and the drive-by-wire's name for it
+OBJECTS = "RADAR_OBJECTS"  # the world's name for an object radar's cycle
+OBJECT_CYCLE_MS = 50  # ms, an object radar's cycle when its DBC gives none (ARS408: ~72)
 
 
 
@@ -49,6 +54,7 @@ class Wiring:
     contract_on: dict[str, int]  # contract frame -> channel index
     staged: set[str] = field(default_factory=set)  # mapped inputs due in this slot
     latest: dict[str, Any] = field(default_factory=dict)  # mapped input -> newest value
+    slots: SlotAssigner | None = None  # a slot radar's objects in their slots
 
     @classmethod
     def of(cls, cfg: VehicleConfig) -> Wiring:
@@ -62,6 +68,37 @@ class Wiring:
         if isinstance(profile.setpoint, Contract):
             on[SETPOINT] = channels.index(profile.setpoint.channel)
         return cls(profile, vehicle, channels, on)
+
+    @property
+    def objects(self) -> ObjectCodec | None:
+        """The object radar's codec, either layout, when the profile's radar is one."""
+        return self.vehicle.objects if self.vehicle is not None else None
+
+    def objects_every(self, slot: float) -> int:
+        """Slots between two of the object radar's cycles: its first message's cycle time
+        in its DBC (OBJECT_CYCLE_MS without one)."""
+        if self.objects is None:
+            return 1
+        ms = self.objects.messages[0].message.cycle_time or OBJECT_CYCLE_MS
+        return max(1, round(ms / 1000 / slot))
+
+    def object_frames(self, objs: list[RadarObject], cycle: int) -> list[tuple[int, bytes]]:
+        """One cycle of the object radar, (frame ID, payload): a list radar's header and
+        object frames, or a slot radar's every slot, its objects kept in their slots."""
+        codec, seen = self.objects, self.sensor_view(objs)
+        assert codec is not None
+        if isinstance(codec, SlotCodec):
+            if self.slots is None:
+                self.slots = SlotAssigner(len(codec.messages))
+            return codec.encode(self.slots.assign(seen), cycle)
+        return codec.encode(seen, cycle)
+
+    def sensor_view(self, objs: list[RadarObject]) -> list[RadarObject]:
+        """Objects as the radar measures them: from the sensor, not our bumper and axis."""
+        assert self.objects is not None
+        p = self.objects.map.in_path
+        return [dataclasses.replace(o, long_dist=o.long_dist + p.behind_bumper,
+                                    lat_dist=o.lat_dist - p.left_of_axis) for o in objs]
 
     def mapped(self, frame: str) -> bool:
         """Whether contract frame ``frame`` stands for an input the car's own frames carry."""
