@@ -17,6 +17,7 @@ median, so a slow hour of the host spoils all or none.
 from __future__ import annotations
 
 import argparse
+import math
 import platform
 import time
 from pathlib import Path
@@ -52,6 +53,11 @@ def rig(config: str) -> tuple[Any, Any, Any]:
     return inputs, vc, cfg
 
 
+def lead_spacing(k: int) -> float:
+    """m to the lead at cycle k: a slow swing about 30 m, never a jump."""
+    return 30.0 + 2.0 * math.sin(2 * math.pi * k / 400)
+
+
 def object_cycles(vc: Any, n_objects: int, n: int, first: int
                   ) -> list[list[tuple[int, bytes]]]:
     """Cycles ``first``.. of ``n_objects`` objects: the lead in the lane, the rest clutter."""
@@ -60,7 +66,7 @@ def object_cycles(vc: Any, n_objects: int, n: int, first: int
     rng = np.random.default_rng(1)
     out = []
     for k in range(first, first + n):
-        objs = [RadarObject(1, 30.0 - 0.01 * k, 0.0, -0.2, 0.0, Motion.MOVING)][:n_objects]
+        objs = [RadarObject(1, lead_spacing(k), 0.0, 0.0, 0.0, Motion.MOVING)][:n_objects]
         for j in range(1, n_objects):
             side = float(rng.choice([-1.0, 1.0]))
             objs.append(RadarObject(10 + j, float(rng.uniform(5.0, 150.0)),
@@ -76,8 +82,8 @@ def track_cycles(vc: Any, _count: int, n: int, first: int) -> list[list[tuple[in
 
     out = []
     for k in range(first, first + n):
-        (_ch, fid, data), = vc.encode_inputs({"radar": RadarTarget(True, 30.0 - 0.0001 * k,
-                                                                    -0.2, 1)},
+        (_ch, fid, data), = vc.encode_inputs({"radar": RadarTarget(True, lead_spacing(k),
+                                                                    0.0, 1)},
                                              {"RADAR_TRACK": k % 15})
         out.append([(fid, data)])
     return out

@@ -117,6 +117,8 @@ def test_unparsable_files(tmp_path, text, needle):
                              "preceding, controller, fallback, limits, timeouts, bus, "
                              "realtime, logging, profile, channels)"),
     (b"[1, 2, 3]\n", "{p}: (top level): [1, 2, 3]: must be a mapping"),
+    (b"vehicle:\n  id: 1\n  tau: 0.1\n  id: 2\n",
+     "{p}: line 4: not valid YAML: key 'id' given twice (first at line 2)"),
 ])
 def test_a_bad_file_is_one_line(tmp_path, capsys, content, line):
     p = tmp_path / "v.yaml"

@@ -103,3 +103,20 @@ def test_a_corrupt_object_frame_is_refused_by_its_reason(rig) -> None:  # type: 
     frames = vc.objects.encode([LEAD], 1)
     send(inputs, [frames[0], (frames[1][0], frames[1][1][:5])], 0.01)
     assert inputs.radar.counts == {"length": 1}
+
+
+@pytest.mark.parametrize(("yaw_rate", "chosen"), [(0.0, 2), (0.1, 3)])
+def test_the_window_follows_the_curve_the_yaw_rate_gives(rig, yaw_rate, chosen) -> None:  # type: ignore[no-untyped-def]
+    """At 20 m/s and 0.1 rad/s left the path is 4 m left of the axis 40 m ahead: the car
+    there is in the lane, the one straight ahead at 30 m (2.25 m off the path) is not."""
+    from cacc.contract import ImuAccel
+
+    inputs, vc = rig
+    for key, signals in vc.signals_for({"accel": ImuAccel(0.0, yaw_rate)}).items():
+        inputs.on_frame(vc.codecs[key].frame_id, vc.codecs[key].encode(signals, 0), 0.005,
+                        key[0])
+    ahead = RadarObject(2, 30.0 + P.behind_bumper, -P.left_of_axis, 0.0, 0.0, Motion.MOVING)
+    curve = RadarObject(3, 40.0 + P.behind_bumper, 4.0 - P.left_of_axis, 0.0, 0.0,
+                        Motion.MOVING)
+    send(inputs, vc.objects.encode([ahead, curve], 1), 0.01)
+    assert inputs.radar.value.target_id == chosen

@@ -275,7 +275,7 @@ def iso_braking(sps: list[tuple[float, bool, float]], t: np.ndarray, v: np.ndarr
         limit = np.interp(speed, [p[0] for p in ISO_BRAKING_JERK],
                           [p[1] for p in ISO_BRAKING_JERK])
         over = -jerk / limit
-        share = float(np.max(over))
+        share = max(0.0, float(np.max(over)))  # no braking at all: 0, not -0
         if share > 1.0 + ISO_SLACK:
             k = int(np.argmax(over))
             problems.append(f"braking jerk {-jerk[k]:.2f} m/s^3 at {speed[k]:.1f} m/s, ISO 15622 "
