@@ -72,3 +72,13 @@ def relay(tmp_path):
 def bus_server(relay):
     """One cross-process channel, as ``caccd --interface cacc-relay --channel`` takes it."""
     return f"{relay[1]}/test"
+
+
+@pytest.fixture
+def h():  # type: ignore[no-untyped-def]
+    """A daemon Service on a virtual bus, ticked by hand (``tests/harness.py``)."""
+    from .harness import Harness
+
+    harness = Harness()
+    yield harness
+    harness.close()

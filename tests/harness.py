@@ -78,3 +78,8 @@ class Harness:
     def close(self) -> None:
         self.bus.shutdown()
         self.tap.shutdown()
+
+
+def code(out: TickOutput) -> object:
+    """The code of why the mode changed at this tick, None if it did not."""
+    return out.reason.code if out.reason is not None else None

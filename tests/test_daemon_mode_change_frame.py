@@ -4,18 +4,9 @@ next change, each change counted; the code's number is the DBC's value table's."
 
 from __future__ import annotations
 
-import pytest
-
 from cacc.modes import Code, Mode
 
 from .harness import Harness
-
-
-@pytest.fixture
-def h():
-    harness = Harness()
-    yield harness
-    harness.close()
 
 
 def changes(h: Harness) -> list[tuple[Mode, Mode, Code | None, int]]:

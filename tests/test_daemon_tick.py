@@ -10,19 +10,7 @@ import pytest
 
 from cacc.modes import INPUT_OF, Code, Mode
 
-from .harness import Harness
-
-
-def code(out):
-    """The code of why the mode changed at this tick, None if it did not."""
-    return out.reason.code if out.reason is not None else None
-
-
-@pytest.fixture
-def h():
-    harness = Harness()
-    yield harness
-    harness.close()
+from .harness import code
 
 
 def test_off_to_standby_to_cacc(h):

@@ -10,18 +10,7 @@ import pytest
 
 from cacc.modes import Code, Mode
 
-from .harness import Harness
-
-
-def code(out):
-    return out.reason.code if out.reason is not None else None
-
-
-@pytest.fixture
-def h():
-    harness = Harness()
-    yield harness
-    harness.close()
+from .harness import Harness, code
 
 
 def cacc(h: Harness) -> None:

@@ -122,15 +122,8 @@ def parse_faults(chk: Checker, doc: Any, followers: int,
     may name (our contract's it receives, the setpoint, and the car's own messages its
     profile maps); a value fault (stuck, offset) names our contract's frame whatever the
     profile, since it changes the value before any frame carries it."""
-    if doc is None:
-        return ()
-    if not isinstance(doc, list):
-        chk.problem("faults", doc, "must be a list")
-        return ()
     out = []
-    for n, item in enumerate(doc):
-        where = f"faults[{n}]"
-        v = chk.walk(item, FAULT_SCHEMA, f"{where}.")
+    for where, v in chk.walk_list(doc, FAULT_SCHEMA, "faults"):
         if v["kind"] is None or v["start"] is None:
             continue
         f = Fault(**v)

@@ -226,11 +226,7 @@ class VehicleView:
         if got is None or vc is None:
             return None
         codec = next(c for (_ch, msg), c in vc.codecs.items() if msg == name)
-        names = tuple(sorted({r.signal.name for r in vc.profile.refs()
-                              if r.message.name == name}
-                             | ({sig.name for sig, _w in vc.setpoint.bits}
-                                if vc.setpoint is not None
-                                and vc.setpoint.accel.message.name == name else set())))
+        names = mapped_names(vc, name)
         values, _counter = codec.decode(got[1], names)
         return dict(zip(names, values, strict=True))
 
@@ -467,6 +463,15 @@ class PlatoonView:
                 else _norm(here) / _norm(ahead) for ahead, here in itertools.pairwise(accels)]
 
 
+def mapped_names(vc: VehicleCodec, message: str) -> tuple[str, ...]:
+    """The signals of the car's message ``message`` its profile maps: an input's, or the
+    setpoint's (the acceleration and the bits it sets), sorted."""
+    names = {r.signal.name for r in vc.profile.refs() if r.message.name == message}
+    if vc.setpoint is not None and vc.setpoint.accel.message.name == message:
+        names |= {sig.name for sig, _w in vc.setpoint.bits}
+    return tuple(sorted(names))
+
+
 def _own_message(v: VehicleView, bus: str, frame_id: int) -> tuple[str, Check, int] | None:
     """A car's own message the vehicle's profile maps on ``bus``: its name, its check
     (length, counter, checksum and each mapped signal's range) and its counter's cycle."""
@@ -477,8 +482,7 @@ def _own_message(v: VehicleView, bus: str, frame_id: int) -> tuple[str, Check, i
                   if ch == logical and c.frame_id == frame_id), None)
     if codec is None:
         return None
-    names = tuple(sorted({r.signal.name for r in vc.profile.refs()
-                          if r.message.name == codec.name}))
+    names = mapped_names(vc, codec.name)
 
     def check(data: bytes) -> int | None:
         return codec.decode(data, names)[1]

@@ -84,6 +84,17 @@ class Checker:
                 self._muted -= 1
         return self._walk(doc, schema, prefix)
 
+    def walk_list(self, doc: Any, schema: Schema, key: str) -> list[tuple[str, dict[str, Any]]]:
+        """A list section (``faults:``, ``road:``): each item walked against ``schema``,
+        with where it is (``key[n]``); nothing, and one line, if it is not a list."""
+        if doc is None:
+            return []
+        if not isinstance(doc, list):
+            self.problem(key, doc, "must be a list")
+            return []
+        return [(f"{key}[{n}]", self.walk(item, schema, f"{key}[{n}]."))
+                for n, item in enumerate(doc)]
+
     def _walk(self, doc: Mapping[str, Any], schema: Schema, prefix: str) -> dict[str, Any]:
         out: dict[str, Any] = {}
         for key in doc:

@@ -109,15 +109,8 @@ def describe_clutter(events: tuple[RoadEvent, ...]) -> str:
 
 def parse_road(chk: Checker, doc: Any, followers: int) -> tuple[RoadEvent, ...]:
     """The scenario's road events, checked against its platoon."""
-    if doc is None:
-        return ()
-    if not isinstance(doc, list):
-        chk.problem("road", doc, "must be a list")
-        return ()
     out = []
-    for n, item in enumerate(doc):
-        where = f"road[{n}]"
-        v = chk.walk(item, ROAD_SCHEMA, f"{where}.")
+    for where, v in chk.walk_list(doc, ROAD_SCHEMA, "road"):
         if v["kind"] in GAP_KINDS and v["gap"] is None:
             chk.problem(f"{where}.gap", None, f"a {v['kind']} needs its gap in m")
             continue
