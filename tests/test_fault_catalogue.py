@@ -27,7 +27,7 @@ JOBS = 2  # faults run at once (one follower each: ~0.2 cores a bench)
 def test_every_fault_kind_and_road_event_has_a_catalogue_scenario_with_expectations():
     scenarios = [load_scenario(str(p)) for p in catalogue_files()]
     assert {s.faults[0].kind for s in scenarios if s.faults} == set(KINDS)
-    assert {s.road[0].kind for s in scenarios if s.road} == set(ROAD_KINDS)
+    assert {ev.kind for s in scenarios for ev in s.road} == set(ROAD_KINDS)
     for s in scenarios:
         assert s.expect is not None and one_cause(s), s.name
 
