@@ -443,17 +443,23 @@ def _radar(r: _Reader, key: str, doc: Any) -> RadarMap | ObjectsMap | SlotsMap |
 
 OBJECT_KEYS = ("count", "cycle", "id", "long_dist", "lat_dist", "rel_speed", "lat_speed",
                "motion")
+# what each object signal measures, either layout (its unit is checked against it)
 OBJECT_QUANTITIES = {"long_dist": "distance", "lat_dist": "distance", "rel_speed": "speed",
                      "lat_speed": "speed"}
+
+
+def _only_beside(r: _Reader, key: str, doc: Mapping[str, Any], layout: str) -> None:
+    """A problem for each key beside a radar's layout key (objects: or slots:) and in_path:."""
+    for extra in doc:
+        if extra not in (layout, "in_path"):
+            r.p.add(f"{key}.{extra}", doc[extra], f"unknown key beside {layout}: (known: "
+                                                  f"{layout}, in_path)")
 
 
 def _objects(r: _Reader, key: str, doc: Mapping[str, Any]) -> ObjectsMap | None:
     """An object radar's list layout: the header's and the object frame's signals, how the
     motion signal's values read, and the in-path window."""
-    for extra in doc:
-        if extra not in ("objects", "in_path"):
-            r.p.add(f"{key}.{extra}", doc[extra], "unknown key beside objects: (known: "
-                                                  "objects, in_path)")
+    _only_beside(r, key, doc, "objects")
     spec = doc["objects"]
     if not isinstance(spec, Mapping):
         r.p.add(f"{key}.objects", spec, f"must map {', '.join(OBJECT_KEYS)}")
@@ -494,17 +500,12 @@ def _objects(r: _Reader, key: str, doc: Mapping[str, Any]) -> ObjectsMap | None:
 
 SLOT_KEYS = ("messages", "valid", "new_track", "long_dist", "lat_dist", "rel_speed",
              "lat_speed", "motion")
-SLOT_QUANTITIES = {"long_dist": "distance", "lat_dist": "distance", "rel_speed": "speed",
-                   "lat_speed": "speed"}
 
 
 def _slots(r: _Reader, key: str, doc: Mapping[str, Any]) -> SlotsMap | None:
     """An object radar's slot layout: its slot messages, in slot order, and the signal each
     of them has for each quantity (the same names in every slot's message)."""
-    for extra in doc:
-        if extra not in ("slots", "in_path"):
-            r.p.add(f"{key}.{extra}", doc[extra], "unknown key beside slots: (known: "
-                                                  "slots, in_path)")
+    _only_beside(r, key, doc, "slots")
     spec = doc["slots"]
     if not isinstance(spec, Mapping) or not isinstance(spec.get("messages"), list) \
             or not spec["messages"]:
@@ -526,7 +527,7 @@ def _slots(r: _Reader, key: str, doc: Mapping[str, Any]) -> SlotsMap | None:
                 refs[name] = None
                 continue
             refs[name] = r.ref(f"{key}.slots.{name}", f"{message}.{sig}" if sig else None,
-                               SLOT_QUANTITIES.get(name))
+                               OBJECT_QUANTITIES.get(name))
             if refs[name] is None:
                 return None
         assert refs["valid"] and refs["new_track"] and refs["long_dist"] and refs["lat_dist"] \

@@ -19,11 +19,35 @@ from .contract import RadarTarget
 from .errors import FrameError
 from .message_codec import MessageCodec
 from .objects import ListAssembler, Motion, RadarObject
-from .profile import ObjectsMap
-from .target_select import Choice, select
+from .profile import ObjectsMap, SignalRef
+from .target_select import Choice, InPath, select
 from .vehicle_compiled import decoder
 
 CYCLE, COUNT = 0, 1  # the header values' order as ``header`` returns them
+
+
+class MotionMap:
+    """A motion signal's physical value <-> ``Motion``, through the profile's map of its raw
+    values (either layout)."""
+
+    def __init__(self, motions: Sequence[tuple[int, Motion]], ref: SignalRef) -> None:
+        self.motions = dict(motions)
+        self.raw_of = {motion: raw for raw, motion in reversed(motions)}  # first raw wins
+        self.scale, self.offset = float(ref.signal.scale), float(ref.signal.offset)
+        self.length = ref.signal.length
+
+    def read(self, value: float) -> Motion:
+        return self.motions.get(round((value - self.offset) / self.scale), Motion.UNKNOWN)
+
+    def value(self, motion: Motion) -> float:
+        """The bench's side: a motion the profile does not map gets the first unmapped raw."""
+        raw = self.raw_of.get(motion)
+        if raw is None:
+            raw = next(r for r in range(1 << self.length) if r not in self.motions)
+        return self.value_of_raw(raw)
+
+    def value_of_raw(self, raw: int) -> float:
+        return raw * self.scale + self.offset
 
 
 class ObjectListCodec:
@@ -51,8 +75,7 @@ class ObjectListCodec:
                              self.frame.frame_id,
                              [(r.signal, "level", f) for r, f in zip(refs, self.factors,
                                                                       strict=True)])
-        self.motions = dict(m.motions)
-        self.raw_of = {motion: raw for raw, motion in reversed(m.motions)}  # first raw wins
+        self.motion = MotionMap(m.motions, m.motion) if m.motion is not None else None
         self.modulo = 1 << m.cycle.signal.length  # the cycle counter's wrap
 
     def header(self, data: bytes | bytearray) -> tuple[int, int]:
@@ -69,12 +92,8 @@ class ObjectListCodec:
         else:
             v = got[1]
         motion = Motion.UNKNOWN
-        if self.at_motion is not None:
-            sig = self.map.motion
-            assert sig is not None
-            raw_motion = round((v[self.at_motion] - float(sig.signal.offset))
-                               / float(sig.signal.scale))
-            motion = self.motions.get(raw_motion, Motion.UNKNOWN)
+        if self.at_motion is not None and self.motion is not None:
+            motion = self.motion.read(v[self.at_motion])
         lat_speed = v[4] if self.map.lat_speed is not None else 0.0
         return RadarObject(round(v[0]), v[1], v[2], v[3], lat_speed, motion)
 
@@ -94,14 +113,8 @@ class ObjectListCodec:
         if self.map.lat_speed is not None:
             si.append(o.lat_speed)
         out = {n: v / f for n, v, f in zip(self.frame_names, si, self.factors, strict=False)}
-        if self.at_motion is not None:
-            sig = self.map.motion
-            assert sig is not None
-            raw = self.raw_of.get(o.motion)
-            if raw is None:  # a motion the profile does not map: the first unmapped raw
-                raw = next(r for r in range(1 << sig.signal.length) if r not in self.motions)
-            out[self.frame_names[self.at_motion]] = \
-                raw * float(sig.signal.scale) + float(sig.signal.offset)
+        if self.at_motion is not None and self.motion is not None:
+            out[self.frame_names[self.at_motion]] = self.motion.value(o.motion)
         return out
 
 
@@ -136,8 +149,16 @@ class ListRadar:
         if done is None:
             return None, None
         self.objects = done
-        self.choice = select(done, self.choice, speed, yaw_rate, self.codec.map.in_path)
-        c = self.choice
-        if c.target is None:
-            return RadarTarget(False, 0.0, 0.0, 0), None
-        return RadarTarget(True, c.spacing, c.rel_speed, c.target), None
+        self.choice, target = select_target(done, self.choice, speed, yaw_rate,
+                                            self.codec.map.in_path)
+        return target, None
+
+
+def select_target(objects: Sequence[RadarObject], last: Choice, speed: float, yaw_rate: float,
+                  in_path: InPath) -> tuple[Choice, RadarTarget]:
+    """A complete cycle's in-path choice, and the single target the tick reads from it
+    (either layout)."""
+    c = select(objects, last, speed, yaw_rate, in_path)
+    if c.target is None:
+        return c, RadarTarget(False, 0.0, 0.0, 0)
+    return c, RadarTarget(True, c.spacing, c.rel_speed, c.target)

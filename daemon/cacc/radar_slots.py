@@ -21,8 +21,8 @@ from .errors import FrameError
 from .message_codec import MessageCodec
 from .objects import Motion, RadarObject, SlotTracker
 from .profile import SignalRef, SlotRefs, SlotsMap
-from .radar_list import ListRadar, ObjectListCodec
-from .target_select import Choice, select
+from .radar_list import ListRadar, MotionMap, ObjectListCodec, select_target
+from .target_select import Choice
 from .vehicle_compiled import Decode, decoder
 
 
@@ -60,8 +60,9 @@ class SlotCodec:
         self.channel = m.slots[0].valid.channel
         self.messages = tuple(codecs[(s.valid.channel, s.valid.message.name)] for s in m.slots)
         self.slot_of = {c.frame_id: k for k, c in enumerate(self.messages)}
-        self.motions = dict(m.motions)
-        self.raw_of = {motion: raw for raw, motion in reversed(m.motions)}
+        # each slot's own motion signal, read through the profile's one map
+        self.motion = [None if s.motion is None else MotionMap(m.motions, s.motion)
+                       for s in m.slots]
         self.names: list[tuple[str, ...]] = []
         self.factors: list[tuple[float, ...]] = []
         self._fast: list[Decode] = []
@@ -91,11 +92,8 @@ class SlotCodec:
             counter, v = got
         s = self.map.slots[k]
         lat_speed = v[5] if s.lat_speed is not None else 0.0
-        motion = Motion.UNKNOWN
-        if s.motion is not None:
-            sig = s.motion.signal
-            motion = self.motions.get(round((v[-1] - float(sig.offset)) / float(sig.scale)),
-                                      Motion.UNKNOWN)
+        mm = self.motion[k]
+        motion = Motion.UNKNOWN if mm is None else mm.read(v[-1])
         return SlotFrame(k, counter, v[0] >= 0.5, v[1] >= 0.5, v[2], v[3], v[4], lat_speed,
                          motion)
 
@@ -112,12 +110,9 @@ class SlotCodec:
             if s.lat_speed is not None:
                 si.append(0.0 if obj is None else obj.lat_speed)
             values = {n: x / g for n, x, g in zip(names, si, f, strict=False)}
-            if s.motion is not None:
-                sig = s.motion.signal
-                raw = 0 if obj is None else self.raw_of.get(obj.motion)
-                if raw is None:  # a motion the profile does not map: the first unmapped raw
-                    raw = next(r for r in range(1 << sig.length) if r not in self.motions)
-                values[names[-1]] = raw * float(sig.scale) + float(sig.offset)
+            mm = self.motion[k]
+            if mm is not None:  # an empty slot's motion: raw 0
+                values[names[-1]] = mm.value_of_raw(0) if obj is None else mm.value(obj.motion)
             out.append((codec.frame_id, codec.encode(values, counter)))
         return out
 
@@ -155,11 +150,9 @@ class SlotRadar:
         if f.slot != self.codec.last:
             return None, None
         self.objects = self.tracks.objects(now)
-        self.choice = select(self.objects, self.choice, speed, yaw_rate, self.codec.map.in_path)
-        c = self.choice
-        if c.target is None:
-            return RadarTarget(False, 0.0, 0.0, 0), None
-        return RadarTarget(True, c.spacing, c.rel_speed, c.target), None
+        self.choice, target = select_target(self.objects, self.choice, speed, yaw_rate,
+                                            self.codec.map.in_path)
+        return target, None
 
 
 class SlotAssigner:

@@ -51,6 +51,9 @@ from .step import Sample
 
 ALIGN_WINDOW = 100  # V2V arrivals over which the smallest lag sets the alignment
 ACCEL_PLAUSIBLE = 15.0  # m/s^2, beyond any road vehicle's longitudinal capability
+# an object radar's bookkeeping sees no counter: its readers check the cycle and slot
+# counters themselves, so this modulo is never used
+NO_COUNTER = 1 << 16
 
 
 @dataclass
@@ -297,7 +300,7 @@ class Inputs:
         timeout = profile.used[(codec.channel, codec.messages[0].name)].timeout
         assert timeout is not None
         part = InputChannel(INPUT_NAMES["radar"][1], timeout, self.cfg.timeouts.bad_frames,
-                            1 << 16)
+                            NO_COUNTER)
         self.objects = radar_reader(codec, timeout)
         for message in codec.messages:
             self.routes[codec.channel][message.frame_id] = Route(part, objects=self.objects)
