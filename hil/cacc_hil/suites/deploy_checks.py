@@ -1,0 +1,387 @@
+"""The deployment checks, run inside the systemd guest of ``cacc_hil.suites.deploy_stage``
+once the README's install script has run: the units under a real systemd.
+
+    /opt/predictor-cacc/bin/python -m cacc_hil.suites.deploy_checks --out DIR --capture FILE
+
+It runs from the installed wheel, as everything else in the guest does. Each check reads
+``systemctl``, ``journalctl``, ``systemd-analyze`` and a ``candump -L`` capture of ``can0``,
+and writes its verdict with what it saw to ``DIR/deploy.json``:
+
+* ``ready``: ``caccd@vehicle1`` is ``active (running)``, and became active only after its
+  first setpoint was on the bus (READY), which came after its process started;
+* ``status``: while the HIL drives it (``cacc hil``), the unit's ``Status:`` text follows the
+  daemon's mode lines in the journal;
+* ``events``: the journal holds the daemon's ``key=value`` event lines, mode changes with
+  their codes among them;
+* ``watchdog``: after SIGSTOP systemd's watchdog kills the daemon and ``Restart=on-failure``
+  starts a new one; meanwhile the setpoints stop on the bus (candump) and the HIL's
+  drive-by-wire falls back;
+* ``stop``: ``systemctl stop`` ends it within ``TimeoutStopSec`` with a clean exit, and the
+  last setpoint on the bus is the disengaged one;
+* ``ordering``: ``can-up@can0`` had finished before ``caccd@vehicle1`` started (journal
+  timestamps);
+* ``logger``: ``cacc-can-logger@can0`` wrote a log, and ``cacc replay`` replays it;
+* ``security``: ``systemd-analyze security caccd@vehicle1``'s exposure score, at most
+  ``EXPOSURE_MAX``.
+
+The judging functions are pure (text or records in, a verdict out), so the host's tests
+check them without a guest.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import itertools
+import json
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+UNIT = "caccd@vehicle1.service"
+CAN_UP = "can-up@can0.service"
+LOGGER = "cacc-can-logger@can0.service"
+CHANNEL = "can0"
+PREFIX = Path("/opt/predictor-cacc/bin")
+CONFIG = Path("/etc/cacc/vehicle1.yaml")
+SETPOINT_ID = 0x100  # ACC_SETPOINT in dbc/cacc.dbc
+EXPOSURE_MAX = 1.8  # systemd-analyze security's score for the unit, docs/deployment.md
+TIMEOUT_STOP = 3.0  # s, caccd@.service's TimeoutStopSec
+WATCHDOG = 1.0  # s, caccd@.service's WatchdogSec
+STALE_SETPOINT = 0.05  # s, the drive-by-wire's setpoint timeout (cacc_hil.world.dbw)
+HIL_SCENARIO = "experiment-2"  # one follower, vehicle 1, engaged from the start
+# wall seconds per scenario second for the daemon (the stage's drop-in) and the HIL: TCG
+# runs Python about ten times slower than the host, and at 1x the HIL's late slots kept the
+# daemon's inputs stale, so it never left OFF. The VM stage runs experiment-2 at 6x or more
+TIME_SCALE = 8.0
+POLL = 0.1  # s between two reads of the unit's Status: text
+STATUS_SECONDS = 20.0  # s of the HIL run read before the watchdog check
+RESTART_WAIT = 60.0  # s for the watchdog kill and the restart: ~20 s of imports under TCG
+# journald's catalogue: a unit's start job begins; a unit's job ended (JOB_RESULT=done)
+MSG_STARTING = "7d4958e842da4a758f6c1cdc7b36dcc5"
+MSG_JOB_DONE = "39f53479d3a045ac8e11786248231fbf"
+
+
+@dataclass(frozen=True)
+class Check:
+    name: str
+    ok: bool
+    detail: str
+
+
+@dataclass(frozen=True)
+class Frame:
+    wall: float  # s, candump -L's timestamp
+    frame_id: int
+    data: bytes
+
+
+# -- pure judges -------------------------------------------------------------------------
+
+
+def candump_frames(text: str, channel: str = CHANNEL) -> list[Frame]:
+    """The frames of a ``candump -L`` capture: ``(1.5) can0 100#0011...``."""
+    frames = []
+    for line in text.splitlines():
+        m = re.match(r"\((\d+\.\d+)\)\s+(\S+)\s+([0-9A-Fa-f]+)#([0-9A-Fa-f]*)", line)
+        if m and m.group(2) == channel:
+            frames.append(Frame(float(m.group(1)), int(m.group(3), 16),
+                                bytes.fromhex(m.group(4))))
+    return frames
+
+
+def exposure(text: str) -> float | None:
+    """The score of ``systemd-analyze security UNIT``'s last line, or None."""
+    m = re.search(r"Overall exposure level for \S+: (\d+(?:\.\d+)?)", text)
+    return float(m.group(1)) if m else None
+
+
+def status_mode(text: str) -> str | None:
+    """``mode=CACC (reason)`` -> ``CACC``."""
+    m = re.match(r"mode=(\w+)", text)
+    return m.group(1) if m else None
+
+
+def status_follows(polled: Sequence[str], journal: Sequence[str]) -> tuple[bool, str]:
+    """Each mode read from ``Status:``, in order, is a mode the journal's lines went through
+    in that order (a poll may miss a short one); at least two were read."""
+    distinct = [m for i, m in enumerate(polled) if i == 0 or polled[i - 1] != m]
+    it = iter(journal)
+    in_order = all(any(m == j for j in it) for m in distinct)
+    ok = in_order and len(distinct) >= 2
+    return ok, f"Status: {' -> '.join(distinct)}; journal: {' -> '.join(journal)}"
+
+
+def journal_modes(lines: Sequence[dict[str, str]]) -> list[str]:
+    """The modes a daemon went through, from its journal lines: READY's, then each change."""
+    modes = []
+    for f in lines:
+        if f.get("event") in ("ready", "mode") and "mode" in f:
+            modes.append(f["mode"])
+    return modes
+
+
+def setpoint_gap(frames: Sequence[Frame], after: float) -> tuple[float, Frame | None]:
+    """The longest pause in the setpoints from ``after`` on, and the first setpoint after
+    that pause."""
+    sp = [f for f in frames if f.frame_id == SETPOINT_ID and f.wall >= after]
+    best, first = 0.0, None
+    for a, b in itertools.pairwise(sp):
+        if b.wall - a.wall > best:
+            best, first = b.wall - a.wall, b
+    return best, first
+
+
+def engaged(data: bytes) -> bool:
+    """ACC_SETPOINT's Engaged bit (bit 16)."""
+    return bool(data[2] & 1)
+
+
+def first_after(entries: Sequence[dict[str, str]], unit: str, message_id: str) -> float | None:
+    """The monotonic time (s) of a unit's first journal entry with that catalogue id."""
+    for e in entries:
+        if e.get("UNIT") == unit and e.get("MESSAGE_ID") == message_id:
+            return int(e["__MONOTONIC_TIMESTAMP"]) / 1e6
+    return None
+
+
+def ordering(entries: Sequence[dict[str, str]]) -> Check:
+    up = first_after(entries, CAN_UP, MSG_JOB_DONE)
+    start = first_after(entries, UNIT, MSG_STARTING)
+    ok = up is not None and start is not None and up <= start
+    return Check("ordering", ok, f"{CAN_UP} finished at {up} s, {UNIT} starting at {start} s "
+                                 "(CLOCK_MONOTONIC, from the journal)")
+
+
+# -- the guest's tools -------------------------------------------------------------------
+
+
+def sh(*cmd: str, timeout: float = 120.0) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(list(cmd), capture_output=True, text=True, timeout=timeout)
+
+
+def show(unit: str, *props: str) -> dict[str, str]:
+    done = sh("systemctl", "show", unit, *(f"--property={p}" for p in props))
+    return dict(line.split("=", 1) for line in done.stdout.splitlines() if "=" in line)
+
+
+def wall_of(usec: str) -> float:
+    return int(usec) / 1e6 if usec.isdigit() else float("nan")
+
+
+def daemon_lines() -> list[dict[str, str]]:
+    from caccd.logs import parse
+
+    done = sh("journalctl", "--unit", UNIT, "--output", "cat", "--no-pager")
+    return [parse(line) for line in done.stdout.splitlines() if "event=" in line]
+
+
+def journal_entries() -> list[dict[str, str]]:
+    done = sh("journalctl", "--output", "json", "--no-pager", "--boot")
+    out = []
+    for line in done.stdout.splitlines():
+        try:
+            out.append(json.loads(line))
+        except ValueError:
+            continue
+    return out
+
+
+def wait_for(pred: Callable[[], bool], seconds: float) -> bool:
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        if pred():
+            return True
+        time.sleep(POLL)
+    return pred()
+
+
+# -- the checks, in the order they run ----------------------------------------------------
+
+
+def check_ready(capture: Path) -> Check:
+    p = show(UNIT, "ActiveState", "SubState", "ExecMainStartTimestamp",
+             "ActiveEnterTimestamp", "Type", "ExecMainStartTimestampMonotonic",
+             "ActiveEnterTimestampMonotonic")
+    started = int(p.get("ExecMainStartTimestampMonotonic", "0")) / 1e6
+    active = int(p.get("ActiveEnterTimestampMonotonic", "0")) / 1e6
+    # candump's stamps are wall clock: the unit's wall timestamps, from its monotonic ones
+    offset = time.time() - time.monotonic()
+    setpoints = [f for f in candump_frames(capture.read_text()) if f.frame_id == SETPOINT_ID
+                 and f.wall >= started + offset - 0.5]
+    first = setpoints[0].wall - offset if setpoints else None
+    ok = (p.get("ActiveState"), p.get("SubState"), p.get("Type")) == ("active", "running",
+                                                                    "notify") \
+        and first is not None and started < first <= active
+    return Check("ready", ok, f"{p.get('ActiveState')} ({p.get('SubState')}), Type="
+                 f"{p.get('Type')}; process started {started:.3f} s, first setpoint "
+                 f"{first if first is None else round(first, 3)} s, active {active:.3f} s "
+                 "(CLOCK_MONOTONIC)")
+
+
+def read_status(seconds: float) -> list[str]:
+    modes: list[str] = []
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        mode = status_mode(show(UNIT, "StatusText").get("StatusText", ""))
+        if mode is not None:
+            modes.append(mode)
+        time.sleep(POLL)
+    return modes
+
+
+def check_status(polled: list[str]) -> Check:
+    ok, detail = status_follows(polled, journal_modes(daemon_lines()))
+    return Check("status", ok, detail)
+
+
+def check_events() -> Check:
+    lines = daemon_lines()
+    kinds = sorted({f["event"] for f in lines})
+    coded = [f for f in lines if f.get("event") == "mode" and f.get("code")]
+    ok = bool(coded) and "ready" in kinds
+    return Check("events", ok, f"{len(lines)} event lines ({', '.join(kinds)}); "
+                               f"{len(coded)} mode changes with a code")
+
+
+def check_watchdog(capture: Path, hil_out: Path, hil: subprocess.Popen[str]) -> Check:
+    before = show(UNIT, "MainPID", "NRestarts")
+    pid, restarts = int(before["MainPID"]), int(before["NRestarts"])
+    t_stop = time.time()
+    os.kill(pid, signal.SIGSTOP)
+    restarted = wait_for(lambda: int(show(UNIT, "NRestarts")["NRestarts"]) > restarts
+                         and show(UNIT, "ActiveState")["ActiveState"] == "active",
+                         RESTART_WAIT)
+    after = show(UNIT, "MainPID", "NRestarts", "Result")
+    log = sh("journalctl", "--unit", UNIT, "--no-pager", "--output", "cat").stdout
+    killed = "Watchdog timeout" in log
+    time.sleep(1.0)  # the new daemon's first setpoints on the capture
+    gap, first = setpoint_gap(candump_frames(capture.read_text()), t_stop - 0.2)
+    hil.terminate()  # the HIL runs until told to stop; it writes its record then
+    hil.wait(timeout=120)
+    dbw = _hil_dbw_codes(hil_out)
+    fell_back = "FALLBACK_STALE" in dbw
+    ok = (restarted and killed and int(after["MainPID"]) != pid and gap >= WATCHDOG * 0.5
+          and first is not None and not engaged(first.data) and fell_back)
+    return Check("watchdog", ok, f"pid {pid} -> {after['MainPID']}, NRestarts {restarts} -> "
+                 f"{after['NRestarts']}, journal says watchdog timeout: {killed}; setpoints "
+                 f"paused {gap:.2f} s on the bus, the first after it "
+                 f"{'engaged' if first and engaged(first.data) else 'disengaged'}; the HIL's "
+                 f"drive-by-wire: {', '.join(dbw) or 'no event'}")
+
+
+def _hil_dbw_codes(hil_out: Path) -> list[str]:
+    path = hil_out / "hil.json"
+    if not path.exists():
+        return []
+    doc = json.loads(path.read_text())
+    return [e["code"] for e in doc.get("dbw_events", [])]
+
+
+def check_stop(capture: Path) -> Check:
+    t0 = time.monotonic()
+    t_wall = time.time()
+    done = sh("systemctl", "stop", UNIT, timeout=30)
+    took = time.monotonic() - t0
+    p = show(UNIT, "Result", "ExecMainStatus", "ActiveState")
+    time.sleep(0.5)  # candump writes the last frames
+    sp = [f for f in candump_frames(capture.read_text()) if f.frame_id == SETPOINT_ID]
+    last = sp[-1] if sp else None
+    kind = "none" if last is None else "engaged" if engaged(last.data) else "disengaged"
+    ok = (done.returncode == 0 and took < TIMEOUT_STOP and p.get("Result") == "success"
+          and p.get("ExecMainStatus") == "0" and last is not None and last.wall >= t_wall
+          and not engaged(last.data))
+    return Check("stop", ok, f"systemctl stop took {took:.2f} s (TimeoutStopSec "
+                 f"{TIMEOUT_STOP:g} s), Result={p.get('Result')}, exit status "
+                 f"{p.get('ExecMainStatus')}; last setpoint {kind}"
+                 f"{'' if last is None else f' {last.wall - t_wall:+.3f} s after the stop'}")
+
+
+def check_logger() -> Check:
+    restarts = show(LOGGER, "NRestarts").get("NRestarts")
+    sh("systemctl", "stop", LOGGER, timeout=30)
+    logs = sorted(Path("/var/log/cacc").glob(f"{CHANNEL}-*.log"))
+    if not logs:
+        return Check("logger", False, "no /var/log/cacc/can0-*.log")
+    done = sh(str(PREFIX / "cacc"), "replay", str(logs[-1]), "--config", str(CONFIG),
+              "--json", timeout=600)
+    frames = candump_frames(logs[-1].read_text())
+    setpoints = sum(f.frame_id == SETPOINT_ID for f in frames)
+    ok, detail = replayed(done.returncode, done.stdout, done.stderr)
+    return Check("logger", ok and setpoints > 0,
+                 f"{len(logs)} log(s), the logger restarted {restarts} time(s); {logs[-1]}: "
+                 f"{len(frames)} frames, {setpoints} setpoints; {detail}")
+
+
+def replayed(code: int, stdout: str, stderr: str) -> tuple[bool, str]:
+    """``cacc replay --json``'s verdict: it replayed the log's ticks (0 identical, 1 with a
+    first divergence), or it could not (no ticks, an error)."""
+    try:
+        doc = json.loads(stdout)
+    except ValueError:
+        return False, f"cacc replay exit {code}: {(stderr or stdout).strip()[-300:]}"
+    first = doc.get("first_divergence")
+    what = "identical" if doc.get("identical") else \
+        f"{doc.get('differing')} differing, first at tick {first and first['tick']}"
+    warned = "; ".join(doc.get("warnings") or [])
+    return code in (0, 1) and doc.get("ticks", 0) > 0, \
+        f"cacc replay: {doc.get('ticks')} ticks replayed, {what}" + \
+        (f" (warnings: {warned})" if warned else "")
+
+
+def check_security() -> tuple[Check, str]:
+    done = sh("systemd-analyze", "security", UNIT, "--no-pager")
+    score = exposure(done.stdout)
+    ok = score is not None and score <= EXPOSURE_MAX
+    return Check("security", ok, f"exposure {score} (at most {EXPOSURE_MAX:g})"), done.stdout
+
+
+def run_checks(out: Path, capture: Path) -> list[Check]:
+    checks = [check_ready(capture), ordering(journal_entries())]
+    hil_out = out / "hil"
+    with open(out / "hil.log", "w") as log:
+        hil = subprocess.Popen([str(PREFIX / "cacc"), "hil", "--scenario", HIL_SCENARIO,
+                                "--channel", CHANNEL, "--out", str(hil_out),
+                                "--time-scale", f"{TIME_SCALE:g}"],
+                               stdout=log, stderr=subprocess.STDOUT, text=True)
+    try:
+        polled = read_status(STATUS_SECONDS)
+        checks += [check_status(polled), check_events(), check_watchdog(capture, hil_out, hil)]
+    finally:
+        if hil.poll() is None:
+            hil.kill()
+    security, table = check_security()
+    (out / "security.txt").write_text(table)
+    checks += [check_stop(capture), check_logger(), security]
+    return checks
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m cacc_hil.suites.deploy_checks",
+                                 description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--out", required=True, type=Path)
+    ap.add_argument("--capture", required=True, type=Path, help="candump -L of can0")
+    args = ap.parse_args(argv)
+    args.out.mkdir(parents=True, exist_ok=True)
+    t0 = time.monotonic()
+    try:
+        checks = run_checks(args.out, args.capture)
+    except Exception as err:  # the verdict file must say what broke
+        checks = [Check("checks", False, f"{type(err).__name__}: {err}")]
+    doc = {"checks": [dataclasses.asdict(c) for c in checks],
+           "seconds": round(time.monotonic() - t0, 1)}
+    (args.out / "deploy.json").write_text(json.dumps(doc, indent=1))
+    for c in checks:
+        print(f"{'ok  ' if c.ok else 'FAIL'} {c.name}: {c.detail}")
+    return 0 if all(c.ok for c in checks) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
