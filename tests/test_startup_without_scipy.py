@@ -1,8 +1,9 @@
 """The daemon (start-up gate included) and the HIL start without importing scipy.
 
 scipy is the larger half of what they would import (over 300 modules): seconds of start-up
-on a slow or emulated machine, and resident memory on a vehicle PC. The analysis tools
-(tune, identify, the Ts limit) still use it.
+on a slow or emulated machine, and resident memory on a vehicle PC. It is the ``analysis``
+extra, which only ``cacc identify`` and the predictor's matrix-form references need
+(``tests/test_analysis_extra.py``).
 """
 
 from __future__ import annotations

@@ -11,7 +11,7 @@ from .errors import MissingExtra
 DISTRIBUTION = "predictor-cacc"
 # importable module -> (the package on PyPI, the extra that installs it)
 EXTRAS = {"matplotlib": ("matplotlib", "plots"), "can_remote": ("python-can-remote", "bench"),
-          "textual": ("textual", "monitor")}
+          "textual": ("textual", "monitor"), "scipy": ("scipy", "analysis")}
 
 
 def missing_extra(what: str, err: ModuleNotFoundError) -> MissingExtra:

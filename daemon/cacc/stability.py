@@ -24,6 +24,7 @@ REFINE_ROUNDS, REFINE_POINTS = 3, 201  # closing in on a grid peak (refine_peak)
 # Gamma_i's state is [s, v, v_{i-1}, a, a_{i-1}] (predictor.gamma): the ego's s, v, a
 EGO = [0, 1, 3]
 TS_SCAN_MAX = 10.0  # s, upper end of the Ts-limit scan
+TS_LIMIT_XTOL = 1e-10  # s, how closely the Ts limit is bracketed
 
 
 # --- vehicle stability --------------------------------------------------------------------------
@@ -63,12 +64,16 @@ def ts_limit(tau: float, alpha: float, b: float, c: float, headway: float,
     if n == 0:
         return 0.0
 
-    from scipy.optimize import brentq  # the daemon's gate leaves the Ts limit out
-
-    def f(t: float) -> float:
-        return float(spectral_radius(tau, alpha, b, c, headway, t)) - 1.0
-
-    return float(brentq(f, grid[n - 1], grid[n], xtol=1e-10))
+    # bisection on the scan's bracket: the crossing to TS_LIMIT_XTOL in ~24 steps, numpy only
+    # (the wheel's install runs `cacc analyze` without the analysis extra)
+    lo, hi = float(grid[n - 1]), float(grid[n])
+    while hi - lo > TS_LIMIT_XTOL:
+        mid = 0.5 * (lo + hi)
+        if float(spectral_radius(tau, alpha, b, c, headway, mid)) >= 1.0:
+            hi = mid
+        else:
+            lo = mid
+    return 0.5 * (lo + hi)
 
 
 # --- string stability ---------------------------------------------------------------------------
