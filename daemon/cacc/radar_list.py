@@ -64,8 +64,10 @@ class ObjectListCodec:
         if m.lat_speed is not None:
             refs.append(m.lat_speed)
             quantities.append("speed")
-        self.at_motion = len(refs) if m.motion is not None else None
+        # the motion signal's index among the frame's values, with its map; None: not sent
+        self.motion: tuple[int, MotionMap] | None = None
         if m.motion is not None:
+            self.motion = (len(refs), MotionMap(m.motions, m.motion))
             refs.append(m.motion)
             quantities.append(None)
         self.frame_names = tuple(r.signal.name for r in refs)
@@ -75,7 +77,6 @@ class ObjectListCodec:
                              self.frame.frame_id,
                              [(r.signal, "level", f) for r, f in zip(refs, self.factors,
                                                                       strict=True)])
-        self.motion = MotionMap(m.motions, m.motion) if m.motion is not None else None
         self.modulo = 1 << m.cycle.signal.length  # the cycle counter's wrap
 
     def header(self, data: bytes | bytearray) -> tuple[int, int]:
@@ -92,8 +93,9 @@ class ObjectListCodec:
         else:
             v = got[1]
         motion = Motion.UNKNOWN
-        if self.at_motion is not None and self.motion is not None:
-            motion = self.motion.read(v[self.at_motion])
+        if self.motion is not None:
+            at, motions = self.motion
+            motion = motions.read(v[at])
         lat_speed = v[4] if self.map.lat_speed is not None else 0.0
         return RadarObject(round(v[0]), v[1], v[2], v[3], lat_speed, motion)
 
@@ -113,8 +115,9 @@ class ObjectListCodec:
         if self.map.lat_speed is not None:
             si.append(o.lat_speed)
         out = {n: v / f for n, v, f in zip(self.frame_names, si, self.factors, strict=False)}
-        if self.at_motion is not None and self.motion is not None:
-            out[self.frame_names[self.at_motion]] = self.motion.value(o.motion)
+        if self.motion is not None:
+            at, motions = self.motion
+            out[self.frame_names[at]] = motions.value(o.motion)
         return out
 
 
