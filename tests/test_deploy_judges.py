@@ -6,37 +6,62 @@ from __future__ import annotations
 
 import pytest
 
+from cacc.contract import AccelSetpoint, Codec
+from cacc.errors import FrameError
+from cacc.modes import Mode
 from cacc_hil.suites import deploy_checks as dc
 from cacc_hil.suites.deploy_stage import DEPLOYMENT_DOC, install_script
 
-CAPTURE = """\
-(100.000) can0 100#0012010000000000
-(100.010) can0 110#0000000000000000
-(100.010) can0 100#0013010000000000
-(101.300) can0 100#0014000000000000
-(101.310) vcan9 100#0015010000000000
-(101.320) can0 100#0015000000000000
-"""
+CODEC = Codec()
+SETPOINT = CODEC.frame_id("ACC_SETPOINT")
+CACC, OFF = int(Mode.CACC), int(Mode.OFF)
 
 
-def test_candump_lines_become_frames_of_their_channel():
-    frames = dc.candump_frames(CAPTURE)
-    assert [f.frame_id for f in frames] == [0x100, 0x110, 0x100, 0x100, 0x100]
-    assert frames[0].wall == 100.0 and frames[0].data == bytes.fromhex("0012010000000000")
+def setpoint(mode: int, engaged: bool) -> str:
+    return CODEC.encode("ACC_SETPOINT", AccelSetpoint(mode, engaged, False, 0.0)).hex()
 
 
-def test_the_longest_setpoint_pause_and_the_frame_after_it():
-    gap, first = dc.setpoint_gap(dc.candump_frames(CAPTURE), after=99.0)
+# (time, channel, frame ID, payload) as candump -L writes them, from the bus itself (any)
+CAPTURE = [
+    (100.000, "can0", SETPOINT, setpoint(CACC, True)),
+    (100.010, "can0", 0x110, "0000000000000000"),
+    (100.010, "can0", SETPOINT, setpoint(CACC, True)),
+    (101.300, "can0", SETPOINT, setpoint(CACC, False)),
+    (101.310, "vcan9", SETPOINT, setpoint(CACC, True)),
+    (101.320, "can0", SETPOINT, setpoint(OFF, False)),
+]
+
+
+@pytest.fixture
+def capture(tmp_path):
+    path = tmp_path / "can0.log"
+    path.write_text("".join(f"({t:.6f}) {ch} {fid:03X}#{data}\n"
+                            for t, ch, fid, data in CAPTURE))
+    return dc.read_log(path)
+
+
+def test_the_setpoints_of_the_capture_are_decoded_through_the_dbc(capture):
+    sp = dc.setpoints(capture, CODEC)
+    assert [s.wall for s in sp] == [100.0, 100.01, 101.3, 101.32]  # vcan9's is not can0's
+    assert [(s.engaged, s.shutdown) for s in sp] == [(True, False), (True, False),
+                                                     (False, False), (False, True)]
+
+
+def test_the_longest_setpoint_pause_and_the_frame_after_it(capture):
+    sp = dc.setpoints(capture, CODEC)
+    gap, first = dc.setpoint_gap(sp, after=99.0)
     assert gap == pytest.approx(1.29)
-    assert first is not None and first.wall == 101.3 and not dc.engaged(first.data)
-    assert dc.setpoint_gap(dc.candump_frames(CAPTURE), after=101.305) == (0.0, None)
+    assert first is not None and first.wall == 101.3 and not first.engaged
+    assert dc.setpoint_gap(sp, after=101.305) == (0.0, None)
 
 
-@pytest.mark.parametrize(("data", "on"), [("0012010000000000", True),
-                                          ("0012000000000000", False),
-                                          ("0012020000000000", False)])
-def test_the_engaged_bit(data, on):
-    assert dc.engaged(bytes.fromhex(data)) is on
+def test_a_setpoint_whose_crc_is_wrong_is_refused(tmp_path):
+    bad = bytearray.fromhex(setpoint(CACC, True))
+    bad[0] ^= 0xFF
+    path = tmp_path / "can0.log"
+    path.write_text(f"(1.000000) can0 {SETPOINT:03X}#{bad.hex()}\n")
+    with pytest.raises(FrameError):
+        dc.setpoints(dc.read_log(path), CODEC)
 
 
 @pytest.mark.parametrize(("text", "score"), [

@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import functools
 import itertools
 import json
 import os
@@ -44,13 +45,17 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+import can
+
+from cacc.contract import Codec
+from cacc_hil.suites.captures import contract_channel
+
 UNIT = "caccd@vehicle1.service"
 CAN_UP = "can-up@can0.service"
 LOGGER = "cacc-can-logger@can0.service"
 CHANNEL = "can0"
 PREFIX = Path("/opt/predictor-cacc/bin")
 CONFIG = Path("/etc/cacc/vehicle1.yaml")
-SETPOINT_ID = 0x100  # ACC_SETPOINT in dbc/cacc.dbc
 EXPOSURE_MAX = 1.8  # systemd-analyze security's score for the unit, docs/deployment.md
 TIMEOUT_STOP = 3.0  # s, caccd@.service's TimeoutStopSec
 WATCHDOG = 1.0  # s, caccd@.service's WatchdogSec
@@ -76,24 +81,26 @@ class Check:
 
 
 @dataclass(frozen=True)
-class Frame:
-    wall: float  # s, candump -L's timestamp
-    frame_id: int
-    data: bytes
+class Setpoint:
+    """One ACC_SETPOINT of the capture, decoded through the DBC."""
+
+    wall: float  # s, candump -L's timestamp (wall clock)
+    engaged: bool
+    shutdown: bool  # the disengaged last word: not engaged, mode OFF
 
 
 # -- pure judges -------------------------------------------------------------------------
 
 
-def candump_frames(text: str, channel: str = CHANNEL) -> list[Frame]:
-    """The frames of a ``candump -L`` capture: ``(1.5) can0 100#0011...``."""
-    frames = []
-    for line in text.splitlines():
-        m = re.match(r"\((\d+\.\d+)\)\s+(\S+)\s+([0-9A-Fa-f]+)#([0-9A-Fa-f]*)", line)
-        if m and m.group(2) == channel:
-            frames.append(Frame(float(m.group(1)), int(m.group(3), 16),
-                                bytes.fromhex(m.group(4))))
-    return frames
+def setpoints(frames: Sequence[can.Message], codec: Codec,
+              channel: str = CHANNEL) -> list[Setpoint]:
+    """The setpoints among a capture's frames (``can.LogReader``'s) on ``channel``."""
+    contract = contract_channel(codec)
+    sid, shutdown = contract.setpoint_id, contract.shutdown
+    assert shutdown is not None
+    return [Setpoint(m.timestamp, codec.decode(sid, m.data).value.engaged,
+                     shutdown(bytes(m.data)))
+            for m in frames if m.arbitration_id == sid and m.channel == channel]
 
 
 def exposure(text: str) -> float | None:
@@ -127,20 +134,14 @@ def journal_modes(lines: Sequence[dict[str, str]]) -> list[str]:
     return modes
 
 
-def setpoint_gap(frames: Sequence[Frame], after: float) -> tuple[float, Frame | None]:
+def setpoint_gap(sp: Sequence[Setpoint], after: float) -> tuple[float, Setpoint | None]:
     """The longest pause in the setpoints from ``after`` on, and the first setpoint after
     that pause."""
-    sp = [f for f in frames if f.frame_id == SETPOINT_ID and f.wall >= after]
     best, first = 0.0, None
-    for a, b in itertools.pairwise(sp):
+    for a, b in itertools.pairwise(s for s in sp if s.wall >= after):
         if b.wall - a.wall > best:
             best, first = b.wall - a.wall, b
     return best, first
-
-
-def engaged(data: bytes) -> bool:
-    """ACC_SETPOINT's Engaged bit (bit 16)."""
-    return bool(data[2] & 1)
 
 
 def first_after(entries: Sequence[dict[str, str]], unit: str, message_id: str) -> float | None:
@@ -171,8 +172,19 @@ def show(unit: str, *props: str) -> dict[str, str]:
     return dict(line.split("=", 1) for line in done.stdout.splitlines() if "=" in line)
 
 
-def wall_of(usec: str) -> float:
-    return int(usec) / 1e6 if usec.isdigit() else float("nan")
+def read_log(path: Path) -> list[can.Message]:
+    """A ``candump -L`` file's frames, each with its timestamp and channel."""
+    with can.LogReader(str(path)) as reader:
+        return list(reader)
+
+
+@functools.cache
+def codec() -> Codec:
+    return Codec()
+
+
+def capture_setpoints(capture: Path) -> list[Setpoint]:
+    return setpoints(read_log(capture), codec())
 
 
 def daemon_lines() -> list[dict[str, str]]:
@@ -206,16 +218,14 @@ def wait_for(pred: Callable[[], bool], seconds: float) -> bool:
 
 
 def check_ready(capture: Path) -> Check:
-    p = show(UNIT, "ActiveState", "SubState", "ExecMainStartTimestamp",
-             "ActiveEnterTimestamp", "Type", "ExecMainStartTimestampMonotonic",
+    p = show(UNIT, "ActiveState", "SubState", "Type", "ExecMainStartTimestampMonotonic",
              "ActiveEnterTimestampMonotonic")
     started = int(p.get("ExecMainStartTimestampMonotonic", "0")) / 1e6
     active = int(p.get("ActiveEnterTimestampMonotonic", "0")) / 1e6
     # candump's stamps are wall clock: the unit's wall timestamps, from its monotonic ones
     offset = time.time() - time.monotonic()
-    setpoints = [f for f in candump_frames(capture.read_text()) if f.frame_id == SETPOINT_ID
-                 and f.wall >= started + offset - 0.5]
-    first = setpoints[0].wall - offset if setpoints else None
+    after_start = [s for s in capture_setpoints(capture) if s.wall >= started + offset - 0.5]
+    first = after_start[0].wall - offset if after_start else None
     ok = (p.get("ActiveState"), p.get("SubState"), p.get("Type")) == ("active", "running",
                                                                     "notify") \
         and first is not None and started < first <= active
@@ -236,13 +246,12 @@ def read_status(seconds: float) -> list[str]:
     return modes
 
 
-def check_status(polled: list[str]) -> Check:
-    ok, detail = status_follows(polled, journal_modes(daemon_lines()))
+def check_status(polled: list[str], lines: Sequence[dict[str, str]]) -> Check:
+    ok, detail = status_follows(polled, journal_modes(lines))
     return Check("status", ok, detail)
 
 
-def check_events() -> Check:
-    lines = daemon_lines()
+def check_events(lines: Sequence[dict[str, str]]) -> Check:
     kinds = sorted({f["event"] for f in lines})
     coded = [f for f in lines if f.get("event") == "mode" and f.get("code")]
     ok = bool(coded) and "ready" in kinds
@@ -255,24 +264,27 @@ def check_watchdog(capture: Path, hil_out: Path, hil: subprocess.Popen[str]) -> 
     pid, restarts = int(before["MainPID"]), int(before["NRestarts"])
     t_stop = time.time()
     os.kill(pid, signal.SIGSTOP)
-    restarted = wait_for(lambda: int(show(UNIT, "NRestarts")["NRestarts"]) > restarts
-                         and show(UNIT, "ActiveState")["ActiveState"] == "active",
-                         RESTART_WAIT)
+
+    def back() -> bool:
+        now = show(UNIT, "NRestarts", "ActiveState")
+        return int(now["NRestarts"]) > restarts and now["ActiveState"] == "active"
+
+    restarted = wait_for(back, RESTART_WAIT)
     after = show(UNIT, "MainPID", "NRestarts", "Result")
     log = sh("journalctl", "--unit", UNIT, "--no-pager", "--output", "cat").stdout
     killed = "Watchdog timeout" in log
     time.sleep(1.0)  # the new daemon's first setpoints on the capture
-    gap, first = setpoint_gap(candump_frames(capture.read_text()), t_stop - 0.2)
+    gap, first = setpoint_gap(capture_setpoints(capture), t_stop - 0.2)
     hil.terminate()  # the HIL runs until told to stop; it writes its record then
     hil.wait(timeout=120)
     dbw = _hil_dbw_codes(hil_out)
     fell_back = "FALLBACK_STALE" in dbw
     ok = (restarted and killed and int(after["MainPID"]) != pid and gap >= WATCHDOG * 0.5
-          and first is not None and not engaged(first.data) and fell_back)
+          and first is not None and not first.engaged and fell_back)
     return Check("watchdog", ok, f"pid {pid} -> {after['MainPID']}, NRestarts {restarts} -> "
                  f"{after['NRestarts']}, journal says watchdog timeout: {killed}; setpoints "
                  f"paused {gap:.2f} s on the bus, the first after it "
-                 f"{'engaged' if first and engaged(first.data) else 'disengaged'}; the HIL's "
+                 f"{'engaged' if first and first.engaged else 'disengaged'}; the HIL's "
                  f"drive-by-wire: {', '.join(dbw) or 'no event'}")
 
 
@@ -291,12 +303,13 @@ def check_stop(capture: Path) -> Check:
     took = time.monotonic() - t0
     p = show(UNIT, "Result", "ExecMainStatus", "ActiveState")
     time.sleep(0.5)  # candump writes the last frames
-    sp = [f for f in candump_frames(capture.read_text()) if f.frame_id == SETPOINT_ID]
+    sp = capture_setpoints(capture)
     last = sp[-1] if sp else None
-    kind = "none" if last is None else "engaged" if engaged(last.data) else "disengaged"
+    kind = "none" if last is None else "the shutdown frame" if last.shutdown else \
+        "engaged" if last.engaged else "disengaged but not OFF"
     ok = (done.returncode == 0 and took < TIMEOUT_STOP and p.get("Result") == "success"
           and p.get("ExecMainStatus") == "0" and last is not None and last.wall >= t_wall
-          and not engaged(last.data))
+          and last.shutdown)
     return Check("stop", ok, f"systemctl stop took {took:.2f} s (TimeoutStopSec "
                  f"{TIMEOUT_STOP:g} s), Result={p.get('Result')}, exit status "
                  f"{p.get('ExecMainStatus')}; last setpoint {kind}"
@@ -311,12 +324,12 @@ def check_logger() -> Check:
         return Check("logger", False, "no /var/log/cacc/can0-*.log")
     done = sh(str(PREFIX / "cacc"), "replay", str(logs[-1]), "--config", str(CONFIG),
               "--json", timeout=600)
-    frames = candump_frames(logs[-1].read_text())
-    setpoints = sum(f.frame_id == SETPOINT_ID for f in frames)
+    frames = read_log(logs[-1])
+    logged = setpoints(frames, codec(), channel=CHANNEL)
     ok, detail = replayed(done.returncode, done.stdout, done.stderr)
-    return Check("logger", ok and setpoints > 0,
+    return Check("logger", ok and bool(logged),
                  f"{len(logs)} log(s), the logger restarted {restarts} time(s); {logs[-1]}: "
-                 f"{len(frames)} frames, {setpoints} setpoints; {detail}")
+                 f"{len(frames)} frames, {len(logged)} setpoints; {detail}")
 
 
 def replayed(code: int, stdout: str, stderr: str) -> tuple[bool, str]:
@@ -352,7 +365,9 @@ def run_checks(out: Path, capture: Path) -> list[Check]:
                                stdout=log, stderr=subprocess.STDOUT, text=True)
     try:
         polled = read_status(STATUS_SECONDS)
-        checks += [check_status(polled), check_events(), check_watchdog(capture, hil_out, hil)]
+        lines = daemon_lines()  # the journal's event lines up to now, for both checks
+        checks += [check_status(polled, lines), check_events(lines),
+                   check_watchdog(capture, hil_out, hil)]
     finally:
         if hil.poll() is None:
             hil.kill()
