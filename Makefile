@@ -23,8 +23,20 @@ lint: $(STAMP)
 	$(BIN)/ruff check daemon hil tests bench plugins
 	$(BIN)/mypy
 
+# The two VM stages (tests marked vcan: qemu under TCG, about one CPU between them) run in a
+# lane of their own beside the rest, which holds its timing beside one busy process: on two
+# cores the suite then takes the longer lane's time, not the sum. Their log is printed after.
+VM_LOG := $(OUT)/test-vm-stages.log
+
 test: $(STAMP) lint
-	$(BIN)/python -m pytest
+	@mkdir -p $(OUT)
+	@echo "the VM stages run beside the other tests; their log: $(VM_LOG)"
+	@$(BIN)/python -m pytest -m vcan > $(VM_LOG) 2>&1 & vm=$$!; \
+	$(BIN)/python -m pytest -m "not vcan"; host=$$?; \
+	wait $$vm; vm_rc=$$?; \
+	echo "== the VM stages (pytest -m vcan), exit $$vm_rc; $(VM_LOG) ends:"; \
+	tail -n 30 $(VM_LOG); \
+	[ $$host = 0 ] && [ $$vm_rc = 0 ]
 
 bench: $(STAMP)
 	$(BIN)/python bench/run_all.py
