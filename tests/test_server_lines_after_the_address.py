@@ -15,14 +15,16 @@ import pytest
 from cacc_hil.bus.buses import Channels, first_line
 from caccd.events import Realtime
 
+# as the relay does (cacc_hil.bus.relay.main), the handler is in place before the address:
+# a bench that stops it at once, as the read-at-once case does, must find its summary line
 SERVER = """
 import signal, sys, time
-print("@cacc-relay-1-1", flush=True)
-print("event=realtime setting=lock_memory result=granted", flush=True)
 def done(*_):
     print("event=relay_summary channel=vcan1 frames=0 dropped=0", flush=True)
     sys.exit(0)
 signal.signal(signal.SIGTERM, done)
+print("@cacc-relay-1-1", flush=True)
+print("event=realtime setting=lock_memory result=granted", flush=True)
 time.sleep(60)
 """
 
