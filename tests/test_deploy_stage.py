@@ -2,7 +2,9 @@
 built from this checkout installed by docs/deployment.md's own commands, then every check
 of ``cacc_hil.suites.deploy_checks`` (READY, Status:, the journal's event lines, watchdog
 and restart with the drive-by-wire's fallback on the bus, a clean stop with the disengaged
-setpoint last, can-up@ first, the logger's log replayed, the security exposure).
+setpoint last, can-up@ first, the logger's log replayed, the security exposure); then the
+document's second block, the sedan on three buses, and its daemon's READY, ordering (three
+can-up@ first) and stop.
 
 Skipped, with the reason, where there is no VM tooling or no mmdebstrap (``.ci/run``
 installs both)."""
@@ -17,9 +19,10 @@ import pytest
 from cacc_hil.suites import deploy_stage
 from cacc_hil.suites.deploy_checks import EXPOSURE_MAX
 
-pytestmark = [pytest.mark.processes, pytest.mark.slow, pytest.mark.vcan]
+pytestmark = [pytest.mark.processes, pytest.mark.slow, pytest.mark.systemd]
 
-CHECKS = ("ready", "ordering", "status", "events", "watchdog", "security", "stop", "logger")
+CHECKS = ("ready", "ordering", "status", "events", "watchdog", "security", "stop", "logger",
+          "sedan install", "sedan ready", "sedan ordering", "sedan stop")
 
 
 @pytest.fixture(scope="module")
@@ -55,3 +58,9 @@ def test_the_exposure_score_is_recorded_and_within_its_bound(stage):
     assert "Overall exposure level" in (out / "security.txt").read_text()
     score = float(checks["security"]["detail"].split()[1])
     assert score <= EXPOSURE_MAX
+
+
+def test_the_sedans_daemon_waited_for_each_of_its_three_buses(stage):
+    _, checks = stage
+    detail = checks["sedan ordering"]["detail"]
+    assert all(f"can-up@{i}.service finished" in detail for i in ("can0", "can1", "can2"))

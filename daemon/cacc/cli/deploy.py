@@ -8,9 +8,11 @@ package itself, so that the wheel is all it takes.
 ``--root`` installs the units into ``etc/systemd/system``, the sysusers file as
 ``usr/lib/sysusers.d/cacc.conf`` and the example vehicle configs into ``etc/cacc``, under the
 given root (``/`` on the vehicle PC, a folder to look first). A config that is already
-there is kept: it is the vehicle's. The per-vehicle drop-in binding the CAN interfaces comes
-from ``cacc units CONFIG``; the networkd alternative to ``can-up@`` (``80-can.network``) is
-listed and shown, never installed on its own.
+there is kept: it is the vehicle's. The sedan profile's configs (a car on three buses) are
+listed and shown (``--show sedan/vehicle1.yaml``), to be copied under the vehicle's name.
+The per-vehicle drop-in binding the CAN interfaces comes from ``cacc units CONFIG``; the
+networkd alternative to ``can-up@`` (``80-can.network``) is listed and shown, never
+installed on its own.
 """
 
 from __future__ import annotations
@@ -39,6 +41,10 @@ SHIPPED = (
     Shipped("80-can.network", "systemd/80-can.network", None),
     *(Shipped(f"vehicle{i}.yaml", f"config/vehicle{i}.yaml", f"etc/cacc/vehicle{i}.yaml",
               kept=True) for i in range(1, 5)),
+    # a car on its own buses (the sedan profile, three channels): shown, to be copied under
+    # the vehicle's own name, since its channels and its plug-in are the vehicle PC's
+    *(Shipped(f"sedan/{n}", f"config/sedan/{n}", None)
+      for n in ("vehicle1.yaml", "vehicle1-objects.yaml", "vehicle1-tracks.yaml")),
 )
 
 

@@ -24,6 +24,13 @@ and writes its verdict with what it saw to ``DIR/deploy.json``:
 * ``security``: ``systemd-analyze security caccd@vehicle1``'s exposure score, at most
   ``EXPOSURE_MAX``.
 
+With ``--several-buses``, a second vehicle too: ``caccd@sedan``, the sedan profile's car on
+three interfaces (``can0``-``can2``), installed by the second block of docs/deployment.md:
+
+* ``sedan ready``, ``sedan ordering`` (every ``can-up@`` of its drop-in finished before it
+  started) and ``sedan stop`` (its last request frame on the bus is the car's shutdown
+  frame), as for vehicle 1.
+
 The judging functions are pure (text or records in, a verdict out), so the host's tests
 check them without a guest.
 """
@@ -51,11 +58,11 @@ from cacc.contract import Codec
 from cacc_hil.suites.captures import contract_channel
 
 UNIT = "caccd@vehicle1.service"
-CAN_UP = "can-up@can0.service"
 LOGGER = "cacc-can-logger@can0.service"
 CHANNEL = "can0"
 PREFIX = Path("/opt/predictor-cacc/bin")
 CONFIG = Path("/etc/cacc/vehicle1.yaml")
+SEDAN_CONFIG = Path("/etc/cacc/sedan.yaml")  # docs/deployment.md's vehicle on three buses
 EXPOSURE_MAX = 1.8  # systemd-analyze security's score for the unit, docs/deployment.md
 TIMEOUT_STOP = 3.0  # s, caccd@.service's TimeoutStopSec
 WATCHDOG = 1.0  # s, caccd@.service's WatchdogSec
@@ -67,6 +74,7 @@ HIL_SCENARIO = "experiment-2"  # one follower, vehicle 1, engaged from the start
 TIME_SCALE = 8.0
 POLL = 0.1  # s between two reads of the unit's Status: text
 STATUS_SECONDS = 20.0  # s of the HIL run read before the watchdog check
+INSTALL_TIMEOUT = 900.0  # s for the second install block under TCG (~1 min)
 RESTART_WAIT = 60.0  # s for the watchdog kill and the restart: ~20 s of imports under TCG
 # journald's catalogue: a unit's start job begins; a unit's job ended (JOB_RESULT=done)
 MSG_STARTING = "7d4958e842da4a758f6c1cdc7b36dcc5"
@@ -82,25 +90,56 @@ class Check:
 
 @dataclass(frozen=True)
 class Setpoint:
-    """One ACC_SETPOINT of the capture, decoded through the DBC."""
+    """One setpoint of the capture, decoded through the vehicle's DBC."""
 
     wall: float  # s, candump -L's timestamp (wall clock)
     engaged: bool
-    shutdown: bool  # the disengaged last word: not engaged, mode OFF
+    shutdown: bool  # the disengaged last word: not engaged, mode OFF, no command
+
+
+@dataclass(frozen=True)
+class SetpointReader:
+    """Where a vehicle's setpoint goes out and how its payload reads: the contract's
+    ACC_SETPOINT, or the car's own request frame through its profile."""
+
+    channel: str  # the interface, as candump names it
+    frame_id: int
+    read: Callable[[bytes], tuple[bool, bool]]  # payload -> (engaged, shutdown)
+
+
+@dataclass(frozen=True)
+class Target:
+    """One daemon instance under test: its unit, the can-up@ units its drop-in requires, and
+    its setpoints on the capture."""
+
+    unit: str
+    can_ups: tuple[str, ...]
+    setpoint: SetpointReader
 
 
 # -- pure judges -------------------------------------------------------------------------
 
 
-def setpoints(frames: Sequence[can.Message], codec: Codec,
-              channel: str = CHANNEL) -> list[Setpoint]:
-    """The setpoints among a capture's frames (``can.LogReader``'s) on ``channel``."""
+def contract_reader(codec: Codec, channel: str = CHANNEL) -> SetpointReader:
+    """ACC_SETPOINT of dbc/cacc.dbc on ``channel``: the default profile's setpoint."""
     contract = contract_channel(codec)
     sid, shutdown = contract.setpoint_id, contract.shutdown
-    assert shutdown is not None
-    return [Setpoint(m.timestamp, codec.decode(sid, m.data).value.engaged,
-                     shutdown(bytes(m.data)))
-            for m in frames if m.arbitration_id == sid and m.channel == channel]
+    assert sid is not None and shutdown is not None
+
+    def read(data: bytes) -> tuple[bool, bool]:
+        return codec.decode(sid, data).value.engaged, shutdown(data)
+
+    return SetpointReader(channel, sid, read)
+
+
+def setpoints(frames: Sequence[can.Message], reader: SetpointReader) -> list[Setpoint]:
+    """The setpoints among a capture's frames (``can.LogReader``'s)."""
+    out = []
+    for m in frames:
+        if m.arbitration_id == reader.frame_id and m.channel == reader.channel:
+            engaged, shutdown = reader.read(bytes(m.data))
+            out.append(Setpoint(m.timestamp, engaged, shutdown))
+    return out
 
 
 def exposure(text: str) -> float | None:
@@ -152,12 +191,15 @@ def first_after(entries: Sequence[dict[str, str]], unit: str, message_id: str) -
     return None
 
 
-def ordering(entries: Sequence[dict[str, str]]) -> Check:
-    up = first_after(entries, CAN_UP, MSG_JOB_DONE)
-    start = first_after(entries, UNIT, MSG_STARTING)
-    ok = up is not None and start is not None and up <= start
-    return Check("ordering", ok, f"{CAN_UP} finished at {up} s, {UNIT} starting at {start} s "
-                                 "(CLOCK_MONOTONIC, from the journal)")
+def ordering(entries: Sequence[dict[str, str]], unit: str, can_ups: Sequence[str],
+             name: str = "ordering") -> Check:
+    """Every ``can_ups`` unit's job had finished before ``unit`` began starting."""
+    ups = {u: first_after(entries, u, MSG_JOB_DONE) for u in can_ups}
+    start = first_after(entries, unit, MSG_STARTING)
+    ok = bool(ups) and start is not None and all(t is not None and t <= start
+                                                 for t in ups.values())
+    return Check(name, ok, ", ".join(f"{u} finished at {t} s" for u, t in ups.items())
+                 + f", {unit} starting at {start} s (CLOCK_MONOTONIC, from the journal)")
 
 
 # -- the guest's tools -------------------------------------------------------------------
@@ -183,8 +225,37 @@ def codec() -> Codec:
     return Codec()
 
 
-def capture_setpoints(capture: Path) -> list[Setpoint]:
-    return setpoints(read_log(capture), codec())
+def vehicle1() -> Target:
+    return Target(UNIT, ("can-up@can0.service",), contract_reader(codec()))
+
+
+def profile_target(config: Path) -> Target:
+    """The instance of ``config`` (``caccd@NAME``, NAME its stem) on a vehicle profile: its
+    interfaces from the config, its request frame from the profile's DBC."""
+    from cacc.config import load_config
+    from cacc.profile_load import vehicle_profile
+    from cacc.vehicle_codec import VehicleCodec
+
+    cfg = load_config(config)
+    profile, bound = vehicle_profile(cfg)
+    vehicle = VehicleCodec(profile, cfg.wheel_radius)
+    sp = vehicle.setpoint
+    assert sp is not None, f"{config}: its profile maps no request frame"
+
+    def read(data: bytes) -> tuple[bool, bool]:  # as captures' shutdown test reads it
+        command, bits, _counter = vehicle.decode_setpoint(data)
+        engaged = bits.get("engaged", 0.0) >= 0.5
+        return engaged, command == 0.0 and not engaged and bits.get("mode", 0.0) == 0
+    channel = bound[sp.accel.channel].channel
+    assert channel is not None
+    request = vehicle.codecs[(sp.accel.channel, sp.accel.message.name)]
+    return Target(f"caccd@{config.stem}.service",
+                  tuple(f"can-up@{b.channel}.service" for b in bound.values()),
+                  SetpointReader(channel, request.frame_id, read))
+
+
+def capture_setpoints(capture: Path, target: Target) -> list[Setpoint]:
+    return setpoints(read_log(capture), target.setpoint)
 
 
 def daemon_lines() -> list[dict[str, str]]:
@@ -217,19 +288,20 @@ def wait_for(pred: Callable[[], bool], seconds: float) -> bool:
 # -- the checks, in the order they run ----------------------------------------------------
 
 
-def check_ready(capture: Path) -> Check:
-    p = show(UNIT, "ActiveState", "SubState", "Type", "ExecMainStartTimestampMonotonic",
+def check_ready(target: Target, capture: Path, name: str = "ready") -> Check:
+    p = show(target.unit, "ActiveState", "SubState", "Type", "ExecMainStartTimestampMonotonic",
              "ActiveEnterTimestampMonotonic")
     started = int(p.get("ExecMainStartTimestampMonotonic", "0")) / 1e6
     active = int(p.get("ActiveEnterTimestampMonotonic", "0")) / 1e6
     # candump's stamps are wall clock: the unit's wall timestamps, from its monotonic ones
     offset = time.time() - time.monotonic()
-    after_start = [s for s in capture_setpoints(capture) if s.wall >= started + offset - 0.5]
+    after_start = [s for s in capture_setpoints(capture, target)
+                   if s.wall >= started + offset - 0.5]
     first = after_start[0].wall - offset if after_start else None
     ok = (p.get("ActiveState"), p.get("SubState"), p.get("Type")) == ("active", "running",
                                                                     "notify") \
         and first is not None and started < first <= active
-    return Check("ready", ok, f"{p.get('ActiveState')} ({p.get('SubState')}), Type="
+    return Check(name, ok, f"{p.get('ActiveState')} ({p.get('SubState')}), Type="
                  f"{p.get('Type')}; process started {started:.3f} s, first setpoint "
                  f"{first if first is None else round(first, 3)} s, active {active:.3f} s "
                  "(CLOCK_MONOTONIC)")
@@ -274,7 +346,7 @@ def check_watchdog(capture: Path, hil_out: Path, hil: subprocess.Popen[str]) -> 
     log = sh("journalctl", "--unit", UNIT, "--no-pager", "--output", "cat").stdout
     killed = "Watchdog timeout" in log
     time.sleep(1.0)  # the new daemon's first setpoints on the capture
-    gap, first = setpoint_gap(capture_setpoints(capture), t_stop - 0.2)
+    gap, first = setpoint_gap(capture_setpoints(capture, vehicle1()), t_stop - 0.2)
     hil.terminate()  # the HIL runs until told to stop; it writes its record then
     hil.wait(timeout=120)
     dbw = _hil_dbw_codes(hil_out)
@@ -296,21 +368,21 @@ def _hil_dbw_codes(hil_out: Path) -> list[str]:
     return [e["code"] for e in doc.get("dbw_events", [])]
 
 
-def check_stop(capture: Path) -> Check:
+def check_stop(target: Target, capture: Path, name: str = "stop") -> Check:
     t0 = time.monotonic()
     t_wall = time.time()
-    done = sh("systemctl", "stop", UNIT, timeout=30)
+    done = sh("systemctl", "stop", target.unit, timeout=30)
     took = time.monotonic() - t0
-    p = show(UNIT, "Result", "ExecMainStatus", "ActiveState")
+    p = show(target.unit, "Result", "ExecMainStatus", "ActiveState")
     time.sleep(0.5)  # candump writes the last frames
-    sp = capture_setpoints(capture)
+    sp = capture_setpoints(capture, target)
     last = sp[-1] if sp else None
     kind = "none" if last is None else "the shutdown frame" if last.shutdown else \
         "engaged" if last.engaged else "disengaged but not OFF"
     ok = (done.returncode == 0 and took < TIMEOUT_STOP and p.get("Result") == "success"
           and p.get("ExecMainStatus") == "0" and last is not None and last.wall >= t_wall
           and last.shutdown)
-    return Check("stop", ok, f"systemctl stop took {took:.2f} s (TimeoutStopSec "
+    return Check(name, ok, f"systemctl stop took {took:.2f} s (TimeoutStopSec "
                  f"{TIMEOUT_STOP:g} s), Result={p.get('Result')}, exit status "
                  f"{p.get('ExecMainStatus')}; last setpoint {kind}"
                  f"{'' if last is None else f' {last.wall - t_wall:+.3f} s after the stop'}")
@@ -325,7 +397,7 @@ def check_logger() -> Check:
     done = sh(str(PREFIX / "cacc"), "replay", str(logs[-1]), "--config", str(CONFIG),
               "--json", timeout=600)
     frames = read_log(logs[-1])
-    logged = setpoints(frames, codec(), channel=CHANNEL)
+    logged = setpoints(frames, vehicle1().setpoint)
     ok, detail = replayed(done.returncode, done.stdout, done.stderr)
     return Check("logger", ok and bool(logged),
                  f"{len(logs)} log(s), the logger restarted {restarts} time(s); {logs[-1]}: "
@@ -356,7 +428,9 @@ def check_security() -> tuple[Check, str]:
 
 
 def run_checks(out: Path, capture: Path) -> list[Check]:
-    checks = [check_ready(capture), ordering(journal_entries())]
+    target = vehicle1()
+    checks = [check_ready(target, capture),
+              ordering(journal_entries(), target.unit, target.can_ups)]
     hil_out = out / "hil"
     with open(out / "hil.log", "w") as log:
         hil = subprocess.Popen([str(PREFIX / "cacc"), "hil", "--scenario", HIL_SCENARIO,
@@ -373,8 +447,25 @@ def run_checks(out: Path, capture: Path) -> list[Check]:
             hil.kill()
     security, table = check_security()
     (out / "security.txt").write_text(table)
-    checks += [check_stop(capture), check_logger(), security]
+    checks += [check_stop(target, capture), check_logger(), security]
     return checks
+
+
+def run_several_buses(out: Path, capture: Path, script: Path) -> list[Check]:
+    """docs/deployment.md's second block (``script``: the sedan on can0-can2), then its
+    daemon's READY, ordering and stop."""
+    log = out / "install-several-buses.log"
+    with open(log, "w") as f:
+        done = subprocess.run(["bash", "-x", str(script)], stdout=f, stderr=subprocess.STDOUT,
+                              timeout=INSTALL_TIMEOUT)
+    installed = Check("sedan install", done.returncode == 0,
+                      f"{script.name}: exit {done.returncode} (each command in {log.name})")
+    if not installed.ok:
+        return [installed]
+    target = profile_target(SEDAN_CONFIG)
+    return [installed, check_ready(target, capture, "sedan ready"),
+            ordering(journal_entries(), target.unit, target.can_ups, "sedan ordering"),
+            check_stop(target, capture, "sedan stop")]
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -382,14 +473,19 @@ def main(argv: list[str] | None = None) -> int:
                                  description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", required=True, type=Path)
-    ap.add_argument("--capture", required=True, type=Path, help="candump -L of can0")
+    ap.add_argument("--capture", required=True, type=Path, help="candump -L of the buses")
+    ap.add_argument("--several-buses", type=Path, metavar="SCRIPT",
+                    help="then run SCRIPT (the sedan's install) and check its daemon")
     args = ap.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
     t0 = time.monotonic()
+    checks: list[Check] = []
     try:
-        checks = run_checks(args.out, args.capture)
+        checks += run_checks(args.out, args.capture)
+        if args.several_buses is not None:
+            checks += run_several_buses(args.out, args.capture, args.several_buses)
     except Exception as err:  # the verdict file must say what broke
-        checks = [Check("checks", False, f"{type(err).__name__}: {err}")]
+        checks.append(Check("checks", False, f"{type(err).__name__}: {err}"))
     doc = {"checks": [dataclasses.asdict(c) for c in checks],
            "seconds": round(time.monotonic() - t0, 1)}
     (args.out / "deploy.json").write_text(json.dumps(doc, indent=1))

@@ -22,11 +22,14 @@ Into that root the stage puts
 * ``install.sh``: the shell block of ``docs/deployment.md``, taken from the file at every
   run, so the commands the README quotes are the ones run;
 * a drop-in for ``can-up@``: a vcan has no bitrate, so it is only set up; and one for
-  ``caccd@vehicle1``, which runs it in slow motion (``--time-scale``) as the HIL beside
+  ``caccd@``, which runs every instance in slow motion (``--time-scale``) as the HIL beside
   it, since TCG runs Python about ten times slower;
-* ``stage.sh``, which the guest runs once systemd is up: it creates ``can0`` (vcan),
-  starts ``candump -L can0``, runs ``install.sh`` as root, then
-  ``cacc_hil.suites.deploy_checks`` from the installed wheel.
+* ``install-several-buses.sh``: the document's second block, the sedan profile's car on
+  ``can0``-``can2`` with its checksum plug-in (whose wheel is built beside the project's);
+* ``stage.sh``, which the guest runs once systemd is up: it creates ``can0``-``can2``
+  (vcan), starts ``candump -L any``, runs ``install.sh`` as root, then
+  ``cacc_hil.suites.deploy_checks`` from the installed wheel, which runs the second block
+  and checks the sedan's daemon after vehicle 1's.
 
 The guest syncs and powers off; the host reads the guest's ``/root/stage`` out of the
 image (``debugfs rdump``) into ``DIR/stage``: the verdict ``deploy.json``, the install log,
@@ -58,6 +61,9 @@ ROOT_CACHE = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "p
 GUEST_OUT = "root/stage"  # in the guest's root: what the guest leaves for the host
 IMAGE_SIZE = "3G"  # the root disk: 260 MB of Debian, 400 MB of venv and wheels, the logs
 WHEELHOUSE = "root/wheelhouse"
+INSTALL_HEADING = "# Deployment"  # docs/deployment.md: the install, vehicle 1 on can0
+SEVERAL_BUSES_HEADING = "## A car on several buses"  # then the sedan on can0-can2
+PLUGINS = (REPO / "plugins" / "cacc-checksum-sedan",)  # the sedan's checksum, its own wheel
 BOOT_TIMEOUT = 1200.0  # s: boot ~35 s, the install ~2 min under TCG, the checks ~2 min
 BUILD_TIMEOUT = 900.0  # s: mmdebstrap, the wheel, its dependencies from the index
 MEMORY = "2G"
@@ -79,9 +85,10 @@ STAGE_SH = """\
 # what the guest runs once systemd is up
 out=/{out}
 mkdir -p "$out"
-modprobe vcan && ip link add dev can0 type vcan && ip link set up can0
+modprobe vcan
+for i in can0 can1 can2; do ip link add dev $i type vcan && ip link set up $i; done
 # on any: a socket bound to can0 ends with ENETDOWN when can-up@ takes it down and up
-(candump -L any > "$out/can0.log" 2>&1 &)
+(candump -L any > "$out/candump.log" 2>&1 &)  # every bus, each line with its name
 sleep 0.5
 # virtme-ng's init binds its own files over these; systemd-sysusers must replace them
 # and a tmpfs over /var/log, which hides the journal journald writes on the disk
@@ -92,7 +99,8 @@ cd /{wheelhouse} && bash -x /root/install.sh > "$out/install.log" 2>&1
 echo $? > "$out/install.rc"
 [ "$(cat "$out/install.rc")" = 0 ] || exit 1
 /opt/predictor-cacc/bin/python -m cacc_hil.suites.deploy_checks --out "$out" \\
-    --capture "$out/can0.log" > "$out/checks.log" 2>&1
+    --capture "$out/candump.log" --several-buses /root/install-several-buses.sh \\
+    > "$out/checks.log" 2>&1
 echo $? > "$out/checks.rc"
 sync  # the guest powers off without unmounting: what is not on the disk is lost
 """
@@ -109,11 +117,11 @@ def unavailable() -> str | None:
     return "; ".join(missing) or None
 
 
-def install_script(doc: str) -> str:
-    """The first ``sh`` block after the ``# Deployment`` heading of docs/deployment.md."""
-    m = re.search(r"^# Deployment$.*?^```sh\n(.*?)^```$", doc, re.S | re.M)
+def install_script(doc: str, heading: str = INSTALL_HEADING) -> str:
+    """The first ``sh`` block after ``heading`` in docs/deployment.md, as a script."""
+    m = re.search(rf"^{re.escape(heading)}$.*?^```sh\n(.*?)^```$", doc, re.S | re.M)
     if m is None:
-        raise ValueError("docs/deployment.md: no ```sh block after '# Deployment'")
+        raise ValueError(f"docs/deployment.md: no ```sh block after '{heading}'")
     # each traced command with its time: the install's figures come from this log
     return "#!/bin/bash\nset -euo pipefail\nPS4='+ $(date +%s.%N) '\n" + m.group(1)
 
@@ -135,8 +143,9 @@ def root_tarball() -> Path:
 def wheelhouse(into: Path) -> Path:
     """The wheel of this checkout and every wheel it needs, in ``into``."""
     into.mkdir(parents=True, exist_ok=True)
-    subprocess.run([sys.executable, "-m", "build", "--wheel", "--outdir", str(into),
-                    str(REPO)], check=True, capture_output=True, timeout=BUILD_TIMEOUT)
+    for source in (REPO, *PLUGINS):
+        subprocess.run([sys.executable, "-m", "build", "--wheel", "--outdir", str(into),
+                        str(source)], check=True, capture_output=True, timeout=BUILD_TIMEOUT)
     (wheel,) = into.glob("predictor_cacc-*.whl")
     subprocess.run([sys.executable, "-m", "pip", "download", "--quiet", "--dest", str(into),
                     "--only-binary", ":all:", str(wheel)], check=True, capture_output=True,
@@ -166,9 +175,12 @@ def fill_root(root: Path) -> None:
     wheelhouse(root / WHEELHOUSE)
     (root / "etc/pip.conf").write_text(
         f"[global]\nno-index = true\nfind-links = /{WHEELHOUSE}\n")
-    (root / "root/install.sh").write_text(install_script(DEPLOYMENT_DOC.read_text()))
+    doc = DEPLOYMENT_DOC.read_text()
+    (root / "root/install.sh").write_text(install_script(doc))
+    (root / "root/install-several-buses.sh").write_text(
+        install_script(doc, SEVERAL_BUSES_HEADING))
     for unit, name, text in (("can-up@", "vcan.conf", CAN_UP_VCAN),
-                             ("caccd@vehicle1", "slow-motion.conf", CACCD_SLOW_MOTION)):
+                             ("caccd@", "slow-motion.conf", CACCD_SLOW_MOTION)):
         dropin = root / f"etc/systemd/system/{unit}.service.d"
         dropin.mkdir(parents=True)
         (dropin / name).write_text(text)
