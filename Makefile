@@ -23,25 +23,8 @@ lint: $(STAMP)
 	$(BIN)/ruff check daemon hil tests bench plugins
 	$(BIN)/mypy
 
-# The real-SocketCAN VM stage (tests marked vcan: qemu under TCG, its bench in slow motion)
-# runs in a lane of its own beside the other tests, told so (CACC_VM_BESIDE_LOAD: its time
-# scales stretched for a shared host); the other lane holds its timing beside one busy
-# process. After the host's tests that lane runs the deployment stage (marked systemd, a
-# second VM); the tests marked alone bring their own busy neighbour and run last, by
-# themselves. On two cores the suite then takes about the longer lane's time, not the sum.
-VM_LOG := $(OUT)/test-vcan-stage.log
-
 test: $(STAMP) lint
-	@mkdir -p $(OUT)
-	@echo "the VM stage runs beside the other tests; its log: $(VM_LOG)"
-	@CACC_VM_BESIDE_LOAD=1 $(BIN)/python -m pytest -m vcan > $(VM_LOG) 2>&1 & vm=$$!; \
-	$(BIN)/python -m pytest -m "not vcan and not systemd and not alone"; host=$$?; \
-	$(BIN)/python -m pytest -m "systemd and not vcan"; deploy=$$?; \
-	wait $$vm; vm_rc=$$?; \
-	echo "== the VM stage (pytest -m vcan), exit $$vm_rc; $(VM_LOG) ends:"; \
-	tail -n 30 $(VM_LOG); \
-	$(BIN)/python -m pytest -m "alone and not vcan and not systemd"; alone=$$?; \
-	[ $$host = 0 ] && [ $$deploy = 0 ] && [ $$vm_rc = 0 ] && [ $$alone = 0 ]
+	$(BIN)/python -m pytest
 
 bench: $(STAMP)
 	$(BIN)/python bench/run_all.py

@@ -13,9 +13,7 @@ from cacc_hil.world import dbw
 
 from .benchruns import busy_neighbour, clean_run
 
-# alone: beside the VM stages' lane of make test (qemu, about a CPU, busier or idler by the
-# minute) the neighbour it measures before the run is not the one beside the run
-pytestmark = [pytest.mark.processes, pytest.mark.slow, pytest.mark.alone]
+pytestmark = [pytest.mark.processes, pytest.mark.slow]
 
 
 @pytest.fixture(scope="module")

@@ -68,18 +68,13 @@ def test_a_scenario_scale_must_name_a_scenario_and_a_positive_scale(bad, capsys)
     assert "expected NAME=K" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("beside_load, factor", [(None, 1.0), ("1", 1.6)])
-def test_the_vm_gives_each_scenario_its_own_scale_and_the_reference(tmp_path, monkeypatch,
-                                                                      beside_load, factor):
+def test_the_vm_gives_each_scenario_its_own_scale_and_the_reference(tmp_path):
     from cacc_hil.suites import vm
     if vm.kernel()[0] is None or vm._bin("vng") is None:
         pytest.skip("no VM tooling to build the command with")
-    monkeypatch.delenv(vm.BESIDE_LOAD_ENV, raising=False)
-    if beside_load is not None:  # make test's VM lane, beside the other tests
-        monkeypatch.setenv(vm.BESIDE_LOAD_ENV, beside_load)
     inner = vm.command(tmp_path)[-1]
     for name, k in vm.TIME_SCALES.items():
-        assert f"--scale {name}={k * factor:g}" in inner
+        assert f"--scale {name}={k:g}" in inner
     assert f"--pace-reference {vm.PACE_REFERENCE:g}" in inner
     assert f"--attempts {vm.ATTEMPTS}" in inner
     assert "--pace-reference" not in vm.command(tmp_path, pace_reference=None)[-1]

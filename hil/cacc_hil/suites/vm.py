@@ -50,21 +50,6 @@ from cacc_hil.suites.vcan_stage import SOFTIRQ_FIFO, finish_captures
 # experiment-2 on the sedan profile runs its one daemon on three channels, the HIL encodes
 # the car's frames with their checksums
 TIME_SCALES = {"paper-5": 12.0, "experiment-2": 6.0, "experiment-2@sedan": 8.0}
-# make test runs this stage in a lane of its own beside the other tests (Makefile), which
-# keep about a CPU of the host busy, more or less by the minute: the few seconds of the pace
-# probe can fall in a quiet one (one such run measured 677 rounds/s before paper-5, then
-# overloaded at 12.5x, its guest's CPUs 95 % busy). Told so (BESIDE_LOAD_ENV set), every
-# base scale is stretched by BESIDE_LOAD, the slowdown measured beside one busy process
-# (docs/socketcan.md), and the probe can only stretch it further
-BESIDE_LOAD = 1.6
-BESIDE_LOAD_ENV = "CACC_VM_BESIDE_LOAD"
-
-
-def base_scales() -> dict[str, float]:
-    """TIME_SCALES, stretched by BESIDE_LOAD when the host is shared (BESIDE_LOAD_ENV)."""
-    k = BESIDE_LOAD if os.environ.get(BESIDE_LOAD_ENV) else 1.0
-    return {n: base * k for n, base in TIME_SCALES.items()}
-
 # A busy host runs the guest's CPUs slower (the bench's work took 1.6x as long beside one
 # busy process), which a fixed scale cannot absorb. So each scenario measures the guest's
 # CPUs first (cacc_hil.platform.pace: loop rounds per second from due to done, a worker
@@ -172,7 +157,7 @@ def command(out: Path, scales: dict[str, float] | None = None,
     vng = _bin("vng")
     assert vng is not None
     each = " ".join(f"--scenario {n} --scale {n}={k:g}"
-                    for n, k in (scales or base_scales()).items())
+                    for n, k in (scales or TIME_SCALES).items())
     inner = (f"cd {REPO} && {sys.executable} -m cacc_hil.suites.vcan_stage --out {out} {each} "
              f"--short --attempts {ATTEMPTS} --softirq-fifo {SOFTIRQ_FIFO} --defer-captures")
     if pace_reference is not None:
@@ -260,7 +245,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"cacc_hil.suites.vm: cannot run the VM stage: {why}", file=sys.stderr)
         return 2
     scales = {n: k if args.time_scale is None else args.time_scale
-              for n, k in base_scales().items() if n in (args.scenario or TIME_SCALES)}
+              for n, k in TIME_SCALES.items() if n in (args.scenario or TIME_SCALES)}
     try:
         done = run(args.out, scales,
                    pace_reference=None if args.fixed_scale else PACE_REFERENCE)
