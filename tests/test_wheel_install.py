@@ -1,7 +1,8 @@
 """The built wheel carries everything a vehicle PC needs: installed into an empty venv, with
 no checkout anywhere on its path, it analyses the shipped config, simulates paper-5, checks
 a config with ``caccd --check`` and installs the units, the sysusers file and the configs
-with ``cacc deploy``.
+with ``cacc deploy``. scipy is not among what it brings (the ``analysis`` extra): ``cacc
+identify`` says so in one line.
 
 The wheel is built from this checkout (``python -m build``, as ``make dist`` does) and its
 dependencies come from the package index, as on a vehicle PC.
@@ -22,7 +23,7 @@ from .conftest import ROOT
 
 pytestmark = [pytest.mark.processes, pytest.mark.slow]
 
-INSTALL_TIMEOUT = 600.0  # s: the dependencies from the index, numpy and scipy among them
+INSTALL_TIMEOUT = 600.0  # s: the dependencies from the index, numpy among them
 
 
 @pytest.fixture(scope="module")
@@ -89,3 +90,13 @@ def test_caccd_checks_the_shipped_config(installed):
     for unit in ("caccd@.service", "can-up@.service", "cacc-can-logger@.service"):
         assert (root / "etc/systemd/system" / unit).read_text() == \
             (ROOT / "systemd" / unit).read_text()
+
+
+def test_the_wheel_alone_brings_no_scipy_and_identify_names_its_extra(installed):
+    assert run(installed, "python", "-c", "import scipy").returncode != 0
+    (installed[1] / "drive.log").write_text("(0.000000) vcan1 100#0000000000000000\n")
+    done = run(installed, "cacc", "identify", "drive.log", "--config", "vehicle1.yaml")
+    assert done.returncode != 0
+    assert done.stderr.strip().splitlines() == [
+        "cacc: error: cacc identify needs scipy, which is not installed: "
+        "pip install 'predictor-cacc[analysis]'"], done.stderr
