@@ -23,6 +23,7 @@ from cantools.database.can import Database, Message
 from cacc.contract import Codec, default_dbc_path
 from cacc.modes import Mode
 from cacc.scenario import Scenario
+from cacc.vehicle_codec import VehicleCodec
 from cacc_hil.run import follower_buses
 from cacc_hil.suites.stage_record import CaptureCheck
 from cacc_hil.world.wiring import Wiring
@@ -90,10 +91,17 @@ def _shutdown_test(wiring: Wiring, codec: Codec) -> Callable[[bytes], bool]:
         assert shutdown is not None
         return shutdown
 
-    def own(data: bytes) -> bool:  # the car's request: no engage or mode bit, no command
-        command, bits, _counter = vehicle.decode_setpoint(data)
-        return command == 0.0 and bits.get("engaged", 0.0) < 0.5 and bits.get("mode", 0.0) == 0
+    def own(data: bytes) -> bool:
+        return request_state(vehicle, data)[1]
     return own
+
+
+def request_state(vehicle: VehicleCodec, data: bytes) -> tuple[bool, bool]:
+    """(engaged, shutdown) of the car's request frame: the shutdown frame has no engage or
+    mode bit and no command."""
+    command, bits, _counter = vehicle.decode_setpoint(data)
+    engaged = bits.get("engaged", 0.0) >= 0.5
+    return engaged, command == 0.0 and not engaged and bits.get("mode", 0.0) == 0
 
 
 def setpoint_bus(sc: Scenario, codec: Codec) -> str:

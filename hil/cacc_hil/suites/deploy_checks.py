@@ -55,7 +55,7 @@ from pathlib import Path
 import can
 
 from cacc.contract import Codec
-from cacc_hil.suites.captures import contract_channel
+from cacc_hil.suites.captures import contract_channel, request_state
 
 UNIT = "caccd@vehicle1.service"
 LOGGER = "cacc-can-logger@can0.service"
@@ -242,10 +242,8 @@ def profile_target(config: Path) -> Target:
     sp = vehicle.setpoint
     assert sp is not None, f"{config}: its profile maps no request frame"
 
-    def read(data: bytes) -> tuple[bool, bool]:  # as captures' shutdown test reads it
-        command, bits, _counter = vehicle.decode_setpoint(data)
-        engaged = bits.get("engaged", 0.0) >= 0.5
-        return engaged, command == 0.0 and not engaged and bits.get("mode", 0.0) == 0
+    def read(data: bytes) -> tuple[bool, bool]:
+        return request_state(vehicle, data)
     channel = bound[sp.accel.channel].channel
     assert channel is not None
     request = vehicle.codecs[(sp.accel.channel, sp.accel.message.name)]
