@@ -58,8 +58,7 @@ def test_identify_without_scipy_names_the_extra_in_one_line(tmp_path):
 ])
 def test_the_bisection_finds_the_crossing_brentq_finds(tau, alpha, b, c, headway):
     limit = ts_limit(tau, alpha, b, c, headway)
-    if limit in (0.0, float("inf")):
-        pytest.skip("no crossing inside the scan for this law")
+    assert 0.0 < limit < float("inf")  # each law here crosses inside the scan
     lo, hi = limit - 0.01, limit + 0.01
 
     def f(t: float) -> float:
