@@ -74,7 +74,9 @@ def test_the_vm_gives_each_scenario_its_own_scale_and_the_reference(tmp_path):
         pytest.skip("no VM tooling to build the command with")
     inner = vm.command(tmp_path)[-1]
     for name, k in vm.TIME_SCALES.items():
-        assert f"--scale {name}={k:g}" in inner
+        assert (f"--scenario {name} --scale {name}={k:g}" in inner) == (name in vm.VM_SCENARIOS)
+    asked = vm.command(tmp_path, {"experiment-2": 6.0})[-1]
+    assert "--scenario experiment-2 --scale experiment-2=6" in asked and "paper-5" not in asked
     assert f"--pace-reference {vm.PACE_REFERENCE:g}" in inner
     assert f"--attempts {vm.ATTEMPTS}" in inner
     assert "--pace-reference" not in vm.command(tmp_path, pace_reference=None)[-1]

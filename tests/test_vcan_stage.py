@@ -1,5 +1,7 @@
 """The real-SocketCAN stage: paper-5, experiment-2, and experiment-2 on the sedan profile
-(three channels per vehicle, the car's own frames and checksums) on kernel vcan channels.
+(three channels per vehicle, the car's own frames and checksums) on kernel vcan channels;
+in the VM, paper-5 and experiment-2 on the sedan (``vm.VM_SCENARIOS``: both profiles, both
+scenarios, at a few minutes of emulation each).
 
 Where it runs, first that applies:
 
@@ -81,8 +83,9 @@ def stage(tmp_path_factory):  # type: ignore[no-untyped-def]
 
 
 def test_the_reference_scenarios_pass_on_kernel_socketcan(stage):
-    _mode, doc, done = stage
-    assert set(doc.scenarios) == set(SCENARIOS) == set(vm.TIME_SCALES)
+    mode, doc, done = stage
+    assert set(SCENARIOS) == set(vm.TIME_SCALES) >= set(vm.VM_SCENARIOS)
+    assert set(doc.scenarios) == set(SCENARIOS if mode == "native" else vm.VM_SCENARIOS)
     for name, r in doc.scenarios.items():
         assert r.problems == [], (name, r.problems)
     assert done.returncode == 0, done.stdout[-2000:]

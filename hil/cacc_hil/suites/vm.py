@@ -5,7 +5,8 @@ host's own filesystem, read-only except the output folder, so the project and it
 inside unchanged. KVM hangs on the machines this was built on; qemu's TCG emulation works
 but runs Python about ten times slower than the host, so the stage runs the bench in slow
 motion (``TIME_SCALES``), which keeps the loop's discrete-time behaviour and every
-functional check, and loosens only real-time margins.
+functional check, and loosens only real-time margins. It runs paper-5 and experiment-2 on
+the sedan profile (``VM_SCENARIOS``); ``--scenario experiment-2`` adds the default profile's.
 
     python -m cacc_hil.suites.vm --out DIR  # boots, runs the vcan stage, returns its code
 
@@ -50,6 +51,14 @@ from cacc_hil.suites.vcan_stage import SOFTIRQ_FIFO, finish_captures
 # experiment-2 on the sedan profile runs its one daemon on three channels, the HIL encodes
 # the car's frames with their checksums
 TIME_SCALES = {"paper-5": 12.0, "experiment-2": 6.0, "experiment-2@sedan": 8.0}
+# What the guest runs unless asked (--scenario): each scenario costs it minutes of TCG, and
+# these two cover both profiles and both scenarios on kernel SocketCAN. paper-5 sends the
+# default profile's frames, four daemons on four channels; experiment-2@sedan the car's own
+# frames and checksums on three channels of one daemon. experiment-2 on the default profile
+# adds no frame, channel or check of the kernel's that these two lack (about 3 min of the
+# stage); its acceptance checks run on the relay bench (tests/test_bench_e2e.py), and
+# natively, where a scenario costs its real time, the stage runs all three
+VM_SCENARIOS = ("paper-5", "experiment-2@sedan")
 # A busy host runs the guest's CPUs slower (the bench's work took 1.6x as long beside one
 # busy process), which a fixed scale cannot absorb. So each scenario measures the guest's
 # CPUs first (cacc_hil.platform.pace: loop rounds per second from due to done, a worker
@@ -148,6 +157,11 @@ def host_cache_script(out: Path) -> str:
             f"else echo 'not mounted' >> {note}; fi")
 
 
+def default_scales() -> dict[str, float]:
+    """The base time scale of each scenario the guest runs unless asked."""
+    return {n: TIME_SCALES[n] for n in VM_SCENARIOS}
+
+
 def command(out: Path, scales: dict[str, float] | None = None,
             pace_reference: float | None = PACE_REFERENCE,
             monitor: Path | None = None) -> list[str]:
@@ -157,7 +171,7 @@ def command(out: Path, scales: dict[str, float] | None = None,
     vng = _bin("vng")
     assert vng is not None
     each = " ".join(f"--scenario {n} --scale {n}={k:g}"
-                    for n, k in (scales or TIME_SCALES).items())
+                    for n, k in (scales or default_scales()).items())
     inner = (f"cd {REPO} && {sys.executable} -m cacc_hil.suites.vcan_stage --out {out} {each} "
              f"--short --attempts {ATTEMPTS} --softirq-fifo {SOFTIRQ_FIFO} --defer-captures")
     if pace_reference is not None:
@@ -238,14 +252,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--fixed-scale", action="store_true",
                     help="run at --time-scale whatever the guest's CPUs measure")
     ap.add_argument("--scenario", action="append", choices=list(TIME_SCALES),
-                    help="only these (default: all)")
+                    help=f"only these (default: {', '.join(VM_SCENARIOS)})")
     args = ap.parse_args(argv)
     why = unavailable()
     if why:
         print(f"cacc_hil.suites.vm: cannot run the VM stage: {why}", file=sys.stderr)
         return 2
     scales = {n: k if args.time_scale is None else args.time_scale
-              for n, k in TIME_SCALES.items() if n in (args.scenario or TIME_SCALES)}
+              for n, k in TIME_SCALES.items() if n in (args.scenario or VM_SCENARIOS)}
     try:
         done = run(args.out, scales,
                    pace_reference=None if args.fixed_scale else PACE_REFERENCE)
