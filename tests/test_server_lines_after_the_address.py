@@ -16,15 +16,20 @@ from cacc_hil.bus.buses import Channels, first_line
 from caccd.events import Realtime
 
 # as the relay does (cacc_hil.bus.relay.main), the handler is in place before the address:
-# a bench that stops it at once, as the read-at-once case does, must find its summary line
+# a bench that stops it at once, as the read-at-once case does, must find its summary line.
+# SIGTERM waits until both lines are out: a stop that came between them would leave the
+# realtime line unsaid (on a busy machine the bench's close can come that soon), and what
+# is tested here is the bench's reading, not when the server is stopped
 SERVER = """
 import signal, sys, time
 def done(*_):
     print("event=relay_summary channel=vcan1 frames=0 dropped=0", flush=True)
     sys.exit(0)
 signal.signal(signal.SIGTERM, done)
+signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGTERM})
 print("@cacc-relay-1-1", flush=True)
 print("event=realtime setting=lock_memory result=granted", flush=True)
+signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGTERM})
 time.sleep(60)
 """
 
