@@ -1,9 +1,9 @@
 """The fault catalogue on the bench (real processes): every fault kind has its scenario, and
 each is detected within its bound with the envelope held.
 
-One ~12 s bench run per fault, two at a time on the relay (about three minutes; one at a
-time on native vcan). A run that hit a platform stall of this machine, and nothing the
-bench did, is repeated (up to catalogue.ATTEMPTS times).
+One ~12 s bench run per fault, four at a time on the relay (about three and a half
+minutes; one at a time on native vcan). A run that hit a platform stall of this machine,
+and nothing the bench did, is repeated (up to catalogue.ATTEMPTS times).
 """
 
 from __future__ import annotations
@@ -21,7 +21,10 @@ from .conftest import ROOT
 
 pytestmark = [pytest.mark.processes, pytest.mark.slow]
 
-JOBS = 2  # faults run at once (one follower each: ~0.2 cores a bench)
+# faults run at once, one follower each: ~0.2 cores a bench, the machine 0.2-0.7 busy with
+# four; so run, idle and beside one busy process, every detection stayed within a tick of
+# its time two at a time (docs/faults.md)
+JOBS = 4
 
 
 def test_every_fault_kind_and_road_event_has_a_catalogue_scenario_with_expectations():
@@ -44,7 +47,7 @@ def test_the_readme_table_lists_the_current_catalogue():
 
 @pytest.fixture(scope="module")
 def rows(tmp_path_factory):  # type: ignore[no-untyped-def]
-    # two benches at once: each detection bound must hold beside another bench's load
+    # four benches at once: each detection bound must hold beside the others' load
     return run_catalogue(tmp_path_factory.mktemp("faults"), jobs=JOBS)
 
 
