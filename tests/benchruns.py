@@ -19,6 +19,7 @@ from typing import Any
 
 import pytest
 
+from cacc_hil.bench_monitor import OnBuses
 from cacc_hil.platform import load
 from cacc_hil.platform.retry import until_valid
 from cacc_hil.platform.settle import before_repeat
@@ -44,10 +45,11 @@ class FrozenRunsRepeated(UserWarning):
 
 def clean_run(name: str, make_dir: Callable[[str], Path],
               actions: dict[float, Any] | None = None,
-              profile: str | None = None) -> tuple[BenchRun, BenchReport]:
+              profile: str | None = None,
+              on_buses: OnBuses | None = None) -> tuple[BenchRun, BenchReport]:
     def attempt(k: int) -> tuple[BenchRun, BenchReport]:
         run = run_bench(name, make_dir(f"{k}"), progress=None, actions=dict(actions or {}),
-                        profile=profile)
+                        profile=profile, on_buses=on_buses)
         return run, build_report(run)
 
     said = f"{name}: a platform stall; "

@@ -47,11 +47,29 @@ def start_relay(tmp_path, tcp: bool = False):  # type: ignore[no-untyped-def]
 
 
 @pytest.fixture(scope="session")
-def paper5(tmp_path_factory):  # type: ignore[no-untyped-def]
-    """A clean bench run of paper-5: (BenchRun, BenchReport), shared by every test file."""
+def monitored_paper5(tmp_path_factory):  # type: ignore[no-untyped-def]
+    """A clean bench run of paper-5 with the monitor reading its buses, headless, as ``cacc
+    bench --monitor`` runs it: (BenchRun, BenchReport, PlatoonView). One run serves both the
+    monitor's tests and every test of the bench's own (``paper5``): the monitor is one more
+    reader of the relay, and the run must be as valid as without it."""
+    from cacc.scenario import load_scenario
+    from cacc_hil.bench_monitor import run_monitored
+
     from .benchruns import clean_run
 
-    return clean_run("paper-5", lambda a: tmp_path_factory.mktemp(f"bench-paper-5-{a}"))
+    def once(on_buses, _say):  # type: ignore[no-untyped-def]
+        return clean_run("paper-5", lambda a: tmp_path_factory.mktemp(f"bench-paper-5-{a}"),
+                         on_buses=on_buses)
+
+    (run, report), _said, view = run_monitored(load_scenario("paper-5"), once, headless=True)
+    return run, report, view
+
+
+@pytest.fixture(scope="session")
+def paper5(monitored_paper5):  # type: ignore[no-untyped-def]
+    """A clean bench run of paper-5: (BenchRun, BenchReport), shared by every test file."""
+    run, report, _view = monitored_paper5
+    return run, report
 
 
 @pytest.fixture(scope="session")
