@@ -66,7 +66,6 @@ SEDAN_CONFIG = Path("/etc/cacc/sedan.yaml")  # docs/deployment.md's vehicle on t
 EXPOSURE_MAX = 1.8  # systemd-analyze security's score for the unit, docs/deployment.md
 TIMEOUT_STOP = 3.0  # s, caccd@.service's TimeoutStopSec
 WATCHDOG = 1.0  # s, caccd@.service's WatchdogSec
-STALE_SETPOINT = 0.05  # s, the drive-by-wire's setpoint timeout (cacc_hil.world.dbw)
 HIL_SCENARIO = "experiment-2"  # one follower, vehicle 1, engaged from the start
 # wall seconds per scenario second for the daemon (the stage's drop-in) and the HIL: TCG
 # runs Python about ten times slower than the host, and at 1x the HIL's late slots kept the
