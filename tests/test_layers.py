@@ -67,7 +67,8 @@ def test_no_module_imports_a_layer_above_its_own(name):
 # daemons; the report judges a run; the monitor watches one; suites of runs and the
 # command lines sit on top.
 GROUPS = {"cacc_hil.hil_records": 0, "cacc_hil.world": 1, "cacc_hil.bus": 1,
-          "cacc_hil.platform": 1, "cacc_hil.hil_timing": 1, "cacc_hil.hil": 2,
+          "cacc_hil.platform": 1, "cacc_hil.hil_timing": 1, "cacc_hil.notify": 1,
+          "cacc_hil.hil": 2,
           "cacc_hil.run": 3, "cacc_hil.report": 4, "cacc_hil.bench_monitor": 4,
           "cacc_hil.suites": 5, "cacc_hil.cli_hil": 6, "cacc_hil.cli_bench": 6}
 

@@ -8,10 +8,8 @@ with SIGTERM and checks that every process exited, then writes the report.
 from __future__ import annotations
 
 import contextlib
-import itertools
 import os
 import signal
-import socket
 import subprocess
 import sys
 import threading
@@ -27,6 +25,7 @@ from cacc.scenario import Scenario, load_scenario, with_profile
 from cacc_hil.bus.buses import Channels, bring_up
 from cacc_hil.bus.recorder import Recorder
 from cacc_hil.hil_records import Progress, read_event
+from cacc_hil.notify import WATCHDOG_USEC, DaemonNotify, NotifyRecorder
 from cacc_hil.platform.clockmap import started_mono
 from cacc_hil.platform.load import LoadMonitor, MachineSample
 from cacc_hil.world.wiring import Wiring, follower_profile
@@ -35,71 +34,10 @@ from caccd.rt import hold_dma_latency
 
 STOP_GRACE = 3.0  # s a process may take to exit after SIGTERM
 MARGIN = 30.0  # s of wall time beyond start timeout + duration before giving up
-WATCHDOG_USEC = 1_000_000  # as systemd/caccd@.service's WatchdogSec=1s
 POLL = 0.05  # s between looks at the HIL's progress and the processes' start-up
 # one BLAS thread per process: numpy's worker threads spin while they wait, and a spinning
 # thread beside a SCHED_FIFO one starves it (the gains are small matrices anyway)
 SINGLE_THREADED = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
-
-
-_NOTIFY_NUMBERS = itertools.count()
-
-
-
-@dataclass(frozen=True)
-class NotifySummary:
-    """A daemon's sd_notify messages as systemd would see them."""
-    ready: bool
-    watchdog_pings: int
-    max_ping_gap_s: float | None  # wall s; None: fewer than two pings
-    watchdog_sec: float  # WatchdogSec= the bench gives it, at the run's time scale
-    stopping: bool
-
-class NotifyListener:
-    """systemd's side of sd_notify for one daemon: a datagram socket and what arrived when."""
-
-    def __init__(self, name: str) -> None:
-        # abstract namespace ("@name" for sd_notify): no file, so any output folder works,
-        # a 9p-shared one included; numbered, as benches may run side by side in one process
-        self.address = f"@cacc-bench-{os.getpid()}-{next(_NOTIFY_NUMBERS)}-{name}"
-        self.sock = socket.socket(socket.AF_UNIX, socket.SOCK_DGRAM)
-        self.sock.bind("\0" + self.address[1:])
-        self.sock.settimeout(0.1)
-        self.messages: list[tuple[float, str]] = []  # (monotonic s, datagram)
-        self._done = threading.Event()
-        self._thread = threading.Thread(target=self._listen, daemon=True)
-        self._thread.start()
-
-    def _listen(self) -> None:
-        while not self._done.is_set():
-            try:
-                data = self.sock.recv(4096)
-            except (TimeoutError, OSError):
-                continue
-            self.messages.append((time.monotonic(), data.decode(errors="replace")))
-
-    def close(self) -> None:
-        self._done.set()
-        self._thread.join(1.0)
-        self.sock.close()
-
-    def ready(self) -> bool:
-        return self.first("READY=1") is not None
-
-    def first(self, field_: str) -> float | None:
-        """time.monotonic() at which ``field_`` (e.g. READY=1) first came; None: never."""
-        return next((t for t, m in self.messages if field_ in m.split("\n")), None)
-
-    def summary(self, time_scale: float = 1.0) -> NotifySummary:
-        """READY, the largest gap between watchdog pings (wall s) and STOPPING."""
-        def times(field_: str) -> list[float]:
-            return [t for t, m in self.messages if field_ in m.split("\n")]
-
-        pings = times("WATCHDOG=1")
-        gaps = [b - a for a, b in itertools.pairwise(pings)]
-        return NotifySummary(bool(times("READY=1")), len(pings),
-                             round(max(gaps), 3) if gaps else None,
-                             WATCHDOG_USEC / 1e6 * time_scale, bool(times("STOPPING=1")))
 
 
 @dataclass
@@ -111,7 +49,7 @@ class Proc:
     exit_seconds: float | None = None
     killed: bool = False
     output: IO[str] | None = None  # the log file the process writes, closed once it exited
-    notify: NotifyListener | None = None
+    notify: DaemonNotify | None = None  # a daemon's sd_notify record
 
 
 @dataclass
@@ -141,6 +79,7 @@ class BenchRun:
     dma_latency_note: str = "off"
     # wall-time gaps in which the machine ran nothing (load.FreezeProbe); None: not probed
     freezes: list[tuple[float, float]] | None = None
+    notify: NotifyRecorder | None = None  # systemd's side of the daemons' sd_notify
 
     def daemon(self, vehicle: int) -> Proc:
         return self.procs[vehicle - 1]
@@ -194,9 +133,6 @@ def _closed(p: Proc) -> None:
     p.exit_code = p.popen.returncode
     if p.output is not None:
         p.output.close()
-    if p.notify is not None:
-        time.sleep(0.05)  # a STOPPING=1 sent just before exit is still in the socket
-        p.notify.close()
 
 
 Action = Callable[["BenchRun"], None]
@@ -336,6 +272,9 @@ def run_bench(name: str, out: Path, progress: IO[str] | None = sys.stderr,
     try:
         if on_buses is not None:
             close_tap = on_buses(chans.interface, chans.channels, chans.names)
+        # systemd's side of sd_notify, a process of its own as systemd is
+        run.notify = NotifyRecorder(run.names, run.out / "logs" / "sd_notify.jsonl", env)
+        started("sd_notify", run.notify.popen.pid)
         for proc in _start_daemons(run, chans, env, scale):
             assert proc.notify is not None
             started(proc.name, proc.popen.pid, proc.notify.ready)
@@ -359,14 +298,15 @@ def run_bench(name: str, out: Path, progress: IO[str] | None = sys.stderr,
 
 def _start_daemons(run: BenchRun, chans: Channels, env: dict[str, str],
                    scale: list[str]) -> list[Proc]:
-    """One ``caccd`` per follower on its channel, each talking sd_notify to the bench as it
-    would to systemd; their output goes to ``logs/caccd-N.out``."""
+    """One ``caccd`` per follower on its channel, each talking sd_notify to ``run.notify``
+    as it would to systemd; their output goes to ``logs/caccd-N.out``."""
     procs = []
-    for f, n, where in zip(run.scenario.followers, run.names, _addresses(run, chans),
-                           strict=True):
+    assert run.notify is not None
+    for i, (f, n, where) in enumerate(zip(run.scenario.followers, run.names,
+                                          _addresses(run, chans), strict=True)):
         log = run.out / "logs" / f"caccd-{n}.out"
         fh = open(log, "w", encoding="utf-8")  # noqa: SIM115 - lives as long as the process
-        notify = NotifyListener(n)
+        notify = run.notify.daemon(i)
         denv = dict(env, NOTIFY_SOCKET=notify.address,
                     WATCHDOG_USEC=str(round(WATCHDOG_USEC * run.time_scale)))
         logical = list(follower_profile(f.config).channels)
@@ -413,6 +353,8 @@ def _tear_down(run: BenchRun, hil: Proc | None, recorder: Recorder | None, chans
     what they leave in ``run``."""
     grace = STOP_GRACE * run.time_scale  # writing the HIL's results is slow there too
     _stop_all([p for p in run.procs if p is not hil], grace)
+    if run.notify is not None:  # after the daemons: their STOPPING=1 is in its record
+        run.notify.close()
     if hil is not None:
         _stop(hil, grace)
     run.logs = recorder.stop() if recorder is not None else []

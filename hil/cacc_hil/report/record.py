@@ -9,6 +9,7 @@ from typing import ClassVar
 
 from cacc.metrics import RunMetrics
 from cacc.records import Schema
+from cacc_hil.notify import NotifySummary
 from cacc_hil.report.tables import (
     Agreement,
     DaemonLog,
@@ -20,7 +21,6 @@ from cacc_hil.report.tables import (
     SetpointTiming,
     Slip,
 )
-from cacc_hil.run import NotifySummary
 
 
 @dataclass(frozen=True)

@@ -11,10 +11,10 @@ from typing import ClassVar
 
 from cacc.metrics import RunMetrics
 from cacc.records import Schema
+from cacc_hil.notify import NotifySummary
 from cacc_hil.platform.jitwatch import JitSummary
 from cacc_hil.platform.pace import Pace
 from cacc_hil.report.tables import Agreement, HilDeadline, ProcessExit, Slip
-from cacc_hil.run import NotifySummary
 
 
 @dataclass(frozen=True)

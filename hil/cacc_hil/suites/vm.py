@@ -34,6 +34,7 @@ import subprocess
 import sys
 import sysconfig
 import tempfile
+from collections.abc import Collection
 from pathlib import Path
 
 import cacc
@@ -157,9 +158,11 @@ def host_cache_script(out: Path) -> str:
             f"else echo 'not mounted' >> {note}; fi")
 
 
-def default_scales() -> dict[str, float]:
-    """The base time scale of each scenario the guest runs unless asked."""
-    return {n: TIME_SCALES[n] for n in VM_SCENARIOS}
+def scales_for(names: Collection[str] = VM_SCENARIOS,
+               every: float | None = None) -> dict[str, float]:
+    """The time scale of each of ``names`` (default: what the guest runs unless asked), in
+    TIME_SCALES' order: its base scale, or ``every`` for each."""
+    return {n: k if every is None else every for n, k in TIME_SCALES.items() if n in names}
 
 
 def command(out: Path, scales: dict[str, float] | None = None,
@@ -171,7 +174,7 @@ def command(out: Path, scales: dict[str, float] | None = None,
     vng = _bin("vng")
     assert vng is not None
     each = " ".join(f"--scenario {n} --scale {n}={k:g}"
-                    for n, k in (scales or default_scales()).items())
+                    for n, k in (scales or scales_for()).items())
     inner = (f"cd {REPO} && {sys.executable} -m cacc_hil.suites.vcan_stage --out {out} {each} "
              f"--short --attempts {ATTEMPTS} --softirq-fifo {SOFTIRQ_FIFO} --defer-captures")
     if pace_reference is not None:
@@ -258,8 +261,7 @@ def main(argv: list[str] | None = None) -> int:
     if why:
         print(f"cacc_hil.suites.vm: cannot run the VM stage: {why}", file=sys.stderr)
         return 2
-    scales = {n: k if args.time_scale is None else args.time_scale
-              for n, k in TIME_SCALES.items() if n in (args.scenario or VM_SCENARIOS)}
+    scales = scales_for(args.scenario or VM_SCENARIOS, args.time_scale)
     try:
         done = run(args.out, scales,
                    pace_reference=None if args.fixed_scale else PACE_REFERENCE)
