@@ -47,6 +47,17 @@ def clean_run(name: str, make_dir: Callable[[str], Path],
               actions: dict[float, Any] | None = None,
               profile: str | None = None,
               on_buses: OnBuses | None = None) -> tuple[BenchRun, BenchReport]:
+    run, report, stalls = judged_run(name, make_dir, actions, profile, on_buses)
+    warn_repeats(name, stalls)
+    return run, report
+
+
+def judged_run(name: str, make_dir: Callable[[str], Path],
+               actions: dict[float, Any] | None = None,
+               profile: str | None = None,
+               on_buses: OnBuses | None = None) -> tuple[BenchRun, BenchReport, list[int]]:
+    """The first run the machine did not spoil, its report, and the platform stalls of each
+    run discarded before it; a failure when every run was spoiled."""
     def attempt(k: int) -> tuple[BenchRun, BenchReport]:
         run = run_bench(name, make_dir(f"{k}"), progress=None, actions=dict(actions or {}),
                         profile=profile, on_buses=on_buses)
@@ -59,12 +70,16 @@ def clean_run(name: str, make_dir: Callable[[str], Path],
     if report.machine_spoiled:
         pytest.fail(f"{name}: a platform stall in every one of {ATTEMPTS} runs "
                     f"(platform stalls per run: {[*stalls, len(report.platform_stalls)]})")
+    return run, report, stalls
+
+
+def warn_repeats(name: str, stalls: list[int]) -> None:
+    """Say in pytest's warnings summary that ``name``'s fixture made its run again."""
     if stalls:
         warnings.warn(FrozenRunsRepeated(
             f"{name}: discarded {len(stalls)} run(s) with a platform stall (the machine froze "
             f"or the host took the CPUs; platform stalls per run: {stalls}); run "
-            f"{len(stalls) + 1} was judged"), stacklevel=2)
-    return run, report
+            f"{len(stalls) + 1} was judged"), stacklevel=3)
 
 
 @contextmanager

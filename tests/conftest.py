@@ -73,11 +73,19 @@ def paper5(monitored_paper5):  # type: ignore[no-untyped-def]
 
 
 @pytest.fixture(scope="session")
-def experiment2(tmp_path_factory):  # type: ignore[no-untyped-def]
-    from .benchruns import clean_run
+def bench_pool(request, tmp_path_factory):  # type: ignore[no-untyped-def]
+    """The session's bench runs that need not run alone, made two at a time at the first
+    test that asks for one (``tests/benchpool.py``)."""
+    from .benchpool import BenchPool, bench_runner, jobs_here, wanted
 
-    return clean_run("experiment-2",
-                     lambda a: tmp_path_factory.mktemp(f"bench-experiment-2-{a}"))
+    keys = wanted(item.fixturenames for item in request.session.items)
+    return BenchPool(keys, bench_runner(lambda name: tmp_path_factory.mktemp(name)),
+                     jobs_here())
+
+
+@pytest.fixture(scope="session")
+def experiment2(bench_pool):  # type: ignore[no-untyped-def]
+    return bench_pool.get("experiment-2")
 
 
 @pytest.fixture

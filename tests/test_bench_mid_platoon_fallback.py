@@ -11,19 +11,14 @@ from cacc_hil.report import acceptance
 from cacc_hil.report.record import BenchReport
 from cacc_hil.run import BenchRun
 
-from .benchruns import clean_run
-
 pytestmark = [pytest.mark.processes, pytest.mark.slow]
 
 Run = tuple[BenchRun, BenchReport]
 
 
-@pytest.fixture(scope="module", params=[None, "sedan"], ids=["default", "sedan"])
-def fallback_run(request: pytest.FixtureRequest,
-                 tmp_path_factory: pytest.TempPathFactory) -> Run:
-    return clean_run("mid-platoon-fallback",
-                     lambda a: tmp_path_factory.mktemp(f"mid-fallback-{request.param}-{a}"),
-                     profile=request.param)
+@pytest.fixture(scope="module", params=["default", "sedan"])
+def fallback_run(request: pytest.FixtureRequest, bench_pool) -> Run:  # type: ignore[no-untyped-def]
+    return bench_pool.get(f"mid-fallback-{request.param}")  # type: ignore[no-any-return]
 
 
 def test_only_vehicle_2_falls_back_and_it_returns(fallback_run: Run) -> None:

@@ -16,24 +16,19 @@ from cacc_hil.report import acceptance
 from cacc_hil.report.record import BenchReport
 from cacc_hil.run import BenchRun
 
-from .benchruns import clean_run
-
 pytestmark = [pytest.mark.processes, pytest.mark.slow]
 
 Run = tuple[BenchRun, BenchReport]
 
 
 @pytest.fixture(scope="module")
-def sedan_paper5(tmp_path_factory: pytest.TempPathFactory) -> Run:
-    return clean_run("paper-5", lambda a: tmp_path_factory.mktemp(f"sedan-paper-5-{a}"),
-                     profile="sedan")
+def sedan_paper5(bench_pool) -> Run:  # type: ignore[no-untyped-def]
+    return bench_pool.get("sedan-paper-5")  # type: ignore[no-any-return]
 
 
 @pytest.fixture(scope="module")
-def sedan_experiment2(tmp_path_factory: pytest.TempPathFactory) -> Run:
-    return clean_run("experiment-2",
-                     lambda a: tmp_path_factory.mktemp(f"sedan-experiment-2-{a}"),
-                     profile="sedan")
+def sedan_experiment2(bench_pool) -> Run:  # type: ignore[no-untyped-def]
+    return bench_pool.get("sedan-experiment-2")  # type: ignore[no-any-return]
 
 
 def test_paper5_on_the_sedan_passes_the_acceptance_checks(sedan_paper5: Run) -> None:

@@ -16,7 +16,6 @@ import pytest
 from cacc.cli.main import main
 from cacc.config import load_config
 
-from .benchruns import clean_run
 from .conftest import CONFIG
 from .test_identify import TICK, TRUTH
 
@@ -24,8 +23,8 @@ pytestmark = [pytest.mark.processes, pytest.mark.slow]
 
 
 @pytest.fixture(scope="module")
-def bench_logs(tmp_path_factory):
-    run, _report = clean_run("identify", lambda a: tmp_path_factory.mktemp(f"identify-{a}"))
+def bench_logs(bench_pool):
+    run, _report = bench_pool.get("identify")
     return {int(p.stem.removeprefix("vcan")): p for p in run.logs}
 
 
