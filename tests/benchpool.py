@@ -7,6 +7,9 @@ idle: the fault catalogue holds every bound four at a time, beside a busy proces
 collected tests will ask for, ``JOBS`` at a time, and waits for all of them, so that no
 other test (the busy-neighbour test, the catalogue, the monitored paper-5) runs beside
 them. On native vcan every run needs the same channels, so they run one after another.
+Side by side the runs share this process, where each builds its report, but nothing a run
+times is stamped here: the daemons, the HIL, the sd_notify recorder (``cacc_hil.notify``)
+and the freeze probe are processes of their own.
 
 Runs that must be alone stay out: paper-5 under the monitor, paper-5 beside a busy process
 (``test_bench_beside_load``), the catalogue, and the runs with actions of their own.
