@@ -31,7 +31,6 @@ from cacc.errors import BenchError
 
 WATCHDOG_USEC = 1_000_000  # as systemd/caccd@.service's WatchdogSec=1s
 BOUND = "bound"  # the line the process prints once every socket is bound
-START_TIMEOUT = 30.0  # s for the process to bind its sockets (a slow guest's imports)
 STOP_TIMEOUT = 5.0  # s for it to write what is left and exit after SIGTERM
 _NUMBERS = itertools.count()  # benches may run side by side in one process
 
@@ -55,20 +54,13 @@ class NotifyRecorder:
         self.addresses = list(addresses or [f"@cacc-bench-{os.getpid()}-{next(_NUMBERS)}-{n}"
                                             for n in names])
         self.path = path
-        self.messages: list[list[tuple[float, str]]] = [[] for _ in names]
+        self.messages: list[list[tuple[float, str]]] = [[] for _ in self.addresses]
         self._offset = 0
         self.popen = subprocess.Popen(
             [sys.executable, "-m", "cacc_hil.notify", "--out", str(path), *self.addresses],
             stdout=subprocess.PIPE, text=True, env=env)
-        self._await_bound()
-
-    def _await_bound(self) -> None:
-        assert self.popen.stdout is not None
-        sel = selectors.DefaultSelector()
-        sel.register(self.popen.stdout, selectors.EVENT_READ)
-        line = self.popen.stdout.readline() if sel.select(START_TIMEOUT) else ""
-        sel.close()
-        if line.strip() != BOUND:
+        assert self.popen.stdout is not None  # it writes nothing after BOUND (cf. FreezeProbe)
+        if self.popen.stdout.readline().strip() != BOUND:  # it exited, its one line on stderr
             self.close()
             raise BenchError("the bench's sd_notify recorder did not start (its error is "
                              "above); is another bench using the same socket names?")
@@ -114,24 +106,30 @@ class DaemonNotify:
     def address(self) -> str:
         return self.recorder.addresses[self.index]
 
-    def _times(self, field_: str) -> list[float]:
+    def _messages(self) -> list[tuple[float, str]]:
         self.recorder.poll()
-        return [t for t, m in self.recorder.messages[self.index] if field_ in m.split("\n")]
+        return self.recorder.messages[self.index]
 
     def ready(self) -> bool:
         return self.first("READY=1") is not None
 
     def first(self, field_: str) -> float | None:
         """time.monotonic() at which ``field_`` (e.g. READY=1) first came; None: never."""
-        return next(iter(self._times(field_)), None)
+        return next(iter(_times(self._messages(), field_)), None)
 
     def summary(self, time_scale: float = 1.0) -> NotifySummary:
         """READY, the largest gap between watchdog pings (wall s) and STOPPING."""
-        pings = self._times("WATCHDOG=1")
+        got = self._messages()
+        pings = _times(got, "WATCHDOG=1")
         gaps = [b - a for a, b in itertools.pairwise(pings)]
-        return NotifySummary(bool(self._times("READY=1")), len(pings),
+        return NotifySummary(bool(_times(got, "READY=1")), len(pings),
                              round(max(gaps), 3) if gaps else None,
-                             WATCHDOG_USEC / 1e6 * time_scale, bool(self._times("STOPPING=1")))
+                             WATCHDOG_USEC / 1e6 * time_scale, bool(_times(got, "STOPPING=1")))
+
+
+def _times(messages: list[tuple[float, str]], field_: str) -> list[float]:
+    """When each datagram holding ``field_`` (one of its lines) came."""
+    return [t for t, m in messages if field_ in m.split("\n")]
 
 
 def _bind(addresses: Sequence[str]) -> list[socket.socket]:
@@ -167,11 +165,11 @@ def record(addresses: Sequence[str], out: IO[str], bound: IO[str]) -> None:
     signal.signal(signal.SIGTERM, lambda signum, frame: None)
     sel = selectors.DefaultSelector()
     for i, s in enumerate(socks):
-        sel.register(s, selectors.EVENT_READ, i)
+        sel.register(s, selectors.EVENT_READ, (s, i))
     sel.register(wake_r, selectors.EVENT_READ, None)
     print(BOUND, file=bound, flush=True)
     try:
-        while not _wait_and_write(sel, socks, out):
+        while not _wait_and_write(sel, out):
             pass
         # a STOPPING=1 sent just before its daemon exited is still in the socket
         for i, s in enumerate(socks):
@@ -183,15 +181,15 @@ def record(addresses: Sequence[str], out: IO[str], bound: IO[str]) -> None:
             s.close()
 
 
-def _wait_and_write(sel: selectors.BaseSelector, socks: list[socket.socket],
-                    out: IO[str]) -> bool:
+def _wait_and_write(sel: selectors.BaseSelector, out: IO[str]) -> bool:
     """One wait: write what came on the daemons' sockets; True once SIGTERM came."""
     stop = False
     for key, _ in sel.select():
         if key.data is None:
             stop = True
         else:
-            _drain(socks[key.data], key.data, out)
+            sock, i = key.data
+            _drain(sock, i, out)
     return stop
 
 
